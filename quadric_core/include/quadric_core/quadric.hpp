@@ -1,0 +1,56 @@
+#pragma once
+#include <array>
+#include <cstdint>
+
+namespace quadrics {
+
+// F(x,y,z) = a x^2 + 2b xy + 2c xz + 2d x + e y^2 + 2f yz + 2g y + h z^2 + 2i z + j
+// with coefficients c = {a, b, c, d, e, f, g, h, i, j}: the symmetric 4x4 matrix
+//   | a b c d |
+//   | b e f g |
+//   | c f h i |
+//   | d g i j |
+// (x, y, z) are *local* coordinates of a LocalFrame, never model coordinates: keeping
+// coefficients in a frame centered on the cell and scaled to it keeps them O(1) in tiny
+// cells (the thesis's precision problem).
+struct Quadric {
+  std::array<double, 10> c{};
+
+  double eval(double x, double y, double z) const {
+    return x * (c[0] * x + 2 * (c[1] * y + c[2] * z + c[3])) +
+           y * (c[4] * y + 2 * (c[5] * z + c[6])) + z * (c[7] * z + 2 * c[8]) + c[9];
+  }
+  // Gradient of F with respect to the local coordinates.
+  std::array<double, 3> gradient(double x, double y, double z) const {
+    return {2 * (c[0] * x + c[1] * y + c[2] * z + c[3]),
+            2 * (c[1] * x + c[4] * y + c[5] * z + c[6]),
+            2 * (c[2] * x + c[5] * y + c[7] * z + c[8])};
+  }
+};
+
+// Local frame: local = (model - center) * inv_scale.
+struct LocalFrame {
+  std::array<double, 3> center{0, 0, 0};
+  double inv_scale = 1.0;
+
+  std::array<double, 3> to_local(const std::array<double, 3>& p) const {
+    return {(p[0] - center[0]) * inv_scale, (p[1] - center[1]) * inv_scale,
+            (p[2] - center[2]) * inv_scale};
+  }
+};
+
+// What a cell's function is. Bivariate quadrics are stored expanded into the same general
+// 10-coefficient form (a height field composed with the frame's rotation is a quadric), so one
+// intersection routine serves both; the kind is kept for statistics and the `kind` AOV.
+enum class CellKind : std::uint32_t { Empty = 0, Bivariate = 1, General = 2 };
+
+inline const char* to_string(CellKind k) {
+  switch (k) {
+    case CellKind::Empty: return "empty";
+    case CellKind::Bivariate: return "bivariate";
+    case CellKind::General: return "general";
+  }
+  return "unknown";
+}
+
+}  // namespace quadrics

@@ -1,0 +1,21 @@
+#pragma once
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace quadrics {
+
+struct TriangleMesh {
+  std::vector<std::array<float, 3>> vertices;
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+  std::vector<std::array<float, 3>> normals;  // per vertex; empty when absent
+};
+
+// Reads a triangle mesh from OFF, PLY or OBJ (by extension, then by content). Polygons are
+// fan-triangulated. Throws std::runtime_error naming the file and the problem.
+TriangleMesh read_mesh(const std::filesystem::path& path);
+// Writes OFF, PLY (binary) or OBJ by extension; vertex normals when present.
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+
+}  // namespace quadrics

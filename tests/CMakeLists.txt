@@ -1,0 +1,16 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One folder per area; each adds its own test executables.
+add_subdirectory(io)
+add_subdirectory(core)
+add_subdirectory(reconstruct)
+add_subdirectory(plugin)
+add_subdirectory(renderer)
+add_subdirectory(normals)
+if(QUADRICS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(QUADRICS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# tests/fuzz: no targets yet

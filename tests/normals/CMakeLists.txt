@@ -1,0 +1,1 @@
+# tests/normals: no targets yet

@@ -1,0 +1,1 @@
+# tests/plugin: no targets yet

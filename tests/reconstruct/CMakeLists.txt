@@ -1,0 +1,1 @@
+# tests/reconstruct: no targets yet

@@ -1,0 +1,1 @@
+# tests/renderer: no targets yet

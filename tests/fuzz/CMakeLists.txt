@@ -1,1 +1,11 @@
-# tests/fuzz: no targets yet
+# libFuzzer targets (configure with clang++ and -DQUADRICS_FUZZ=ON). Corpora live beside the
+# sources in corpus/<name>/.
+function(add_quadrics_fuzzer name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+add_quadrics_fuzzer(fuzz_ply fuzz_ply.cpp quadrics_reconstruct)
+add_quadrics_fuzzer(fuzz_xyz fuzz_xyz.cpp quadrics_reconstruct)
+add_quadrics_fuzzer(fuzz_model fuzz_model.cpp quadric_core)

@@ -1,0 +1,33 @@
+#pragma once
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "reconstruct/point_cloud.hpp"
+
+namespace quadrics {
+
+// A static kd-tree (nanoflann) over a cloud's points, for radius and k-nearest queries.
+// Holds a reference: the cloud must outlive the index and not change. Queries are const and
+// thread-safe; results are deterministic (ties broken by point index).
+class PointIndex {
+ public:
+  explicit PointIndex(const PointCloud& cloud);
+  ~PointIndex();
+  PointIndex(PointIndex&&) noexcept;
+  PointIndex& operator=(PointIndex&&) noexcept;
+
+  // Indices of the points within `radius` of `center`, ascending by index.
+  void within_radius(const std::array<double, 3>& center, double radius,
+                     std::vector<std::uint32_t>& out) const;
+  // The k nearest points (fewer if the cloud is smaller), ascending by distance, then index.
+  void nearest(const std::array<double, 3>& center, std::size_t k,
+               std::vector<std::uint32_t>& indices, std::vector<float>& squared_distances) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace quadrics

@@ -5,7 +5,7 @@ packages=(
   build-essential cmake clang libclang-rt-14-dev
   libembree-dev libtbb-dev libopenimageio-dev openimageio-tools libeigen3-dev
   libcli11-dev nlohmann-json3-dev libnanoflann-dev libtinyobjloader-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev time
 )
 missing=()
 for p in "${packages[@]}"; do

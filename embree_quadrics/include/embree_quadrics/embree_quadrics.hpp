@@ -1,25 +1,178 @@
 #pragma once
-// embree_quadrics: clipped-quadric models as Embree 3 user geometry.
-// (Outline written by the integrator; the plugin author owns and documents this header.)
+/// @file embree_quadrics.hpp
+/// embree_quadrics: clipped-quadric models as Embree 3 user geometry.
+///
+/// Any Embree 3 application can add a reconstructed model (a `.qsm` file, or a span of leaf
+/// cells) to its own scene:
+/// @code
+///   embree_quadrics::Device device;                        // or wrap nothing: see QuadricGeometry
+///   RTCScene scene = rtcNewScene(device.get());
+///   embree_quadrics::QuadricGeometry bunny(device.get(), "bunny.qsm", 0.001);
+///   bunny.attach(scene);                                   // returns the geomID
+///   rtcCommitScene(scene);
+///   device.check();                                        // Embree errors -> exceptions
+/// @endcode
+/// The caller keeps full control of its device, scenes, scene flags and build quality; this
+/// library only creates and owns one `RTC_GEOMETRY_TYPE_USER` geometry per model.
+///
+/// Hits reported by the geometry (RTCHit fields):
+/// - `geomID`: the ID under which the geometry is attached to the scene being traced;
+/// - `primID`: index of the leaf cell in QuadricGeometry::cells();
+/// - `Ng`: the unit-length gradient of the cell's implicit function F at the hit, in the
+///   geometry's object space (the model's input coordinates; like Embree's own geometries, not
+///   transformed by instances and not flipped toward the ray). F < 0 is the model's inside when
+///   the reconstruction oriented its normals, so Ng is then the outward normal;
+/// - `u`, `v`: the hit's position inside the cell's box, each in [0, 1]: the two box
+///   coordinates across the axis of the gradient's largest component (quadrics::QuadricHit);
+/// - `instID[0]`: copied from the intersection context (RTC_INVALID_GEOMETRY_ID outside
+///   instances), so the geometry works inside `RTC_GEOMETRY_TYPE_INSTANCE` scenes;
+/// - `tfar`: the hit distance, in units of the ray direction (t is the same in input and
+///   normalized coordinates because the model transform is a uniform scale plus offset).
+///
+/// Every candidate hit goes through rtcFilterIntersection / rtcFilterOcclusion, so a filter
+/// function (set on the geometry with rtcSetGeometryIntersectFilterFunction, or on the
+/// intersection context) can reject it; the callback then tries the cell's other root and the
+/// traversal continues to the next surface. Ray masks are tested by the callbacks themselves
+/// against the mask given to QuadricGeometry::set_mask (default 0xFFFFFFFF), so they work even
+/// when Embree was built without EMBREE_RAY_MASK. Single rays, packets of 4, 8 and 16 and ray
+/// streams all run the same double-precision kernel per lane and give bit-identical hits.
 #include <embree3/rtcore.h>
 
 #include <filesystem>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
+#include "quadric_core/box.hpp"
 #include "quadric_core/leaf_cell.hpp"
 #include "quadric_core/model.hpp"
 
 namespace embree_quadrics {
 
-// Owns an RTCDevice; Embree errors reported through rtcSetDeviceErrorFunction are recorded
-// and rethrown as exceptions by check() (never thrown from inside Embree's C callbacks).
-class Device;
+/// Owns an RTCDevice (RAII, move-only). Errors that Embree reports through
+/// rtcSetDeviceErrorFunction are recorded (never thrown from inside Embree's C callbacks) and
+/// rethrown as std::runtime_error by check().
+class Device {
+ public:
+  /// Creates a device with an Embree configuration string (e.g. "threads=2,verbose=1").
+  /// Throws std::runtime_error with Embree's message if the device cannot be created.
+  explicit Device(const std::string& config = "");
+  ~Device();
+  Device(Device&& other) noexcept;
+  Device& operator=(Device&& other) noexcept;
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
 
-// A model as one RTC_GEOMETRY_TYPE_USER geometry, one primitive per non-empty leaf cell, in
-// the model's input coordinates. Owns its cell array; must outlive every scene it is attached
-// to (until those scenes are released or the geometry detached).
-class QuadricGeometry;
+  /// The raw handle, for every other Embree call. Valid while this Device lives.
+  RTCDevice get() const { return device_; }
+
+  /// Throws std::runtime_error ("Embree error <code name>: <message>", every error recorded
+  /// since the last check, oldest first) if Embree reported any error, and clears the record.
+  /// Also picks up an error only visible through rtcGetDeviceError.
+  void check() const;
+
+ private:
+  /// Errors recorded by the error callback; heap-allocated so its address (the callback's user
+  /// pointer) survives moves of the Device. Embree may report from any thread: guarded.
+  struct ErrorLog {
+    std::mutex mutex;
+    std::vector<std::string> messages;
+  };
+  static void record_error(void* log, RTCError code, const char* message);
+
+  std::unique_ptr<ErrorLog> errors_;
+  RTCDevice device_ = nullptr;
+};
+
+/// Owns an RTCScene (RAII, move-only): a convenience for applications and tests; any
+/// RTCScene works with QuadricGeometry.
+class Scene {
+ public:
+  explicit Scene(RTCDevice device, RTCSceneFlags flags = RTC_SCENE_FLAG_NONE,
+                 RTCBuildQuality quality = RTC_BUILD_QUALITY_MEDIUM);
+  ~Scene();
+  Scene(Scene&& other) noexcept;
+  Scene& operator=(Scene&& other) noexcept;
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  RTCScene get() const { return scene_; }
+  void commit() { rtcCommitScene(scene_); }
+
+ private:
+  RTCScene scene_ = nullptr;
+};
+
+/// The data the callbacks read (internal; exposed only so the type is complete). Lives on the
+/// heap at a fixed address for the whole life of its QuadricGeometry.
+struct GeometryData;
+
+/// A clipped-quadric model as one RTC_GEOMETRY_TYPE_USER geometry: one primitive per
+/// non-empty leaf cell, placed in the model's input coordinates (input = normalized * scale +
+/// offset, quadrics::ModelTransform).
+///
+/// Lifetimes: the QuadricGeometry owns a copy of the cells and the RTCGeometry (one reference).
+/// The caller's span/vector/file can be freed as soon as the constructor returns. Embree keeps
+/// the RTCGeometry alive while a scene holds it, but the callbacks read this object's cell
+/// array, so the QuadricGeometry must outlive every scene it is attached to (release those
+/// scenes, or detach it and recommit them, before destroying it). Moving a QuadricGeometry
+/// keeps the cells at the same address, so moves are safe even while attached.
+///
+/// Thread safety: after construction the object is immutable (except set_mask, which must not
+/// race with traversal); any number of threads may trace rays through it.
+class QuadricGeometry {
+ public:
+  /// Copies the non-empty cells (in order: primID i is the i-th non-empty cell), creates and
+  /// commits the geometry on `device`. Throws std::runtime_error on invalid input (no
+  /// non-empty cells is allowed: the geometry then has zero primitives) or Embree errors.
+  QuadricGeometry(RTCDevice device, std::span<const quadrics::LeafCell> cells,
+                  const quadrics::ModelTransform& transform);
+  /// Same, taking the cells by value (no copy when moved in).
+  QuadricGeometry(RTCDevice device, std::vector<quadrics::LeafCell>&& cells,
+                  const quadrics::ModelTransform& transform);
+  /// The model cut at `error_level` (a fraction of the model's diagonal, see
+  /// quadrics::cut_leaves), or its finest leaves when no level is given.
+  QuadricGeometry(RTCDevice device, const quadrics::Model& model,
+                  std::optional<double> error_level = std::nullopt);
+  /// Loads a .qsm file (quadrics::load_model; its errors name the file) and cuts it as above.
+  QuadricGeometry(RTCDevice device, const std::filesystem::path& qsm_path,
+                  std::optional<double> error_level = std::nullopt);
+
+  ~QuadricGeometry();
+  QuadricGeometry(QuadricGeometry&& other) noexcept;
+  QuadricGeometry& operator=(QuadricGeometry&& other) noexcept;
+  QuadricGeometry(const QuadricGeometry&) = delete;
+  QuadricGeometry& operator=(const QuadricGeometry&) = delete;
+
+  /// The committed RTCGeometry (one reference owned by this object). Applications may set
+  /// filter functions on it (then call rtcCommitGeometry); not its user data or callbacks.
+  RTCGeometry get() const { return geometry_; }
+
+  /// rtcAttachGeometry: returns the geomID in `scene`. The scene must be (re)committed.
+  unsigned attach(RTCScene scene) const;
+  /// rtcAttachGeometryByID.
+  void attach(RTCScene scene, unsigned geom_id) const;
+
+  /// Sets the geometry mask (rtcSetGeometryMask plus the callbacks' own test: a ray hits the
+  /// model only if ray.mask & mask != 0) and recommits the geometry. Scenes holding it must be
+  /// recommitted before tracing again.
+  void set_mask(unsigned mask);
+  unsigned mask() const;
+
+  /// The cells, in primID order, in the model's normalized frame.
+  std::span<const quadrics::LeafCell> cells() const;
+  const quadrics::ModelTransform& transform() const;
+  /// Bounds of all primitives in input coordinates (empty box when there are no cells).
+  quadrics::Box3 bounds() const;
+
+ private:
+  void create(RTCDevice device);
+
+  std::unique_ptr<GeometryData> data_;
+  RTCGeometry geometry_ = nullptr;
+};
 
 }  // namespace embree_quadrics

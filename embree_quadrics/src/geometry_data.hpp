@@ -1,0 +1,25 @@
+#pragma once
+// Internal: what the Embree callbacks read, and the callbacks themselves.
+#include <embree3/rtcore.h>
+
+#include <vector>
+
+#include "quadric_core/leaf_cell.hpp"
+#include "quadric_core/model.hpp"
+
+namespace embree_quadrics {
+
+struct GeometryData {
+  std::vector<quadrics::LeafCell> cells;  // non-empty cells, primID order, normalized frame
+  quadrics::ModelTransform transform;     // normalized -> input
+  double inv_scale = 1.0;                 // 1 / transform.scale
+  unsigned mask = 0xFFFFFFFFu;            // geometry mask, tested by the callbacks
+};
+
+namespace callbacks {
+void bounds(const RTCBoundsFunctionArguments* args);
+void intersect(const RTCIntersectFunctionNArguments* args);
+void occluded(const RTCOccludedFunctionNArguments* args);
+}  // namespace callbacks
+
+}  // namespace embree_quadrics

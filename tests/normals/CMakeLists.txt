@@ -1,1 +1,4 @@
-# tests/normals: no targets yet
+# tests/normals: the kd-tree (PointIndex) and normal estimation / orientation.
+add_executable(test_spatial_index test_spatial_index.cpp)
+target_link_libraries(test_spatial_index PRIVATE quadrics_reconstruct GTest::gtest_main TBB::tbb)
+gtest_discover_tests(test_spatial_index DISCOVERY_TIMEOUT 60)

@@ -9,14 +9,20 @@
 namespace quadrics {
 
 // A static kd-tree (nanoflann) over a cloud's points, for radius and k-nearest queries.
-// Holds a reference: the cloud must outlive the index and not change. Queries are const and
-// thread-safe; results are deterministic (ties broken by point index).
+// Keeps its own copy of the coordinates (12 bytes a point, in tree order for cache locality). Queries are const and
+// thread-safe; results are deterministic (ties broken by point index). Distances are
+// squared, computed in float from the float-rounded query point; "within" is inclusive.
 class PointIndex {
  public:
   explicit PointIndex(const PointCloud& cloud);
   ~PointIndex();
   PointIndex(PointIndex&&) noexcept;
   PointIndex& operator=(PointIndex&&) noexcept;
+
+  std::size_t size() const;
+  // Every cloud index once, in the tree's leaf order: neighbours in space are neighbours in
+  // this list, so batch queries issued in this order stay in cache.
+  const std::vector<std::uint32_t>& locality_order() const;
 
   // Indices of the points within `radius` of `center`, ascending by index.
   void within_radius(const std::array<double, 3>& center, double radius,

@@ -1,0 +1,154 @@
+#include "reconstruct/sampler.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace quadrics {
+namespace {
+
+// SplitMix64's output function: a counter-based generator, value k of stream `key` is
+// mix(key + k * gamma). Sample i draws counters 8i .. 8i+7, so no state is shared.
+constexpr std::uint64_t kGamma = 0x9E3779B97F4A7C15ull;
+inline std::uint64_t mix64(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+class SampleRandom {
+ public:
+  SampleRandom(std::uint64_t key, std::uint64_t sample) : key_(key), counter_(sample * 8) {}
+  // Uniform in [0, 1), 53 random bits.
+  double uniform() {
+    return static_cast<double>(mix64(key_ + ++counter_ * kGamma) >> 11) * 0x1.0p-53;
+  }
+  double gaussian() {  // Box-Muller; 1 - u is in (0, 1] so the log is finite
+    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform()));
+    return r * std::cos(2.0 * std::numbers::pi * uniform());
+  }
+
+ private:
+  std::uint64_t key_;
+  std::uint64_t counter_;
+};
+
+using Vec3 = std::array<double, 3>;
+
+Vec3 to_double(const std::array<float, 3>& v) { return {v[0], v[1], v[2]}; }
+
+struct Face {
+  Vec3 a, ab, ac;  // origin and edges
+  std::array<float, 3> normal;
+};
+
+// Triangle geometry, the cumulative areas (the sampling CDF) and summary statistics.
+struct SamplingTable {
+  std::vector<Face> faces;
+  std::vector<double> cumulative_area;
+  std::size_t last_positive = 0;  // last triangle with area, for CDF round-off at the top
+  SampleStats stats;
+};
+
+SamplingTable build_table(const TriangleMesh& mesh) {
+  SamplingTable table;
+  const std::size_t n = mesh.triangles.size();
+  table.faces.resize(n);
+  table.cumulative_area.resize(n);
+  double total = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (std::uint32_t v : tri)
+      if (v >= mesh.vertices.size())
+        throw std::runtime_error("sample: triangle " + std::to_string(t) +
+                                 " has an out-of-range vertex index");
+    Face& f = table.faces[t];
+    f.a = to_double(mesh.vertices[tri[0]]);
+    const Vec3 b = to_double(mesh.vertices[tri[1]]), c = to_double(mesh.vertices[tri[2]]);
+    for (int k = 0; k < 3; ++k) f.ab[k] = b[k] - f.a[k], f.ac[k] = c[k] - f.a[k];
+    const Vec3 cross = {f.ab[1] * f.ac[2] - f.ab[2] * f.ac[1], f.ab[2] * f.ac[0] - f.ab[0] * f.ac[2],
+                        f.ab[0] * f.ac[1] - f.ab[1] * f.ac[0]};
+    const double length = std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]);
+    double area = 0.5 * length;
+    if (!(area > 0) || !std::isfinite(area)) {
+      area = 0;
+      ++table.stats.degenerate_triangles;
+      f.normal = {0, 0, 0};
+    } else {
+      f.normal = {static_cast<float>(cross[0] / length), static_cast<float>(cross[1] / length),
+                  static_cast<float>(cross[2] / length)};
+      table.last_positive = t;
+    }
+    total += area;
+    table.cumulative_area[t] = total;
+  }
+  if (!(total > 0))
+    throw std::runtime_error("sample: the mesh has no area (" + std::to_string(n) +
+                             " triangles, all degenerate)");
+  table.stats.area = total;
+  Vec3 lo, hi;
+  lo.fill(std::numeric_limits<double>::infinity());
+  hi.fill(-std::numeric_limits<double>::infinity());
+  for (const auto& v : mesh.vertices)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min<double>(lo[k], v[k]), hi[k] = std::max<double>(hi[k], v[k]);
+  table.stats.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                   (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  return table;
+}
+
+// Zero-area triangles own an empty CDF interval, so upper_bound never lands on them.
+std::size_t pick_face(const SamplingTable& table, double u) {
+  const double r = u * table.stats.area;
+  const auto it = std::upper_bound(table.cumulative_area.begin(), table.cumulative_area.end(), r);
+  if (it == table.cumulative_area.end()) return table.last_positive;
+  return static_cast<std::size_t>(it - table.cumulative_area.begin());
+}
+
+}  // namespace
+
+PointCloud sample_mesh(const TriangleMesh& mesh, const SampleOptions& options, SampleStats* stats) {
+  if (options.count == 0) throw std::runtime_error("sample: the sample count must be positive");
+  if (!std::isfinite(options.noise) || options.noise < 0)
+    throw std::runtime_error("sample: the noise must be a finite value >= 0");
+  if (mesh.triangles.empty()) throw std::runtime_error("sample: the mesh has no triangles");
+  const SamplingTable table = build_table(mesh);
+  const double sigma = options.noise * table.stats.diagonal;
+  const std::uint64_t key = mix64(options.seed ^ 0x5A3D1E5EEDull);
+
+  PointCloud cloud;
+  const std::size_t n = options.count;
+  for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz})
+    v->resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      SampleRandom random(key, i);
+      const Face& f = table.faces[pick_face(table, random.uniform())];
+      // Uniform barycentrics: sqrt warps the first coordinate to the triangle's density.
+      const double s = std::sqrt(random.uniform());
+      const double v = random.uniform();
+      const double b = s * (1.0 - v), c = s * v;
+      const double offset = sigma > 0 ? sigma * random.gaussian() : 0.0;
+      Vec3 p;
+      for (int k = 0; k < 3; ++k) p[k] = f.a[k] + b * f.ab[k] + c * f.ac[k] + offset * f.normal[k];
+      cloud.x[i] = static_cast<float>(p[0]);
+      cloud.y[i] = static_cast<float>(p[1]);
+      cloud.z[i] = static_cast<float>(p[2]);
+      cloud.nx[i] = f.normal[0];
+      cloud.ny[i] = f.normal[1];
+      cloud.nz[i] = f.normal[2];
+    }
+  });
+  if (stats) *stats = table.stats;
+  return cloud;
+}
+
+}  // namespace quadrics

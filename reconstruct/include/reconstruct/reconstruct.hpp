@@ -15,7 +15,9 @@ struct ReconstructStats {
   std::size_t bivariate = 0;
   std::size_t empty_leaves = 0;
   std::size_t leaves_at_max_depth = 0;  // leaves that stopped on depth, not on error
+  std::size_t leaves_few_points = 0;    // leaves over the error that held a single point
   std::size_t depth_reached = 0;
+  double max_leaf_error = 0;  // largest leaf error, as a fraction of the diagonal
   double seconds = 0;
   std::size_t peak_memory_bytes = 0;
 };
@@ -24,7 +26,23 @@ struct ReconstructStats {
 // The cloud is taken by value so callers can move it in: it is normalized in place into the
 // unit cube (points stored once). Parallel with TBB (the caller limits threads with
 // tbb::global_control); the result is bit-identical for any thread count.
+//
+// Policies (see the README):
+// - A node is split while its error exceeds options.error * diagonal, its depth is below
+//   max_depth and it holds at least 2 points. A node without points is Empty (no surface).
+// - The support of a cell is grown (x1.5) until it holds min_points points, or the whole cloud;
+//   so a cell with too few points, or a tiny cloud, is fitted from its nearest points anyway.
+// - Supports of more than a few thousand points are gathered from a nested deterministic
+//   subsample of the cloud (the fit only); every node's error is measured on all its points.
+// - General quadric when the support has more than min_points points and its normals span 90
+//   degrees or more; bivariate otherwise, and also when no MPU auxiliary point survives the
+//   sign test. Degenerate systems (collinear, coincident points) get the minimum-norm solution.
+// Throws std::runtime_error for an empty cloud, a cloud without normals, non-finite values or
+// invalid options.
 Model reconstruct(PointCloud cloud, const ReconstructOptions& options,
                   ReconstructStats* stats = nullptr, bool show_progress = false);
+
+// Throws std::runtime_error naming the offending option.
+void validate(const ReconstructOptions& options);
 
 }  // namespace quadrics

@@ -1,0 +1,87 @@
+#pragma once
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "quadric_core/quadric.hpp"
+
+namespace quadrics {
+
+using Vec3 = std::array<double, 3>;
+
+// The points a cell's quadric is fitted to (its support, possibly subsampled), in model
+// normalized coordinates, with unit normals and kernel weights theta(|c - p|).
+struct FitSample {
+  std::vector<Vec3> points;
+  std::vector<Vec3> normals;
+  std::vector<double> weights;
+
+  std::size_t size() const { return points.size(); }
+  void clear() { points.clear(), normals.clear(), weights.clear(); }
+  void add(const Vec3& p, const Vec3& n, double w) {
+    points.push_back(p), normals.push_back(n), weights.push_back(w);
+  }
+};
+
+// Center of approximation c~ and weighted normal n~ (thesis eqs. 4.1, 4.2).
+struct WeightedMoments {
+  Vec3 center{0, 0, 0};
+  Vec3 normal{0, 0, 1};     // unit; see weighted_moments() for the degenerate case
+  double weight_sum = 0;
+  double min_normal_cos = 1;  // cos of the largest angle between n~ and a weighted point normal
+};
+// Points with zero weight are ignored; if every weight is zero all points count equally. When
+// the normals cancel out (|sum w n| ~ 0) n~ is the least-variance direction of the points
+// (PCA), oriented along the majority of the normals, and min_normal_cos is -1 (a fold).
+WeightedMoments weighted_moments(const FitSample& sample);
+
+// A bivariate height field w = a u^2 + b uv + c v^2 + d u + e v + f over the plane through
+// `origin` with normal axis_w, in coordinates scaled by 1/scale.
+struct HeightField {
+  Vec3 origin{0, 0, 0};
+  Vec3 axis_u{1, 0, 0}, axis_v{0, 1, 0}, axis_w{0, 0, 1};
+  double scale = 1;
+  std::array<double, 6> coef{};  // a b c d e f
+};
+
+struct QuadricFit {
+  LocalFrame frame;
+  Quadric quadric;
+  CellKind kind = CellKind::Empty;
+};
+
+// Weighted least squares height field in the frame (u, v, w = normal) at `center`. Never fails:
+// rank-deficient systems (collinear or coincident points, a single point) get the minimum-norm
+// solution, which sets the undetermined curvature/slope terms to zero (a plane through one point).
+HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal);
+// The height field as the implicit F = w - h(u, v), expanded into the 10-coefficient form in a
+// frame centered at the height field's origin (so grad F points along +w, the normals' side).
+QuadricFit bivariate_quadric(const HeightField& field);
+QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal);
+
+// MPU auxiliary point: a cell corner or center q with its estimated signed distance d.
+struct AuxPoint {
+  Vec3 q{0, 0, 0};
+  double distance = 0;
+};
+// Estimates q's signed distance from its k nearest points: d = mean n_l . (q - p_l), or nothing
+// when the signs disagree (q is too close to, or ambiguous with respect to, the surface).
+std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neighbour_points,
+                                       std::span<const Vec3> neighbour_normals);
+
+// General quadric minimizing (1/sum w) sum w F(p)^2 + (1/m) sum (F(q_j) - d_j)^2 in a frame
+// centered at `center` and scaled by the sample's extent. Nothing without auxiliary points (the
+// system would be homogeneous) or when the result is not finite.
+std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
+                                      std::span<const AuxPoint> aux);
+
+// Taubin distance |F| / |grad F| of model point p, in model normalized units. Finite: a point
+// where the gradient vanishes but F does not gets a huge distance (1e30).
+double taubin_distance(const LocalFrame& frame, const Quadric& quadric, const Vec3& p);
+
+// F and grad F at model point p, with the gradient w.r.t. model coordinates.
+double eval_model(const LocalFrame& frame, const Quadric& quadric, const Vec3& p, Vec3* gradient);
+
+}  // namespace quadrics

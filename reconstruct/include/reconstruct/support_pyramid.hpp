@@ -1,0 +1,32 @@
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "reconstruct/point_cloud.hpp"
+#include "reconstruct/spatial_index.hpp"
+
+namespace quadrics {
+
+// Nested deterministic subsamples of a cloud, each with its own PointIndex, so the support of a
+// coarse cell (hundreds of thousands of points) can be gathered as a ~1/4^L subsample without
+// enumerating it. Level 0 is the cloud itself; level L holds the points whose index hashes into
+// the lowest 4^-L of the hash range (so level L+1 is a subset of level L, and membership depends
+// only on the point's index, never on threads or timing).
+class SupportPyramid {
+ public:
+  // Builds levels while they keep at least `min_level_size` points (TBB-parallel builds).
+  SupportPyramid(const PointCloud& cloud, std::size_t min_level_size);
+
+  int levels() const { return int(clouds_.size()); }
+  const PointCloud& cloud(int level) const { return level == 0 ? base_ : *clouds_[level]; }
+  const PointIndex& index(int level) const { return *indices_[std::size_t(level)]; }
+
+ private:
+  const PointCloud& base_;
+  std::vector<std::unique_ptr<PointCloud>> clouds_;  // [0] unused (level 0 is base_)
+  std::vector<std::unique_ptr<PointIndex>> indices_;
+};
+
+}  // namespace quadrics

@@ -1,0 +1,318 @@
+#include "reconstruct/fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace quadrics {
+namespace {
+
+using Eigen::Vector3d;
+
+Vector3d to_eigen(const Vec3& a) { return {a[0], a[1], a[2]}; }
+Vec3 to_array(const Vector3d& a) { return {a.x(), a.y(), a.z()}; }
+
+// Minimum-norm least-squares solution of the symmetric positive semi-definite system A x = b:
+// eigen-directions with eigenvalues below a relative tolerance are dropped, so rank-deficient
+// systems (degenerate point sets) give finite, well-defined coefficients instead of NaN.
+template <int N>
+Eigen::Matrix<double, N, 1> solve_pseudo_inverse(const Eigen::Matrix<double, N, N>& A,
+                                                 const Eigen::Matrix<double, N, 1>& b) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(A);
+  Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
+  if (eig.info() != Eigen::Success) return x;
+  const auto& values = eig.eigenvalues();
+  const double largest = values.cwiseAbs().maxCoeff();
+  if (!(largest > 0) || !std::isfinite(largest)) return x;
+  const double tolerance = largest * 1e-12;
+  const auto& vectors = eig.eigenvectors();
+  for (int k = 0; k < N; ++k) {
+    if (values[k] <= tolerance) continue;
+    x += vectors.col(k) * (vectors.col(k).dot(b) / values[k]);
+  }
+  return x;
+}
+
+// Extent used to scale a fit's local frame: the largest distance of a weighted sample point
+// from the center, so local coordinates are O(1) whatever the cell size.
+double sample_extent(const FitSample& sample, const Vec3& center) {
+  double extent2 = 0;
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    if (!(sample.weights[i] > 0)) continue;
+    const Vec3& p = sample.points[i];
+    const double dx = p[0] - center[0], dy = p[1] - center[1], dz = p[2] - center[2];
+    extent2 = std::max(extent2, dx * dx + dy * dy + dz * dz);
+  }
+  const double extent = std::sqrt(extent2);
+  return extent > 0 ? extent : 1.0;
+}
+
+// The coefficients of x^T M x + L . x + k in the Quadric layout.
+Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k) {
+  Quadric q;
+  q.c = {M(0, 0), M(0, 1), M(0, 2), 0.5 * L.x(), M(1, 1),
+         M(1, 2), 0.5 * L.y(), M(2, 2), 0.5 * L.z(), k};
+  return q;
+}
+
+// Flips F so that grad F points along the sample normals on (weighted) average: the renderer
+// and the inside/outside convention rely on grad F pointing outward.
+void orient_outward(QuadricFit& fit, const FitSample& sample) {
+  double alignment = 0;
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    Vec3 g;
+    eval_model(fit.frame, fit.quadric, sample.points[i], &g);
+    const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    if (!(len > 0)) continue;
+    const Vec3& n = sample.normals[i];
+    alignment += sample.weights[i] * (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / len;
+  }
+  if (alignment < 0)
+    for (double& c : fit.quadric.c) c = -c;
+}
+
+bool all_finite(const Quadric& q) {
+  return std::all_of(q.c.begin(), q.c.end(), [](double c) { return std::isfinite(c); });
+}
+
+// Orthonormal right-handed (u, v, w) with the given w. u is built from the coordinate axis
+// least aligned with w, so the frame is well conditioned and deterministic.
+void tangent_frame(const Vector3d& w, Vector3d& u, Vector3d& v) {
+  int axis = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(w[i]) < std::abs(w[axis])) axis = i;
+  Vector3d helper = Vector3d::Zero();
+  helper[axis] = 1;
+  u = (helper - helper.dot(w) * w).normalized();
+  v = w.cross(u);
+}
+
+}  // namespace
+
+WeightedMoments weighted_moments(const FitSample& sample) {
+  WeightedMoments m;
+  double weight_sum = 0;
+  for (double w : sample.weights) weight_sum += w > 0 ? w : 0;
+  const bool uniform = !(weight_sum > 0);
+  auto weight = [&](std::size_t i) { return uniform ? 1.0 : std::max(sample.weights[i], 0.0); };
+  Vector3d center = Vector3d::Zero(), normal = Vector3d::Zero();
+  double total = 0;
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    const double w = weight(i);
+    center += w * to_eigen(sample.points[i]);
+    normal += w * to_eigen(sample.normals[i]);
+    total += w;
+  }
+  if (!(total > 0)) return m;
+  center /= total;
+  m.center = to_array(center);
+  m.weight_sum = total;
+  const double length = normal.norm();
+  if (length > 1e-9 * total) {
+    normal /= length;
+    double min_cos = 1;
+    for (std::size_t i = 0; i < sample.size(); ++i)
+      if (weight(i) > 0) min_cos = std::min(min_cos, normal.dot(to_eigen(sample.normals[i])));
+    m.normal = to_array(normal);
+    m.min_normal_cos = min_cos;
+    return m;
+  }
+  // The normals cancel out: take the points' least-variance direction as the plane normal.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  Vector3d normal_sum = Vector3d::Zero();
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    const Vector3d d = to_eigen(sample.points[i]) - center;
+    covariance += weight(i) * d * d.transpose();
+    normal_sum += weight(i) * to_eigen(sample.normals[i]);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(covariance);
+  Vector3d pca = eig.eigenvectors().col(0);
+  if (!pca.allFinite() || pca.norm() == 0) pca = Vector3d::UnitZ();
+  if (pca.dot(normal_sum) < 0) pca = -pca;
+  m.normal = to_array(pca.normalized());
+  m.min_normal_cos = -1;
+  return m;
+}
+
+HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal) {
+  HeightField field;
+  field.origin = center;
+  Vector3d w = to_eigen(normal);
+  if (!(w.norm() > 0) || !w.allFinite()) w = Vector3d::UnitZ();
+  w.normalize();
+  Vector3d u, v;
+  tangent_frame(w, u, v);
+  field.axis_u = to_array(u), field.axis_v = to_array(v), field.axis_w = to_array(w);
+  field.scale = sample_extent(sample, center);
+  const double inv_scale = 1.0 / field.scale;
+
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Vector6d b = Vector6d::Zero();
+  const Vector3d c = to_eigen(center);
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    const double weight = sample.weights[i];
+    if (!(weight > 0)) continue;
+    const Vector3d d = (to_eigen(sample.points[i]) - c) * inv_scale;
+    const double pu = d.dot(u), pv = d.dot(v), pw = d.dot(w);
+    const Vector6d basis{pu * pu, pu * pv, pv * pv, pu, pv, 1.0};
+    A.selfadjointView<Eigen::Lower>().rankUpdate(basis, weight);
+    b += weight * pw * basis;
+  }
+  A = A.selfadjointView<Eigen::Lower>();
+  const Vector6d x = solve_pseudo_inverse<6>(A, b);
+  for (int k = 0; k < 6; ++k) field.coef[std::size_t(k)] = std::isfinite(x[k]) ? x[k] : 0.0;
+  return field;
+}
+
+QuadricFit bivariate_quadric(const HeightField& field) {
+  const Vector3d u = to_eigen(field.axis_u), v = to_eigen(field.axis_v),
+                 w = to_eigen(field.axis_w);
+  const auto& k = field.coef;
+  // F(x) = w.x - (a (u.x)^2 + b (u.x)(v.x) + c (v.x)^2 + d u.x + e v.x + f)
+  const Eigen::Matrix3d M =
+      -(k[0] * u * u.transpose() + 0.5 * k[1] * (u * v.transpose() + v * u.transpose()) +
+        k[2] * v * v.transpose());
+  const Vector3d L = w - k[3] * u - k[4] * v;
+  QuadricFit fit;
+  fit.frame.center = field.origin;
+  fit.frame.inv_scale = 1.0 / field.scale;
+  fit.quadric = quadric_from_parts(M, L, -k[5]);
+  fit.kind = CellKind::Bivariate;
+  return fit;
+}
+
+QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal) {
+  QuadricFit fit = bivariate_quadric(fit_height_field(sample, center, normal));
+  orient_outward(fit, sample);
+  return fit;
+}
+
+std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neighbour_points,
+                                       std::span<const Vec3> neighbour_normals) {
+  if (neighbour_points.empty()) return std::nullopt;
+  double sum = 0;
+  int positive = 0, negative = 0;
+  for (std::size_t l = 0; l < neighbour_points.size(); ++l) {
+    const Vec3& p = neighbour_points[l];
+    const Vec3& n = neighbour_normals[l];
+    const double d = n[0] * (q[0] - p[0]) + n[1] * (q[1] - p[1]) + n[2] * (q[2] - p[2]);
+    positive += d > 0;
+    negative += d < 0;
+    sum += d;
+  }
+  const int count = int(neighbour_points.size());
+  if (positive != count && negative != count) return std::nullopt;
+  return AuxPoint{q, sum / count};
+}
+
+std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
+                                      std::span<const AuxPoint> aux) {
+  if (aux.empty()) return std::nullopt;
+  const double scale = sample_extent(sample, center);
+  const double inv_scale = 1.0 / scale;
+  using Vector10d = Eigen::Matrix<double, 10, 1>;
+  using Matrix10d = Eigen::Matrix<double, 10, 10>;
+  auto local = [&](const Vec3& p) {
+    return Vector3d{(p[0] - center[0]) * inv_scale, (p[1] - center[1]) * inv_scale,
+                    (p[2] - center[2]) * inv_scale};
+  };
+  auto basis = [](const Vector3d& x) {
+    Vector10d phi;
+    phi << x.x() * x.x(), 2 * x.x() * x.y(), 2 * x.x() * x.z(), 2 * x.x(), x.y() * x.y(),
+        2 * x.y() * x.z(), 2 * x.y(), x.z() * x.z(), 2 * x.z(), 1.0;
+    return phi;
+  };
+  // Rows: d phi / dx, d phi / dy, d phi / dz (grad F = J c).
+  auto jacobian = [](const Vector3d& x) {
+    Eigen::Matrix<double, 3, 10> J = Eigen::Matrix<double, 3, 10>::Zero();
+    J(0, 0) = 2 * x.x(), J(0, 1) = 2 * x.y(), J(0, 2) = 2 * x.z(), J(0, 3) = 2;
+    J(1, 1) = 2 * x.x(), J(1, 4) = 2 * x.y(), J(1, 5) = 2 * x.z(), J(1, 6) = 2;
+    J(2, 2) = 2 * x.x(), J(2, 5) = 2 * x.y(), J(2, 7) = 2 * x.z(), J(2, 8) = 2;
+    return J;
+  };
+  // Shape: sum w [F(p)^2 + |n x grad F(p)|^2] (the zero set through the points, the gradient
+  // along their normals). Homogeneous, and zero for an exact quadric whatever its scale.
+  Matrix10d A = Matrix10d::Zero();
+  Vector10d normal_derivative = Vector10d::Zero();  // sum w n . grad F, as a functional of c
+  double weight_sum = 0;
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    const double weight = sample.weights[i];
+    if (!(weight > 0)) continue;
+    const Vector3d x = local(sample.points[i]);
+    const Vector3d n = to_eigen(sample.normals[i]);
+    const Eigen::Matrix<double, 3, 10> J = jacobian(x);
+    Eigen::Matrix3d cross;
+    cross << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
+    const Eigen::Matrix<double, 3, 10> tangential = cross * J;
+    auto update = A.selfadjointView<Eigen::Lower>();
+    update.rankUpdate(basis(x), weight);
+    for (int k = 0; k < 3; ++k) update.rankUpdate(tangential.row(k).transpose(), weight);
+    normal_derivative += weight * (J.transpose() * n);
+    weight_sum += weight;
+  }
+  if (!(weight_sum > 0)) return std::nullopt;
+  A = A.selfadjointView<Eigen::Lower>();
+  A /= weight_sum;
+  normal_derivative /= weight_sum;
+  // MPU's auxiliary points fix the sign and rule out the zero function: among the shapes, the
+  // one minimizing the shape energy per unit of agreement with their signed distances,
+  //   min c^T A c  subject to  sum_j d_j F(q_j) = 1.
+  // Unlike adding (F(q_j) - d_j)^2 to the energy, this does not trade the points' fit for
+  // matching the corners' distances, which a quadric's algebraic distance cannot do exactly:
+  // an exact quadric is recovered exactly.
+  Vector10d agreement = Vector10d::Zero();
+  for (const AuxPoint& a : aux) agreement += (a.distance * inv_scale) * basis(local(a.q));
+  Eigen::SelfAdjointEigenSolver<Matrix10d> eig(A);
+  if (eig.info() != Eigen::Success) return std::nullopt;
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  if (!(largest > 0) || !std::isfinite(largest)) return std::nullopt;
+  const double floor = largest * 1e-14;
+  Vector10d x = Vector10d::Zero();
+  double denominator = 0;
+  for (int k = 0; k < 10; ++k) {
+    const double g = eig.eigenvectors().col(k).dot(agreement);
+    const double lambda = std::max(eig.eigenvalues()[k], floor);
+    x += eig.eigenvectors().col(k) * (g / lambda);
+    denominator += g * g / lambda;
+  }
+  if (!(denominator > 0) || !std::isfinite(denominator)) return std::nullopt;
+  x /= denominator;
+  // Scale F so its mean normal derivative on the points is 1 (F ~ signed distance near the
+  // surface, in model units after the frame's scaling); a negative mean (normals and auxiliary
+  // distances disagree) flips F so grad F points outward, along the normals.
+  const double mean_derivative = normal_derivative.dot(x);
+  if (std::abs(mean_derivative) > 0 && std::isfinite(mean_derivative)) x /= mean_derivative;
+  QuadricFit fit;
+  fit.frame.center = center;
+  fit.frame.inv_scale = inv_scale;
+  for (int k = 0; k < 10; ++k) fit.quadric.c[std::size_t(k)] = x[k];
+  fit.kind = CellKind::General;
+  if (!all_finite(fit.quadric) ||
+      std::all_of(fit.quadric.c.begin(), fit.quadric.c.end(), [](double c) { return c == 0; }))
+    return std::nullopt;
+  return fit;
+}
+
+double eval_model(const LocalFrame& frame, const Quadric& quadric, const Vec3& p, Vec3* gradient) {
+  const Vec3 x = frame.to_local(p);
+  if (gradient) {
+    const Vec3 g = quadric.gradient(x[0], x[1], x[2]);
+    *gradient = {g[0] * frame.inv_scale, g[1] * frame.inv_scale, g[2] * frame.inv_scale};
+  }
+  return quadric.eval(x[0], x[1], x[2]);
+}
+
+double taubin_distance(const LocalFrame& frame, const Quadric& quadric, const Vec3& p) {
+  constexpr double kHuge = 1e30;
+  const Vec3 x = frame.to_local(p);
+  const double f = std::abs(quadric.eval(x[0], x[1], x[2]));
+  const Vec3 g = quadric.gradient(x[0], x[1], x[2]);
+  const double g_len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  if (f == 0) return 0;
+  // Local distance |F|/|grad F| back to model units (local = model * inv_scale).
+  const double distance = f / (g_len * frame.inv_scale);
+  return std::isfinite(distance) ? std::min(distance, kHuge) : kHuge;
+}
+
+}  // namespace quadrics

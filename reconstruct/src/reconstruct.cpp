@@ -1,0 +1,335 @@
+#include "reconstruct/reconstruct.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include "quadric_core/progress.hpp"
+#include "reconstruct/fit.hpp"
+#include "reconstruct/subdivision.hpp"
+#include "reconstruct/support_pyramid.hpp"
+#include "reconstruct/weights.hpp"
+
+namespace quadrics {
+namespace {
+
+// A fit uses about this many support points at most (between kFitTarget/4 and 16 kFitTarget):
+// coarse cells take their support from a subsample level of the pyramid.
+constexpr std::size_t kFitTarget = 1024;
+// Nodes holding more points than this recurse into their children as parallel tasks.
+constexpr std::size_t kParallelGrain = 256;
+// Nodes with more points than this measure their error in parallel.
+constexpr std::size_t kParallelErrorGrain = 32768;
+constexpr std::size_t kAuxNeighbours = 6;  // MPU's k for the auxiliary points' distances
+constexpr double kSupportGrowth = 1.5;
+// A support radius this large covers the unit cube from any cell center inside it.
+constexpr double kCoverAllRadius = 2.0;
+
+// Normalizes the cloud into the unit cube in place (uniform scale, centered) and unit-normalizes
+// its normals; fills the transform and the bounding-box diagonal in normalized units.
+void normalize_cloud(PointCloud& cloud, Model& model) {
+  using Bounds = std::array<double, 6>;  // min xyz, max xyz
+  const Bounds empty{1e300, 1e300, 1e300, -1e300, -1e300, -1e300};
+  const Bounds bounds = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, cloud.size()), empty,
+      [&](const tbb::blocked_range<std::size_t>& r, Bounds b) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const double p[3] = {cloud.x[i], cloud.y[i], cloud.z[i]};
+          const double n[3] = {cloud.nx[i], cloud.ny[i], cloud.nz[i]};
+          for (int a = 0; a < 3; ++a) {
+            if (!std::isfinite(p[a]) || !std::isfinite(n[a]))
+              throw std::runtime_error("reconstruct: point " + std::to_string(i) +
+                                       " has a non-finite coordinate or normal");
+            b[std::size_t(a)] = std::min(b[std::size_t(a)], p[a]);
+            b[std::size_t(a) + 3] = std::max(b[std::size_t(a) + 3], p[a]);
+          }
+        }
+        return b;
+      },
+      [](Bounds a, const Bounds& b) {
+        for (std::size_t k = 0; k < 3; ++k) a[k] = std::min(a[k], b[k]);
+        for (std::size_t k = 3; k < 6; ++k) a[k] = std::max(a[k], b[k]);
+        return a;
+      });
+  double scale = 0;
+  for (std::size_t a = 0; a < 3; ++a) scale = std::max(scale, bounds[a + 3] - bounds[a]);
+  // All points coincide: any scale maps them to the cube's center.
+  if (!(scale > 0)) scale = 1;
+  double diagonal2 = 0;
+  for (std::size_t a = 0; a < 3; ++a) {
+    model.transform.offset[a] = 0.5 * (bounds[a] + bounds[a + 3]) - 0.5 * scale;
+    const double extent = (bounds[a + 3] - bounds[a]) / scale;
+    diagonal2 += extent * extent;
+  }
+  model.transform.scale = scale;
+  model.diagonal = std::sqrt(diagonal2);
+  const auto offset = model.transform.offset;
+  const double inv_scale = 1.0 / scale;
+  tbb::parallel_for(std::size_t(0), cloud.size(), [&](std::size_t i) {
+    auto to_unit = [&](float v, std::size_t a) {
+      return float(std::clamp((double(v) - offset[a]) * inv_scale, 0.0, 1.0));
+    };
+    cloud.x[i] = to_unit(cloud.x[i], 0);
+    cloud.y[i] = to_unit(cloud.y[i], 1);
+    cloud.z[i] = to_unit(cloud.z[i], 2);
+    const double nx = cloud.nx[i], ny = cloud.ny[i], nz = cloud.nz[i];
+    const double length = std::sqrt(nx * nx + ny * ny + nz * nz);
+    if (length > 0) {
+      cloud.nx[i] = float(nx / length), cloud.ny[i] = float(ny / length);
+      cloud.nz[i] = float(nz / length);
+    }
+  });
+}
+
+// The tree as built by parallel tasks; flattened into Model::nodes afterwards.
+struct BuildNode {
+  TreeNode node;
+  std::unique_ptr<BuildNode> low, high;
+};
+
+class TreeBuilder {
+ public:
+  TreeBuilder(const PointCloud& cloud, const SupportPyramid& pyramid,
+              const ReconstructOptions& options, double eps, ProgressBar& progress)
+      : cloud_(cloud), pyramid_(pyramid), options_(options), eps_(eps), progress_(progress) {}
+
+  void build(BuildNode& out, const Box3& box, std::span<std::uint32_t> points, int depth) const {
+    TreeNode& node = out.node;
+    node.box = box;
+    node.depth = std::uint8_t(depth);
+    node.point_count = std::uint32_t(points.size());
+    if (points.empty()) return;  // Empty: no surface, no fit
+    const QuadricFit fit = fit_cell(box, points.size());
+    node.frame = fit.frame;
+    node.quadric = fit.quadric;
+    node.kind = fit.kind;
+    node.error = max_error(fit, points);
+    if (!(node.error > eps_) || depth >= int(options_.max_depth) || points.size() < 2) {
+      progress_.advance(points.size());
+      return;
+    }
+    const SplitPlane plane = choose_split(options_.split, box, cloud_, points);
+    node.split_axis = std::uint8_t(plane.axis);
+    node.split = plane.position;
+    const std::size_t low_count = partition_points(cloud_, points, plane);
+    const auto [low_box, high_box] = split_box(box, plane);
+    out.low = std::make_unique<BuildNode>();
+    out.high = std::make_unique<BuildNode>();
+    auto build_low = [&] { build(*out.low, low_box, points.first(low_count), depth + 1); };
+    auto build_high = [&] { build(*out.high, high_box, points.subspan(low_count), depth + 1); };
+    if (points.size() > kParallelGrain) {
+      tbb::parallel_invoke(build_low, build_high);
+    } else {
+      build_low();
+      build_high();
+    }
+  }
+
+ private:
+  // The cell's support from the coarsest pyramid level that still gives about kFitTarget
+  // points, weighted by the kernel around the cell center. Returns the support's size.
+  std::size_t gather_support(const Box3& box, std::size_t cell_points, FitSample& sample) const {
+    const Vec3 center{box.center(0), box.center(1), box.center(2)};
+    double radius = options_.alpha * box.diagonal();
+    int level = 0;
+    // The support holds at least the cell's points (they lie within diagonal/2 of the center).
+    for (std::size_t expected = cell_points; level + 1 < pyramid_.levels() &&
+                                             expected >= 4 * kFitTarget;
+         expected /= 4)
+      ++level;
+    const std::size_t enough = std::max<std::size_t>(kFitTarget / 4, options_.min_points);
+    std::vector<std::uint32_t> ids;
+    for (int attempt = 0; attempt < 64; ++attempt) {
+      pyramid_.index(level).within_radius(center, radius, ids);
+      if (ids.size() > 16 * kFitTarget && level + 1 < pyramid_.levels()) {
+        ++level;
+      } else if (ids.size() < enough && level > 0) {
+        --level;
+      } else if (level == 0 && ids.size() < options_.min_points && radius < kCoverAllRadius) {
+        radius *= kSupportGrowth;
+      } else {
+        break;
+      }
+    }
+    const PointCloud& source = pyramid_.cloud(level);
+    sample.clear();
+    sample.points.reserve(ids.size()), sample.normals.reserve(ids.size());
+    sample.weights.reserve(ids.size());
+    for (std::uint32_t i : ids) {
+      const Vec3 p{source.x[i], source.y[i], source.z[i]};
+      const double dx = p[0] - center[0], dy = p[1] - center[1], dz = p[2] - center[2];
+      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+      sample.add(p, {source.nx[i], source.ny[i], source.nz[i]},
+                 kernel_weight(options_.kernel, r, radius));
+    }
+    return ids.size();
+  }
+
+  // MPU auxiliary points: the cell's 8 corners and center, kept when their 6 nearest input
+  // points agree on which side they are.
+  std::vector<AuxPoint> aux_points(const Box3& box) const {
+    std::vector<AuxPoint> aux;
+    std::vector<Vec3> candidates;
+    for (int corner = 0; corner < 8; ++corner)
+      candidates.push_back({corner & 1 ? box.hi[0] : box.lo[0], corner & 2 ? box.hi[1] : box.lo[1],
+                            corner & 4 ? box.hi[2] : box.lo[2]});
+    candidates.push_back({box.center(0), box.center(1), box.center(2)});
+    std::vector<std::uint32_t> ids;
+    std::vector<float> distances;
+    std::vector<Vec3> points, normals;
+    for (const Vec3& q : candidates) {
+      pyramid_.index(0).nearest(q, kAuxNeighbours, ids, distances);
+      points.clear(), normals.clear();
+      for (std::uint32_t i : ids) {
+        points.push_back(cloud_.point(i));
+        normals.push_back(cloud_.normal(i));
+      }
+      if (auto a = make_aux_point(q, points, normals)) aux.push_back(*a);
+    }
+    return aux;
+  }
+
+  QuadricFit fit_cell(const Box3& box, std::size_t cell_points) const {
+    FitSample sample;
+    const std::size_t support = gather_support(box, cell_points, sample);
+    const WeightedMoments moments = weighted_moments(sample);
+    const bool folds = moments.min_normal_cos <= 0;  // max normal angle >= pi/2
+    if (support > options_.min_points && folds) {
+      const std::vector<AuxPoint> aux = aux_points(box);
+      if (auto general = fit_general(sample, moments.center, aux)) return *general;
+    }
+    return fit_bivariate(sample, moments.center, moments.normal);
+  }
+
+  double max_error(const QuadricFit& fit, std::span<const std::uint32_t> points) const {
+    auto range_max = [&](std::size_t begin, std::size_t end, double m) {
+      for (std::size_t k = begin; k < end; ++k)
+        m = std::max(m, taubin_distance(fit.frame, fit.quadric, cloud_.point(points[k])));
+      return m;
+    };
+    if (points.size() <= kParallelErrorGrain) return range_max(0, points.size(), 0.0);
+    // max is exact and order-independent, so the parallel reduction is deterministic.
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, points.size(), 4096), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& r, double m) {
+          return range_max(r.begin(), r.end(), m);
+        },
+        [](double a, double b) { return std::max(a, b); });
+  }
+
+  const PointCloud& cloud_;
+  const SupportPyramid& pyramid_;
+  const ReconstructOptions& options_;
+  double eps_;
+  ProgressBar& progress_;
+};
+
+// Depth-first layout: a node's two children are adjacent (first_child, first_child + 1) and
+// each child's subtree follows in order. Leaves are collected in the same order.
+void flatten(BuildNode& build, std::uint32_t self, Model& model) {
+  model.nodes[self] = build.node;
+  if (!build.low) {
+    if (build.node.kind != CellKind::Empty) {
+      LeafCell leaf;
+      leaf.box = build.node.box;
+      leaf.frame = build.node.frame;
+      leaf.quadric = build.node.quadric;
+      leaf.kind = build.node.kind;
+      leaf.node = self;
+      model.leaves.push_back(leaf);
+    }
+    return;
+  }
+  const auto first_child = std::uint32_t(model.nodes.size());
+  model.nodes[self].first_child = first_child;
+  model.nodes.resize(model.nodes.size() + 2);
+  flatten(*build.low, first_child, model);
+  build.low.reset();
+  flatten(*build.high, first_child + 1, model);
+  build.high.reset();
+}
+
+void fill_stats(const Model& model, double eps, ReconstructStats& stats) {
+  stats.points = model.point_count;
+  stats.nodes = model.nodes.size();
+  stats.leaves = model.leaves.size();
+  for (const TreeNode& node : model.nodes) {
+    stats.depth_reached = std::max<std::size_t>(stats.depth_reached, node.depth);
+    if (!node.is_leaf()) continue;
+    if (node.kind == CellKind::Empty) {
+      ++stats.empty_leaves;
+      continue;
+    }
+    ++(node.kind == CellKind::General ? stats.general : stats.bivariate);
+    if (model.diagonal > 0)
+      stats.max_leaf_error = std::max(stats.max_leaf_error, node.error / model.diagonal);
+    if (!(node.error > eps)) continue;
+    if (node.depth >= model.options.max_depth)
+      ++stats.leaves_at_max_depth;
+    else
+      ++stats.leaves_few_points;
+  }
+}
+
+}  // namespace
+
+void validate(const ReconstructOptions& options) {
+  auto fail = [](const std::string& what) {
+    throw std::runtime_error("reconstruct: invalid option: " + what);
+  };
+  if (!(options.error >= 0) || !std::isfinite(options.error))
+    fail("--error must be a finite fraction >= 0 of the bounding-box diagonal");
+  if (options.max_depth > 64) fail("--max-depth must be at most 64");
+  if (options.min_points < 1) fail("--min-points must be at least 1");
+  if (!(options.alpha > 0) || !std::isfinite(options.alpha)) fail("--alpha must be > 0");
+  if (std::uint32_t(options.kernel) > 2) fail("unknown kernel");
+  if (std::uint32_t(options.split) > 1) fail("unknown split rule");
+}
+
+Model reconstruct(PointCloud cloud, const ReconstructOptions& options, ReconstructStats* stats,
+                  bool show_progress) {
+  const auto start = std::chrono::steady_clock::now();
+  validate(options);
+  if (cloud.empty()) throw std::runtime_error("reconstruct: the cloud has no points");
+  if (!cloud.has_normals())
+    throw std::runtime_error(
+        "reconstruct: the cloud has no normals (estimate them with `quadrics normals`)");
+  if (cloud.size() >= std::size_t(std::numeric_limits<std::uint32_t>::max()))
+    throw std::runtime_error("reconstruct: more than 2^32 - 1 points");
+
+  Model model;
+  model.options = options;
+  model.point_count = cloud.size();
+  normalize_cloud(cloud, model);
+  const double eps = options.error * model.diagonal;
+
+  const SupportPyramid pyramid(cloud, kFitTarget);
+  std::vector<std::uint32_t> order(cloud.size());
+  std::iota(order.begin(), order.end(), 0u);
+  ProgressBar progress("reconstruct", cloud.size(), show_progress);
+  BuildNode root;
+  const Box3 unit_cube{{0, 0, 0}, {1, 1, 1}};
+  TreeBuilder(cloud, pyramid, options, eps, progress).build(root, unit_cube, order, 0);
+  progress.finish();
+
+  model.nodes.resize(1);
+  flatten(root, 0, model);
+  if (stats) {
+    *stats = ReconstructStats{};
+    fill_stats(model, eps, *stats);
+    stats->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->peak_memory_bytes = peak_memory_bytes();
+  }
+  return model;
+}
+
+}  // namespace quadrics

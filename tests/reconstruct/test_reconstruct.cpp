@@ -1,0 +1,282 @@
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <random>
+#include <stdexcept>
+
+#include "reconstruct/fit.hpp"
+#include "reconstruct/reconstruct.hpp"
+#include "synthetic.hpp"
+
+namespace quadrics {
+namespace {
+
+bool finite(const Quadric& q) {
+  for (double c : q.c)
+    if (!std::isfinite(c)) return false;
+  return true;
+}
+
+// Structural invariants every model must satisfy.
+void expect_well_formed(const Model& model) {
+  ASSERT_FALSE(model.nodes.empty());
+  EXPECT_EQ(model.nodes[0].point_count, model.point_count);
+  std::size_t non_empty_leaves = 0;
+  for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+    const TreeNode& n = model.nodes[i];
+    EXPECT_TRUE(finite(n.quadric)) << "node " << i;
+    EXPECT_TRUE(std::isfinite(n.error) && n.error >= 0) << "node " << i;
+    EXPECT_TRUE(std::isfinite(n.frame.inv_scale) && n.frame.inv_scale > 0) << "node " << i;
+    EXPECT_EQ(n.kind == CellKind::Empty, n.point_count == 0) << "node " << i;
+    if (n.is_leaf()) {
+      non_empty_leaves += n.kind != CellKind::Empty;
+      continue;
+    }
+    ASSERT_GT(n.first_child, i);
+    ASSERT_LT(n.first_child + 1, model.nodes.size());
+    const TreeNode& a = model.nodes[n.first_child];
+    const TreeNode& b = model.nodes[n.first_child + 1];
+    EXPECT_EQ(a.point_count + b.point_count, n.point_count);
+    EXPECT_EQ(a.depth, n.depth + 1);
+    EXPECT_DOUBLE_EQ(a.box.hi[n.split_axis], n.split);
+    EXPECT_DOUBLE_EQ(b.box.lo[n.split_axis], n.split);
+    EXPECT_TRUE(n.box.contains(a.box) && n.box.contains(b.box));
+  }
+  EXPECT_EQ(model.leaves.size(), non_empty_leaves);
+  for (const LeafCell& leaf : model.leaves) {
+    ASSERT_LT(leaf.node, model.nodes.size());
+    const TreeNode& n = model.nodes[leaf.node];
+    EXPECT_TRUE(n.is_leaf());
+    EXPECT_EQ(leaf.kind, n.kind);
+    EXPECT_EQ(std::memcmp(&leaf.quadric, &n.quadric, sizeof(Quadric)), 0);
+  }
+}
+
+// The leaf holding normalized point p (descending by the split planes, as the tree was built).
+const TreeNode& leaf_at(const Model& model, const Vec3& p) {
+  const TreeNode* n = &model.nodes[0];
+  while (!n->is_leaf())
+    n = &model.nodes[n->first_child + (p[n->split_axis] < n->split ? 0 : 1)];
+  return *n;
+}
+
+PointCloud torus_cloud() { return test::sample_torus(0.35, 0.12, 60000, 11); }
+
+TEST(Reconstruct, TorusSplitsUntilEveryLeafMeetsTheErrorOrTheDepthLimit) {
+  ReconstructOptions options;
+  options.error = 0.0005;
+  options.max_depth = 14;
+  ReconstructStats stats;
+  const Model model = reconstruct(torus_cloud(), options, &stats);
+  expect_well_formed(model);
+  EXPECT_GT(model.leaves.size(), 20u);
+  const double eps = options.error * model.diagonal;
+  for (const TreeNode& n : model.nodes) {
+    if (!n.is_leaf() || n.kind == CellKind::Empty) continue;
+    EXPECT_TRUE(n.error <= eps || n.depth == options.max_depth || n.point_count < 2)
+        << "leaf error " << n.error << " at depth " << int(n.depth);
+  }
+  // Inner nodes really exceeded the threshold (otherwise they would be leaves).
+  for (const TreeNode& n : model.nodes)
+    if (!n.is_leaf()) {
+      EXPECT_GT(n.error, eps);
+    }
+  EXPECT_EQ(stats.leaves, model.leaves.size());
+  EXPECT_EQ(stats.general + stats.bivariate, stats.leaves);
+  EXPECT_EQ(stats.nodes, model.nodes.size());
+  EXPECT_LE(stats.depth_reached, options.max_depth);
+}
+
+TEST(Reconstruct, NoisyTorusStaysWithinHalfAPercentOfCleanSamples) {
+  PointCloud cloud = torus_cloud();
+  const double diagonal = std::sqrt(2 * 0.94 * 0.94 + 0.24 * 0.24);
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> noise(0.0, 0.001 * diagonal);
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)), cloud.z[i] += float(noise(rng));
+  ReconstructOptions options;
+  options.error = 0.003;
+  const Model model = reconstruct(cloud, options);
+  expect_well_formed(model);
+  const PointCloud clean = test::sample_torus(0.35, 0.12, 5000, 13);
+  double worst = 0;
+  for (std::size_t i = 0; i < clean.size(); ++i) {
+    const Vec3 p = test::to_normalized(model, clean.point(i));
+    const TreeNode& leaf = leaf_at(model, p);
+    ASSERT_NE(leaf.kind, CellKind::Empty);
+    worst = std::max(worst, taubin_distance(leaf.frame, leaf.quadric, p) / model.diagonal);
+  }
+  EXPECT_LT(worst, 0.005);
+}
+
+TEST(Reconstruct, GradientPointsOutwardInEveryLeaf) {
+  ReconstructOptions options;
+  options.error = 0.002;
+  const PointCloud cloud = torus_cloud();
+  const Model model = reconstruct(cloud, options);
+  std::size_t wrong = 0, checked = 0;
+  for (std::size_t i = 0; i < cloud.size(); i += 7) {
+    const Vec3 p = test::to_normalized(model, cloud.point(i));
+    const TreeNode& leaf = leaf_at(model, p);
+    Vec3 g;
+    eval_model(leaf.frame, leaf.quadric, p, &g);
+    const Vec3 n = cloud.normal(i);
+    wrong += g[0] * n[0] + g[1] * n[1] + g[2] * n[2] <= 0;
+    ++checked;
+  }
+  EXPECT_EQ(wrong, 0u) << "of " << checked;
+}
+
+// Bitwise comparison of every field (padding excluded).
+template <class T>
+bool same_bits(const T& a, const T& b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+bool same_node(const TreeNode& a, const TreeNode& b) {
+  return same_bits(a.box, b.box) && same_bits(a.frame.center, b.frame.center) &&
+         same_bits(a.frame.inv_scale, b.frame.inv_scale) && same_bits(a.quadric, b.quadric) &&
+         a.kind == b.kind && same_bits(a.error, b.error) && a.point_count == b.point_count &&
+         a.first_child == b.first_child && a.split_axis == b.split_axis && a.depth == b.depth &&
+         same_bits(a.split, b.split);
+}
+
+Model reconstruct_with_threads(int threads, const PointCloud& cloud,
+                               const ReconstructOptions& options) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  return reconstruct(cloud, options);
+}
+
+TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
+  const PointCloud cloud = torus_cloud();
+  for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
+    ReconstructOptions options;
+    options.error = 0.001;
+    options.split = split;
+    const Model one = reconstruct_with_threads(1, cloud, options);
+    const Model two = reconstruct_with_threads(2, cloud, options);
+    expect_well_formed(two);
+    ASSERT_EQ(one.nodes.size(), two.nodes.size());
+    ASSERT_EQ(one.leaves.size(), two.leaves.size());
+    for (std::size_t i = 0; i < one.nodes.size(); ++i)
+      ASSERT_TRUE(same_node(one.nodes[i], two.nodes[i])) << "node " << i;
+    for (std::size_t i = 0; i < one.leaves.size(); ++i) {
+      ASSERT_TRUE(same_bits(one.leaves[i].quadric, two.leaves[i].quadric)) << "leaf " << i;
+      ASSERT_TRUE(same_bits(one.leaves[i].box, two.leaves[i].box)) << "leaf " << i;
+      ASSERT_EQ(one.leaves[i].node, two.leaves[i].node);
+    }
+    EXPECT_TRUE(same_bits(one.transform, two.transform));
+  }
+}
+
+TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
+  const PointCloud cloud = test::sample_torus(0.35, 0.12, 20000, 21);
+  for (WeightKernel kernel : {WeightKernel::BSpline, WeightKernel::Gaussian, WeightKernel::Linear})
+    for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
+      ReconstructOptions options;
+      options.error = 0.002;
+      options.kernel = kernel;
+      options.split = split;
+      const Model model = reconstruct(cloud, options);
+      expect_well_formed(model);
+      for (const TreeNode& n : model.nodes) {
+        if (!n.is_leaf() || n.kind == CellKind::Empty) continue;
+        EXPECT_TRUE(n.error <= options.error * model.diagonal || n.depth == options.max_depth ||
+                    n.point_count < 2);
+      }
+    }
+}
+
+TEST(Reconstruct, NormalizesIntoTheUnitCube) {
+  PointCloud cloud = test::sample_ellipsoid({{10, -20, 30}, {4, 2, 1}}, 3000, 5);
+  ReconstructOptions options;
+  options.error = 0.01;
+  const Model model = reconstruct(cloud, options);
+  // 3000 random samples nearly reach the ellipsoid's extremes.
+  EXPECT_NEAR(model.transform.scale, 8, 0.02);
+  EXPECT_NEAR(model.diagonal, std::sqrt(1 + 0.25 + 0.0625), 0.01);
+  EXPECT_EQ(model.point_count, cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); i += 11) {
+    const Vec3 p = test::to_normalized(model, cloud.point(i));
+    for (double c : p) {
+      EXPECT_GE(c, -1e-6);
+      EXPECT_LE(c, 1 + 1e-6);
+    }
+  }
+}
+
+void expect_finite_model(const PointCloud& cloud) {
+  ReconstructOptions options;
+  options.error = 0.0001;
+  options.max_depth = 12;
+  const Model model = reconstruct(cloud, options);
+  expect_well_formed(model);
+  EXPECT_FALSE(model.leaves.empty());
+  EXPECT_TRUE(std::isfinite(model.diagonal));
+  EXPECT_TRUE(std::isfinite(model.transform.scale) && model.transform.scale > 0);
+}
+
+TEST(Degenerate, CollinearPoints) {
+  PointCloud cloud;
+  for (int i = 0; i < 200; ++i) test::add_point(cloud, {0.01 * i, 0, 0}, {0, 0, 1});
+  expect_finite_model(cloud);
+}
+
+TEST(Degenerate, SinglePoint) {
+  PointCloud cloud;
+  test::add_point(cloud, {1, 2, 3}, {0, 1, 0});
+  expect_finite_model(cloud);
+}
+
+TEST(Degenerate, DuplicatePoints) {
+  PointCloud cloud;
+  for (int i = 0; i < 100; ++i) test::add_point(cloud, {1, 2, 3}, {0, 0, 1});
+  for (int i = 0; i < 100; ++i) test::add_point(cloud, {2, 2, 3}, {1, 0, 0});
+  expect_finite_model(cloud);
+}
+
+TEST(Degenerate, TinyClouds) {
+  for (int n = 2; n <= 16; n += 7) {
+    const PointCloud cloud = test::sample_ellipsoid({{0, 0, 0}, {1, 1, 1}}, std::size_t(n), 7);
+    expect_finite_model(cloud);
+  }
+}
+
+TEST(Degenerate, OpposingNormalsOnOnePlane) {
+  PointCloud cloud;
+  for (int i = 0; i < 50; ++i) {
+    test::add_point(cloud, {0.02 * i, 0.01 * (i % 5), 0}, {0, 0, 1});
+    test::add_point(cloud, {0.02 * i, 0.01 * (i % 5), 0}, {0, 0, -1});
+  }
+  expect_finite_model(cloud);
+}
+
+TEST(Degenerate, ClearErrors) {
+  ReconstructOptions options;
+  EXPECT_THROW(reconstruct(PointCloud{}, options), std::runtime_error);
+  PointCloud no_normals;
+  no_normals.x = {0, 1}, no_normals.y = {0, 1}, no_normals.z = {0, 1};
+  EXPECT_THROW(reconstruct(no_normals, options), std::runtime_error);
+  PointCloud nan;
+  test::add_point(nan, {0, 0, 0}, {0, 0, 1});
+  test::add_point(nan, {1, 1, 1}, {0, 0, 1});
+  nan.y[1] = std::nanf("");
+  EXPECT_THROW(reconstruct(nan, options), std::runtime_error);
+  PointCloud ok;
+  test::add_point(ok, {0, 0, 0}, {0, 0, 1});
+  ReconstructOptions bad = options;
+  bad.error = -1;
+  EXPECT_THROW(reconstruct(ok, bad), std::runtime_error);
+  bad = options;
+  bad.alpha = 0;
+  EXPECT_THROW(reconstruct(ok, bad), std::runtime_error);
+  bad = options;
+  bad.min_points = 0;
+  EXPECT_THROW(reconstruct(ok, bad), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace quadrics

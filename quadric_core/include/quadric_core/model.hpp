@@ -2,6 +2,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "quadric_core/leaf_cell.hpp"
@@ -53,10 +54,43 @@ struct CutCounts {
 };
 CutCounts count_cut(const Model& model, double error_fraction);
 
-// Binary .qsm I/O. Throws std::runtime_error naming the file and the problem.
+// Binary .qsm I/O. Throws std::runtime_error naming the file and the problem:
+//   "<name>: not a .qsm model: ...", "<name>: unsupported version: ...",
+//   "<name>: truncated: ...", "<name>: corrupt: ..." (load), "<name>: cannot save: ..." (save
+//   refuses a model that would not load back: non-finite values, bad tree shape, ...).
+// save_model writes a sibling "<path>.tmp" and renames it over `path`.
 void save_model(const std::filesystem::path& path, const Model& model);
 Model load_model(const std::filesystem::path& path);
 // Parses and validates an in-memory file image; `name` appears in error messages.
 Model parse_model(std::span<const std::byte> bytes, const std::string& name);
+// The file image save_model writes (validated the same way).
+std::vector<std::byte> serialize_model(const Model& model, const std::string& name);
+
+// The .qsm layout, version 1. Every value little-endian; doubles are IEEE-754 binary64, written
+// field by field (no struct dumps, so no padding or ABI dependence).
+//   header (120 bytes)
+//     char[4] magic "QSM\0" | u32 version (1) | u32 header_size (120) | u32 node_record_size
+//     (192) | u32 leaf_record_size (168) | u64 node_count | u64 leaf_count |
+//     f64 scale | f64 offset[3] (input = normalized * scale + offset) | f64 diagonal |
+//     u64 point_count | f64 error | u32 max_depth | u32 min_points | f64 alpha |
+//     u32 kernel (0 bspline, 1 gaussian, 2 linear) | u32 split (0 median, 1 point median) |
+//     u32 reserved (0)
+//   node_count node records (192 bytes each; nodes[0] is the root)
+//     f64 box_lo[3] | f64 box_hi[3] | f64 frame_center[3] | f64 inv_scale | f64 coef[10] |
+//     u32 kind (0 empty, 1 bivariate, 2 general) | u32 point_count | f64 error |
+//     u32 first_child (0 = leaf; children are first_child and first_child + 1) |
+//     u8 split_axis | u8 depth | u16 reserved | f64 split
+//   leaf_count leaf records (168 bytes each: the non-empty leaves of the full tree)
+//     f64 box_lo[3] | f64 box_hi[3] | f64 frame_center[3] | f64 inv_scale | f64 coef[10] |
+//     u32 kind | u32 node (index of the tree node it comes from)
+//   u32 CRC-32 (IEEE, as zlib's crc32) of every preceding byte
+namespace qsm_format {
+inline constexpr char kMagic[4] = {'Q', 'S', 'M', '\0'};
+inline constexpr std::uint32_t kVersion = 1;
+inline constexpr std::uint32_t kHeaderSize = 120;
+inline constexpr std::uint32_t kNodeRecordSize = 192;
+inline constexpr std::uint32_t kLeafRecordSize = 168;
+inline constexpr std::uint32_t kTrailerSize = 4;
+}  // namespace qsm_format
 
 }  // namespace quadrics

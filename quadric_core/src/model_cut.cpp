@@ -1,0 +1,64 @@
+// Cutting the stored hierarchy at an error level (thesis 5.1-5.4: one tree, every threshold).
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "quadric_core/model.hpp"
+
+namespace quadrics {
+namespace {
+
+// Visits, depth first and children in order, the nodes of the cut: the first node on each
+// root-to-leaf path whose fit meets the level, or the leaf. A node without a fit (kind Empty)
+// never stops the descent: an empty leaf holds no surface and is skipped, an inner node without
+// a fit (a failed fit with points below it) is replaced by its children.
+template <typename Visit>
+void visit_cut(const Model& model, double error_fraction, Visit&& visit) {
+  if (model.nodes.empty()) return;
+  const double level = error_fraction * model.diagonal;
+  std::vector<std::uint32_t> stack{0};
+  while (!stack.empty()) {
+    const std::uint32_t i = stack.back();
+    stack.pop_back();
+    const TreeNode& node = model.nodes[i];
+    const bool has_fit = node.kind != CellKind::Empty;
+    if (has_fit && (node.is_leaf() || node.error <= level)) {
+      visit(i, node);
+      continue;
+    }
+    if (node.is_leaf()) continue;
+    // Models from load_model are validated; guard hand-built ones against looping.
+    if (node.first_child <= i || std::size_t(node.first_child) + 1 >= model.nodes.size())
+      throw std::runtime_error("cut: malformed tree: node " + std::to_string(i) +
+                               " has child index " + std::to_string(node.first_child));
+    // Second child first on the stack so the first child is visited first.
+    stack.push_back(node.first_child + 1);
+    stack.push_back(node.first_child);
+  }
+}
+
+}  // namespace
+
+std::vector<LeafCell> cut_leaves(const Model& model, double error_fraction) {
+  std::vector<LeafCell> cells;
+  visit_cut(model, error_fraction, [&](std::uint32_t i, const TreeNode& node) {
+    LeafCell cell;
+    cell.box = node.box;
+    cell.frame = node.frame;
+    cell.quadric = node.quadric;
+    cell.kind = node.kind;
+    cell.node = i;
+    cells.push_back(cell);
+  });
+  return cells;
+}
+
+CutCounts count_cut(const Model& model, double error_fraction) {
+  CutCounts counts;
+  visit_cut(model, error_fraction, [&](std::uint32_t, const TreeNode& node) {
+    ++(node.kind == CellKind::General ? counts.general : counts.bivariate);
+  });
+  return counts;
+}
+
+}  // namespace quadrics

@@ -1,0 +1,401 @@
+// The .qsm model file: explicit little-endian, field-by-field serialization (no struct dumps),
+// validated completely on load. The layout is specified in model.hpp (namespace qsm_format).
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "quadric_core/model.hpp"
+
+namespace quadrics {
+namespace {
+
+// ---- CRC-32 (IEEE 802.3, the zlib / PNG polynomial), table built at compile time.
+constexpr std::array<std::uint32_t, 256> make_crc_table() {
+  std::array<std::uint32_t, 256> table{};
+  for (std::uint32_t i = 0; i < 256; ++i) {
+    std::uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    table[i] = c;
+  }
+  return table;
+}
+constexpr std::array<std::uint32_t, 256> kCrcTable = make_crc_table();
+
+std::uint32_t crc32(std::span<const std::byte> bytes) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::byte b : bytes) c = kCrcTable[(c ^ std::uint32_t(b)) & 0xFF] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+// ---- Writing.
+class Writer {
+ public:
+  void u8(std::uint8_t v) { bytes_.push_back(std::byte(v)); }
+  void u16(std::uint16_t v) { put(v, 2); }
+  void u32(std::uint32_t v) { put(v, 4); }
+  void u64(std::uint64_t v) { put(v, 8); }
+  void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
+  void raw(const char* s, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) bytes_.push_back(std::byte(s[i]));
+  }
+  void reserve(std::size_t n) { bytes_.reserve(n); }
+  std::size_t size() const { return bytes_.size(); }
+  std::vector<std::byte>& bytes() { return bytes_; }
+
+ private:
+  void put(std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) bytes_.push_back(std::byte((v >> (8 * i)) & 0xFF));
+  }
+  std::vector<std::byte> bytes_;
+};
+
+void write_box(Writer& w, const Box3& b) {
+  for (double v : b.lo) w.f64(v);
+  for (double v : b.hi) w.f64(v);
+}
+void write_fit(Writer& w, const LocalFrame& f, const Quadric& q) {
+  for (double v : f.center) w.f64(v);
+  w.f64(f.inv_scale);
+  for (double v : q.c) w.f64(v);
+}
+
+// ---- Reading: a bounds-checked cursor. Sizes are checked against the file before any
+// allocation, so the cursor itself only guards against logic errors.
+class Reader {
+ public:
+  Reader(std::span<const std::byte> bytes, const std::string& name) : bytes_(bytes), name_(name) {}
+
+  std::uint8_t u8() { return std::uint8_t(get(1)); }
+  std::uint16_t u16() { return std::uint16_t(get(2)); }
+  std::uint32_t u32() { return std::uint32_t(get(4)); }
+  std::uint64_t u64() { return get(8); }
+  double f64() { return std::bit_cast<double>(get(8)); }
+  void skip(std::size_t n) {
+    need(n);
+    pos_ += n;
+  }
+  std::size_t pos() const { return pos_; }
+
+ private:
+  void need(std::size_t n) const {
+    if (bytes_.size() - pos_ < n)
+      throw std::runtime_error(name_ + ": truncated: needs " + std::to_string(pos_ + n) +
+                               " bytes, file has " + std::to_string(bytes_.size()));
+  }
+  std::uint64_t get(int n) {
+    need(std::size_t(n));
+    std::uint64_t v = 0;
+    for (int i = 0; i < n; ++i) v |= std::uint64_t(bytes_[pos_ + i]) << (8 * i);
+    pos_ += std::size_t(n);
+    return v;
+  }
+  std::span<const std::byte> bytes_;
+  const std::string& name_;
+  std::size_t pos_ = 0;
+};
+
+Box3 read_box(Reader& r) {
+  Box3 b;
+  for (double& v : b.lo) v = r.f64();
+  for (double& v : b.hi) v = r.f64();
+  return b;
+}
+void read_fit(Reader& r, LocalFrame& f, Quadric& q) {
+  for (double& v : f.center) v = r.f64();
+  f.inv_scale = r.f64();
+  for (double& v : q.c) v = r.f64();
+}
+
+// ---- Validation, shared by save (refuse to write a bad model) and load.
+class Validator {
+ public:
+  Validator(const std::string& prefix) : prefix_(prefix) {}
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error(prefix_ + what);
+  }
+  void finite(double v, const std::string& what) const {
+    if (!std::isfinite(v)) fail(what + " is not finite");
+  }
+  void box(const Box3& b, const std::string& what) const {
+    for (int i = 0; i < 3; ++i) {
+      finite(b.lo[i], what + " box");
+      finite(b.hi[i], what + " box");
+      if (!(b.lo[i] <= b.hi[i])) fail(what + " box has lo > hi on axis " + std::to_string(i));
+    }
+  }
+  void fit(const LocalFrame& f, const Quadric& q, const std::string& what) const {
+    for (double v : f.center) finite(v, what + " frame center");
+    finite(f.inv_scale, what + " frame scale");
+    if (!(f.inv_scale > 0)) fail(what + " frame scale is not positive");
+    for (double v : q.c) finite(v, what + " quadric coefficient");
+  }
+  void kind(CellKind k, const std::string& what) const {
+    if (std::uint32_t(k) > std::uint32_t(CellKind::General))
+      fail(what + " has unknown kind " + std::to_string(std::uint32_t(k)));
+  }
+
+ private:
+  std::string prefix_;
+};
+
+std::string node_name(std::size_t i) { return "node " + std::to_string(i); }
+std::string leaf_name(std::size_t i) { return "leaf " + std::to_string(i); }
+
+void validate_header(const Model& m, const Validator& v) {
+  v.finite(m.transform.scale, "transform scale");
+  if (!(m.transform.scale > 0)) v.fail("transform scale is not positive");
+  for (double x : m.transform.offset) v.finite(x, "transform offset");
+  v.finite(m.diagonal, "diagonal");
+  if (!(m.diagonal > 0)) v.fail("diagonal is not positive");
+  const ReconstructOptions& o = m.options;
+  v.finite(o.error, "option error");
+  if (!(o.error >= 0)) v.fail("option error is negative");
+  v.finite(o.alpha, "option alpha");
+  if (!(o.alpha > 0)) v.fail("option alpha is not positive");
+  if (std::uint32_t(o.kernel) > std::uint32_t(WeightKernel::Linear))
+    v.fail("unknown weight kernel " + std::to_string(std::uint32_t(o.kernel)));
+  if (std::uint32_t(o.split) > std::uint32_t(SplitRule::PointMedian))
+    v.fail("unknown split rule " + std::to_string(std::uint32_t(o.split)));
+  if (m.nodes.empty()) v.fail("the tree has no root node");
+  if (m.nodes.size() > 0xFFFFFFFFull) v.fail("too many nodes for 32-bit indices");
+}
+
+// Tree shape: every child index is after its parent and inside the array, children are the
+// adjacent pair (first_child, first_child + 1), and every node but the root has exactly one
+// parent. Since parents precede children, the shape is acyclic and every node is reachable.
+void validate_nodes(const Model& m, const Validator& v) {
+  const std::size_t n = m.nodes.size();
+  const Box3& root = m.nodes[0].box;
+  for (std::size_t i = 0; i < n; ++i) {
+    const TreeNode& node = m.nodes[i];
+    const std::string name = node_name(i);
+    v.box(node.box, name);
+    if (!root.contains(node.box)) v.fail(name + " box is outside the root box");
+    v.fit(node.frame, node.quadric, name);
+    v.kind(node.kind, name);
+    v.finite(node.error, name + " error");
+    if (!(node.error >= 0)) v.fail(name + " error is negative");
+    v.finite(node.split, name + " split");
+  }
+  std::vector<std::uint8_t> has_parent(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const TreeNode& node = m.nodes[i];
+    if (node.is_leaf()) continue;
+    const std::string name = node_name(i);
+    if (node.split_axis > 2) v.fail(name + " splits axis " + std::to_string(node.split_axis));
+    if (node.first_child <= i || std::size_t(node.first_child) + 1 >= n)
+      v.fail(name + " has child index " + std::to_string(node.first_child) +
+             " (must be after the node, with its sibling, below " + std::to_string(n) + ")");
+    for (std::size_t c = node.first_child; c <= std::size_t(node.first_child) + 1; ++c) {
+      if (has_parent[c]) v.fail(node_name(c) + " has two parents");
+      has_parent[c] = 1;
+      if (!node.box.contains(m.nodes[c].box))
+        v.fail(node_name(c) + " box is outside its parent " + name);
+    }
+  }
+  for (std::size_t i = 1; i < n; ++i)
+    if (!has_parent[i]) v.fail(node_name(i) + " is not reachable from the root");
+}
+
+void validate_leaves(const Model& m, const Validator& v) {
+  const Box3& root = m.nodes[0].box;
+  for (std::size_t i = 0; i < m.leaves.size(); ++i) {
+    const LeafCell& leaf = m.leaves[i];
+    const std::string name = leaf_name(i);
+    v.box(leaf.box, name);
+    if (!root.contains(leaf.box)) v.fail(name + " box is outside the root box");
+    v.fit(leaf.frame, leaf.quadric, name);
+    v.kind(leaf.kind, name);
+    if (leaf.kind == CellKind::Empty) v.fail(name + " is empty (only non-empty leaves are stored)");
+    if (leaf.node >= m.nodes.size())
+      v.fail(name + " refers to node " + std::to_string(leaf.node) + " of " +
+             std::to_string(m.nodes.size()));
+    if (!m.nodes[leaf.node].is_leaf())
+      v.fail(name + " refers to inner node " + std::to_string(leaf.node));
+  }
+}
+
+void validate_model(const Model& m, const Validator& v) {
+  validate_header(m, v);
+  validate_nodes(m, v);
+  validate_leaves(m, v);
+}
+
+std::vector<std::byte> serialize(const Model& m) {
+  using namespace qsm_format;
+  Writer w;
+  w.reserve(kHeaderSize + m.nodes.size() * kNodeRecordSize + m.leaves.size() * kLeafRecordSize +
+            kTrailerSize);
+  w.raw(kMagic, 4);
+  w.u32(kVersion);
+  w.u32(kHeaderSize);
+  w.u32(kNodeRecordSize);
+  w.u32(kLeafRecordSize);
+  w.u64(m.nodes.size());
+  w.u64(m.leaves.size());
+  w.f64(m.transform.scale);
+  for (double v : m.transform.offset) w.f64(v);
+  w.f64(m.diagonal);
+  w.u64(m.point_count);
+  w.f64(m.options.error);
+  w.u32(m.options.max_depth);
+  w.u32(m.options.min_points);
+  w.f64(m.options.alpha);
+  w.u32(std::uint32_t(m.options.kernel));
+  w.u32(std::uint32_t(m.options.split));
+  w.u32(0);  // reserved, keeps the records 8-byte aligned
+  for (const TreeNode& n : m.nodes) {
+    write_box(w, n.box);
+    write_fit(w, n.frame, n.quadric);
+    w.u32(std::uint32_t(n.kind));
+    w.u32(n.point_count);
+    w.f64(n.error);
+    w.u32(n.first_child);
+    w.u8(n.split_axis);
+    w.u8(n.depth);
+    w.u16(n.reserved);
+    w.f64(n.split);
+  }
+  for (const LeafCell& l : m.leaves) {
+    write_box(w, l.box);
+    write_fit(w, l.frame, l.quadric);
+    w.u32(std::uint32_t(l.kind));
+    w.u32(l.node);
+  }
+  w.u32(crc32(w.bytes()));
+  return std::move(w.bytes());
+}
+
+}  // namespace
+
+std::vector<std::byte> serialize_model(const Model& model, const std::string& name) {
+  validate_model(model, Validator(name + ": cannot save: "));
+  return serialize(model);
+}
+
+void save_model(const std::filesystem::path& path, const Model& model) {
+  const std::vector<std::byte> bytes = serialize_model(model, path.string());
+  // Write a sibling temporary and rename it, so a crash never leaves a half-written model.
+  std::filesystem::path tmp = path;
+  tmp += ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw std::runtime_error(path.string() + ": write failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error(path.string() + ": cannot write: " + ec.message());
+  }
+}
+
+Model load_model(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw std::runtime_error(name + ": cannot open: " + ec.message());
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(name + ": cannot open for reading");
+  std::vector<std::byte> bytes(size);
+  in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size));
+  if (in.gcount() != std::streamsize(size)) throw std::runtime_error(name + ": read failed");
+  return parse_model(bytes, name);
+}
+
+Model parse_model(std::span<const std::byte> bytes, const std::string& name) {
+  using namespace qsm_format;
+  Reader r(bytes, name);
+  auto fail = [&](const std::string& kind, const std::string& what) -> void {
+    throw std::runtime_error(name + ": " + kind + ": " + what);
+  };
+  if (bytes.size() < 4 || std::memcmp(bytes.data(), kMagic, 4) != 0)
+    fail("not a .qsm model", "bad magic (expected \"QSM\\0\")");
+  r.skip(4);
+  const std::uint32_t version = r.u32();
+  if (version != kVersion)
+    fail("unsupported version", std::to_string(version) + " (this build reads version " +
+                                    std::to_string(kVersion) + ")");
+  const std::uint32_t header_size = r.u32();
+  const std::uint32_t node_size = r.u32();
+  const std::uint32_t leaf_size = r.u32();
+  if (header_size != kHeaderSize || node_size != kNodeRecordSize || leaf_size != kLeafRecordSize)
+    fail("corrupt", "header/record sizes " + std::to_string(header_size) + "/" +
+                        std::to_string(node_size) + "/" + std::to_string(leaf_size) +
+                        " (version 1 has " + std::to_string(kHeaderSize) + "/" +
+                        std::to_string(kNodeRecordSize) + "/" + std::to_string(kLeafRecordSize) +
+                        ")");
+  const std::uint64_t node_count = r.u64();
+  const std::uint64_t leaf_count = r.u64();
+  // Check the counts against the file length before allocating anything (no overflow: each
+  // count is bounded by the file size first).
+  const std::uint64_t available = bytes.size();
+  if (node_count > available / kNodeRecordSize || leaf_count > available / kLeafRecordSize ||
+      std::uint64_t(kHeaderSize) + node_count * kNodeRecordSize + leaf_count * kLeafRecordSize +
+              kTrailerSize > available)
+    fail("truncated", "header announces " + std::to_string(node_count) + " nodes and " +
+                          std::to_string(leaf_count) + " leaves, file has only " +
+                          std::to_string(available) + " bytes");
+  const std::uint64_t expected = std::uint64_t(kHeaderSize) + node_count * kNodeRecordSize +
+                                 leaf_count * kLeafRecordSize + kTrailerSize;
+  if (expected != available)
+    fail("corrupt", std::to_string(available - expected) + " trailing bytes after the leaves");
+  const std::span<const std::byte> covered = bytes.first(bytes.size() - kTrailerSize);
+  std::uint32_t stored_crc = 0;
+  for (int i = 0; i < 4; ++i) stored_crc |= std::uint32_t(bytes[covered.size() + i]) << (8 * i);
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // let the fuzzer reach the validation
+  if (crc32(covered) != stored_crc) fail("corrupt", "checksum mismatch");
+#else
+  (void)stored_crc;
+#endif
+
+  Model m;
+  m.transform.scale = r.f64();
+  for (double& v : m.transform.offset) v = r.f64();
+  m.diagonal = r.f64();
+  m.point_count = r.u64();
+  m.options.error = r.f64();
+  m.options.max_depth = r.u32();
+  m.options.min_points = r.u32();
+  m.options.alpha = r.f64();
+  m.options.kernel = WeightKernel(r.u32());
+  m.options.split = SplitRule(r.u32());
+  if (r.u32() != 0) fail("corrupt", "reserved header field is not zero");
+  if (r.pos() != kHeaderSize) fail("corrupt", "internal header size mismatch");
+  m.nodes.resize(node_count);
+  for (TreeNode& n : m.nodes) {
+    n.box = read_box(r);
+    read_fit(r, n.frame, n.quadric);
+    n.kind = CellKind(r.u32());
+    n.point_count = r.u32();
+    n.error = r.f64();
+    n.first_child = r.u32();
+    n.split_axis = r.u8();
+    n.depth = r.u8();
+    n.reserved = r.u16();
+    n.split = r.f64();
+  }
+  m.leaves.resize(leaf_count);
+  for (LeafCell& l : m.leaves) {
+    l.box = read_box(r);
+    read_fit(r, l.frame, l.quadric);
+    l.kind = CellKind(r.u32());
+    l.node = r.u32();
+  }
+  validate_model(m, Validator(name + ": corrupt: "));
+  return m;
+}
+
+}  // namespace quadrics

@@ -1,0 +1,434 @@
+// The .qsm file (round trip, layout, every corruption class) and cuts of the hierarchy.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <string>
+
+#include "quadric_core/model.hpp"
+
+namespace quadrics {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+TreeNode make_node(Box3 box, CellKind kind, double error, std::uint8_t depth) {
+  TreeNode n;
+  n.box = box;
+  n.kind = kind;
+  n.error = error;
+  n.depth = depth;
+  n.point_count = kind == CellKind::Empty ? 0 : 100u >> depth;
+  if (kind != CellKind::Empty) {
+    for (int i = 0; i < 3; ++i) n.frame.center[i] = box.center(i);
+    n.frame.inv_scale = 1 / (0.75 * box.diagonal());
+    for (int k = 0; k < 10; ++k) n.quadric.c[k] = 0.1 * (k + 1) * (depth + 1);
+  }
+  return n;
+}
+
+void split(Model& m, std::uint32_t parent, int axis) {
+  TreeNode& p = m.nodes[parent];
+  p.first_child = std::uint32_t(m.nodes.size());
+  p.split_axis = std::uint8_t(axis);
+  p.split = p.box.center(axis);
+  Box3 lo = p.box, hi = p.box;
+  lo.hi[axis] = p.split;
+  hi.lo[axis] = p.split;
+  const auto depth = std::uint8_t(p.depth + 1);
+  m.nodes.push_back(make_node(lo, CellKind::General, 0, depth));
+  m.nodes.push_back(make_node(hi, CellKind::General, 0, depth));
+}
+
+// root (G, 0.5)
+//   1 (G, 0.2)                      2 (B, 0.05)
+//     3 (B, 0.01)  4 (G, 0.08)        5 (B, 0.004)  6 (empty)
+//                    7 (B, .002) 8 (B, .003)
+Model hand_built() {
+  Model m;
+  m.transform.scale = 2.5;
+  m.transform.offset = {-1, 0.5, 3};
+  m.diagonal = 1.0;
+  m.point_count = 1234;
+  m.options.error = 0.01;
+  m.options.max_depth = 3;
+  m.options.kernel = WeightKernel::Gaussian;
+  m.options.split = SplitRule::PointMedian;
+  m.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, CellKind::General, 0.5, 0));
+  split(m, 0, 0);
+  split(m, 1, 1);
+  split(m, 2, 2);
+  split(m, 4, 0);
+  const CellKind kinds[] = {CellKind::General,   CellKind::General,   CellKind::Bivariate,
+                            CellKind::Bivariate, CellKind::General,   CellKind::Bivariate,
+                            CellKind::Empty,     CellKind::Bivariate, CellKind::Bivariate};
+  const double errors[] = {0.5, 0.2, 0.05, 0.01, 0.08, 0.004, 0, 0.002, 0.003};
+  for (std::size_t i = 0; i < m.nodes.size(); ++i) {
+    const TreeNode fresh = make_node(m.nodes[i].box, kinds[i], errors[i], m.nodes[i].depth);
+    m.nodes[i].kind = fresh.kind;
+    m.nodes[i].error = fresh.error;
+    m.nodes[i].frame = fresh.frame;
+    m.nodes[i].quadric = fresh.quadric;
+    m.nodes[i].point_count = fresh.point_count;
+  }
+  // The full tree's non-empty leaves, depth first.
+  for (std::uint32_t i : {3u, 7u, 8u, 5u}) {
+    const TreeNode& n = m.nodes[i];
+    m.leaves.push_back(LeafCell{n.box, n.frame, n.quadric, n.kind, i});
+  }
+  return m;
+}
+
+std::vector<std::uint32_t> cut_nodes(const Model& m, double level) {
+  std::vector<std::uint32_t> out;
+  for (const LeafCell& c : cut_leaves(m, level)) out.push_back(c.node);
+  return out;
+}
+
+TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
+  const Model m = hand_built();
+  using V = std::vector<std::uint32_t>;
+  EXPECT_EQ(cut_nodes(m, 1.0), V{0});
+  EXPECT_EQ(cut_nodes(m, 0.5), V{0});  // <= is inclusive
+  EXPECT_EQ(cut_nodes(m, 0.3), (V{1, 2}));
+  EXPECT_EQ(cut_nodes(m, 0.1), (V{3, 4, 2}));
+  EXPECT_EQ(cut_nodes(m, 0.05), (V{3, 7, 8, 2}));
+  EXPECT_EQ(cut_nodes(m, 0.01), (V{3, 7, 8, 5}));  // the empty leaf 6 is skipped
+  EXPECT_EQ(cut_nodes(m, 0.0), (V{3, 7, 8, 5}));   // leaves stop the descent
+  // The diagonal scales the level: errors are absolute, levels are fractions of it.
+  Model scaled = m;
+  scaled.diagonal = 2.0;
+  EXPECT_EQ(cut_nodes(scaled, 0.15), (V{1, 2}));
+
+  const CutCounts c = count_cut(m, 0.1);
+  EXPECT_EQ(c.general, 1u);  // node 4
+  EXPECT_EQ(c.bivariate, 2u);  // nodes 3, 2
+  EXPECT_EQ(c.total(), 3u);
+  EXPECT_EQ(count_cut(m, 0.01).bivariate, 4u);
+  EXPECT_EQ(count_cut(m, 0.01).general, 0u);
+}
+
+TEST(Cut, AtTheModelErrorGivesTheStoredLeaves) {
+  const Model m = hand_built();
+  const auto cells = cut_leaves(m, m.options.error);
+  ASSERT_EQ(cells.size(), m.leaves.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    EXPECT_EQ(cells[i].node, m.leaves[i].node);
+    EXPECT_EQ(cells[i].kind, m.leaves[i].kind);
+    EXPECT_EQ(cells[i].quadric.c, m.leaves[i].quadric.c);
+    EXPECT_EQ(cells[i].box.lo, m.leaves[i].box.lo);
+    EXPECT_EQ(cells[i].frame.inv_scale, m.leaves[i].frame.inv_scale);
+  }
+}
+
+TEST(Cut, InnerNodeWithoutFitIsReplacedByItsChildren) {
+  Model m = hand_built();
+  m.nodes[1].kind = CellKind::Empty;  // e.g. a failed fit
+  EXPECT_EQ(cut_nodes(m, 0.3), (std::vector<std::uint32_t>{3, 4, 2}));
+  m.nodes[1].first_child = 0xFFFF;  // a hand-built malformed tree is refused, not followed
+  m.nodes[1].kind = CellKind::General;
+  EXPECT_THROW(cut_leaves(m, 0.0), std::runtime_error);
+}
+
+// ---- Round trip and layout.
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+
+void expect_identical(const Model& a, const Model& b) {
+  EXPECT_TRUE(same_bits(a.transform.scale, b.transform.scale));
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(same_bits(a.transform.offset[i], b.transform.offset[i]));
+  EXPECT_TRUE(same_bits(a.diagonal, b.diagonal));
+  EXPECT_EQ(a.point_count, b.point_count);
+  EXPECT_TRUE(same_bits(a.options.error, b.options.error));
+  EXPECT_EQ(a.options.max_depth, b.options.max_depth);
+  EXPECT_EQ(a.options.min_points, b.options.min_points);
+  EXPECT_TRUE(same_bits(a.options.alpha, b.options.alpha));
+  EXPECT_EQ(a.options.kernel, b.options.kernel);
+  EXPECT_EQ(a.options.split, b.options.split);
+  ASSERT_EQ(a.nodes.size(), b.nodes.size());
+  for (std::size_t i = 0; i < a.nodes.size(); ++i) {
+    const TreeNode &x = a.nodes[i], &y = b.nodes[i];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
+      EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
+      EXPECT_TRUE(same_bits(x.frame.center[k], y.frame.center[k]));
+    }
+    EXPECT_TRUE(same_bits(x.frame.inv_scale, y.frame.inv_scale));
+    for (int k = 0; k < 10; ++k) EXPECT_TRUE(same_bits(x.quadric.c[k], y.quadric.c[k]));
+    EXPECT_EQ(x.kind, y.kind);
+    EXPECT_TRUE(same_bits(x.error, y.error));
+    EXPECT_EQ(x.point_count, y.point_count);
+    EXPECT_EQ(x.first_child, y.first_child);
+    EXPECT_EQ(x.split_axis, y.split_axis);
+    EXPECT_EQ(x.depth, y.depth);
+    EXPECT_EQ(x.reserved, y.reserved);
+    EXPECT_TRUE(same_bits(x.split, y.split));
+  }
+  ASSERT_EQ(a.leaves.size(), b.leaves.size());
+  for (std::size_t i = 0; i < a.leaves.size(); ++i) {
+    const LeafCell &x = a.leaves[i], &y = b.leaves[i];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
+      EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
+      EXPECT_TRUE(same_bits(x.frame.center[k], y.frame.center[k]));
+    }
+    EXPECT_TRUE(same_bits(x.frame.inv_scale, y.frame.inv_scale));
+    for (int k = 0; k < 10; ++k) EXPECT_TRUE(same_bits(x.quadric.c[k], y.quadric.c[k]));
+    EXPECT_EQ(x.kind, y.kind);
+    EXPECT_EQ(x.node, y.node);
+  }
+}
+
+TEST(ModelFile, RoundTripIsBitExact) {
+  Model m = hand_built();
+  m.nodes[3].quadric.c[2] = -0.0;  // signed zero and subnormals survive
+  m.nodes[3].quadric.c[4] = 4.9e-324;
+  m.leaves[0].quadric = m.nodes[3].quadric;
+  const auto bytes = serialize_model(m, "mem.qsm");
+  EXPECT_EQ(bytes.size(), 120u + 9 * 192 + 4 * 168 + 4);
+  expect_identical(m, parse_model(bytes, "mem.qsm"));
+
+  const auto path = std::filesystem::temp_directory_path() / "quadrics_test_roundtrip.qsm";
+  save_model(path, m);
+  EXPECT_EQ(std::filesystem::file_size(path), bytes.size());
+  EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp"));
+  expect_identical(m, load_model(path));
+  std::filesystem::remove(path);
+}
+
+std::uint32_t le32(const std::vector<std::byte>& b, std::size_t at) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= std::uint32_t(b[at + i]) << (8 * i);
+  return v;
+}
+double le_f64(const std::vector<std::byte>& b, std::size_t at) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= std::uint64_t(b[at + i]) << (8 * i);
+  return std::bit_cast<double>(v);
+}
+
+// An independent bitwise CRC-32 (the table-driven one in the loader must agree).
+std::uint32_t crc32_bitwise(const std::vector<std::byte>& b, std::size_t n) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= std::uint32_t(b[i]);
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1)));
+  }
+  return ~c;
+}
+
+TEST(ModelFile, LayoutMatchesTheSpec) {
+  const Model m = hand_built();
+  const auto b = serialize_model(m, "mem.qsm");
+  EXPECT_EQ(std::memcmp(b.data(), "QSM\0", 4), 0);
+  EXPECT_EQ(le32(b, 4), 1u);    // version
+  EXPECT_EQ(le32(b, 8), 120u);  // header size
+  EXPECT_EQ(le32(b, 12), 192u);
+  EXPECT_EQ(le32(b, 16), 168u);
+  EXPECT_EQ(le32(b, 20), 9u);  // node count (u64)
+  EXPECT_EQ(le32(b, 28), 4u);  // leaf count (u64)
+  EXPECT_EQ(le_f64(b, 36), 2.5);
+  EXPECT_EQ(le_f64(b, 44), -1.0);
+  EXPECT_EQ(le_f64(b, 68), 1.0);     // diagonal
+  EXPECT_EQ(le32(b, 76), 1234u);     // point count
+  EXPECT_EQ(le_f64(b, 84), 0.01);    // error
+  EXPECT_EQ(le32(b, 92), 3u);        // max depth
+  EXPECT_EQ(le32(b, 96), 15u);       // min points
+  EXPECT_EQ(le_f64(b, 100), 0.75);   // alpha
+  EXPECT_EQ(le32(b, 108), 1u);       // gaussian
+  EXPECT_EQ(le32(b, 112), 1u);       // point median
+  const std::size_t node1 = 120 + 192;
+  EXPECT_EQ(le_f64(b, node1 + 24), 0.5);  // node 1 box hi x (split at 0.5)
+  EXPECT_EQ(le_f64(b, node1 + 80), m.nodes[1].quadric.c[0]);
+  EXPECT_EQ(le32(b, node1 + 160), 2u);                    // kind general
+  EXPECT_EQ(le_f64(b, node1 + 168), 0.2);                 // error
+  EXPECT_EQ(le32(b, node1 + 176), m.nodes[1].first_child);
+  EXPECT_EQ(std::uint8_t(b[node1 + 180]), 1u);            // split axis
+  EXPECT_EQ(std::uint8_t(b[node1 + 181]), 1u);            // depth
+  EXPECT_EQ(le_f64(b, node1 + 184), 0.5);                 // split
+  const std::size_t leaf2 = 120 + 9 * 192 + 2 * 168;
+  EXPECT_EQ(le32(b, leaf2 + 160), 1u);  // bivariate
+  EXPECT_EQ(le32(b, leaf2 + 164), 8u);  // node 8
+  EXPECT_EQ(le32(b, b.size() - 4), crc32_bitwise(b, b.size() - 4));
+}
+
+// ---- Corruption: each class is refused with its message.
+
+std::string error_of(const std::vector<std::byte>& bytes) {
+  try {
+    parse_model(bytes, "model.qsm");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+void fix_crc(std::vector<std::byte>& b) {
+  const std::uint32_t c = crc32_bitwise(b, b.size() - 4);
+  for (int i = 0; i < 4; ++i) b[b.size() - 4 + i] = std::byte((c >> (8 * i)) & 0xFF);
+}
+void put32(std::vector<std::byte>& b, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + i] = std::byte((v >> (8 * i)) & 0xFF);
+}
+void put64(std::vector<std::byte>& b, std::size_t at, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) b[at + i] = std::byte((v >> (8 * i)) & 0xFF);
+}
+void put_f64(std::vector<std::byte>& b, std::size_t at, double v) {
+  put64(b, at, std::bit_cast<std::uint64_t>(v));
+}
+
+TEST(ModelFile, EveryTruncationIsRefused) {
+  const auto good = serialize_model(hand_built(), "mem.qsm");
+  for (std::size_t n = 0; n < good.size(); ++n) {
+    const std::vector<std::byte> cut(good.begin(), good.begin() + std::ptrdiff_t(n));
+    const std::string e = error_of(cut);
+    if (n < 4) {
+      EXPECT_NE(e.find("model.qsm: "), std::string::npos) << n;
+      EXPECT_NE(e, "(accepted)");
+    } else {
+      EXPECT_EQ(e.rfind("model.qsm: truncated: ", 0), 0u) << n << ": " << e;
+    }
+  }
+}
+
+struct Corruption {
+  const char* what;
+  std::function<void(std::vector<std::byte>&)> patch;
+  const char* message;  // substring of the error
+  bool fix_checksum = true;
+};
+
+TEST(ModelFile, EveryCorruptionClassIsRefused) {
+  const Model m = hand_built();
+  const auto good = serialize_model(m, "mem.qsm");
+  const std::size_t N = 120, L = 120 + 9 * 192;
+  auto node = [&](std::size_t i, std::size_t field) { return N + i * 192 + field; };
+  auto leaf = [&](std::size_t i, std::size_t field) { return L + i * 168 + field; };
+  const Corruption cases[] = {
+      {"magic", [](auto& b) { b[0] = std::byte('X'); }, "not a .qsm model", false},
+      {"version", [](auto& b) { put32(b, 4, 2); }, "unsupported version: 2", false},
+      {"header size", [](auto& b) { put32(b, 8, 128); }, "corrupt: header/record sizes", false},
+      {"node record size", [](auto& b) { put32(b, 12, 200); }, "header/record sizes", false},
+      {"huge node count", [](auto& b) { put64(b, 20, 1ull << 60); }, "truncated: header", false},
+      {"huge leaf count", [](auto& b) { put64(b, 28, ~0ull); }, "truncated: header", false},
+      {"fewer leaves", [](auto& b) { put64(b, 28, 3); }, "trailing bytes", false},
+      {"no nodes", [&](auto& b) { put64(b, 20, 0); put64(b, 28, 0); b.resize(N + 4); },
+       "no root node"},
+      {"flipped bit", [&](auto& b) { b[node(2, 80)] ^= std::byte(1); }, "checksum mismatch",
+       false},
+      {"scale", [](auto& b) { put_f64(b, 36, 0); }, "transform scale is not positive"},
+      {"offset", [](auto& b) { put_f64(b, 52, kNaN); }, "transform offset is not finite"},
+      {"diagonal", [](auto& b) { put_f64(b, 68, -1); }, "diagonal is not positive"},
+      {"option error", [](auto& b) { put_f64(b, 84, kNaN); }, "option error is not finite"},
+      {"alpha", [](auto& b) { put_f64(b, 100, 0); }, "alpha is not positive"},
+      {"kernel", [](auto& b) { put32(b, 108, 9); }, "unknown weight kernel 9"},
+      {"split rule", [](auto& b) { put32(b, 112, 5); }, "unknown split rule 5"},
+      {"reserved", [](auto& b) { put32(b, 116, 1); }, "reserved header field"},
+      {"NaN coefficient", [&](auto& b) { put_f64(b, node(4, 80 + 8 * 9), kNaN); },
+       "node 4 quadric coefficient is not finite"},
+      {"inf box", [&](auto& b) { put_f64(b, node(3, 0), -INFINITY); }, "node 3 box is not finite"},
+      {"inverted box", [&](auto& b) { put_f64(b, node(3, 8), 2.0); }, "node 3 box has lo > hi"},
+      {"box outside root", [&](auto& b) { put_f64(b, node(5, 40), 1.5); },
+       "node 5 box is outside the root box"},
+      {"box outside parent", [&](auto& b) { put_f64(b, node(3, 24), 0.75); },
+       "node 3 box is outside its parent node 1"},
+      {"frame scale", [&](auto& b) { put_f64(b, node(1, 72), 0); }, "node 1 frame scale"},
+      {"frame center", [&](auto& b) { put_f64(b, node(1, 48), INFINITY); }, "frame center"},
+      {"node kind", [&](auto& b) { put32(b, node(2, 160), 7); }, "node 2 has unknown kind 7"},
+      {"node error", [&](auto& b) { put_f64(b, node(2, 168), -0.5); }, "node 2 error is negative"},
+      {"node error NaN", [&](auto& b) { put_f64(b, node(2, 168), kNaN); }, "node 2 error"},
+      {"child out of range", [&](auto& b) { put32(b, node(4, 176), 8); }, "node 4 has child"},
+      {"child before parent", [&](auto& b) { put32(b, node(4, 176), 1); }, "node 4 has child"},
+      {"child is self", [&](auto& b) { put32(b, node(4, 176), 4); }, "node 4 has child"},
+      {"two parents", [&](auto& b) { put32(b, node(4, 176), m.nodes[2].first_child); },
+       "has two parents"},
+      {"orphan", [&](auto& b) { put32(b, node(4, 176), 0); }, "node 7 is not reachable"},
+      {"split axis", [&](auto& b) { b[node(0, 180)] = std::byte(3); }, "node 0 splits axis 3"},
+      {"split NaN", [&](auto& b) { put_f64(b, node(0, 184), kNaN); }, "node 0 split"},
+      {"leaf NaN", [&](auto& b) { put_f64(b, leaf(1, 80), kNaN); }, "leaf 1 quadric"},
+      {"leaf box", [&](auto& b) { put_f64(b, leaf(1, 0), -3); }, "leaf 1 box is outside"},
+      {"leaf kind", [&](auto& b) { put32(b, leaf(0, 160), 3); }, "leaf 0 has unknown kind 3"},
+      {"leaf empty", [&](auto& b) { put32(b, leaf(0, 160), 0); }, "leaf 0 is empty"},
+      {"leaf node range", [&](auto& b) { put32(b, leaf(3, 164), 9); }, "leaf 3 refers to node 9"},
+      {"leaf inner node", [&](auto& b) { put32(b, leaf(3, 164), 4); },
+       "leaf 3 refers to inner node 4"},
+      {"leaf scale", [&](auto& b) { put_f64(b, leaf(2, 72), -1); }, "leaf 2 frame scale"},
+  };
+  for (const Corruption& c : cases) {
+    auto bytes = good;
+    c.patch(bytes);
+    if (c.fix_checksum) fix_crc(bytes);
+    const std::string e = error_of(bytes);
+    EXPECT_EQ(e.rfind("model.qsm: ", 0), 0u) << c.what << ": " << e;
+    EXPECT_NE(e.find(c.message), std::string::npos) << c.what << ": " << e;
+  }
+  // Unpatched (with a recomputed checksum) it loads: the patches are what is refused.
+  auto same = good;
+  fix_crc(same);
+  EXPECT_EQ(error_of(same), "(accepted)");
+}
+
+TEST(ModelFile, SaveRefusesModelsThatWouldNotLoad) {
+  Model m = hand_built();
+  m.leaves[1].quadric.c[3] = kNaN;
+  const auto path = std::filesystem::temp_directory_path() / "quadrics_test_refused.qsm";
+  try {
+    save_model(path, m);
+    FAIL() << "saved a NaN coefficient";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot save: leaf 1 quadric coefficient"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+TEST(ModelFile, MissingFileIsAClearError) {
+  try {
+    load_model("/nonexistent/dir/x.qsm");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/dir/x.qsm: cannot open", 0), 0u);
+  }
+}
+
+// The fuzz corpus's valid seeds must load with this build (regenerate them with
+// `test_core --gtest_also_run_disabled_tests --gtest_filter=*WriteFuzzCorpus*` when the
+// format version changes).
+TEST(ModelFile, FuzzCorpusSeedsLoad) {
+  const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
+  ASSERT_TRUE(std::filesystem::exists(dir / "tree.qsm"));
+  EXPECT_EQ(load_model(dir / "tree.qsm").nodes.size(), 9u);
+  EXPECT_EQ(load_model(dir / "root.qsm").leaves.size(), 1u);
+  EXPECT_THROW(load_model(dir / "tree_truncated.qsm"), std::runtime_error);
+}
+
+void write_file(const std::filesystem::path& p, const std::vector<std::byte>& b) {
+  std::ofstream out(p, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
+}
+
+TEST(ModelFile, DISABLED_WriteFuzzCorpus) {
+  const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
+  std::filesystem::create_directories(dir);
+  const auto tree = serialize_model(hand_built(), "tree.qsm");
+  write_file(dir / "tree.qsm", tree);
+  write_file(dir / "tree_truncated.qsm", {tree.begin(), tree.begin() + 700});
+  Model root;
+  root.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, CellKind::General, 0.001, 0));
+  root.leaves.push_back(LeafCell{root.nodes[0].box, root.nodes[0].frame, root.nodes[0].quadric,
+                                 CellKind::General, 0});
+  const auto one = serialize_model(root, "root.qsm");
+  write_file(dir / "root.qsm", one);
+  write_file(dir / "root_header_only.qsm", {one.begin(), one.begin() + 120});
+}
+
+}  // namespace
+}  // namespace quadrics

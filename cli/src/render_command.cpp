@@ -1,12 +1,140 @@
+// quadrics render: scenes, models and meshes to PNG/JPEG/EXR (see renderer/).
+#include <tbb/info.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+
 #include "commands.hpp"
+#include "quadric_core/progress.hpp"
+#include "renderer/embree_tracer.hpp"
+#include "renderer/kdtree_scene_tracer.hpp"
+#include "renderer/render.hpp"
 
 namespace quadrics::cli {
 
-// Placeholder until the render command lands.
+namespace {
+
+struct RenderArgs {
+  std::string input, output, tracer = "embree", aov = "color", frame;
+  std::optional<int> width, height, spp, ao;
+  std::optional<double> error, fov, ao_distance;
+  std::vector<double> eye, look_at, up;
+  int threads = 0, packet = 16, orbit = 0;
+  std::uint64_t seed = 0;
+  bool stats = false, quiet = false, ground = false;
+};
+
+Vec3 vec3_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+
+std::filesystem::path frame_path(const std::filesystem::path& out, int frame, int frames) {
+  if (frames <= 1) return out;
+  char num[16];
+  std::snprintf(num, sizeof num, "_%04d", frame);
+  return out.parent_path() / (out.stem().string() + num + out.extension().string());
+}
+
+std::unique_ptr<Tracer> make_tracer(const RenderArgs& a, const World& world) {
+  if (a.tracer == "embree") return std::make_unique<EmbreeTracer>(world, a.packet, a.threads);
+  if (a.tracer == "kdtree") return std::make_unique<KdTreeSceneTracer>(world);
+  throw std::runtime_error("--tracer: expected embree or kdtree, got '" + a.tracer + "'");
+}
+
+void print_stats(const RenderArgs& a, const RenderOptions& opt, const Tracer& tracer, const World& world,
+                 const RenderStats& s, double load_seconds) {
+  const int threads = a.threads > 0 ? a.threads : tbb::info::default_concurrency();
+  std::printf("render: %dx%d, %d spp, %s, %d threads\n", opt.width, opt.height, opt.spp, tracer.name().c_str(),
+              threads);
+  std::printf("rays: %.3fM (%.3fM primary, %.3fM shadow, %.3fM AO) in %.3f s: %.2f Mrays/s\n", s.rays() * 1e-6,
+              s.primary_rays * 1e-6, s.shadow_rays * 1e-6, s.ao_rays * 1e-6, s.seconds,
+              s.seconds > 0 ? s.rays() * 1e-6 / s.seconds : 0.0);
+  std::printf("load: %.3f s; BVH build: %.3f s; geometry memory: %.2f MB (acceleration %.2f MB, cells/meshes %.2f MB); peak RSS %.1f MB\n",
+              load_seconds, tracer.build_seconds(), (tracer.accel_bytes() + world.geometry_bytes) / 1048576.0,
+              tracer.accel_bytes() / 1048576.0, world.geometry_bytes / 1048576.0, peak_memory_bytes() / 1048576.0);
+}
+
+void run(const RenderArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SceneDesc scene = scene_for_input(a.input);
+  if (a.width) scene.image.width = *a.width;
+  if (a.height) scene.image.height = *a.height;
+  if (a.spp) scene.image.spp = *a.spp;
+  if (a.ao) scene.ao.samples = *a.ao;
+  if (a.ao_distance) scene.ao.distance = *a.ao_distance;
+  if (!a.eye.empty()) scene.camera.eye = vec3_of(a.eye);
+  if (!a.look_at.empty()) scene.camera.look_at = vec3_of(a.look_at);
+  if (!a.up.empty()) scene.camera.up = vec3_of(a.up);
+  if (a.fov) scene.camera.fov = *a.fov;
+  if (a.orbit < 0) throw std::runtime_error("--orbit: expected a frame count >= 1");
+  if (!(scene.camera.up.norm() > 0)) throw std::runtime_error("--up: expected a non-zero vector");
+  WorldOptions wo;
+  wo.default_error = a.error;
+  wo.ground = a.ground;
+  wo.up = scene.camera.up;
+  const World world = load_world(scene, wo);
+  const Bounds framing = a.frame.empty() ? world.bounds : file_bounds(a.frame, a.error);
+  const double aspect = double(scene.image.width) / scene.image.height;
+  const CameraDesc base = frame_bounds(scene.camera, framing, aspect);
+  const std::unique_ptr<Tracer> tracer = make_tracer(a, world);
+  const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  RenderOptions opt;
+  opt.width = scene.image.width, opt.height = scene.image.height, opt.spp = scene.image.spp;
+  opt.aov = parse_aov(a.aov);
+  opt.threads = a.threads;
+  opt.progress = !a.quiet;
+  opt.seed = a.seed;
+  RenderStats stats;
+  const int frames = std::max(a.orbit, 1);
+  for (int f = 0; f < frames; ++f) {
+    const CameraDesc desc = a.orbit > 0 ? orbit(base, 360.0 * f / frames) : base;
+    const Camera camera(desc, opt.width, opt.height);
+    const Lighting lighting = make_lighting(scene, camera, world.bounds);
+    const Framebuffer fb = render(world, *tracer, camera, lighting, opt, stats);
+    const auto path = frame_path(a.output, f, frames);
+    write_image(path, fb, scene.image.background);
+    if (!a.quiet) std::cerr << "render: wrote " << path.string() << "\n";
+  }
+  if (a.stats) print_stats(a, opt, *tracer, world, stats, load_seconds);
+}
+
+}  // namespace
+
 void add_render_command(CLI::App& app) {
-  app.add_subcommand("render", "(not implemented yet)")->callback([] {
-    throw std::runtime_error("render: not implemented yet");
-  });
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand("render", "Ray trace a scene (.json), a model (.qsm) or a mesh (.off/.ply/.obj)");
+  cmd->add_option("input", args->input, "Scene file, .qsm model or triangle mesh")->required();
+  cmd->add_option("-o,--output", args->output, "Output image: .png, .jpg or .exr (all AOVs)")->required();
+  cmd->add_option("--width", args->width, "Image width (overrides the scene)")->check(CLI::Range(1, 32768));
+  cmd->add_option("--height", args->height, "Image height (overrides the scene)")->check(CLI::Range(1, 32768));
+  cmd->add_option("--spp", args->spp, "Samples per pixel, stratified (default 4)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--tracer", args->tracer, "embree (default) or kdtree (reference: quadrics and planes only)")
+      ->check(CLI::IsMember({"embree", "kdtree"}));
+  cmd->add_option("--packet", args->packet, "Primary/shadow ray packet width for Embree: 1, 4, 8 or 16")
+      ->check(CLI::IsMember({1, 4, 8, 16}));
+  cmd->add_option("--aov", args->aov, "Color channels show: color, normal, depth, kind or cells")
+      ->check(CLI::IsMember({"color", "normal", "depth", "kind", "cells"}));
+  cmd->add_option("--error", args->error, "Error level for quadrics objects that set none (fraction of the diagonal)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--eye", args->eye, "Camera position x,y,z")->expected(3)->delimiter(',');
+  cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")->expected(3)->delimiter(',');
+  cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")->expected(3)->delimiter(',');
+  cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")->check(CLI::Range(0.01, 179.0));
+  cmd->add_option("--frame", args->frame, "Frame the default camera on this file's bounds (e.g. the ground-truth mesh)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--orbit", args->orbit, "Render N frames around the up axis to OUT_0000.ext ...")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--ao", args->ao, "Ambient occlusion samples per hit (0 = off)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--ao-distance", args->ao_distance, "Ambient occlusion ray length (default 0.2 x diagonal)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", args->seed, "Sampling seed");
+  cmd->add_flag("--ground", args->ground, "Add a ground plane under the objects");
+  cmd->add_flag("--stats", args->stats, "Print rays traced, Mrays/s, BVH build time and geometry memory");
+  cmd->add_flag("-q,--quiet", args->quiet, "No progress bar or messages");
+  cmd->callback([args] { run(*args); });
 }
 
 }  // namespace quadrics::cli

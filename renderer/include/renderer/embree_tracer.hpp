@@ -1,0 +1,53 @@
+#pragma once
+// The Embree back end: quadrics as embree_quadrics user geometry, meshes and planes as Embree
+// triangles, spheres as Embree sphere points, instances as RTC_GEOMETRY_TYPE_INSTANCE.
+#include <atomic>
+#include <memory>
+#include <vector>
+
+#include "embree_quadrics/embree_quadrics.hpp"
+#include "renderer/tracer.hpp"
+#include "renderer/world.hpp"
+
+namespace quadrics {
+
+class EmbreeTracer final : public Tracer {
+ public:
+  // packet_width: 1 (rtcIntersect1), 4, 8 or 16 (rtcIntersect4/8/16). threads: Embree's build
+  // threads (0 = all). `world` must outlive the tracer.
+  EmbreeTracer(const World& world, int packet_width, int threads);
+  ~EmbreeTracer() override;
+  EmbreeTracer(const EmbreeTracer&) = delete;
+  EmbreeTracer& operator=(const EmbreeTracer&) = delete;
+
+  void intersect(const RayPacket& rays, HitPacket& hits) const override;
+  void occluded(const RayPacket& rays, std::array<bool, kLanes>& blocked) const override;
+  std::string name() const override;
+  double build_seconds() const override { return build_seconds_; }
+  std::size_t accel_bytes() const override { return std::size_t(std::max<long long>(memory_->peak, 0)); }
+
+ private:
+  struct MemoryCounter {
+    std::atomic<long long> current{0};
+    std::atomic<long long> peak{0};
+  };
+  static bool monitor(void* counter, ssize_t bytes, bool post);
+
+  RTCGeometry make_geometry(const Prototype& p);
+  void add_surface_id(unsigned geom_id, std::uint32_t surface);
+  void resolve(HitPacket& hits, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
+               float ngy, float ngz, float u, float v, unsigned prim) const;
+
+  const World& world_;
+  int width_;
+  std::unique_ptr<MemoryCounter> memory_;  // outlives the device: Embree reports frees to it
+  embree_quadrics::Device device_;
+  std::vector<embree_quadrics::QuadricGeometry> quadrics_;  // outlive the scenes below
+  std::vector<RTCGeometry> geometries_;                     // other geometries (one ref each)
+  std::vector<RTCScene> prototype_scenes_;
+  RTCScene scene_ = nullptr;
+  std::vector<std::uint32_t> surface_of_geom_;  // world geomID -> World::surfaces index
+  double build_seconds_ = 0;
+};
+
+}  // namespace quadrics

@@ -1,0 +1,54 @@
+#pragma once
+// The integrator: stratified primary rays in 4x4 packets over 16x16 tiles (TBB), Lambert plus
+// Blinn-Phong shading with hard shadows, optional ambient occlusion, and the AOVs.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "renderer/camera.hpp"
+#include "renderer/framebuffer.hpp"
+#include "renderer/tracer.hpp"
+#include "renderer/world.hpp"
+
+namespace quadrics {
+
+// What the color channels show. kind and cells replace the albedo of quadric surfaces (the
+// image stays shaded); normal and depth show the raw AOV.
+enum class Aov { Color, Normal, Depth, Kind, Cells };
+Aov parse_aov(const std::string& name);
+
+struct Lighting {
+  std::vector<LightDesc> lights;
+  double ambient = 0.15;
+  int ao_samples = 0;
+  double ao_distance = 1;
+};
+
+// The scene's lights, or (when it has none) a key light from above, left and behind the
+// camera, casting shadows, plus a weak shadowless fill from the right.
+Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Bounds& bounds);
+
+struct RenderOptions {
+  int width = 800, height = 600, spp = 4;
+  Aov aov = Aov::Color;
+  int threads = 0;  // 0 = all cores
+  bool progress = true;
+  std::uint64_t seed = 0;
+};
+
+struct RenderStats {
+  std::uint64_t primary_rays = 0, shadow_rays = 0, ao_rays = 0;
+  double seconds = 0;
+  std::uint64_t rays() const { return primary_rays + shadow_rays + ao_rays; }
+};
+
+// Deterministic: every sample's random numbers depend only on (seed, pixel, sample), and every
+// pixel is written by exactly one task, so any thread count gives the same image.
+Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera, const Lighting& lighting,
+                   const RenderOptions& options, RenderStats& stats);
+
+// Color of a leaf index for the `cells` AOV, and of a cell kind for `kind` (linear RGB).
+Vec3 cell_color(std::uint32_t index);
+Vec3 kind_color(CellKind kind);
+
+}  // namespace quadrics

@@ -1,0 +1,67 @@
+#pragma once
+// A scene with its geometry loaded: the shapes (prototypes) and where each is placed
+// (surfaces). Tracer back ends (embree_tracer.hpp, kdtree_scene_tracer.hpp) are built from it.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadric_core/leaf_cell.hpp"
+#include "quadric_core/model.hpp"
+#include "quadric_core/triangle_mesh.hpp"
+#include "renderer/camera.hpp"
+#include "renderer/scene_desc.hpp"
+
+namespace quadrics {
+
+// A loaded shape in its object space. Meshes and planes that are not instanced are baked into
+// world space at load time (their surface's transform is then the identity).
+struct Prototype {
+  ShapeType type = ShapeType::Mesh;
+  std::string path;  // JSON path of the object, for messages
+  // Quadrics: the model (shared between objects naming the same file) and its cut, in primID
+  // order; the cut's leaf boxes, mapped to input coordinates, bound the shape.
+  std::shared_ptr<const Model> model;
+  std::optional<double> error;
+  std::vector<LeafCell> cells;
+  // Mesh and plane: triangles and unit vertex normals (empty when the mesh is shaded flat).
+  TriangleMesh mesh;
+  // Sphere.
+  Vec3 center{0, 0, 0};
+  double radius = 1;
+  Bounds bounds;  // object space
+  bool baked = false;
+};
+
+struct Surface {
+  std::uint32_t prototype = 0;
+  MaterialDesc material;
+  Affine to_world = Affine::Identity();
+  Eigen::Matrix3d normal_to_world = Eigen::Matrix3d::Identity();  // inverse transpose
+  bool instanced = false;  // placed through an Embree instance (own object space)
+  std::string path;
+};
+
+struct World {
+  std::string name;
+  std::vector<Prototype> prototypes;
+  std::vector<Surface> surfaces;
+  Bounds bounds;  // of every surface except planes, in world space
+  std::size_t geometry_bytes = 0;  // cells and meshes held by the renderer
+};
+
+struct WorldOptions {
+  std::optional<double> default_error;  // quadrics objects without their own "error"
+  bool ground = false;                  // add a ground plane under the bounds
+  Vec3 up{0, 1, 0};                     // the ground's normal
+};
+
+// Loads every file of the scene (models and meshes once per file). Throws std::runtime_error
+// naming the file or the object's JSON path.
+World load_world(const SceneDesc& scene, const WorldOptions& options);
+
+// Bounds of a file's geometry as the renderer places it (quadrics: the cut's leaf boxes; mesh:
+// its vertices), for framing one input with another's bounds (`render --frame`).
+Bounds file_bounds(const std::filesystem::path& file, std::optional<double> error);
+
+}  // namespace quadrics

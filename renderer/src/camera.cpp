@@ -1,0 +1,64 @@
+#include "renderer/camera.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace quadrics {
+
+namespace {
+// A unit vector perpendicular to `up`, the "front" of a scene seen with that up vector.
+Vec3 front_for(const Vec3& up) {
+  const Vec3 u = up.normalized();
+  Vec3 f = Vec3::UnitZ() - u.z() * u;
+  if (f.norm() < 1e-6) f = Vec3::UnitX() - u.x() * u;
+  return f.normalized();
+}
+}  // namespace
+
+CameraDesc frame_bounds(CameraDesc camera, const Bounds& bounds, double aspect) {
+  if (camera.eye && camera.look_at) return camera;
+  const bool empty = bounds.isEmpty();
+  const Vec3 center = empty ? Vec3(Vec3::Zero()) : Vec3(bounds.center());
+  const double radius = empty ? 1.0 : std::max(0.5 * bounds.diagonal().norm(), 1e-9);
+  if (!camera.look_at) camera.look_at = center;
+  if (!camera.eye) {
+    const Vec3 up = camera.up.normalized();
+    const Vec3 front = front_for(up);
+    const Vec3 right = up.cross(front).normalized();  // the viewer's right, seen from the front
+    const Vec3 dir = (0.45 * right + 0.35 * up + 1.0 * front).normalized();
+    const double half_v = 0.5 * camera.fov * M_PI / 180;
+    const double half_h = std::atan(std::tan(half_v) * aspect);
+    const double half = std::min(half_v, half_h);
+    camera.eye = *camera.look_at + dir * (1.05 * radius / std::sin(half));
+  }
+  return camera;
+}
+
+CameraDesc orbit(const CameraDesc& camera, double degrees) {
+  CameraDesc c = camera;
+  const Eigen::AngleAxisd turn(degrees * M_PI / 180, camera.up.normalized());
+  c.eye = *camera.look_at + turn * (*camera.eye - *camera.look_at);
+  return c;
+}
+
+Camera::Camera(const CameraDesc& desc, int width, int height) : width_(width), height_(height) {
+  if (!desc.eye || !desc.look_at) throw std::logic_error("Camera: eye and look_at must be set");
+  eye_ = *desc.eye;
+  forward_ = (*desc.look_at - eye_);
+  if (!(forward_.norm() > 0)) throw std::runtime_error("camera: eye and look_at coincide");
+  forward_.normalize();
+  right_ = forward_.cross(desc.up);
+  if (right_.norm() < 1e-9) throw std::runtime_error("camera: up is parallel to the view direction");
+  right_.normalize();
+  up_ = right_.cross(forward_);
+  tan_half_ = std::tan(0.5 * desc.fov * M_PI / 180);
+  aspect_ = double(width) / double(height);
+}
+
+Eigen::Vector3d Camera::direction(double x, double y) const {
+  const double sx = (2 * x / width_ - 1) * tan_half_ * aspect_;
+  const double sy = (1 - 2 * y / height_) * tan_half_;
+  return (forward_ + sx * right_ + sy * up_).normalized();
+}
+
+}  // namespace quadrics

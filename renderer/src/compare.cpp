@@ -1,0 +1,53 @@
+#include "renderer/compare.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace quadrics {
+
+CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
+  if (a.fb.width != b.fb.width || a.fb.height != b.fb.height)
+    throw std::runtime_error("compare: image sizes differ (" + std::to_string(a.fb.width) + "x" +
+                             std::to_string(a.fb.height) + " vs " + std::to_string(b.fb.width) + "x" +
+                             std::to_string(b.fb.height) + ")");
+  CompareResult r;
+  r.pixels = a.fb.pixels();
+  r.has_coverage = a.has_alpha && b.has_alpha;
+  r.has_normals = a.has_normal && b.has_normal;
+  double squared = 0, angle_sum = 0;
+  for (std::size_t i = 0; i < r.pixels; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const auto k = 3 * i + std::size_t(c);
+      const double d = std::clamp(a.fb.rgb[k], 0.f, 1.f) - std::clamp(b.fb.rgb[k], 0.f, 1.f);
+      squared += d * d;
+    }
+    if (!r.has_coverage) continue;
+    const bool ca = a.fb.alpha[i] >= 0.5f, cb = b.fb.alpha[i] >= 0.5f;
+    r.covered_a += ca, r.covered_b += cb;
+    r.holes += cb && !ca;
+    r.extras += ca && !cb;
+    if (!(ca && cb && r.has_normals)) continue;
+    const float* na = &a.fb.normal[3 * i];
+    const float* nb = &b.fb.normal[3 * i];
+    const double la = std::sqrt(na[0] * na[0] + na[1] * na[1] + na[2] * na[2]);
+    const double lb = std::sqrt(nb[0] * nb[0] + nb[1] * nb[1] + nb[2] * nb[2]);
+    if (la < 0.5 || lb < 0.5) continue;
+    const double cosine = std::clamp((na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]) / (la * lb), -1.0, 1.0);
+    const double angle = std::acos(cosine) * 180 / M_PI;
+    angle_sum += angle;
+    r.max_normal_angle = std::max(r.max_normal_angle, angle);
+    ++r.normal_pixels;
+  }
+  const double mse = squared / double(3 * std::max<std::size_t>(r.pixels, 1));
+  r.psnr = mse > 0 ? 10 * std::log10(1 / mse) : std::numeric_limits<double>::infinity();
+  if (r.normal_pixels > 0) r.mean_normal_angle = angle_sum / double(r.normal_pixels);
+  const double inf = std::numeric_limits<double>::infinity();
+  r.hole_fraction = r.covered_b > 0 ? double(r.holes) / double(r.covered_b) : (r.holes ? inf : 0);
+  r.extra_fraction = r.covered_b > 0 ? double(r.extras) / double(r.covered_b) : (r.extras ? inf : 0);
+  return r;
+}
+
+}  // namespace quadrics

@@ -1,0 +1,236 @@
+#include "renderer/embree_tracer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace quadrics {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RTCIntersectContext context(bool coherent) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  return ctx;
+}
+
+// Fills lanes [first, first + N) of an RTCRayN-like struct from the packet.
+template <int N, typename R>
+void fill_rays(const RayPacket& p, int first, R& r, int* valid) {
+  for (int i = 0; i < N; ++i) {
+    const int l = first + i;
+    valid[i] = p.valid[std::size_t(l)] ? -1 : 0;
+    r.org_x[i] = p.ox[l], r.org_y[i] = p.oy[l], r.org_z[i] = p.oz[l];
+    r.dir_x[i] = p.dx[l], r.dir_y[i] = p.dy[l], r.dir_z[i] = p.dz[l];
+    r.tnear[i] = p.tnear[l], r.tfar[i] = p.valid[std::size_t(l)] ? p.tfar[l] : -std::numeric_limits<float>::infinity();
+    r.time[i] = 0, r.mask[i] = 0xFFFFFFFFu, r.id[i] = unsigned(l), r.flags[i] = 0;
+  }
+}
+
+bool any_valid(const RayPacket& p, int first, int n) {
+  for (int i = first; i < first + n; ++i)
+    if (p.valid[std::size_t(i)]) return true;
+  return false;
+}
+
+}  // namespace
+
+bool EmbreeTracer::monitor(void* counter, ssize_t bytes, bool /*post*/) {
+  auto* m = static_cast<MemoryCounter*>(counter);
+  const long long now = m->current.fetch_add(bytes) + bytes;
+  long long peak = m->peak.load();
+  while (now > peak && !m->peak.compare_exchange_weak(peak, now)) {
+  }
+  return true;
+}
+
+EmbreeTracer::EmbreeTracer(const World& world, int packet_width, int threads)
+    : world_(world),
+      width_(packet_width),
+      memory_(std::make_unique<MemoryCounter>()),
+      device_(threads > 0 ? "threads=" + std::to_string(threads) : std::string()) {
+  if (width_ != 1 && width_ != 4 && width_ != 8 && width_ != 16)
+    throw std::runtime_error("--packet: expected 1, 4, 8 or 16, got " + std::to_string(width_));
+  rtcSetDeviceMemoryMonitorFunction(device_.get(), &EmbreeTracer::monitor, memory_.get());
+  quadrics_.reserve(world.prototypes.size());
+  scene_ = rtcNewScene(device_.get());
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::uint32_t pi = 0; pi < world.prototypes.size(); ++pi) {
+    const Prototype& p = world.prototypes[pi];
+    std::vector<std::uint32_t> direct, instanced;
+    for (std::uint32_t si = 0; si < world.surfaces.size(); ++si)
+      if (world.surfaces[si].prototype == pi) (world.surfaces[si].instanced ? instanced : direct).push_back(si);
+    if (direct.empty() && instanced.empty()) continue;
+    RTCGeometry g = make_geometry(p);
+    for (std::uint32_t si : direct) add_surface_id(rtcAttachGeometry(scene_, g), si);
+    if (instanced.empty()) continue;
+    RTCScene proto = rtcNewScene(device_.get());
+    prototype_scenes_.push_back(proto);
+    rtcAttachGeometry(proto, g);
+    rtcCommitScene(proto);
+    for (std::uint32_t si : instanced) {
+      RTCGeometry inst = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(inst, proto);
+      const Eigen::Matrix4f m = world.surfaces[si].to_world.matrix().cast<float>();
+      rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, m.data());
+      rtcCommitGeometry(inst);
+      add_surface_id(rtcAttachGeometry(scene_, inst), si);
+      rtcReleaseGeometry(inst);  // the scene holds it
+    }
+  }
+  rtcCommitScene(scene_);
+  build_seconds_ = seconds_since(t0);
+  device_.check();
+}
+
+EmbreeTracer::~EmbreeTracer() {
+  if (scene_) rtcReleaseScene(scene_);
+  for (RTCScene s : prototype_scenes_) rtcReleaseScene(s);
+  for (RTCGeometry g : geometries_) rtcReleaseGeometry(g);
+}
+
+std::string EmbreeTracer::name() const {
+  return width_ == 1 ? "embree (single rays)" : "embree (" + std::to_string(width_) + "-wide packets)";
+}
+
+void EmbreeTracer::add_surface_id(unsigned geom_id, std::uint32_t surface) {
+  if (surface_of_geom_.size() <= geom_id) surface_of_geom_.resize(geom_id + 1, 0);
+  surface_of_geom_[geom_id] = surface;
+}
+
+RTCGeometry EmbreeTracer::make_geometry(const Prototype& p) {
+  if (p.type == ShapeType::Quadrics) {
+    quadrics_.emplace_back(device_.get(), std::span<const LeafCell>(p.cells), p.model->transform);
+    return quadrics_.back().get();
+  }
+  RTCGeometry g = nullptr;
+  if (p.type == ShapeType::Sphere) {
+    g = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
+    v[0] = float(p.center.x()), v[1] = float(p.center.y()), v[2] = float(p.center.z()), v[3] = float(p.radius);
+  } else {
+    g = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           12, p.mesh.vertices.size()));
+    for (std::size_t i = 0; i < p.mesh.vertices.size(); ++i)
+      for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = p.mesh.vertices[i][std::size_t(k)];
+    auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              12, p.mesh.triangles.size()));
+    for (std::size_t i = 0; i < p.mesh.triangles.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t idx = p.mesh.triangles[i][std::size_t(k)];
+        if (idx >= p.mesh.vertices.size())
+          throw std::runtime_error(p.path + ": triangle " + std::to_string(i) + " uses vertex " +
+                                   std::to_string(idx) + " of " + std::to_string(p.mesh.vertices.size()));
+        t[3 * i + std::size_t(k)] = idx;
+      }
+  }
+  rtcCommitGeometry(g);
+  geometries_.push_back(g);
+  device_.check();
+  return g;
+}
+
+void EmbreeTracer::resolve(HitPacket& h, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
+                           float ngy, float ngz, float u, float v, unsigned prim) const {
+  const auto l = std::size_t(lane);
+  if (geom_id == RTC_INVALID_GEOMETRY_ID) {
+    h.hit[l] = false;
+    return;
+  }
+  const std::uint32_t s = surface_of_geom_[inst_id != RTC_INVALID_GEOMETRY_ID ? inst_id : geom_id];
+  const Eigen::Vector3d n = (world_.surfaces[s].normal_to_world * Eigen::Vector3d(ngx, ngy, ngz)).normalized();
+  h.hit[l] = true;
+  h.t[l] = t;
+  h.nx[l] = float(n.x()), h.ny[l] = float(n.y()), h.nz[l] = float(n.z());
+  h.u[l] = u, h.v[l] = v;
+  h.surface[l] = s;
+  h.prim[l] = prim;
+}
+
+namespace {
+template <int N, typename RH, typename Fn>
+void intersect_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
+                     const auto& resolve) {
+  alignas(64) RH rh;
+  alignas(64) int valid[N];
+  fill_rays<N>(p, first, rh.ray, valid);
+  for (int i = 0; i < N; ++i) rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  trace(valid, scene, &ctx, &rh);
+  for (int i = 0; i < N; ++i)
+    resolve(first + i, valid[i] ? rh.hit.geomID[i] : RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i], rh.ray.tfar[i],
+            rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.u[i], rh.hit.v[i], rh.hit.primID[i]);
+}
+
+template <int N, typename R, typename Fn>
+void occluded_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
+                    std::array<bool, kLanes>& blocked) {
+  alignas(64) R r;
+  alignas(64) int valid[N];
+  fill_rays<N>(p, first, r, valid);
+  trace(valid, scene, &ctx, &r);
+  for (int i = 0; i < N; ++i) blocked[std::size_t(first + i)] = valid[i] && r.tfar[i] == -std::numeric_limits<float>::infinity();
+}
+}  // namespace
+
+void EmbreeTracer::intersect(const RayPacket& p, HitPacket& h) const {
+  RTCIntersectContext ctx = context(p.coherent);
+  auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u, float v, unsigned prim) {
+    resolve(h, lane, g, inst, t, x, y, z, u, v, prim);
+  };
+  for (int first = 0; first < kLanes; first += width_) {
+    if (!any_valid(p, first, width_)) {
+      for (int i = first; i < first + width_; ++i) h.hit[std::size_t(i)] = false;
+      continue;
+    }
+    switch (width_) {
+      case 16: intersect_chunk<16, RTCRayHit16>(p, first, scene_, ctx, rtcIntersect16, res); break;
+      case 8: intersect_chunk<8, RTCRayHit8>(p, first, scene_, ctx, rtcIntersect8, res); break;
+      case 4: intersect_chunk<4, RTCRayHit4>(p, first, scene_, ctx, rtcIntersect4, res); break;
+      default: {
+        RTCRayHit rh;
+        const auto l = std::size_t(first);
+        rh.ray.org_x = p.ox[l], rh.ray.org_y = p.oy[l], rh.ray.org_z = p.oz[l];
+        rh.ray.dir_x = p.dx[l], rh.ray.dir_y = p.dy[l], rh.ray.dir_z = p.dz[l];
+        rh.ray.tnear = p.tnear[l], rh.ray.tfar = p.tfar[l], rh.ray.time = 0, rh.ray.mask = 0xFFFFFFFFu;
+        rh.ray.id = unsigned(first), rh.ray.flags = 0;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(scene_, &ctx, &rh);
+        res(first, rh.hit.geomID, rh.hit.instID[0], rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, rh.hit.u,
+            rh.hit.v, rh.hit.primID);
+      }
+    }
+  }
+}
+
+void EmbreeTracer::occluded(const RayPacket& p, std::array<bool, kLanes>& blocked) const {
+  RTCIntersectContext ctx = context(p.coherent);
+  for (int first = 0; first < kLanes; first += width_) {
+    if (!any_valid(p, first, width_)) {
+      for (int i = first; i < first + width_; ++i) blocked[std::size_t(i)] = false;
+      continue;
+    }
+    switch (width_) {
+      case 16: occluded_chunk<16, RTCRay16>(p, first, scene_, ctx, rtcOccluded16, blocked); break;
+      case 8: occluded_chunk<8, RTCRay8>(p, first, scene_, ctx, rtcOccluded8, blocked); break;
+      case 4: occluded_chunk<4, RTCRay4>(p, first, scene_, ctx, rtcOccluded4, blocked); break;
+      default: {
+        RTCRay r;
+        const auto l = std::size_t(first);
+        r.org_x = p.ox[l], r.org_y = p.oy[l], r.org_z = p.oz[l];
+        r.dir_x = p.dx[l], r.dir_y = p.dy[l], r.dir_z = p.dz[l];
+        r.tnear = p.tnear[l], r.tfar = p.tfar[l], r.time = 0, r.mask = 0xFFFFFFFFu, r.id = unsigned(first), r.flags = 0;
+        rtcOccluded1(scene_, &ctx, &r);
+        blocked[l] = r.tfar == -std::numeric_limits<float>::infinity();
+      }
+    }
+  }
+}
+
+}  // namespace quadrics

@@ -1,0 +1,108 @@
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "renderer/framebuffer.hpp"
+
+namespace quadrics {
+
+Framebuffer::Framebuffer(int w, int h)
+    : width(w), height(h), rgb(pixels() * 3, 0.f), alpha(pixels(), 0.f), normal(pixels() * 3, 0.f),
+      depth(pixels(), std::numeric_limits<float>::infinity()), cell(pixels(), -1.f), kind(pixels(), 0.f) {}
+
+float srgb_encode(float x) {
+  x = std::clamp(x, 0.f, 1.f);
+  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1 / 2.4f) - 0.055f;
+}
+
+namespace {
+
+std::string lower_extension(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+void write_exr(const std::filesystem::path& path, const Framebuffer& fb) {
+  constexpr int kChannels = 10;
+  OIIO::ImageSpec spec(fb.width, fb.height, kChannels, OIIO::TypeDesc::FLOAT);
+  spec.channelnames = {"R", "G", "B", "A", "N.x", "N.y", "N.z", "Z", "cell", "kind"};
+  spec.alpha_channel = 3;
+  spec.z_channel = 7;
+  spec.attribute("compression", "zip");
+  std::vector<float> data(fb.pixels() * kChannels);
+  for (std::size_t i = 0; i < fb.pixels(); ++i) {
+    float* d = &data[i * kChannels];
+    d[0] = fb.rgb[3 * i], d[1] = fb.rgb[3 * i + 1], d[2] = fb.rgb[3 * i + 2], d[3] = fb.alpha[i];
+    d[4] = fb.normal[3 * i], d[5] = fb.normal[3 * i + 1], d[6] = fb.normal[3 * i + 2];
+    d[7] = fb.depth[i], d[8] = fb.cell[i], d[9] = fb.kind[i];
+  }
+  auto out = OIIO::ImageOutput::create(path.string());
+  if (!out) throw std::runtime_error(path.string() + ": cannot write EXR: " + OIIO::geterror());
+  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data.data()) || !out->close())
+    throw std::runtime_error(path.string() + ": " + out->geterror());
+}
+
+void write_8bit(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background, bool jpeg) {
+  OIIO::ImageSpec spec(fb.width, fb.height, 3, OIIO::TypeDesc::UINT8);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  if (jpeg) spec.attribute("CompressionQuality", 95);
+  std::vector<unsigned char> data(fb.pixels() * 3);
+  for (std::size_t i = 0; i < fb.pixels(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const float over = fb.rgb[3 * i + std::size_t(c)] + (1 - fb.alpha[i]) * float(background[c]);
+      data[3 * i + std::size_t(c)] = static_cast<unsigned char>(std::lround(255 * srgb_encode(over)));
+    }
+  auto out = OIIO::ImageOutput::create(path.string());
+  if (!out) throw std::runtime_error(path.string() + ": cannot write image: " + OIIO::geterror());
+  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, data.data()) || !out->close())
+    throw std::runtime_error(path.string() + ": " + out->geterror());
+}
+
+}  // namespace
+
+void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".exr") return write_exr(path, fb);
+  if (ext == ".png") return write_8bit(path, fb, background, false);
+  if (ext == ".jpg" || ext == ".jpeg") return write_8bit(path, fb, background, true);
+  throw std::runtime_error(path.string() + ": unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
+}
+
+ImageFile read_image(const std::filesystem::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) throw std::runtime_error(path.string() + ": cannot read image: " + OIIO::geterror());
+  const OIIO::ImageSpec spec = in->spec();
+  const int nch = spec.nchannels;
+  std::vector<float> data(std::size_t(spec.width) * std::size_t(spec.height) * std::size_t(nch));
+  if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, data.data()))
+    throw std::runtime_error(path.string() + ": " + in->geterror());
+  in->close();
+  auto channel = [&](const std::string& name) {
+    for (int c = 0; c < nch; ++c)
+      if (spec.channelnames[std::size_t(c)] == name) return c;
+    return -1;
+  };
+  ImageFile f;
+  f.fb = Framebuffer(spec.width, spec.height);
+  const int r = channel("R"), g = channel("G"), b = channel("B"), a = channel("A");
+  const int nx = channel("N.x"), ny = channel("N.y"), nz = channel("N.z");
+  const int z = channel("Z"), cell = channel("cell"), kind = channel("kind");
+  if (r < 0 || g < 0 || b < 0) throw std::runtime_error(path.string() + ": no R, G, B channels");
+  f.has_alpha = a >= 0;
+  f.has_normal = nx >= 0 && ny >= 0 && nz >= 0;
+  f.has_aovs = z >= 0 && cell >= 0 && kind >= 0;
+  for (std::size_t i = 0; i < f.fb.pixels(); ++i) {
+    const float* p = &data[i * std::size_t(nch)];
+    f.fb.rgb[3 * i] = p[r], f.fb.rgb[3 * i + 1] = p[g], f.fb.rgb[3 * i + 2] = p[b];
+    f.fb.alpha[i] = f.has_alpha ? p[a] : 1.f;
+    if (f.has_normal) f.fb.normal[3 * i] = p[nx], f.fb.normal[3 * i + 1] = p[ny], f.fb.normal[3 * i + 2] = p[nz];
+    if (f.has_aovs) f.fb.depth[i] = p[z], f.fb.cell[i] = p[cell], f.fb.kind[i] = p[kind];
+  }
+  return f;
+}
+
+}  // namespace quadrics

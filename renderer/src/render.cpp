@@ -1,0 +1,368 @@
+#include "renderer/render.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "quadric_core/progress.hpp"
+#include "renderer/sampling.hpp"
+
+namespace quadrics {
+
+Aov parse_aov(const std::string& name) {
+  if (name == "color") return Aov::Color;
+  if (name == "normal") return Aov::Normal;
+  if (name == "depth") return Aov::Depth;
+  if (name == "kind") return Aov::Kind;
+  if (name == "cells") return Aov::Cells;
+  throw std::runtime_error("--aov: expected color, normal, depth, kind or cells, got '" + name + "'");
+}
+
+Vec3 cell_color(std::uint32_t index) {
+  const std::uint64_t h = hash64(0x5eed, index);
+  // Bright, saturated-ish colors: each channel in [0.15, 0.95].
+  return {0.15 + 0.8 * uniform01(h), 0.15 + 0.8 * uniform01(mix64(h)), 0.15 + 0.8 * uniform01(mix64(h + 1))};
+}
+
+Vec3 kind_color(CellKind kind) {
+  switch (kind) {
+    case CellKind::Bivariate: return {0.20, 0.45, 0.85};  // blue, as height fields
+    case CellKind::General: return {0.85, 0.30, 0.20};    // red, as general quadrics
+    case CellKind::Empty: break;
+  }
+  return {0.5, 0.5, 0.5};
+}
+
+Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Bounds& bounds) {
+  Lighting l;
+  l.ambient = scene.ambient;
+  l.ao_samples = scene.ao.samples;
+  const double diag = bounds.isEmpty() ? 1.0 : bounds.diagonal().norm();
+  l.ao_distance = scene.ao.distance ? *scene.ao.distance : 0.2 * diag;
+  l.lights = scene.lights;
+  if (l.lights.empty()) {
+    LightDesc key;
+    key.direction = -(-0.5 * camera.forward() + 1.0 * camera.up() - 0.6 * camera.right()).normalized();
+    key.intensity = 0.9;
+    LightDesc fill;
+    fill.direction = -(-0.3 * camera.forward() + 0.2 * camera.up() + 1.0 * camera.right()).normalized();
+    fill.intensity = 0.25;
+    fill.shadows = false;
+    l.lights = {key, fill};
+  }
+  return l;
+}
+
+namespace {
+
+using V3f = Eigen::Vector3f;
+constexpr int kTile = 16;
+constexpr int kBlock = 4;  // a packet covers 4x4 pixels
+
+struct PixelSum {
+  V3f color = V3f::Zero();
+  V3f normal = V3f::Zero();
+  float depth = 0;
+  int hits = 0;
+  float center_distance = std::numeric_limits<float>::infinity();
+  float cell = -1, kind = 0;
+};
+
+struct RayCounts {
+  std::uint64_t primary = 0, shadow = 0, ao = 0;
+};
+
+// The surface point a primary lane hit, ready for shading.
+struct ShadePoint {
+  V3f p, ng, ns, view;  // normals face the viewer
+  V3f albedo;
+  const MaterialDesc* material;
+  float cell, kind;
+};
+
+class Integrator {
+ public:
+  Integrator(const World& w, const Tracer& t, const Camera& c, const Lighting& l, const RenderOptions& o)
+      : world_(w), tracer_(t), camera_(c), lighting_(l), opt_(o), strata_(strata(o.spp)) {
+    const double diag = w.bounds.isEmpty() ? 1.0 : w.bounds.diagonal().norm();
+    eps_ = float(1e-4 * diag);
+  }
+
+  void tile(int tx, int ty, Framebuffer& fb, RayCounts& counts) const {
+    PixelSum sums[kTile * kTile];
+    const int x0 = tx * kTile, y0 = ty * kTile;
+    for (int s = 0; s < opt_.spp; ++s)
+      for (int by = 0; by < kTile; by += kBlock)
+        for (int bx = 0; bx < kTile; bx += kBlock) packet(x0 + bx, y0 + by, s, x0, y0, sums, counts);
+    for (int ly = 0; ly < kTile; ++ly)
+      for (int lx = 0; lx < kTile; ++lx) {
+        const int x = x0 + lx, y = y0 + ly;
+        if (x >= opt_.width || y >= opt_.height) continue;
+        store(sums[ly * kTile + lx], std::size_t(y) * std::size_t(opt_.width) + std::size_t(x), fb);
+      }
+  }
+
+ private:
+  void store(const PixelSum& s, std::size_t i, Framebuffer& fb) const {
+    const float inv = 1.f / float(opt_.spp);
+    for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = s.color[c] * inv;
+    fb.alpha[i] = float(s.hits) * inv;
+    if (s.hits == 0) return;
+    const V3f n = s.normal.norm() > 0 ? V3f(s.normal.normalized()) : V3f::Zero();
+    for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = n[c];
+    fb.depth[i] = s.depth / float(s.hits);
+    fb.cell[i] = s.cell;
+    fb.kind[i] = s.kind;
+  }
+
+  // Sub-pixel position of sample s: the center for one sample, else jittered in its stratum.
+  std::pair<float, float> subpixel(SampleRng& rng, int s) const {
+    if (opt_.spp == 1) return {0.5f, 0.5f};
+    const auto [nx, ny] = strata_;
+    const float jx = rng.next(), jy = rng.next();
+    return {(float(s % nx) + jx) / float(nx), (float(s / nx) + jy) / float(ny)};
+  }
+
+  void packet(int bx, int by, int s, int x0, int y0, PixelSum* sums, RayCounts& counts) const {
+    RayPacket rays;
+    rays.coherent = true;
+    std::array<SampleRng, kLanes> rngs;
+    std::array<float, kLanes> center_dist{};
+    bool any = false;
+    const V3f eye = camera_.eye().cast<float>();
+    for (int i = 0; i < kLanes; ++i) {
+      const auto l = std::size_t(i);
+      const int x = bx + i % kBlock, y = by + i / kBlock;
+      rays.valid[l] = x < opt_.width && y < opt_.height;
+      if (!rays.valid[l]) continue;
+      any = true;
+      rngs[l] = SampleRng(opt_.seed, std::uint64_t(y) * std::uint64_t(opt_.width) + std::uint64_t(x), std::uint64_t(s));
+      const auto [sx, sy] = subpixel(rngs[l], s);
+      center_dist[l] = (sx - 0.5f) * (sx - 0.5f) + (sy - 0.5f) * (sy - 0.5f);
+      const V3f d = camera_.direction(x + sx, y + sy).cast<float>();
+      rays.ox[l] = eye.x(), rays.oy[l] = eye.y(), rays.oz[l] = eye.z();
+      rays.dx[l] = d.x(), rays.dy[l] = d.y(), rays.dz[l] = d.z();
+      rays.tnear[l] = 0, rays.tfar[l] = std::numeric_limits<float>::infinity();
+      ++counts.primary;
+    }
+    if (!any) return;
+    HitPacket hits;
+    tracer_.intersect(rays, hits);
+    std::array<ShadePoint, kLanes> pts;
+    std::array<bool, kLanes> lit{};
+    for (int i = 0; i < kLanes; ++i) {
+      const auto l = std::size_t(i);
+      lit[l] = rays.valid[l] && hits.hit[l];
+      if (lit[l]) pts[l] = shade_point(rays, hits, i);
+    }
+    std::array<V3f, kLanes> color;
+    shade(pts, lit, rngs, color, counts);
+    for (int i = 0; i < kLanes; ++i) {
+      const auto l = std::size_t(i);
+      if (!lit[l]) continue;
+      PixelSum& px = sums[(by - y0 + i / kBlock) * kTile + (bx - x0 + i % kBlock)];
+      px.color += color[l];
+      px.normal += pts[l].ns;
+      px.depth += hits.t[l];
+      ++px.hits;
+      if (center_dist[l] < px.center_distance) {
+        px.center_distance = center_dist[l];
+        px.cell = pts[l].cell, px.kind = pts[l].kind;
+      }
+    }
+  }
+
+  ShadePoint shade_point(const RayPacket& r, const HitPacket& h, int i) const {
+    const auto l = std::size_t(i);
+    ShadePoint sp;
+    const V3f d(r.dx[l], r.dy[l], r.dz[l]);
+    sp.p = V3f(r.ox[l], r.oy[l], r.oz[l]) + h.t[l] * d;
+    sp.view = -d;
+    sp.ng = V3f(h.nx[l], h.ny[l], h.nz[l]);
+    if (sp.ng.dot(d) > 0) sp.ng = -sp.ng;
+    const Surface& s = world_.surfaces[h.surface[l]];
+    const Prototype& p = world_.prototypes[s.prototype];
+    sp.material = &s.material;
+    sp.ns = sp.ng;
+    sp.cell = -1, sp.kind = 0;
+    sp.albedo = s.material.color.cast<float>();
+    if (p.type == ShapeType::Mesh && !p.mesh.normals.empty() && h.prim[l] < p.mesh.triangles.size()) {
+      const auto& t = p.mesh.triangles[h.prim[l]];
+      const float u = h.u[l], v = h.v[l];
+      auto n = [&](int k) { const auto& a = p.mesh.normals[t[std::size_t(k)]]; return Eigen::Vector3d(a[0], a[1], a[2]); };
+      Eigen::Vector3d ns = (1 - u - v) * n(0) + u * n(1) + v * n(2);
+      if (!p.baked) ns = s.normal_to_world * ns;
+      if (ns.norm() > 0) {
+        sp.ns = ns.normalized().cast<float>();
+        if (sp.ns.dot(sp.ng) < 0) sp.ns = -sp.ns;
+      }
+    }
+    if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells.size()) {
+      const CellKind k = p.cells[h.prim[l]].kind;
+      sp.cell = float(h.prim[l]);
+      sp.kind = float(static_cast<std::uint32_t>(k));
+      if (opt_.aov == Aov::Kind) sp.albedo = kind_color(k).cast<float>();
+      if (opt_.aov == Aov::Cells) sp.albedo = cell_color(h.prim[l]).cast<float>();
+    }
+    return sp;
+  }
+
+  void set_ray(RayPacket& r, std::size_t l, const V3f& o, const V3f& d, float tfar) const {
+    r.valid[l] = true;
+    r.ox[l] = o.x(), r.oy[l] = o.y(), r.oz[l] = o.z();
+    r.dx[l] = d.x(), r.dy[l] = d.y(), r.dz[l] = d.z();
+    r.tnear[l] = 0, r.tfar[l] = tfar;
+  }
+
+  void shade(const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
+             std::array<SampleRng, kLanes>& rngs, std::array<V3f, kLanes>& color, RayCounts& counts) const {
+    std::array<float, kLanes> ao;
+    ao.fill(1.f);
+    if (lighting_.ao_samples > 0) ambient_occlusion(pts, lit, rngs, ao, counts);
+    for (int i = 0; i < kLanes; ++i) color[std::size_t(i)] = lit[std::size_t(i)] ? V3f(pts[std::size_t(i)].albedo * float(lighting_.ambient) * ao[std::size_t(i)]) : V3f::Zero();
+    for (const LightDesc& light : lighting_.lights) {
+      RayPacket shadow;
+      shadow.coherent = light.type == LightType::Directional;
+      std::array<V3f, kLanes> to_light;
+      std::array<float, kLanes> irradiance{};
+      bool any = false;
+      for (int i = 0; i < kLanes; ++i) {
+        const auto l = std::size_t(i);
+        if (!lit[l]) continue;
+        const ShadePoint& sp = pts[l];
+        float dist = std::numeric_limits<float>::infinity();
+        V3f L;
+        if (light.type == LightType::Directional) {
+          L = -light.direction.cast<float>().normalized();
+          irradiance[l] = float(light.intensity);
+        } else {
+          L = light.position.cast<float>() - sp.p;
+          dist = L.norm();
+          if (!(dist > 0)) continue;
+          L /= dist;
+          irradiance[l] = float(light.intensity) / (dist * dist);
+        }
+        to_light[l] = L;
+        if (sp.ns.dot(L) <= 0 || irradiance[l] <= 0) {
+          irradiance[l] = 0;
+          continue;
+        }
+        if (light.shadows) {
+          set_ray(shadow, l, sp.p + eps_ * sp.ng, L, dist * (1 - 1e-4f) - eps_);
+          any = true;
+        }
+      }
+      std::array<bool, kLanes> blocked{};
+      if (any) {
+        tracer_.occluded(shadow, blocked);
+        for (bool v : shadow.valid) counts.shadow += v;
+      }
+      for (int i = 0; i < kLanes; ++i) {
+        const auto l = std::size_t(i);
+        if (!lit[l] || irradiance[l] <= 0 || blocked[l]) continue;
+        const ShadePoint& sp = pts[l];
+        const V3f& L = to_light[l];
+        const V3f lc = light.color.cast<float>() * irradiance[l];
+        const float ndl = sp.ns.dot(L);
+        const V3f h = (L + sp.view).normalized();
+        const float spec = float(sp.material->specular) * std::pow(std::max(0.f, sp.ns.dot(h)), float(sp.material->shininess));
+        color[l] += (sp.albedo * ndl + V3f::Constant(spec)).cwiseProduct(lc);
+      }
+    }
+  }
+
+  // Fraction of cosine-weighted hemisphere rays that escape within ao_distance.
+  void ambient_occlusion(const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
+                         std::array<SampleRng, kLanes>& rngs, std::array<float, kLanes>& ao, RayCounts& counts) const {
+    std::array<int, kLanes> open{};
+    for (int j = 0; j < lighting_.ao_samples; ++j) {
+      RayPacket r;
+      for (int i = 0; i < kLanes; ++i) {
+        const auto l = std::size_t(i);
+        if (!lit[l]) continue;
+        const V3f& n = pts[l].ns;
+        // Orthonormal basis around n (Duff et al. 2017).
+        const float sign = std::copysign(1.f, n.z());
+        const float a = -1.f / (sign + n.z()), b = n.x() * n.y() * a;
+        const V3f t(1 + sign * n.x() * n.x() * a, sign * b, -sign * n.x());
+        const V3f bt(b, sign + n.y() * n.y() * a, -n.y());
+        const float u1 = rngs[l].next(), u2 = rngs[l].next();
+        const float rad = std::sqrt(u1), phi = 2 * float(M_PI) * u2;
+        V3f d = t * (rad * std::cos(phi)) + bt * (rad * std::sin(phi)) + n * std::sqrt(std::max(0.f, 1 - u1));
+        if (d.dot(pts[l].ng) <= 0) d = pts[l].ng;  // below the true surface: count as open sky
+        set_ray(r, l, pts[l].p + eps_ * pts[l].ng, d.normalized(), float(lighting_.ao_distance));
+      }
+      std::array<bool, kLanes> blocked{};
+      tracer_.occluded(r, blocked);
+      for (int i = 0; i < kLanes; ++i) {
+        counts.ao += r.valid[std::size_t(i)];
+        open[std::size_t(i)] += r.valid[std::size_t(i)] && !blocked[std::size_t(i)];
+      }
+    }
+    for (int i = 0; i < kLanes; ++i) ao[std::size_t(i)] = float(open[std::size_t(i)]) / float(lighting_.ao_samples);
+  }
+
+  const World& world_;
+  const Tracer& tracer_;
+  const Camera& camera_;
+  const Lighting& lighting_;
+  const RenderOptions& opt_;
+  std::pair<int, int> strata_;
+  float eps_ = 1e-4f;
+};
+
+// normal and depth AOVs: replace the color by the raw buffer (still premultiplied by coverage).
+void show_aov(Framebuffer& fb, Aov aov) {
+  if (aov == Aov::Normal) {
+    for (std::size_t i = 0; i < fb.pixels(); ++i)
+      for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = (0.5f * fb.normal[3 * i + std::size_t(c)] + 0.5f) * fb.alpha[i];
+  } else if (aov == Aov::Depth) {
+    float lo = std::numeric_limits<float>::infinity(), hi = 0;
+    for (std::size_t i = 0; i < fb.pixels(); ++i)
+      if (fb.alpha[i] > 0) lo = std::min(lo, fb.depth[i]), hi = std::max(hi, fb.depth[i]);
+    const float range = hi > lo ? hi - lo : 1.f;
+    for (std::size_t i = 0; i < fb.pixels(); ++i) {
+      const float v = fb.alpha[i] > 0 ? 1.f - 0.85f * (fb.depth[i] - lo) / range : 0.f;
+      for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = v * fb.alpha[i];
+    }
+  }
+}
+
+}  // namespace
+
+Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera, const Lighting& lighting,
+                   const RenderOptions& opt, RenderStats& stats) {
+  if (opt.width < 1 || opt.height < 1) throw std::runtime_error("render: image size must be positive");
+  if (opt.spp < 1) throw std::runtime_error("render: --spp must be at least 1");
+  Framebuffer fb(opt.width, opt.height);
+  const Integrator integrator(world, tracer, camera, lighting, opt);
+  const int tiles_x = (opt.width + kTile - 1) / kTile, tiles_y = (opt.height + kTile - 1) / kTile;
+  const int tiles = tiles_x * tiles_y;
+  std::atomic<std::uint64_t> primary{0}, shadow{0}, ao{0};
+  ProgressBar bar("render", std::size_t(tiles), opt.progress);
+  const auto t0 = std::chrono::steady_clock::now();
+  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
+      RayCounts counts;
+      for (int t = range.begin(); t != range.end(); ++t) {
+        integrator.tile(t % tiles_x, t / tiles_x, fb, counts);
+        bar.advance();
+      }
+      primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
+    });
+  });
+  bar.finish();
+  stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
+  show_aov(fb, opt.aov);
+  return fb;
+}
+
+}  // namespace quadrics

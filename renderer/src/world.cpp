@@ -1,0 +1,199 @@
+#include "renderer/world.hpp"
+
+#include <map>
+#include <stdexcept>
+
+namespace quadrics {
+
+namespace {
+
+Bounds transformed(const Bounds& b, const Affine& a) {
+  Bounds out;
+  if (b.isEmpty()) return out;
+  for (int i = 0; i < 8; ++i) out.extend(a * b.corner(Bounds::CornerType(i)));
+  return out;
+}
+
+Bounds cells_bounds(const std::vector<LeafCell>& cells, const ModelTransform& t) {
+  Bounds b;
+  const Vec3 offset(t.offset[0], t.offset[1], t.offset[2]);
+  for (const LeafCell& c : cells) {
+    b.extend(Vec3(c.box.lo[0], c.box.lo[1], c.box.lo[2]) * t.scale + offset);
+    b.extend(Vec3(c.box.hi[0], c.box.hi[1], c.box.hi[2]) * t.scale + offset);
+  }
+  return b;
+}
+
+Bounds mesh_bounds(const TriangleMesh& m) {
+  Bounds b;
+  for (const auto& v : m.vertices) b.extend(Vec3(v[0], v[1], v[2]));
+  return b;
+}
+
+// Area-weighted vertex normals (the cross products' lengths are twice the areas).
+void compute_vertex_normals(TriangleMesh& m) {
+  std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
+  auto vert = [&](std::uint32_t i) { return Vec3(m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]); };
+  for (const auto& t : m.triangles) {
+    const Vec3 f = (vert(t[1]) - vert(t[0])).cross(vert(t[2]) - vert(t[0]));
+    for (std::uint32_t i : t) n[i] += f;
+  }
+  m.normals.resize(n.size());
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const Vec3 u = n[i].norm() > 0 ? n[i].normalized() : Vec3::UnitY();
+    m.normals[i] = {float(u.x()), float(u.y()), float(u.z())};
+  }
+}
+
+void bake(TriangleMesh& m, const Affine& a) {
+  const Eigen::Matrix3d nm = a.linear().inverse().transpose();
+  for (auto& v : m.vertices) {
+    const Vec3 p = a * Vec3(v[0], v[1], v[2]);
+    v = {float(p.x()), float(p.y()), float(p.z())};
+  }
+  for (auto& n : m.normals) {
+    const Vec3 q = (nm * Vec3(n[0], n[1], n[2])).normalized();
+    n = {float(q.x()), float(q.y()), float(q.z())};
+  }
+  if (a.linear().determinant() < 0)  // keep the winding (and so Ng) consistent with the normals
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+}
+
+// The square [-size/2, size/2]^2 of the plane y = 0, normal +y.
+TriangleMesh plane_mesh(double size) {
+  const float h = float(0.5 * size);
+  TriangleMesh m;
+  m.vertices = {{-h, 0, -h}, {h, 0, -h}, {h, 0, h}, {-h, 0, h}};
+  m.triangles = {{0, 2, 1}, {0, 3, 2}};  // counter-clockwise seen from +y
+  return m;
+}
+
+// Placement of the ground: the plane y = 0 turned to `up` and moved to the bounds' lowest point.
+Affine ground_transform(const Bounds& b, const Vec3& up_in) {
+  const Vec3 up = up_in.normalized();
+  const Vec3 c = b.isEmpty() ? Vec3(Vec3::Zero()) : Vec3(b.center());
+  double lowest = c.dot(up);
+  for (int i = 0; i < 8 && !b.isEmpty(); ++i) lowest = std::min(lowest, b.corner(Bounds::CornerType(i)).dot(up));
+  Affine a = Affine::Identity();
+  a.translate(c - (c.dot(up) - lowest) * up);
+  a.rotate(Eigen::Quaterniond::FromTwoVectors(Vec3::UnitY(), up));
+  return a;
+}
+
+bool is_identity(const Affine& a) { return a.matrix().isApprox(Eigen::Matrix4d::Identity(), 0) ; }
+
+class Loader {
+ public:
+  explicit Loader(const WorldOptions& options) : options_(options) {}
+
+  std::shared_ptr<const Model> model(const std::filesystem::path& file) {
+    auto& m = models_[file.string()];
+    if (!m) m = std::make_shared<const Model>(load_model(file));
+    return m;
+  }
+  std::shared_ptr<const TriangleMesh> mesh(const std::filesystem::path& file) {
+    auto& m = meshes_[file.string()];
+    if (!m) m = std::make_shared<const TriangleMesh>(read_mesh(file));
+    return m;
+  }
+
+  void add(World& w, const ObjectDesc& o) {
+    Prototype p;
+    p.type = o.shape.type;
+    p.path = o.path;
+    const bool bakeable = (p.type == ShapeType::Mesh || p.type == ShapeType::Plane) && !o.instanced;
+    switch (p.type) {
+      case ShapeType::Quadrics: {
+        p.model = model(o.shape.file);
+        p.error = o.shape.error ? o.shape.error : options_.default_error;
+        p.cells = p.error ? cut_leaves(*p.model, *p.error) : p.model->leaves;
+        p.bounds = cells_bounds(p.cells, p.model->transform);
+        w.geometry_bytes += p.cells.size() * sizeof(LeafCell);
+        break;
+      }
+      case ShapeType::Mesh: {
+        p.mesh = *mesh(o.shape.file);
+        if (p.mesh.triangles.empty()) throw std::runtime_error(o.shape.file.string() + ": mesh has no triangles");
+        if (!o.shape.smooth) p.mesh.normals.clear();
+        else if (p.mesh.normals.size() != p.mesh.vertices.size()) compute_vertex_normals(p.mesh);
+        break;
+      }
+      case ShapeType::Plane:
+        p.mesh = plane_mesh(o.shape.size ? *o.shape.size : default_plane_size(w));
+        break;
+      case ShapeType::Sphere:
+        p.center = o.shape.center;
+        p.radius = o.shape.radius;
+        p.bounds = Bounds(p.center - Vec3::Constant(p.radius), p.center + Vec3::Constant(p.radius));
+        break;
+    }
+    const auto index = std::uint32_t(w.prototypes.size());
+    for (const Affine& t : o.transforms) {
+      Surface s;
+      s.prototype = index;
+      s.material = o.material;
+      s.path = o.path;
+      s.instanced = o.instanced || (!bakeable && !is_identity(t));
+      if (!bakeable) {
+        s.to_world = t;
+        s.normal_to_world = t.linear().inverse().transpose();
+      }
+      w.surfaces.push_back(s);
+    }
+    if (bakeable) {
+      bake(p.mesh, o.transforms.front());
+      p.baked = true;
+    }
+    if (p.type == ShapeType::Mesh || p.type == ShapeType::Plane) {
+      p.bounds = mesh_bounds(p.mesh);
+      w.geometry_bytes += p.mesh.vertices.size() * 12 + p.mesh.triangles.size() * 12 + p.mesh.normals.size() * 12;
+    }
+    if (p.type != ShapeType::Plane)
+      for (const Affine& t : o.transforms) w.bounds.extend(transformed(p.bounds, p.baked ? Affine::Identity() : t));
+    w.prototypes.push_back(std::move(p));
+  }
+
+  static double default_plane_size(const World& w) {
+    return w.bounds.isEmpty() ? 100.0 : 50.0 * w.bounds.diagonal().norm();
+  }
+
+ private:
+  const WorldOptions& options_;
+  std::map<std::string, std::shared_ptr<const Model>> models_;
+  std::map<std::string, std::shared_ptr<const TriangleMesh>> meshes_;
+};
+
+}  // namespace
+
+World load_world(const SceneDesc& scene, const WorldOptions& options) {
+  World w;
+  w.name = scene.name;
+  Loader loader(options);
+  // Planes last: their default size follows the other objects' bounds.
+  for (const ObjectDesc& o : scene.objects)
+    if (o.shape.type != ShapeType::Plane) loader.add(w, o);
+  for (const ObjectDesc& o : scene.objects)
+    if (o.shape.type == ShapeType::Plane) loader.add(w, o);
+  if (options.ground) {
+    ObjectDesc g;
+    g.shape.type = ShapeType::Plane;
+    g.path = "--ground";
+    g.material.color = {0.75, 0.75, 0.75};
+    g.material.specular = 0;
+    g.transforms.push_back(ground_transform(w.bounds, options.up));
+    loader.add(w, g);
+  }
+  return w;
+}
+
+Bounds file_bounds(const std::filesystem::path& file, std::optional<double> error) {
+  std::string ext = file.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".qsm") {
+    const Model m = load_model(file);
+    return cells_bounds(error ? cut_leaves(m, *error) : m.leaves, m.transform);
+  }
+  return mesh_bounds(read_mesh(file));
+}
+
+}  // namespace quadrics

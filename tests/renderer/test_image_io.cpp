@@ -1,0 +1,91 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "renderer/framebuffer.hpp"
+#include "renderer/sampling.hpp"
+
+namespace quadrics {
+namespace {
+
+std::filesystem::path temp_file(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("quadrics_io_" + std::to_string(::getpid()) + "_" + name);
+}
+
+Framebuffer random_framebuffer(int w, int h) {
+  Framebuffer fb(w, h);
+  SampleRng rng(7, 0, 0);
+  for (std::size_t i = 0; i < fb.pixels(); ++i) {
+    for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = 2 * rng.next();
+    fb.alpha[i] = rng.next();
+    const Vec3 n = Vec3(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalized();
+    for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = float(n[c]);
+    fb.depth[i] = i % 7 == 0 ? std::numeric_limits<float>::infinity() : 100 * rng.next();
+    fb.cell[i] = i % 5 == 0 ? -1.f : float(i * 37 % 100000);
+    fb.kind[i] = float(i % 3);
+  }
+  return fb;
+}
+
+TEST(ImageIo, ExrRoundTripKeepsEveryAovChannelExactly) {
+  const Framebuffer fb = random_framebuffer(37, 23);
+  const auto path = temp_file("aov.exr");
+  write_image(path, fb, Vec3(1, 1, 1));
+  const ImageFile back = read_image(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(back.has_alpha);
+  ASSERT_TRUE(back.has_normal);
+  ASSERT_TRUE(back.has_aovs);
+  ASSERT_EQ(back.fb.width, 37);
+  ASSERT_EQ(back.fb.height, 23);
+  EXPECT_EQ(back.fb.rgb, fb.rgb);
+  EXPECT_EQ(back.fb.alpha, fb.alpha);
+  EXPECT_EQ(back.fb.normal, fb.normal);
+  EXPECT_EQ(back.fb.depth, fb.depth);
+  EXPECT_EQ(back.fb.cell, fb.cell);
+  EXPECT_EQ(back.fb.kind, fb.kind);
+}
+
+TEST(ImageIo, PngIsCompositedOverTheBackgroundInSrgb) {
+  Framebuffer fb(4, 1);
+  // Pixel 0: empty (background), 1: opaque 18% gray, 2: half coverage of white, 3: black.
+  for (int c = 0; c < 3; ++c) {
+    fb.rgb[3 + std::size_t(c)] = 0.18f;
+    fb.rgb[6 + std::size_t(c)] = 0.5f;
+  }
+  fb.alpha = {0.f, 1.f, 0.5f, 1.f};
+  const auto path = temp_file("c.png");
+  write_image(path, fb, Vec3(1, 0, 0));
+  const ImageFile back = read_image(path);
+  std::filesystem::remove(path);
+  EXPECT_FALSE(back.has_alpha);
+  EXPECT_FALSE(back.has_normal);
+  EXPECT_NEAR(back.fb.rgb[0], 1.f, 1e-6);  // red background
+  EXPECT_NEAR(back.fb.rgb[1], 0.f, 1e-6);
+  EXPECT_NEAR(back.fb.rgb[3], srgb_encode(0.18f), 0.5 / 255);  // ~0.46, not 0.18
+  EXPECT_NEAR(back.fb.rgb[6], 1.f, 0.5 / 255);                 // 0.5 + 0.5 * red
+  EXPECT_NEAR(back.fb.rgb[7], srgb_encode(0.5f), 0.5 / 255);
+  EXPECT_NEAR(back.fb.rgb[9], 0.f, 1e-6);
+}
+
+TEST(ImageIo, SrgbCurve) {
+  EXPECT_FLOAT_EQ(srgb_encode(0), 0);
+  EXPECT_FLOAT_EQ(srgb_encode(1), 1);
+  EXPECT_NEAR(srgb_encode(0.18f), 0.4614f, 1e-3);
+  EXPECT_NEAR(srgb_encode(0.002f), 0.02584f, 1e-5);  // the linear segment
+}
+
+TEST(ImageIo, ErrorsNameTheFile) {
+  try {
+    write_image("/tmp/x.bmpx", Framebuffer(1, 1), Vec3(0, 0, 0));
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/tmp/x.bmpx: unknown image format"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_image("/nonexistent/dir/a.exr"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace quadrics

@@ -1,0 +1,214 @@
+// Renders of a one-cell model whose quadric is the unit sphere: exact answers are known.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "renderer/compare.hpp"
+#include "renderer/embree_tracer.hpp"
+#include "renderer/kdtree_scene_tracer.hpp"
+#include "renderer/render.hpp"
+
+namespace quadrics {
+namespace {
+
+std::shared_ptr<const Model> sphere_model() {
+  auto m = std::make_shared<Model>();
+  TreeNode root;
+  root.box = {{-1.25, -1.25, -1.25}, {1.25, 1.25, 1.25}};
+  root.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -1};  // x^2 + y^2 + z^2 - 1
+  root.kind = CellKind::General;
+  root.point_count = 100;
+  m->nodes = {root};
+  LeafCell leaf;
+  leaf.box = root.box;
+  leaf.frame = root.frame;
+  leaf.quadric = root.quadric;
+  leaf.kind = root.kind;
+  m->leaves = {leaf};
+  m->diagonal = root.box.diagonal();
+  return m;
+}
+
+// The sphere placed by `placements` (instanced when not the identity), optionally on a plane.
+World sphere_world(std::vector<Affine> placements = {Affine::Identity()}, bool plane = false) {
+  World w;
+  w.name = "test";
+  Prototype p;
+  p.type = ShapeType::Quadrics;
+  p.path = "sphere";
+  p.model = sphere_model();
+  p.cells = p.model->leaves;
+  p.bounds = Bounds(Vec3::Constant(-1.25), Vec3::Constant(1.25));
+  w.prototypes.push_back(p);
+  for (const Affine& a : placements) {
+    Surface s;
+    s.to_world = a;
+    s.normal_to_world = a.linear().inverse().transpose();
+    s.instanced = !a.matrix().isIdentity(0);
+    s.path = "sphere";
+    w.surfaces.push_back(s);
+    for (int i = 0; i < 8; ++i) w.bounds.extend(a * p.bounds.corner(Bounds::CornerType(i)));
+  }
+  if (plane) {
+    Prototype g;
+    g.type = ShapeType::Plane;
+    g.path = "plane";
+    const float h = 10;
+    g.mesh.vertices = {{-h, -1, -h}, {h, -1, -h}, {h, -1, h}, {-h, -1, h}};
+    g.mesh.triangles = {{0, 2, 1}, {0, 3, 2}};
+    g.baked = true;
+    w.prototypes.push_back(g);
+    Surface s;
+    s.prototype = 1;
+    s.path = "plane";
+    w.surfaces.push_back(s);
+  }
+  return w;
+}
+
+constexpr int kSize = 256;
+constexpr double kDistance = 4, kFov = 40;
+
+Camera test_camera() {
+  CameraDesc d;
+  d.eye = Vec3(0, 0, kDistance);
+  d.look_at = Vec3(0, 0, 0);
+  d.fov = kFov;
+  return Camera(d, kSize, kSize);
+}
+
+Framebuffer draw(const World& w, const Tracer& t, int spp, int threads = 0, Aov aov = Aov::Color) {
+  const Camera cam = test_camera();
+  SceneDesc scene;
+  const Lighting lighting = make_lighting(scene, cam, w.bounds);
+  RenderOptions o;
+  o.width = o.height = kSize;
+  o.spp = spp;
+  o.threads = threads;
+  o.progress = false;
+  o.aov = aov;
+  RenderStats stats;
+  return render(w, t, cam, lighting, o, stats);
+}
+
+// Projected area of the unit sphere seen from kDistance, in pixels: its silhouette is a
+// circle of half-angle asin(1/D), of radius tan(asin(1/D)) = 1/sqrt(D^2-1) on the image plane.
+double analytic_disc_pixels() {
+  const double r = 1 / std::sqrt(kDistance * kDistance - 1);
+  const double pixels_per_unit = (kSize / 2.0) / std::tan(kFov / 2 * M_PI / 180);
+  return M_PI * r * r * pixels_per_unit * pixels_per_unit;
+}
+
+double coverage(const Framebuffer& fb) { return std::accumulate(fb.alpha.begin(), fb.alpha.end(), 0.0); }
+
+ImageFile as_file(const Framebuffer& fb) {
+  ImageFile f;
+  f.fb = fb;
+  f.has_alpha = f.has_normal = f.has_aovs = true;
+  return f;
+}
+
+TEST(RenderSphere, EmbreeCoverageMatchesTheAnalyticDisc) {
+  const World w = sphere_world();
+  const EmbreeTracer tracer(w, 16, 0);
+  const double expected = analytic_disc_pixels();
+  const double got = coverage(draw(w, tracer, 16));
+  EXPECT_LT(std::abs(got - expected) / expected, 0.005) << "coverage " << got << " px, disc " << expected << " px";
+}
+
+TEST(RenderSphere, KdTreeCoverageMatchesTheAnalyticDisc) {
+  const World w = sphere_world();
+  const KdTreeSceneTracer tracer(w);
+  const double expected = analytic_disc_pixels();
+  const double got = coverage(draw(w, tracer, 16));
+  EXPECT_LT(std::abs(got - expected) / expected, 0.005) << "coverage " << got << " px, disc " << expected << " px";
+}
+
+TEST(RenderSphere, KdTreeAndEmbreeTracersGiveTheSameImage) {
+  const World w = sphere_world({Affine::Identity()}, true);  // with a ground plane and shadows
+  const EmbreeTracer embree(w, 16, 0);
+  const KdTreeSceneTracer kdtree(w);
+  const Framebuffer a = draw(w, kdtree, 4), b = draw(w, embree, 4);
+  const CompareResult r = compare_images(as_file(a), as_file(b));
+  EXPECT_EQ(r.holes, 0u);
+  EXPECT_EQ(r.extras, 0u);
+  EXPECT_EQ(a.alpha, b.alpha);
+  EXPECT_EQ(a.cell, b.cell);
+  EXPECT_LT(r.max_normal_angle, 0.01);
+  EXPECT_GT(r.psnr, 60);
+}
+
+TEST(RenderSphere, PacketWidthsAndThreadCountsGiveIdenticalImages) {
+  const World w = sphere_world({Affine::Identity()}, true);
+  const EmbreeTracer t16(w, 16, 0);
+  const Framebuffer reference = draw(w, t16, 4, 2);
+  for (int width : {1, 4, 8}) {
+    const EmbreeTracer t(w, width, 0);
+    const Framebuffer fb = draw(w, t, 4, 2);
+    EXPECT_EQ(fb.rgb, reference.rgb) << "packet " << width;
+    EXPECT_EQ(fb.depth, reference.depth) << "packet " << width;
+  }
+  const Framebuffer one_thread = draw(w, t16, 4, 1);
+  EXPECT_EQ(one_thread.rgb, reference.rgb);
+  EXPECT_EQ(one_thread.normal, reference.normal);
+}
+
+TEST(RenderSphere, AovsAtTheCenterPixel) {
+  const World w = sphere_world();
+  const EmbreeTracer t(w, 16, 0);
+  const Framebuffer fb = draw(w, t, 1, 0, Aov::Cells);
+  const std::size_t c = std::size_t(kSize / 2) * kSize + kSize / 2;
+  EXPECT_EQ(fb.alpha[c], 1.f);
+  EXPECT_EQ(fb.cell[c], 0.f);
+  EXPECT_EQ(fb.kind[c], float(CellKind::General));
+  EXPECT_NEAR(fb.depth[c], kDistance - 1, 1e-3);  // the pixel center is ~0.003 px off axis
+  EXPECT_NEAR(fb.normal[3 * c + 2], 1, 1e-4);
+  EXPECT_EQ(fb.alpha[0], 0.f);
+  EXPECT_EQ(fb.cell[0], -1.f);
+  EXPECT_TRUE(std::isinf(fb.depth[0]));
+}
+
+TEST(RenderSphere, InstancesLandWhereTheirTransformsPutThem) {
+  // Two half-size spheres, left and right: their coverage is twice a quarter-size disc (at
+  // those distances) and the world normal at each center faces the camera.
+  Affine left = Affine::Identity(), right = Affine::Identity();
+  left.translate(Vec3(-1, 0, 0)).scale(0.5);
+  right.translate(Vec3(1, 0, 0)).scale(0.5);
+  const World w = sphere_world({left, right});
+  const EmbreeTracer embree(w, 8, 0);
+  const KdTreeSceneTracer kdtree(w);
+  const Framebuffer a = draw(w, embree, 1), b = draw(w, kdtree, 1);
+  EXPECT_EQ(a.alpha, b.alpha);
+  const std::size_t center = std::size_t(kSize / 2) * kSize + kSize / 2;
+  EXPECT_EQ(a.alpha[center], 0.f);  // between the two
+  // Pixel column of x = +1 at depth 0: kSize/2 * (1 + (1/D) / tan(fov/2)).
+  const int px = int(kSize / 2 * (1 + (1 / kDistance) / std::tan(kFov / 2 * M_PI / 180)));
+  const std::size_t i = std::size_t(kSize / 2) * kSize + std::size_t(px);
+  EXPECT_EQ(a.alpha[i], 1.f);
+  EXPECT_GT(a.normal[3 * i + 2], 0.95f);
+  EXPECT_EQ(b.cell[i], 0.f);
+}
+
+TEST(RenderSphere, KdTreeRejectsMeshes) {
+  World w = sphere_world();
+  Prototype m;
+  m.type = ShapeType::Mesh;
+  m.mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  m.mesh.triangles = {{0, 1, 2}};
+  w.prototypes.push_back(m);
+  Surface s;
+  s.prototype = 1;
+  s.path = "objects[1]";
+  w.surfaces.push_back(s);
+  try {
+    KdTreeSceneTracer t(w);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "test: objects[1]: --tracer kdtree traces only quadrics and plane objects, not mesh (use --tracer embree)");
+  }
+}
+
+}  // namespace
+}  // namespace quadrics

@@ -3,11 +3,14 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -21,7 +24,7 @@
 namespace quadrics {
 namespace {
 
-// A fit uses about this many support points at most (between kFitTarget/4 and 16 kFitTarget):
+// A fit uses about this many support points (between kFitTarget/2 and 2 kFitTarget):
 // coarse cells take their support from a subsample level of the pyramid.
 constexpr std::size_t kFitTarget = 1024;
 // Nodes holding more points than this recurse into their children as parallel tasks.
@@ -89,10 +92,73 @@ void normalize_cloud(PointCloud& cloud, Model& model) {
   });
 }
 
+// Spreads the low 21 bits of v to every third bit.
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffull;
+  v = (v | v << 16) & 0x1f0000ff0000ffull;
+  v = (v | v << 8) & 0x100f00f00f00f00full;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+
+// Reorders the normalized cloud along the Morton curve, x the most significant axis. The
+// spatial-median kD-tree of the unit cube splits x, y, z, x, ... at the same bit boundaries,
+// so every node's points become a contiguous run of memory: the per-level error and partition
+// passes stream instead of missing the cache on every point, and support queries (ascending
+// by index) read nearby memory. Ties keep the input order, so the order is deterministic.
+void sort_spatially(PointCloud& cloud) {
+  const std::size_t n = cloud.size();
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    auto quantize = [](float v) {
+      return std::uint64_t(std::clamp(double(v) * 2097152.0, 0.0, 2097151.0));
+    };
+    const std::uint64_t code = spread_bits(quantize(cloud.x[i])) << 2 |
+                               spread_bits(quantize(cloud.y[i])) << 1 |
+                               spread_bits(quantize(cloud.z[i]));
+    keys[i] = {code, std::uint32_t(i)};
+  });
+  tbb::parallel_sort(keys.begin(), keys.end());  // keys are unique: the result is unique
+  auto permute = [&](std::vector<float>& values) {
+    std::vector<float> sorted(n);
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { sorted[i] = values[keys[i].second]; });
+    values.swap(sorted);
+  };
+  for (auto* values : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz})
+    permute(*values);
+}
+
 // The tree as built by parallel tasks; flattened into Model::nodes afterwards.
 struct BuildNode {
   TreeNode node;
   std::unique_ptr<BuildNode> low, high;
+};
+
+// A node left for the second phase, with everything build() needs to resume it.
+struct Deferred {
+  BuildNode* out = nullptr;
+  Box3 box;
+  std::span<std::uint32_t> points;
+  int depth = 0;
+  double expected_support = 0;
+};
+
+class Frontier {
+ public:
+  void add(const Deferred& d) {
+    std::lock_guard lock(mutex_);
+    nodes_.push_back(d);
+  }
+  std::vector<Deferred> take() {
+    std::lock_guard lock(mutex_);
+    return std::move(nodes_);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<Deferred> nodes_;
 };
 
 class TreeBuilder {
@@ -101,17 +167,26 @@ class TreeBuilder {
               const ReconstructOptions& options, double eps, ProgressBar& progress)
       : cloud_(cloud), pyramid_(pyramid), options_(options), eps_(eps), progress_(progress) {}
 
-  void build(BuildNode& out, const Box3& box, std::span<std::uint32_t> points, int depth) const {
+  // `expected_support`: the parent's full-support size, a guess for this cell's. With a
+  // frontier (phase 1), nodes whose support needs level 0 of the pyramid are deferred to it.
+  void build(BuildNode& out, const Box3& box, std::span<std::uint32_t> points, int depth,
+             double expected_support, Frontier* frontier) const {
     TreeNode& node = out.node;
     node.box = box;
     node.depth = std::uint8_t(depth);
     node.point_count = std::uint32_t(points.size());
     if (points.empty()) return;  // Empty: no surface, no fit
-    const QuadricFit fit = fit_cell(box, points.size());
-    node.frame = fit.frame;
-    node.quadric = fit.quadric;
-    node.kind = fit.kind;
-    node.error = max_error(fit, points);
+    const double parent_support = expected_support;
+    const std::optional<QuadricFit> fit =
+        fit_cell(box, points.size(), expected_support, frontier == nullptr);
+    if (!fit) {
+      frontier->add({&out, box, points, depth, parent_support});
+      return;
+    }
+    node.frame = fit->frame;
+    node.quadric = fit->quadric;
+    node.kind = fit->kind;
+    node.error = max_error(*fit, points);
     if (!(node.error > eps_) || depth >= int(options_.max_depth) || points.size() < 2) {
       progress_.advance(points.size());
       return;
@@ -123,8 +198,14 @@ class TreeBuilder {
     const auto [low_box, high_box] = split_box(box, plane);
     out.low = std::make_unique<BuildNode>();
     out.high = std::make_unique<BuildNode>();
-    auto build_low = [&] { build(*out.low, low_box, points.first(low_count), depth + 1); };
-    auto build_high = [&] { build(*out.high, high_box, points.subspan(low_count), depth + 1); };
+    // A child's support shrinks roughly with its cell's surface area (~0.6 for a halved cube).
+    const double child_support = 0.6 * expected_support;
+    auto build_low = [&] {
+      build(*out.low, low_box, points.first(low_count), depth + 1, child_support, frontier);
+    };
+    auto build_high = [&] {
+      build(*out.high, high_box, points.subspan(low_count), depth + 1, child_support, frontier);
+    };
     if (points.size() > kParallelGrain) {
       tbb::parallel_invoke(build_low, build_high);
     } else {
@@ -134,31 +215,38 @@ class TreeBuilder {
   }
 
  private:
-  // The cell's support from the coarsest pyramid level that still gives about kFitTarget
-  // points, weighted by the kernel around the cell center. Returns the support's size.
-  std::size_t gather_support(const Box3& box, std::size_t cell_points, FitSample& sample) const {
+  // The cell's support from the pyramid level that gives between kFitTarget/2 and 2 kFitTarget
+  // points (level 0 below that), weighted by the kernel around the cell center. `expected` is
+  // a guess of the full support's size (from the parent's) to start at the right level; it is
+  // updated to this cell's measured full-support estimate for the children. Returns the level
+  // used, or nothing when it would be level 0 and `allow_base` is false.
+  std::optional<int> gather_support(const Box3& box, std::size_t cell_points, double& expected,
+                                    bool allow_base, FitSample& sample,
+                                    std::size_t& support) const {
     const Vec3 center{box.center(0), box.center(1), box.center(2)};
     double radius = options_.alpha * box.diagonal();
     int level = 0;
     // The support holds at least the cell's points (they lie within diagonal/2 of the center).
-    for (std::size_t expected = cell_points; level + 1 < pyramid_.levels() &&
-                                             expected >= 4 * kFitTarget;
-         expected /= 4)
-      ++level;
-    const std::size_t enough = std::max<std::size_t>(kFitTarget / 4, options_.min_points);
+    double guess = std::max(expected, double(cell_points));
+    for (; level + 1 < pyramid_.levels() && guess > 2.0 * kFitTarget; guess /= 4) ++level;
+    if (level == 0 && !allow_base) return std::nullopt;
     std::vector<std::uint32_t> ids;
+    int direction = 0;  // moves between levels go one way only, so the loop ends
     for (int attempt = 0; attempt < 64; ++attempt) {
       pyramid_.index(level).within_radius(center, radius, ids);
-      if (ids.size() > 16 * kFitTarget && level + 1 < pyramid_.levels()) {
-        ++level;
-      } else if (ids.size() < enough && level > 0) {
-        --level;
+      if (ids.size() > 2 * kFitTarget && level + 1 < pyramid_.levels() && direction >= 0) {
+        ++level, direction = 1;
+      } else if (ids.size() < kFitTarget / 2 && level > 0 && direction <= 0) {
+        if (level == 1 && !allow_base) return std::nullopt;
+        --level, direction = -1;
       } else if (level == 0 && ids.size() < options_.min_points && radius < kCoverAllRadius) {
         radius *= kSupportGrowth;
       } else {
         break;
       }
     }
+    expected = double(ids.size()) * std::pow(4.0, level);
+    support = ids.size();
     const PointCloud& source = pyramid_.cloud(level);
     sample.clear();
     sample.points.reserve(ids.size()), sample.normals.reserve(ids.size());
@@ -170,12 +258,14 @@ class TreeBuilder {
       sample.add(p, {source.nx[i], source.ny[i], source.nz[i]},
                  kernel_weight(options_.kernel, r, radius));
     }
-    return ids.size();
+    return level;
   }
 
   // MPU auxiliary points: the cell's 8 corners and center, kept when their 6 nearest input
-  // points agree on which side they are.
-  std::vector<AuxPoint> aux_points(const Box3& box) const {
+  // points agree on which side they are. Neighbours come from the support's pyramid level (the
+  // full cloud for fine cells; coarse cells' corners are far from the surface anyway).
+  std::vector<AuxPoint> aux_points(const Box3& box, int level) const {
+    const PointCloud& source = pyramid_.cloud(level);
     std::vector<AuxPoint> aux;
     std::vector<Vec3> candidates;
     for (int corner = 0; corner < 8; ++corner)
@@ -186,24 +276,28 @@ class TreeBuilder {
     std::vector<float> distances;
     std::vector<Vec3> points, normals;
     for (const Vec3& q : candidates) {
-      pyramid_.index(0).nearest(q, kAuxNeighbours, ids, distances);
+      pyramid_.index(level).nearest(q, kAuxNeighbours, ids, distances);
       points.clear(), normals.clear();
       for (std::uint32_t i : ids) {
-        points.push_back(cloud_.point(i));
-        normals.push_back(cloud_.normal(i));
+        points.push_back(source.point(i));
+        normals.push_back(source.normal(i));
       }
       if (auto a = make_aux_point(q, points, normals)) aux.push_back(*a);
     }
     return aux;
   }
 
-  QuadricFit fit_cell(const Box3& box, std::size_t cell_points) const {
+  std::optional<QuadricFit> fit_cell(const Box3& box, std::size_t cell_points,
+                                     double& expected_support, bool allow_base) const {
     FitSample sample;
-    const std::size_t support = gather_support(box, cell_points, sample);
+    std::size_t support = 0;
+    const std::optional<int> level =
+        gather_support(box, cell_points, expected_support, allow_base, sample, support);
+    if (!level) return std::nullopt;
     const WeightedMoments moments = weighted_moments(sample);
     const bool folds = moments.min_normal_cos <= 0;  // max normal angle >= pi/2
     if (support > options_.min_points && folds) {
-      const std::vector<AuxPoint> aux = aux_points(box);
+      const std::vector<AuxPoint> aux = aux_points(box, *level);
       if (auto general = fit_general(sample, moments.center, aux)) return *general;
     }
     return fit_bivariate(sample, moments.center, moments.normal);
@@ -309,15 +403,27 @@ Model reconstruct(PointCloud cloud, const ReconstructOptions& options, Reconstru
   model.options = options;
   model.point_count = cloud.size();
   normalize_cloud(cloud, model);
+  sort_spatially(cloud);
   const double eps = options.error * model.diagonal;
 
-  const SupportPyramid pyramid(cloud, kFitTarget);
+  SupportPyramid pyramid(cloud, kFitTarget);
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   ProgressBar progress("reconstruct", cloud.size(), show_progress);
   BuildNode root;
   const Box3 unit_cube{{0, 0, 0}, {1, 1, 1}};
-  TreeBuilder(cloud, pyramid, options, eps, progress).build(root, unit_cube, order, 0);
+  const TreeBuilder builder(cloud, pyramid, options, eps, progress);
+  // Phase 1: the coarse nodes, whose supports come from subsample levels, while level 0's
+  // index builds alongside. Phase 2: the deferred nodes that need level 0, in parallel.
+  // Which phase fits a node changes nothing in its result.
+  Frontier frontier;
+  tbb::parallel_invoke([&] { pyramid.build_base_index(); },
+                       [&] { builder.build(root, unit_cube, order, 0, 0, &frontier); });
+  std::vector<Deferred> deferred = frontier.take();
+  tbb::parallel_for(std::size_t(0), deferred.size(), std::size_t(1), [&](std::size_t k) {
+    const Deferred& d = deferred[k];
+    builder.build(*d.out, d.box, d.points, d.depth, d.expected_support, nullptr);
+  });
   progress.finish();
 
   model.nodes.resize(1);

@@ -53,9 +53,12 @@ std::size_t partition_points(const PointCloud& cloud, std::span<std::uint32_t> p
                              const SplitPlane& plane) {
   const std::vector<float>& coord = coordinate(cloud, plane.axis);
   const double position = plane.position;
+  auto is_low = [&](std::uint32_t i) { return double(coord[i]) < position; };
+  // Spatially sorted clouds are mostly partitioned already: skip the reordering then.
+  if (std::is_partitioned(points.begin(), points.end(), is_low))
+    return std::size_t(std::partition_point(points.begin(), points.end(), is_low) - points.begin());
   // Stable, so a node's point order (and hence every sum over it) depends only on the input.
-  const auto middle = std::stable_partition(
-      points.begin(), points.end(), [&](std::uint32_t i) { return double(coord[i]) < position; });
+  const auto middle = std::stable_partition(points.begin(), points.end(), is_low);
   return std::size_t(middle - points.begin());
 }
 

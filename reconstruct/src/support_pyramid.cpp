@@ -25,24 +25,31 @@ int level_of(std::size_t i) {
 
 SupportPyramid::SupportPyramid(const PointCloud& cloud, std::size_t min_level_size)
     : base_(cloud) {
-  std::vector<int> level(cloud.size());
-  tbb::parallel_for(std::size_t(0), cloud.size(), [&](std::size_t i) { level[i] = level_of(i); });
-  clouds_.emplace_back(nullptr);
-  for (int L = 1;; ++L) {
+  std::vector<std::uint8_t> level(cloud.size());
+  tbb::parallel_for(std::size_t(0), cloud.size(),
+                    [&](std::size_t i) { level[i] = std::uint8_t(level_of(i)); });
+  std::vector<std::size_t> sizes(33, 0);  // sizes[L]: points at level L or deeper
+  for (std::uint8_t l : level) ++sizes[l];
+  for (int L = 31; L >= 0; --L) sizes[std::size_t(L)] += sizes[std::size_t(L) + 1];
+  std::size_t count = 1;
+  while (count < 32 && sizes[count] >= min_level_size) ++count;
+  clouds_.resize(count);
+  indices_.resize(count);
+  tbb::parallel_for(std::size_t(1), count, std::size_t(1), [&](std::size_t L) {
     auto sub = std::make_unique<PointCloud>();
+    sub->reserve(sizes[L], true);
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       if (level[i] < L) continue;
       sub->x.push_back(cloud.x[i]), sub->y.push_back(cloud.y[i]), sub->z.push_back(cloud.z[i]);
       sub->nx.push_back(cloud.nx[i]), sub->ny.push_back(cloud.ny[i]), sub->nz.push_back(cloud.nz[i]);
     }
-    if (sub->size() < min_level_size) break;
-    clouds_.push_back(std::move(sub));
-  }
-  indices_.resize(clouds_.size());
-  // Level 0 dominates the build; the coarser levels build alongside it.
-  tbb::parallel_for(std::size_t(0), clouds_.size(), std::size_t(1), [&](std::size_t L) {
-    indices_[L] = std::make_unique<PointIndex>(this->cloud(int(L)));
+    indices_[L] = std::make_unique<PointIndex>(*sub);
+    clouds_[L] = std::move(sub);
   });
+}
+
+void SupportPyramid::build_base_index() {
+  if (!indices_[0]) indices_[0] = std::make_unique<PointIndex>(base_);
 }
 
 }  // namespace quadrics

@@ -16,11 +16,16 @@ namespace quadrics {
 // only on the point's index, never on threads or timing).
 class SupportPyramid {
  public:
-  // Builds levels while they keep at least `min_level_size` points (TBB-parallel builds).
+  // Builds the subsample levels L >= 1 that keep at least `min_level_size` points (in
+  // parallel). Level 0's index, the largest, is built by build_base_index(), so the caller can
+  // overlap it with work that needs only the coarse levels.
   SupportPyramid(const PointCloud& cloud, std::size_t min_level_size);
 
+  void build_base_index();
+
   int levels() const { return int(clouds_.size()); }
-  const PointCloud& cloud(int level) const { return level == 0 ? base_ : *clouds_[level]; }
+  const PointCloud& cloud(int level) const { return level == 0 ? base_ : *clouds_[std::size_t(level)]; }
+  // Level 0 only after build_base_index().
   const PointIndex& index(int level) const { return *indices_[std::size_t(level)]; }
 
  private:

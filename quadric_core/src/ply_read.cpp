@@ -210,6 +210,7 @@ class BodyReader {
       const Property& p = element.properties[k];
       if (targets[k].kind == Target::scalar) {
         std::vector<float>& column = out->scalars[targets[k].slot];
+        reserve_huge(column, n);
         column.resize(n);
         extract_column<Swap>(p.type, bytes_.data() + pos_ + offset, record, n, column.data());
       }
@@ -318,10 +319,10 @@ class BodyReader {
     const std::size_t n =
         static_cast<std::size_t>(std::min<std::uint64_t>(element.count, bound));
     for (std::size_t k = 0; k < targets.size(); ++k) {
-      if (targets[k].kind == Target::scalar) out->scalars[targets[k].slot].reserve(n);
+      if (targets[k].kind == Target::scalar) reserve_huge(out->scalars[targets[k].slot], n);
       if (targets[k].kind == Target::list) {
-        out->list_offsets.reserve(n + 1);
-        out->list_values.reserve(3 * n);
+        reserve_huge(out->list_offsets, n + 1);
+        reserve_huge(out->list_values, 3 * n);
       }
     }
   }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "cloud_io_finalize.hpp"
+#include "quadric_core/ply.hpp"
 #include "reconstruct/cloud_io.hpp"
 
 namespace quadrics {
@@ -79,7 +80,9 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
                                  (n > 7 ? std::string("more than 7") : std::to_string(n)));
       columns = n;
       first_data_line = line_number;
-      cloud.reserve(lines_estimate, columns == 6);
+      for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z}) reserve_huge(*v, lines_estimate);
+      if (columns == 6)
+        for (std::vector<float>* v : {&cloud.nx, &cloud.ny, &cloud.nz}) reserve_huge(*v, lines_estimate);
     } else if (n != columns) {
       throw std::runtime_error(where() + "expected " + std::to_string(columns) +
                                " columns like line " + std::to_string(first_data_line) +

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "quadric_core/ply.hpp"
+
 namespace quadrics {
 namespace {
 
@@ -125,8 +127,10 @@ PointCloud sample_mesh(const TriangleMesh& mesh, const SampleOptions& options, S
 
   PointCloud cloud;
   const std::size_t n = options.count;
-  for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz})
+  for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz}) {
+    reserve_huge(*v, n);
     v->resize(n);
+  }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
                     [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {

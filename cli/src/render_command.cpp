@@ -57,6 +57,7 @@ void print_stats(const RenderArgs& a, const RenderOptions& opt, const Tracer& tr
 
 void run(const RenderArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
+  check_image_path(a.output);
   SceneDesc scene = scene_for_input(a.input);
   if (a.width) scene.image.width = *a.width;
   if (a.height) scene.image.height = *a.height;

@@ -64,7 +64,14 @@ void write_8bit(const std::filesystem::path& path, const Framebuffer& fb, const 
 
 }  // namespace
 
+void check_image_path(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+    throw std::runtime_error(path.string() + ": unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
+}
+
 void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background) {
+  check_image_path(path);
   const std::string ext = lower_extension(path);
   if (ext == ".exr") return write_exr(path, fb);
   if (ext == ".png") return write_8bit(path, fb, background, false);

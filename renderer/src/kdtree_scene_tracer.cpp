@@ -30,7 +30,7 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
     const Surface& s = world.surfaces[si];
     const Prototype& p = world.prototypes[s.prototype];
     if (p.type != ShapeType::Quadrics && p.type != ShapeType::Plane)
-      throw std::runtime_error(world.name + ": " + s.path + ": --tracer kdtree traces only quadrics and plane objects, not " +
+      throw std::runtime_error(world.name + ": " + (s.path == world.name ? "" : s.path + ": ") + "--tracer kdtree traces only quadrics and plane objects, not " +
                                to_string(p.type) + " (use --tracer embree)");
     auto pl = std::make_unique<Placed>();
     pl->surface = si;

@@ -27,6 +27,10 @@ struct Framebuffer {
 // Format from the extension (.exr, .png, .jpg/.jpeg). Throws std::runtime_error naming the file.
 void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background);
 
+// Throws std::runtime_error unless the extension names a supported format (check before
+// rendering, so a typo does not cost a render).
+void check_image_path(const std::filesystem::path& path);
+
 // An image file as read back: the channels it has (by name; PNG/JPEG give RGB, maybe A).
 struct ImageFile {
   Framebuffer fb;

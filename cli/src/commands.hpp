@@ -11,4 +11,5 @@ void add_normals_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_mesh_command(CLI::App& app);
+void add_distance_command(CLI::App& app);
 }  // namespace quadrics::cli

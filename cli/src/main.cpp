@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   quadrics::cli::add_mesh_command(app);
   quadrics::cli::add_render_command(app);
   quadrics::cli::add_compare_command(app);
+  quadrics::cli::add_distance_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,63 @@
+#include <cmath>
+#include <cstdio>
+
+#include "commands.hpp"
+#include "quadric_core/triangle_mesh.hpp"
+#include "reconstruct/sampler.hpp"
+#include "renderer/mesh_distance.hpp"
+
+namespace quadrics::cli {
+namespace {
+
+struct DistanceArgs {
+  std::string mesh, reference;
+  std::size_t samples = 200000;
+  std::uint64_t seed = 1;
+};
+
+double diagonal_of(const TriangleMesh& mesh) {
+  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  for (const auto& v : mesh.vertices)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
+  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+}
+
+DistanceSummary one_way(const TriangleMesh& from, const MeshDistance& to, const DistanceArgs& args) {
+  const PointCloud samples = sample_mesh(from, {args.samples, 0.0, args.seed});
+  return summarize_distances(to, samples.x, samples.y, samples.z);
+}
+
+void run(const DistanceArgs& args) {
+  const TriangleMesh mesh = read_mesh(args.mesh);
+  const TriangleMesh reference = read_mesh(args.reference);
+  const MeshDistance to_mesh(mesh), to_reference(reference);
+  const double diagonal = diagonal_of(reference);
+  const DistanceSummary forward = one_way(mesh, to_reference, args);
+  const DistanceSummary backward = one_way(reference, to_mesh, args);
+  std::printf("samples per mesh:      %zu\n", args.samples);
+  std::printf("reference diagonal:    %.6g\n", diagonal);
+  std::printf("mesh -> reference:     mean %.3e  max %.3e  (of the diagonal)\n",
+              forward.mean / diagonal, forward.max / diagonal);
+  std::printf("reference -> mesh:     mean %.3e  max %.3e  (of the diagonal)\n",
+              backward.mean / diagonal, backward.max / diagonal);
+  std::printf("chamfer mean:          %.3e\n", 0.5 * (forward.mean + backward.mean) / diagonal);
+  std::printf("hausdorff:             %.3e\n", std::max(forward.max, backward.max) / diagonal);
+}
+
+}  // namespace
+
+void add_distance_command(CLI::App& app) {
+  auto args = std::make_shared<DistanceArgs>();
+  auto* cmd = app.add_subcommand(
+      "distance",
+      "Accuracy of MESH against a ground-truth REFERENCE mesh: Chamfer mean and Hausdorff "
+      "distance from area-uniform samples on each, exact point-to-triangle distances, both "
+      "relative to the reference's bounding-box diagonal");
+  cmd->add_option("mesh", args->mesh, "Mesh to evaluate (OFF, PLY, OBJ)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("reference", args->reference, "Ground-truth mesh (OFF, PLY, OBJ)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--samples", args->samples, "Samples on each mesh")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace quadrics::cli

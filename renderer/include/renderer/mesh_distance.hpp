@@ -1,0 +1,45 @@
+#pragma once
+#include <embree3/rtcore.h>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "quadric_core/triangle_mesh.hpp"
+
+namespace quadrics {
+
+// Exact (double precision) point-to-triangle distances to a mesh; Embree's point-query BVH
+// only prunes candidates. Holds a reference to the mesh: it must outlive this object.
+class MeshDistance {
+ public:
+  explicit MeshDistance(const TriangleMesh& mesh);
+  ~MeshDistance();
+  MeshDistance(const MeshDistance&) = delete;
+  MeshDistance& operator=(const MeshDistance&) = delete;
+
+  double distance(const std::array<double, 3>& p) const;
+
+ private:
+  const TriangleMesh& mesh_;
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+};
+
+// Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection, 5.1.5).
+std::array<double, 3> closest_point_on_triangle(const std::array<double, 3>& p,
+                                                const std::array<double, 3>& a,
+                                                const std::array<double, 3>& b,
+                                                const std::array<double, 3>& c);
+
+// Mean and max distance of a set of points to a mesh (parallel with TBB; the sums are
+// reduced in a fixed order so the result does not depend on the thread count).
+struct DistanceSummary {
+  double mean = 0;
+  double max = 0;
+};
+DistanceSummary summarize_distances(const MeshDistance& to_mesh, std::span<const float> x,
+                                    std::span<const float> y, std::span<const float> z);
+
+}  // namespace quadrics

@@ -1,12 +1,84 @@
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
 #include "commands.hpp"
+#include "quadric_core/triangle_mesh.hpp"
+#include "reconstruct/cloud_io.hpp"
+#include "reconstruct/sampler.hpp"
 
 namespace quadrics::cli {
+namespace {
 
-// Placeholder until the sample command lands.
+struct SampleArgs {
+  std::string mesh;
+  std::string output;
+  std::size_t count = 0;
+  double noise = 0;
+  std::uint64_t seed = 1;
+};
+
+// Checked before any work so a typo does not cost a long sampling run.
+void check_args(const SampleArgs& args) {
+  if (args.count == 0) throw std::runtime_error("sample: -n/--count must be positive");
+  if (!(args.noise >= 0) || !std::isfinite(args.noise))
+    throw std::runtime_error("sample: --noise must be a finite value >= 0");
+  std::string ext = std::filesystem::path(args.output).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".ply" && ext != ".xyz" && ext != ".txt")
+    throw std::runtime_error(args.output + ": unknown point-cloud output format (expected .ply, .xyz or .txt)");
+}
+
+void run_sample(const SampleArgs& args) {
+  check_args(args);
+  const auto start = std::chrono::steady_clock::now();
+  const TriangleMesh mesh = read_mesh(args.mesh);
+  SampleOptions options;
+  options.count = args.count;
+  options.noise = args.noise;
+  options.seed = args.seed;
+  SampleStats stats;
+  PointCloud cloud;
+  try {
+    cloud = sample_mesh(mesh, options, &stats);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(args.mesh + ": " + e.what());
+  }
+  write_cloud(args.output, cloud);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf(
+      "sample: %zu points from %s (%zu triangles, %zu degenerate skipped, area %.6g, diagonal "
+      "%.6g), noise %g (sigma %.3g), seed %llu -> %s in %.2f s\n",
+      cloud.size(), std::filesystem::path(args.mesh).filename().c_str(), mesh.triangles.size(),
+      stats.degenerate_triangles, stats.area, stats.diagonal, args.noise, args.noise * stats.diagonal,
+      static_cast<unsigned long long>(args.seed), args.output.c_str(), seconds);
+}
+
+}  // namespace
+
 void add_sample_command(CLI::App& app) {
-  app.add_subcommand("sample", "(not implemented yet)")->callback([] {
-    throw std::runtime_error("sample: not implemented yet");
-  });
+  auto args = std::make_shared<SampleArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "sample",
+      "Sample an oriented point cloud on a triangle mesh (OFF, PLY, OBJ): area-uniform points "
+      "with their exact face normals, optionally displaced along the normal by Gaussian noise. "
+      "Deterministic for a seed, whatever the thread count.");
+  sub->add_option("mesh", args->mesh, "Input triangle mesh (.off, .ply, .obj)")->required();
+  sub->add_option("-n,--count", args->count, "Number of points (> 0)")->required();
+  sub->add_option("--noise", args->noise,
+                  "Gaussian noise sigma as a fraction of the mesh's bounding-box diagonal, "
+                  "applied along each point's normal")
+      ->default_val(0.0);
+  sub->add_option("--seed", args->seed, "Random seed")->default_val(1);
+  sub->add_option("-o,--output", args->output,
+                  "Output cloud: .ply (binary little endian, float x y z nx ny nz) or .xyz/.txt (text)")
+      ->required();
+  sub->callback([args] { run_sample(*args); });
 }
 
 }  // namespace quadrics::cli

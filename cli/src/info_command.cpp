@@ -1,12 +1,140 @@
+// quadrics info model.qsm [--levels ...]: the file's header and the thesis's tables 5.2-5.5
+// (general, bivariate and total functions per error level), cut from the stored hierarchy.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
 #include "commands.hpp"
+#include "quadric_core/model.hpp"
 
 namespace quadrics::cli {
+namespace {
 
-// Placeholder until the info command lands.
+// The thesis's levels (table 5.2); the model's own error is added to them.
+constexpr double kThesisLevels[] = {0.3, 0.2, 0.1, 0.05, 0.025, 0.013, 0.005, 0.003, 0.001};
+
+struct InfoArgs {
+  std::string model;
+  std::vector<double> levels;
+};
+
+const char* kernel_name(WeightKernel k) {
+  switch (k) {
+    case WeightKernel::BSpline: return "bspline";
+    case WeightKernel::Gaussian: return "gaussian";
+    case WeightKernel::Linear: return "linear";
+  }
+  return "unknown";
+}
+const char* split_name(SplitRule s) {
+  switch (s) {
+    case SplitRule::Median: return "median";
+    case SplitRule::PointMedian: return "point-median";
+  }
+  return "unknown";
+}
+
+struct TreeSummary {
+  std::size_t leaves = 0, empty_leaves = 0, depth = 0, over_error = 0;
+  double max_leaf_error = 0;  // fraction of the diagonal
+};
+
+TreeSummary summarize(const Model& m) {
+  TreeSummary s;
+  const double eps = m.options.error * m.diagonal;
+  for (const TreeNode& n : m.nodes) {
+    s.depth = std::max<std::size_t>(s.depth, n.depth);
+    if (!n.is_leaf()) continue;
+    ++s.leaves;
+    if (n.kind == CellKind::Empty) {
+      ++s.empty_leaves;
+      continue;
+    }
+    s.max_leaf_error = std::max(s.max_leaf_error, n.error / m.diagonal);
+    s.over_error += n.error > eps;
+  }
+  return s;
+}
+
+std::vector<double> levels_for(const InfoArgs& args, const Model& m) {
+  std::vector<double> levels = args.levels;
+  if (levels.empty()) {
+    levels.assign(std::begin(kThesisLevels), std::end(kThesisLevels));
+    levels.push_back(m.options.error);
+  }
+  for (double l : levels)
+    if (!std::isfinite(l) || l < 0)
+      throw std::runtime_error("info: --levels must be finite fractions >= 0, got " +
+                               std::to_string(l));
+  std::sort(levels.begin(), levels.end(), std::greater<>());
+  levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
+  return levels;
+}
+
+void run_info(const InfoArgs& args) {
+  const Model m = load_model(args.model);
+  const auto bytes = std::filesystem::file_size(args.model);
+  const TreeSummary s = summarize(m);
+  const CutCounts full = count_cut(m, 0.0);
+  const ReconstructOptions& o = m.options;
+  std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(), qsm_format::kVersion,
+              std::uintmax_t(bytes));
+  std::printf("points      %ju\n", std::uintmax_t(m.point_count));
+  std::printf("nodes       %zu (depth reached %zu, %zu leaves of which %zu empty)\n",
+              m.nodes.size(), s.depth, s.leaves, s.empty_leaves);
+  std::printf("functions   %zu (%zu general, %zu bivariate)\n", m.leaves.size(), full.general,
+              full.bivariate);
+  std::printf("options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
+              "--split %s\n",
+              o.error, o.max_depth, o.min_points, o.alpha, kernel_name(o.kernel),
+              split_name(o.split));
+  std::printf("transform   input = normalized * %.17g + (%.17g, %.17g, %.17g)\n",
+              m.transform.scale, m.transform.offset[0], m.transform.offset[1],
+              m.transform.offset[2]);
+  std::printf("diagonal    %.17g normalized units (%.6g input units)\n", m.diagonal,
+              m.diagonal * m.transform.scale);
+  std::printf("leaf error  max %.4g of the diagonal; %zu leaves over --error %g (depth or point "
+              "limit)\n\n",
+              s.max_leaf_error, s.over_error, o.error);
+
+  std::printf("| error | general | bivariate | total functions |\n|---|---|---|---|\n");
+  bool finer = false;
+  for (double level : levels_for(args, m)) {
+    const CutCounts c = count_cut(m, level);
+    const bool own = level == o.error;
+    finer |= level < o.error;
+    std::printf("| %g%s | %zu | %zu | %zu |\n", level, own ? " (model)" : "", c.general,
+                c.bivariate, c.total());
+  }
+  if (finer)
+    std::printf("\nLevels below the model's --error %g cannot refine it: they cut the full "
+                "tree.\n",
+                o.error);
+}
+
+}  // namespace
+
 void add_info_command(CLI::App& app) {
-  app.add_subcommand("info", "(not implemented yet)")->callback([] {
-    throw std::runtime_error("info: not implemented yet");
-  });
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "info",
+      "Print a model's header (points, nodes, options, transform) and, by cutting its stored "
+      "hierarchy, the number of general, bivariate and total functions per error level (the "
+      "thesis's tables 5.2-5.5).");
+  sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--levels", args->levels,
+                  "Comma-separated error levels, fractions of the bounding-box diagonal "
+                  "(default: 0.3,0.2,0.1,0.05,0.025,0.013,0.005,0.003,0.001 and the model's "
+                  "own --error)")
+      ->delimiter(',');
+  sub->callback([args] { run_info(*args); });
 }
 
 }  // namespace quadrics::cli

@@ -1,12 +1,73 @@
+// quadrics mesh model.qsm -o out.ply: polygonize a model's clipped quadrics (marching
+// tetrahedra per leaf) for viewers and mesh tools.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
 #include "commands.hpp"
+#include "quadric_core/model.hpp"
+#include "quadric_core/polygonize.hpp"
+#include "quadric_core/triangle_mesh.hpp"
 
 namespace quadrics::cli {
+namespace {
 
-// Placeholder until the mesh command lands.
+struct MeshArgs {
+  std::string model;
+  std::string output;
+  std::optional<double> error;
+  PolygonizeOptions options;
+  bool stats = false;
+};
+
+void run_mesh(const MeshArgs& args) {
+  const auto start = std::chrono::steady_clock::now();
+  const Model model = load_model(args.model);
+  const double level = args.error.value_or(model.options.error);
+  const TriangleMesh mesh = polygonize_model(model, level, args.options);
+  write_mesh(args.output, mesh);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const CutCounts cut = count_cut(model, level);
+  std::printf("mesh: %zu functions at error %g -> %zu vertices, %zu triangles, %.2f s -> %s\n",
+              cut.total(), level, mesh.vertices.size(), mesh.triangles.size(), seconds,
+              args.output.c_str());
+  if (args.stats) {
+    const MeshTopology t = mesh_topology(mesh);
+    std::printf("boundary edges %zu, non-manifold edges %zu, inconsistently oriented edges %zu: "
+                "%s\n",
+                t.boundary_edges, t.non_manifold_edges, t.inconsistent_edges,
+                t.watertight() ? "watertight"
+                               : "not watertight (clipped quadrics of neighbouring cells need not "
+                                 "meet on their shared faces)");
+  }
+}
+
+}  // namespace
+
 void add_mesh_command(CLI::App& app) {
-  app.add_subcommand("mesh", "(not implemented yet)")->callback([] {
-    throw std::runtime_error("mesh: not implemented yet");
-  });
+  auto args = std::make_shared<MeshArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "mesh",
+      "Polygonize a model (.qsm): marching tetrahedra of each leaf's quadric inside its box, "
+      "vertices exactly on the quadric, normals from its gradient, faces wound outward. Writes "
+      "PLY (binary), OFF or OBJ by extension, in the input cloud's coordinates.");
+  sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
+  sub->add_option("-o,--output", args->output, "Output mesh (.ply, .off, .obj)")->required();
+  sub->add_option("--resolution", args->options.resolution,
+                  "Grid cells along the model's longest axis (each leaf gets that spacing, at "
+                  "least 2 cells per axis)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 65536));
+  sub->add_option("--error", args->error,
+                  "Error level to cut the hierarchy at, a fraction of the bounding-box diagonal "
+                  "(default: the model's own)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--stats", args->stats,
+                "Report the mesh's boundary, non-manifold and inconsistently oriented edges");
+  sub->callback([args] { run_mesh(*args); });
 }
 
 }  // namespace quadrics::cli

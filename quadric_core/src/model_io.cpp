@@ -315,7 +315,8 @@ Model load_model(const std::filesystem::path& path) {
   return parse_model(bytes, name);
 }
 
-Model parse_model(std::span<const std::byte> bytes, const std::string& name) {
+Model parse_model(std::span<const std::byte> bytes, const std::string& name,
+                  bool verify_checksum) {
   using namespace qsm_format;
   Reader r(bytes, name);
   auto fail = [&](const std::string& kind, const std::string& what) -> void {
@@ -355,11 +356,7 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name) {
   const std::span<const std::byte> covered = bytes.first(bytes.size() - kTrailerSize);
   std::uint32_t stored_crc = 0;
   for (int i = 0; i < 4; ++i) stored_crc |= std::uint32_t(bytes[covered.size() + i]) << (8 * i);
-#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // let the fuzzer reach the validation
-  if (crc32(covered) != stored_crc) fail("corrupt", "checksum mismatch");
-#else
-  (void)stored_crc;
-#endif
+  if (verify_checksum && crc32(covered) != stored_crc) fail("corrupt", "checksum mismatch");
 
   Model m;
   m.transform.scale = r.f64();

@@ -62,7 +62,9 @@ CutCounts count_cut(const Model& model, double error_fraction);
 void save_model(const std::filesystem::path& path, const Model& model);
 Model load_model(const std::filesystem::path& path);
 // Parses and validates an in-memory file image; `name` appears in error messages.
-Model parse_model(std::span<const std::byte> bytes, const std::string& name);
+// `verify_checksum = false` is for the fuzzer only (so mutations reach the field checks).
+Model parse_model(std::span<const std::byte> bytes, const std::string& name,
+                  bool verify_checksum = true);
 // The file image save_model writes (validated the same way).
 std::vector<std::byte> serialize_model(const Model& model, const std::string& name);
 

@@ -22,19 +22,6 @@ struct HitBuffer {
   RTCHitN* get() { return reinterpret_cast<RTCHitN*>(words); }
 };
 
-// The lane's ray in the model's normalized frame (t is unchanged by the uniform map).
-quadrics::Ray normalized_ray(const GeometryData& g, RTCRayN* rays, unsigned N, unsigned i) {
-  const auto& off = g.transform.offset;
-  const double s = g.inv_scale;
-  quadrics::Ray r;
-  r.origin = {(double(RTCRayN_org_x(rays, N, i)) - off[0]) * s,
-              (double(RTCRayN_org_y(rays, N, i)) - off[1]) * s,
-              (double(RTCRayN_org_z(rays, N, i)) - off[2]) * s};
-  r.direction = {double(RTCRayN_dir_x(rays, N, i)) * s, double(RTCRayN_dir_y(rays, N, i)) * s,
-                 double(RTCRayN_dir_z(rays, N, i)) * s};
-  return r;
-}
-
 void write_candidate(RTCHitN* h, unsigned N, unsigned i, const quadrics::QuadricHit& hit,
                      unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
   // The gradient in the normalized frame points the same way as in input coordinates (the
@@ -65,52 +52,71 @@ void copy_hit(RTCHitN* from, RTCHitN* to, unsigned N, unsigned i) {
     RTCHitN_instID(to, N, i, l) = RTCHitN_instID(from, N, i, l);
 }
 
-// Lane bookkeeping shared by intersect and occluded: which lanes still look for a hit in this
-// cell, from which t on, and the candidate each one currently offers to the filters.
+// Lane state shared by intersect and occluded, structure of arrays: the lanes' rays in the
+// model's normalized frame (t is unchanged by the uniform map), which lanes still look for a
+// hit in this cell and from which t on, and the candidate each one offers to the filters.
 struct Lanes {
+  alignas(64) double ox[kMaxPacket], oy[kMaxPacket], oz[kMaxPacket];
+  alignas(64) double dx[kMaxPacket], dy[kMaxPacket], dz[kMaxPacket];
+  alignas(64) double tnear[kMaxPacket], tfar[kMaxPacket];
   bool pending[kMaxPacket];
-  double tnear[kMaxPacket];
-  double t[kMaxPacket];
+  bool found[kMaxPacket];
+  quadrics::QuadricHit hit[kMaxPacket];
   int offered[kMaxPacket];  // filter valid mask: -1 offered (and accepted), 0 not
   float saved_tfar[kMaxPacket];
   HitBuffer candidates;
 
-  void start(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
+  void load(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
+    const auto& off = g.transform.offset;
+    const double s = g.inv_scale;
     for (unsigned i = 0; i < N; ++i) {
       pending[i] = valid[i] != 0 && (RTCRayN_mask(rays, N, i) & g.mask) != 0;
+      ox[i] = (double(RTCRayN_org_x(rays, N, i)) - off[0]) * s;
+      oy[i] = (double(RTCRayN_org_y(rays, N, i)) - off[1]) * s;
+      oz[i] = (double(RTCRayN_org_z(rays, N, i)) - off[2]) * s;
+      dx[i] = double(RTCRayN_dir_x(rays, N, i)) * s;
+      dy[i] = double(RTCRayN_dir_y(rays, N, i)) * s;
+      dz[i] = double(RTCRayN_dir_z(rays, N, i)) * s;
       tnear[i] = RTCRayN_tnear(rays, N, i);
+      tfar[i] = RTCRayN_tfar(rays, N, i);
     }
   }
 
-  // Runs the kernel on every pending lane; returns whether any lane found a candidate, whose
-  // t is then the ray's tfar while the filters look at it (Embree's convention).
-  bool offer(const GeometryData& g, const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N,
-             unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
+  // Runs the kernel on every lane (a plain loop the compiler can vectorize), then offers the
+  // pending lanes' hits to the filters. Returns whether any lane has a candidate; its t is the
+  // ray's tfar while the filters look at it (Embree's convention).
+  bool offer(const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N, unsigned prim_id,
+             unsigned geom_id, const RTCIntersectContext* context) {
+    for (unsigned i = 0; i < N; ++i)
+      found[i] = quadrics::intersect_clipped_lane(cell, ox[i], oy[i], oz[i], dx[i], dy[i], dz[i],
+                                                  tnear[i], tfar[i], hit[i]);
     bool any = false;
     for (unsigned i = 0; i < N; ++i) {
       offered[i] = 0;
       if (!pending[i]) continue;
-      float& tfar = RTCRayN_tfar(rays, N, i);
-      const auto hit = quadrics::intersect_clipped(cell, normalized_ray(g, rays, N, i), tnear[i],
-                                                   double(tfar));
-      if (!hit) {
+      if (!found[i]) {
         pending[i] = false;
         continue;
       }
-      write_candidate(candidates.get(), N, i, *hit, prim_id, geom_id, context);
-      t[i] = hit->t;
+      write_candidate(candidates.get(), N, i, hit[i], prim_id, geom_id, context);
       offered[i] = -1;
-      saved_tfar[i] = tfar;
-      tfar = float(hit->t);  // <= the old tfar: the old tfar is a float >= hit->t
+      float& ray_tfar = RTCRayN_tfar(rays, N, i);
+      saved_tfar[i] = ray_tfar;
+      ray_tfar = float(hit[i].t);  // <= the old tfar: a float >= hit t
       any = true;
     }
     return any;
   }
 
-  // A rejected lane gets its tfar back and looks past the rejected root next round.
-  void reject(RTCRayN* rays, unsigned N, unsigned i) {
+  // A rejected lane gets its tfar back and looks past the rejected root next round. The gap
+  // (1e-7 of the cell's diagonal along the ray) is far above the kernel's rounding, so the
+  // same root is never offered twice; two roots closer than that are one grazing contact.
+  void reject(const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N, unsigned i) {
     RTCRayN_tfar(rays, N, i) = saved_tfar[i];
-    tnear[i] = std::nextafter(t[i], std::numeric_limits<double>::infinity());
+    const double speed = std::sqrt(dx[i] * dx[i] + dy[i] * dy[i] + dz[i] * dz[i]);
+    const double gap = 1e-7 * cell.box.diagonal() / speed;
+    tnear[i] = std::max(hit[i].t + gap,
+                        std::nextafter(hit[i].t, std::numeric_limits<double>::infinity()));
   }
 };
 
@@ -120,9 +126,9 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::LeafCell& cell = g.cells[args->primID];
   Lanes lanes;
-  lanes.start(g, rays, N, valid);
+  lanes.load(g, rays, N, valid);
   bool accepted = false;
-  while (lanes.offer(g, cell, rays, N, args->primID, args->geomID, args->context)) {
+  while (lanes.offer(cell, rays, N, args->primID, args->geomID, args->context)) {
     RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr, args->context, rays,
                                        lanes.candidates.get(), N};
     rtcFilterIntersection(args, &filter);
@@ -133,7 +139,7 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
         lanes.pending[i] = false;  // the nearest remaining root was accepted
         accepted = true;
       } else {
-        lanes.reject(rays, N, i);
+        lanes.reject(cell, rays, N, i);
       }
     }
   }
@@ -145,8 +151,8 @@ void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, un
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::LeafCell& cell = g.cells[args->primID];
   Lanes lanes;
-  lanes.start(g, rays, N, valid);
-  while (lanes.offer(g, cell, rays, N, args->primID, args->geomID, args->context)) {
+  lanes.load(g, rays, N, valid);
+  while (lanes.offer(cell, rays, N, args->primID, args->geomID, args->context)) {
     RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr, args->context, rays,
                                        lanes.candidates.get(), N};
     rtcFilterOcclusion(args, &filter);
@@ -156,7 +162,7 @@ void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, un
         RTCRayN_tfar(rays, N, i) = -std::numeric_limits<float>::infinity();  // occluded
         lanes.pending[i] = false;
       } else {
-        lanes.reject(rays, N, i);
+        lanes.reject(cell, rays, N, i);
       }
     }
   }

@@ -1,0 +1,149 @@
+#pragma once
+// Hand-built multi-cell models for the plugin tests: an analytic quadric surface (sphere,
+// ellipsoid, hyperboloid...) cut into the cells of a median-split kD-tree, every cell holding
+// the surface's exact quadric expressed in the cell's own local frame, as the reconstruction
+// stores it. Independent of the reconstruction code.
+#include <array>
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "quadric_core/model.hpp"
+
+namespace plugin_test {
+
+// F(x) = x^T Q x + 2 q.x + k in the model's normalized frame.
+struct AnalyticQuadric {
+  std::array<std::array<double, 3>, 3> Q{};
+  std::array<double, 3> q{0, 0, 0};
+  double k = 0;
+
+  double eval(const std::array<double, 3>& x) const {
+    double f = k;
+    for (int i = 0; i < 3; ++i) {
+      f += 2 * q[i] * x[i];
+      for (int j = 0; j < 3; ++j) f += x[i] * Q[i][j] * x[j];
+    }
+    return f;
+  }
+};
+
+// (x - c)^T diag(1/r^2) (x - c) - 1 (an ellipsoid; a sphere when the radii are equal).
+inline AnalyticQuadric ellipsoid(std::array<double, 3> c, std::array<double, 3> r) {
+  AnalyticQuadric f;
+  f.k = -1;
+  for (int i = 0; i < 3; ++i) {
+    const double w = 1 / (r[i] * r[i]);
+    f.Q[i][i] = w;
+    f.q[i] = -w * c[i];
+    f.k += w * c[i] * c[i];
+  }
+  return f;
+}
+
+// The same function in a LocalFrame (x = center + l / inv_scale), divided by h^2 (h =
+// 1 / inv_scale) so the coefficients stay O(1) in small cells.
+inline quadrics::Quadric in_frame(const AnalyticQuadric& f, const quadrics::LocalFrame& frame) {
+  const double h = 1 / frame.inv_scale;
+  const auto& c = frame.center;
+  std::array<double, 3> lin{};  // Q c + q
+  for (int i = 0; i < 3; ++i) {
+    lin[i] = f.q[i];
+    for (int j = 0; j < 3; ++j) lin[i] += f.Q[i][j] * c[j];
+  }
+  quadrics::Quadric out;
+  out.c = {f.Q[0][0], f.Q[0][1], f.Q[0][2], lin[0] / h, f.Q[1][1], f.Q[1][2], lin[1] / h,
+           f.Q[2][2], lin[2] / h, f.eval(c) / (h * h)};
+  return out;
+}
+
+// Whether the zero set crosses the box (sign change on a 9^3 grid: enough for smooth test
+// surfaces in cells not much smaller than their curvature radius).
+inline bool crosses(const AnalyticQuadric& f, const quadrics::Box3& b) {
+  bool pos = false, neg = false;
+  constexpr int n = 8;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j)
+      for (int k = 0; k <= n; ++k) {
+        const std::array<double, 3> p{b.lo[0] + b.extent(0) * i / n, b.lo[1] + b.extent(1) * j / n,
+                                      b.lo[2] + b.extent(2) * k / n};
+        (f.eval(p) >= 0 ? pos : neg) = true;
+      }
+  return pos && neg;
+}
+
+// A complete tree to `depth` levels over the unit cube, median splits on the longest axis.
+// `surface_of(box)` picks the analytic surface of a cell (lets a model mix several surfaces).
+// Inner nodes get error 1 (never meet a level), leaves error 0.
+inline quadrics::Model build_model(int depth,
+                                   const std::function<AnalyticQuadric(const quadrics::Box3&)>& surface_of,
+                                   quadrics::ModelTransform transform = {}) {
+  quadrics::Model model;
+  model.transform = transform;
+  model.diagonal = std::sqrt(3.0);
+  model.nodes.push_back({});
+  model.nodes[0].box.hi = {1, 1, 1};
+  std::vector<std::pair<std::uint32_t, int>> todo{{0, 0}};
+  // Breadth-first so children are allocated in pairs after their parents.
+  for (std::size_t next = 0; next < todo.size(); ++next) {
+    const auto [index, level] = todo[next];
+    quadrics::TreeNode node = model.nodes[index];
+    const AnalyticQuadric f = surface_of(node.box);
+    node.frame.center = {node.box.center(0), node.box.center(1), node.box.center(2)};
+    node.frame.inv_scale = 1 / node.box.diagonal();
+    node.quadric = in_frame(f, node.frame);
+    // Inner nodes are never empty (their children decide); leaves hold surface if it crosses.
+    node.kind = level < depth || crosses(f, node.box) ? quadrics::CellKind::General
+                                                      : quadrics::CellKind::Empty;
+    node.depth = std::uint8_t(level);
+    node.point_count = node.kind == quadrics::CellKind::Empty ? 0 : 100;
+    node.error = level < depth ? 1.0 : 0.0;
+    if (level < depth) {
+      const int axis = node.box.longest_axis();
+      node.split_axis = std::uint8_t(axis);
+      node.split = node.box.center(axis);
+      node.first_child = std::uint32_t(model.nodes.size());
+      quadrics::TreeNode lo, hi;
+      lo.box = hi.box = node.box;
+      lo.box.hi[axis] = hi.box.lo[axis] = node.split;
+      model.nodes.push_back(lo);
+      model.nodes.push_back(hi);
+      todo.push_back({node.first_child, level + 1});
+      todo.push_back({node.first_child + 1, level + 1});
+    }
+    model.nodes[index] = node;
+  }
+  // Leaves in depth-first order (as a cut would list them).
+  std::vector<std::uint32_t> stack{0};
+  while (!stack.empty()) {
+    const std::uint32_t i = stack.back();
+    stack.pop_back();
+    const quadrics::TreeNode& n = model.nodes[i];
+    if (n.kind == quadrics::CellKind::Empty && n.is_leaf()) continue;
+    if (n.is_leaf()) {
+      model.leaves.push_back({n.box, n.frame, n.quadric, n.kind, i});
+      continue;
+    }
+    stack.push_back(n.first_child + 1);
+    stack.push_back(n.first_child);
+  }
+  return model;
+}
+
+// A sphere of radius 0.35 in the unit cube, 2^depth cells.
+inline quadrics::Model sphere_model(int depth = 9, quadrics::ModelTransform t = {}) {
+  const AnalyticQuadric s = ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35});
+  return build_model(depth, [s](const quadrics::Box3&) { return s; }, t);
+}
+
+// Two different surfaces clipped to halves of the cube (x < 0.5: a sphere, else an
+// ellipsoid), so cells hold different functions and the surface has a seam at x = 0.5.
+inline quadrics::Model two_surface_model(int depth = 10, quadrics::ModelTransform t = {}) {
+  const AnalyticQuadric a = ellipsoid({0.45, 0.5, 0.5}, {0.3, 0.3, 0.3});
+  const AnalyticQuadric b = ellipsoid({0.55, 0.5, 0.5}, {0.4, 0.25, 0.3});
+  return build_model(depth, [a, b](const quadrics::Box3& box) {
+    return box.center(0) < 0.5 ? a : b;
+  }, t);
+}
+
+}  // namespace plugin_test

@@ -1,0 +1,23 @@
+// Writes the example's input model (used by the installed-package test through ctest).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "quadric_core/model.hpp"
+#include "synthetic_models.hpp"
+
+namespace {
+
+TEST(ExampleModel, WriteSphere) {
+  const char* path = std::getenv("QUADRICS_EXAMPLE_MODEL");
+  const quadrics::Model model = plugin_test::sphere_model(8, {2.0, {-1, 0.5, -1}});
+  const std::filesystem::path out =
+      path ? std::filesystem::path(path)
+           : std::filesystem::temp_directory_path() / "plugin_example_sphere.qsm";
+  quadrics::save_model(out, model);
+  const quadrics::Model back = quadrics::load_model(out);
+  EXPECT_EQ(back.leaves.size(), model.leaves.size());
+  if (!path) std::filesystem::remove(out);
+}
+
+}  // namespace

@@ -37,32 +37,56 @@ void validate(const PointCloud& cloud, const NormalOptions& options) {
       if (!std::isfinite(c)) throw std::runtime_error("normals: the sensor position is not finite");
 }
 
+// The cloud's points renumbered along a Morton curve: neighbours then sit close in memory,
+// which makes the graph passes (edges, propagation, quality) about twice as fast on a cloud
+// stored in scan or random order.
+PointCloud renumbered(const PointCloud& cloud, const std::vector<std::uint32_t>& order) {
+  PointCloud out;
+  out.x.resize(order.size()), out.y.resize(order.size()), out.z.resize(order.size());
+  for (std::size_t j = 0; j < order.size(); ++j) {
+    out.x[j] = cloud.x[order[j]], out.y[j] = cloud.y[order[j]], out.z[j] = cloud.z[order[j]];
+  }
+  return out;
+}
+
+void copy_normals_back(const PointCloud& local, const std::vector<std::uint32_t>& order,
+                       PointCloud& cloud) {
+  cloud.nx.resize(order.size()), cloud.ny.resize(order.size()), cloud.nz.resize(order.size());
+  for (std::size_t j = 0; j < order.size(); ++j) {
+    cloud.nx[order[j]] = local.nx[j], cloud.ny[order[j]] = local.ny[j],
+    cloud.nz[order[j]] = local.nz[j];
+  }
+}
+
 }  // namespace
 
 void estimate_normals(PointCloud& cloud, const NormalOptions& options, NormalReport* report) {
   validate(cloud, options);
-  NormalReport local;
-  NormalReport& r = report ? *report : local;
+  NormalReport unused;
+  NormalReport& r = report ? *report : unused;
   r = NormalReport{};
   r.points = cloud.size();
   Stopwatch clock;
+  const std::vector<std::uint32_t> order = morton_order(cloud);
+  PointCloud local = renumbered(cloud, order);
   NeighbourGraph graph;
   {
-    const PointIndex index(cloud);
-    graph = build_neighbour_graph(cloud, index, options.k);
+    const PointIndex index(local);
+    graph = build_neighbour_graph(local, index, options.k);
     r.seconds_index = clock.lap();
-    estimate_unoriented_normals(cloud, index, graph, &r);
+    estimate_unoriented_normals(local, index, graph, &r);
     r.seconds_estimate = clock.lap();
   }
   r.k = graph.k;
   if (options.orient_toward) {
-    orient_toward(cloud, *options.orient_toward);
+    orient_toward(local, *options.orient_toward);
     r.components = 0;
   } else {
-    r.components = orient_by_propagation(cloud, graph);
+    r.components = orient_by_propagation(local, graph);
   }
   r.seconds_orient = clock.lap();
-  r.disagreeing = count_disagreeing(cloud, graph);
+  r.disagreeing = count_disagreeing(local, graph);
+  copy_normals_back(local, order, cloud);
   r.seconds_quality = clock.lap();
   r.peak_memory_bytes = peak_memory_bytes();
 }

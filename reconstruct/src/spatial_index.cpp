@@ -177,7 +177,7 @@ std::uint64_t spread_bits(std::uint64_t v) {
 // Cloud indices sorted along a Morton curve of their bounding box. Building the tree from
 // points already in a space-filling-curve order keeps its partition passes in cache: measured
 // about 2x faster on 5M points than building from the input order.
-std::vector<std::uint32_t> morton_order(const PointCloud& cloud) {
+std::vector<std::uint32_t> curve_order(const PointCloud& cloud) {
   const std::size_t n = cloud.size();
   if (n == 0) return {};
   std::array<float, 3> lo{}, scale{};
@@ -207,7 +207,7 @@ std::vector<std::uint32_t> morton_order(const PointCloud& cloud) {
 
 TreePoints points_in_morton_order(const PointCloud& cloud) {
   TreePoints points;
-  points.original = morton_order(cloud);
+  points.original = curve_order(cloud);
   points.xyz.resize(3 * cloud.size());
   for (std::size_t j = 0; j < cloud.size(); ++j) {
     const std::uint32_t i = points.original[j];
@@ -251,6 +251,8 @@ PointIndex::PointIndex(const PointCloud& cloud) {
 PointIndex::~PointIndex() = default;
 PointIndex::PointIndex(PointIndex&&) noexcept = default;
 PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
+
+std::vector<std::uint32_t> morton_order(const PointCloud& cloud) { return curve_order(cloud); }
 
 std::size_t PointIndex::size() const { return impl_->points.original.size(); }
 

@@ -12,6 +12,10 @@ namespace quadrics {
 // Keeps its own copy of the coordinates (12 bytes a point, in tree order for cache locality). Queries are const and
 // thread-safe; results are deterministic (ties broken by point index). Distances are
 // squared, computed in float from the float-rounded query point; "within" is inclusive.
+// Every cloud index once, along a Morton (Z-order) curve of the bounding box; ties by index.
+// Renumbering a cloud in this order puts spatial neighbours near each other in memory.
+std::vector<std::uint32_t> morton_order(const PointCloud& cloud);
+
 class PointIndex {
  public:
   explicit PointIndex(const PointCloud& cloud);

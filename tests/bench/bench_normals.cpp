@@ -1,0 +1,96 @@
+// PointIndex build / k-NN and normal estimation + orientation at scale.
+// Run: build/bin/bench_normals [--benchmark_filter=...]; limit threads with QUADRICS_THREADS.
+#include <benchmark/benchmark.h>
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <random>
+
+#include "quadric_core/progress.hpp"
+#include "quadric_core/triangle_mesh.hpp"
+#include "reconstruct/normals.hpp"
+#include "reconstruct/sampler.hpp"
+#include "reconstruct/spatial_index.hpp"
+
+namespace quadrics {
+namespace {
+
+std::optional<tbb::global_control> thread_limit() {
+  std::optional<tbb::global_control> limit;
+  if (const char* t = std::getenv("QUADRICS_THREADS"))
+    limit.emplace(tbb::global_control::max_allowed_parallelism, std::atoi(t));
+  return limit;
+}
+
+PointCloud sphere(std::size_t n) {
+  std::mt19937 rng(1);
+  std::normal_distribution<float> g;
+  PointCloud c;
+  c.reserve(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float a = g(rng), b = g(rng), d = g(rng), l = std::sqrt(a * a + b * b + d * d);
+    c.x.push_back(a / l), c.y.push_back(b / l), c.z.push_back(d / l);
+  }
+  return c;
+}
+
+PointCloud bunny(std::size_t n) {
+  SampleOptions options;
+  options.count = n;
+  options.seed = 3;
+  PointCloud c = sample_mesh(
+      read_mesh(std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off"), options);
+  c.nx.clear(), c.ny.clear(), c.nz.clear();
+  return c;
+}
+
+void BM_PointIndexBuild(benchmark::State& state) {
+  const auto limit = thread_limit();
+  const PointCloud cloud = sphere(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    PointIndex index(cloud);
+    benchmark::DoNotOptimize(index.size());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_PointIndexBuild)->Arg(1'000'000)->Arg(5'000'000)->Unit(benchmark::kMillisecond);
+
+void BM_Nearest16InLeafOrder(benchmark::State& state) {
+  const auto limit = thread_limit();
+  const PointCloud cloud = sphere(1'000'000);
+  const PointIndex index(cloud);
+  for (auto _ : state) {
+    const auto& order = index.locality_order();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1024), [&](const auto& r) {
+      std::vector<std::uint32_t> ids;
+      std::vector<float> d2;
+      for (std::size_t o = r.begin(); o < r.end(); ++o) index.nearest(cloud.point(order[o]), 16, ids, d2);
+    });
+  }
+  state.SetItemsProcessed(state.iterations() * 1'000'000);
+}
+BENCHMARK(BM_Nearest16InLeafOrder)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_EstimateNormalsBunny(benchmark::State& state) {
+  const auto limit = thread_limit();
+  const PointCloud cloud = bunny(static_cast<std::size_t>(state.range(0)));
+  NormalReport report;
+  for (auto _ : state) {
+    PointCloud copy = cloud;
+    estimate_normals(copy, {}, &report);
+  }
+  state.counters["disagreeing_pct"] = 100.0 * report.disagreement_fraction();
+  state.counters["peak_MB"] = double(peak_memory_bytes()) / (1024.0 * 1024.0);
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_EstimateNormalsBunny)->Arg(1'000'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace quadrics
+
+BENCHMARK_MAIN();

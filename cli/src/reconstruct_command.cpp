@@ -1,12 +1,115 @@
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
 #include "commands.hpp"
+#include "quadric_core/model.hpp"
+#include "reconstruct/cloud_io.hpp"
+#include "reconstruct/reconstruct.hpp"
 
 namespace quadrics::cli {
+namespace {
 
-// Placeholder until the reconstruct command lands.
+struct ReconstructArgs {
+  std::string cloud;
+  std::string output;
+  ReconstructOptions options;
+  std::size_t threads = 0;
+  bool stats = false;
+  bool progress = true;
+};
+
+void print_stats(const ReconstructArgs& args, const ReconstructStats& s, double total_seconds) {
+  std::printf("| error | general | bivariate | total functions | reconstruct s |\n");
+  std::printf("|---|---|---|---|---|\n");
+  std::printf("| %g | %zu | %zu | %zu | %.2f |\n", args.options.error, s.general, s.bivariate,
+              s.leaves, s.seconds);
+  std::printf(
+      "points %zu, depth reached %zu (max %u), nodes %zu, empty leaves %zu, leaves at max depth "
+      "over the error %zu, single-point leaves over the error %zu, max leaf error %.3g of the "
+      "diagonal, peak memory %.1f MB, total with I/O %.2f s\n",
+      s.points, s.depth_reached, args.options.max_depth, s.nodes, s.empty_leaves,
+      s.leaves_at_max_depth, s.leaves_few_points, s.max_leaf_error,
+      double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
+}
+
+void run_reconstruct(const ReconstructArgs& args) {
+  const auto start = std::chrono::steady_clock::now();
+  validate(args.options);
+  std::optional<tbb::global_control> limit;
+  if (args.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, args.threads);
+  PointCloud cloud = read_cloud(args.cloud);
+  ReconstructStats stats;
+  Model model;
+  try {
+    model = reconstruct(std::move(cloud), args.options, &stats, args.progress);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(args.cloud + ": " + e.what());
+  }
+  save_model(args.output, model);
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("reconstruct: %zu points -> %zu functions (%zu general, %zu bivariate), %zu nodes, "
+              "%.2f s -> %s\n",
+              stats.points, stats.leaves, stats.general, stats.bivariate, stats.nodes,
+              stats.seconds, args.output.c_str());
+  if (args.stats) print_stats(args, stats, total);
+}
+
+}  // namespace
+
 void add_reconstruct_command(CLI::App& app) {
-  app.add_subcommand("reconstruct", "(not implemented yet)")->callback([] {
-    throw std::runtime_error("reconstruct: not implemented yet");
-  });
+  auto args = std::make_shared<ReconstructArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "reconstruct",
+      "Fit an adaptive kD-tree of clipped quadrics (bivariate and general, MPU-style weighted "
+      "least squares) to an oriented point cloud and write the model (.qsm). Every tree node "
+      "keeps its fit, so coarser error levels can be cut from the file later (quadrics info).");
+  sub->add_option("cloud", args->cloud, "Oriented point cloud (.ply, .xyz, .off) with normals")
+      ->required();
+  sub->add_option("-o,--output", args->output, "Output model (.qsm)")->required();
+  sub->add_option("--error", args->options.error,
+                  "Max Taubin distance of a leaf's points, as a fraction of the cloud's "
+                  "bounding-box diagonal")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--max-depth", args->options.max_depth, "Maximum kD-tree depth")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
+  sub->add_option("--min-points", args->options.min_points,
+                  "Minimum support points of a fit (the support radius grows until reached)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--alpha", args->options.alpha,
+                  "Support radius as a multiple of the cell diagonal")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  const std::map<std::string, WeightKernel> kernels{{"bspline", WeightKernel::BSpline},
+                                                    {"gaussian", WeightKernel::Gaussian},
+                                                    {"linear", WeightKernel::Linear}};
+  sub->add_option("--kernel", args->options.kernel,
+                  "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear")
+      ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case))
+      ->default_str("bspline");
+  const std::map<std::string, SplitRule> splits{{"median", SplitRule::Median},
+                                                {"point-median", SplitRule::PointMedian}};
+  sub->add_option("--split", args->options.split,
+                  "Split rule: median (spatial median of the longest axis, the thesis) or "
+                  "point-median (median of the points along the longest axis)")
+      ->transform(CLI::CheckedTransformer(splits, CLI::ignore_case))
+      ->default_str("median");
+  sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
+      ->capture_default_str();
+  sub->add_flag("--stats", args->stats,
+                "Print the thesis's table row and the tree's statistics (depth, nodes, memory)");
+  sub->add_flag("!--no-progress", args->progress, "No progress bar on stderr");
+  sub->callback([args] { run_reconstruct(*args); });
 }
 
 }  // namespace quadrics::cli

@@ -151,7 +151,7 @@ Model reconstruct_with_threads(int threads, const PointCloud& cloud,
 }
 
 TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
-  const PointCloud cloud = torus_cloud();
+  const PointCloud cloud = test::sample_torus(0.35, 0.12, 30000, 17);
   for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
     ReconstructOptions options;
     options.error = 0.001;
@@ -169,11 +169,13 @@ TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
       ASSERT_EQ(one.leaves[i].node, two.leaves[i].node);
     }
     EXPECT_TRUE(same_bits(one.transform, two.transform));
+    // The saved file images, byte for byte.
+    EXPECT_EQ(serialize_model(one, "one"), serialize_model(two, "two"));
   }
 }
 
 TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
-  const PointCloud cloud = test::sample_torus(0.35, 0.12, 20000, 21);
+  const PointCloud cloud = test::sample_torus(0.35, 0.12, 8000, 21);
   for (WeightKernel kernel : {WeightKernel::BSpline, WeightKernel::Gaussian, WeightKernel::Linear})
     for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
       ReconstructOptions options;

@@ -57,8 +57,22 @@ struct SamplingTable {
   std::vector<Face> faces;
   std::vector<double> cumulative_area;
   std::size_t last_positive = 0;  // last triangle with area, for CDF round-off at the top
+  // guide[k]: the first triangle whose cumulative area exceeds k / guide.size() of the total,
+  // so a lookup scans a step or two instead of a binary search over all triangles.
+  std::vector<std::uint32_t> guide;
   SampleStats stats;
 };
+
+void build_guide(SamplingTable& table) {
+  const std::size_t n = table.cumulative_area.size();
+  table.guide.resize(n);
+  std::size_t face = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double threshold = table.stats.area * static_cast<double>(k) / static_cast<double>(n);
+    while (face + 1 < n && table.cumulative_area[face] <= threshold) ++face;
+    table.guide[k] = static_cast<std::uint32_t>(face);
+  }
+}
 
 SamplingTable build_table(const TriangleMesh& mesh) {
   SamplingTable table;
@@ -96,6 +110,7 @@ SamplingTable build_table(const TriangleMesh& mesh) {
     throw std::runtime_error("sample: the mesh has no area (" + std::to_string(n) +
                              " triangles, all degenerate)");
   table.stats.area = total;
+  build_guide(table);
   Vec3 lo, hi;
   lo.fill(std::numeric_limits<double>::infinity());
   hi.fill(-std::numeric_limits<double>::infinity());
@@ -106,12 +121,17 @@ SamplingTable build_table(const TriangleMesh& mesh) {
   return table;
 }
 
-// Zero-area triangles own an empty CDF interval, so upper_bound never lands on them.
+// The first triangle whose cumulative area exceeds u * total: zero-area triangles own an empty
+// interval, so they are never chosen. Starts at the guide entry and corrects both ways, so the
+// result is exactly that of a binary search whatever the rounding of the guide thresholds.
 std::size_t pick_face(const SamplingTable& table, double u) {
   const double r = u * table.stats.area;
-  const auto it = std::upper_bound(table.cumulative_area.begin(), table.cumulative_area.end(), r);
-  if (it == table.cumulative_area.end()) return table.last_positive;
-  return static_cast<std::size_t>(it - table.cumulative_area.begin());
+  const std::vector<double>& cdf = table.cumulative_area;
+  const std::size_t n = cdf.size();
+  std::size_t i = table.guide[std::min(n - 1, static_cast<std::size_t>(u * static_cast<double>(n)))];
+  while (i > 0 && cdf[i - 1] > r) --i;
+  while (i < n && cdf[i] <= r) ++i;
+  return i < n ? i : table.last_positive;
 }
 
 }  // namespace

@@ -228,7 +228,9 @@ class Integrator {
     for (int i = 0; i < kLanes; ++i) color[std::size_t(i)] = lit[std::size_t(i)] ? V3f(pts[std::size_t(i)].albedo * float(lighting_.ambient) * ao[std::size_t(i)]) : V3f::Zero();
     for (const LightDesc& light : lighting_.lights) {
       RayPacket shadow;
-      shadow.coherent = light.type == LightType::Directional;
+      // Incoherent on purpose: Embree 3.13.5 loops forever in coherent rtcOccluded16 on scenes
+      // mixing a top-level user geometry with instanced ones (seen with bunny_error_levels.json).
+      shadow.coherent = false;
       std::array<V3f, kLanes> to_light;
       std::array<float, kLanes> irradiance{};
       bool any = false;

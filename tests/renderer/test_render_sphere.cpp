@@ -190,6 +190,20 @@ TEST(RenderSphere, InstancesLandWhereTheirTransformsPutThem) {
   EXPECT_EQ(b.cell[i], 0.f);
 }
 
+TEST(RenderSphere, MixedTopLevelAndInstancedQuadricsWithShadows) {
+  // A top-level model beside an instanced one, shadows on a plane, 16-wide packets: once hung
+  // inside Embree's coherent rtcOccluded16; must finish and agree with the reference tracer.
+  Affine small = Affine::Identity();
+  small.translate(Vec3(1.4, -0.5, 0.5)).scale(0.5);
+  const World w = sphere_world({Affine::Identity(), small}, true);
+  const EmbreeTracer embree(w, 16, 0);
+  const KdTreeSceneTracer kdtree(w);
+  const Framebuffer a = draw(w, embree, 1), b = draw(w, kdtree, 1);
+  EXPECT_EQ(a.alpha, b.alpha);
+  const CompareResult r = compare_images(as_file(a), as_file(b));
+  EXPECT_GT(r.psnr, 60);
+}
+
 TEST(RenderSphere, KdTreeRejectsMeshes) {
   World w = sphere_world();
   Prototype m;

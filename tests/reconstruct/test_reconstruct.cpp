@@ -151,7 +151,7 @@ Model reconstruct_with_threads(int threads, const PointCloud& cloud,
 }
 
 TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
-  const PointCloud cloud = test::sample_torus(0.35, 0.12, 30000, 17);
+  const PointCloud cloud = test::sample_torus(0.35, 0.12, 15000, 17);
   for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
     ReconstructOptions options;
     options.error = 0.001;

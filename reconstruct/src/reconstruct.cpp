@@ -195,7 +195,10 @@ class TreeBuilder {
     node.split_axis = std::uint8_t(plane.axis);
     node.split = plane.position;
     const std::size_t low_count = partition_points(cloud_, points, plane);
-    const auto [low_box, high_box] = split_box(box, plane);
+    // Plain variables, not structured bindings: clang 14 cannot capture those in lambdas.
+    const auto halves = split_box(box, plane);
+    const Box3 low_box = halves.first;
+    const Box3 high_box = halves.second;
     out.low = std::make_unique<BuildNode>();
     out.high = std::make_unique<BuildNode>();
     // A child's support shrinks roughly with its cell's surface area (~0.6 for a halved cube).

@@ -82,14 +82,17 @@ struct Lanes {
     }
   }
 
-  // Runs the kernel on every lane (a plain loop the compiler can vectorize), then offers the
-  // pending lanes' hits to the filters. Returns whether any lane has a candidate; its t is the
-  // ray's tfar while the filters look at it (Embree's convention).
+  // Runs the kernel on the pending lanes, then offers their hits to the filters. Returns
+  // whether any lane has a candidate; its t is the ray's tfar while the filters look at it
+  // (Embree's convention).
   bool offer(const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N, unsigned prim_id,
              unsigned geom_id, const RTCIntersectContext* context) {
+    // Only pending lanes: GCC 12 does not vectorize this loop (the kernel's AoS hit output),
+    // so skipping inactive lanes is measurably faster than computing all of them.
     for (unsigned i = 0; i < N; ++i)
-      found[i] = quadrics::intersect_clipped_lane(cell, ox[i], oy[i], oz[i], dx[i], dy[i], dz[i],
-                                                  tnear[i], tfar[i], hit[i]);
+      found[i] = pending[i] && quadrics::intersect_clipped_lane(cell, ox[i], oy[i], oz[i], dx[i],
+                                                                dy[i], dz[i], tnear[i], tfar[i],
+                                                                hit[i]);
     bool any = false;
     for (unsigned i = 0; i < N; ++i) {
       offered[i] = 0;

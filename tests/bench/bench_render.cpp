@@ -34,7 +34,7 @@ struct Camera {  // pinhole looking at a box from the front-top-right
   explicit Camera(const quadrics::Box3& b) {
     const double dir[3] = {0.3, 0.35, 1.0};
     const double len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-    const double dist = 1.3 * b.diagonal(), tan_half = 0.4;
+    const double dist = 1.1 * b.diagonal(), tan_half = 0.3;  // the bunny fills the view
     for (int a = 0; a < 3; ++a) {
       w[a] = float(-dir[a] / len);
       eye[a] = float(b.center(a) - w[a] * dist);

@@ -28,3 +28,11 @@ add_test(NAME plugin_example_against_installed_package
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(plugin_example_against_installed_package PROPERTIES
   FIXTURES_REQUIRED plugin_example_model LABELS slow TIMEOUT 300)
+
+# The reconstructed bunny (reconstruction + 2 x 512^2 rays through both tracers): slow.
+add_executable(test_plugin_bunny bunny/test_bunny.cpp ${PROJECT_SOURCE_DIR}/renderer/src/kdtree_tracer.cpp)
+target_include_directories(test_plugin_bunny PRIVATE ${PROJECT_SOURCE_DIR}/renderer/include)
+target_link_libraries(test_plugin_bunny PRIVATE embree_quadrics quadrics_reconstruct quadric_core
+  GTest::gtest_main)
+target_compile_definitions(test_plugin_bunny PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")
+gtest_discover_tests(test_plugin_bunny DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow TIMEOUT 600)

@@ -1,5 +1,6 @@
-// The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. Every lane of
-// a packet runs the same double-precision kernel (quadrics::intersect_clipped) on the same
+// The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. Every active
+// lane of a packet runs the same double-precision kernel (quadrics::intersect_clipped_lane,
+// with the cell's padded box precomputed in GeometryData) on the same
 // float inputs, so single rays, packets and streams give bit-identical hits whatever the
 // packet width Embree chooses.
 #include <cmath>
@@ -52,25 +53,38 @@ void copy_hit(RTCHitN* from, RTCHitN* to, unsigned N, unsigned i) {
     RTCHitN_instID(to, N, i, l) = RTCHitN_instID(from, N, i, l);
 }
 
+// Visits the set bits of `mask` (lane indices), lowest first.
+template <typename Fn>
+void for_each_lane(unsigned mask, Fn fn) {
+  for (; mask != 0; mask &= mask - 1) fn(unsigned(__builtin_ctz(mask)));
+}
+
 // Lane state shared by intersect and occluded, structure of arrays: the lanes' rays in the
 // model's normalized frame (t is unchanged by the uniform map), which lanes still look for a
-// hit in this cell and from which t on, and the candidate each one offers to the filters.
+// hit in this cell (a bit mask) and from which t on, and the candidate each one offers to the
+// filters. Only active lanes are ever read or written (Embree often calls with a few valid
+// lanes of 16), and nothing is zero-filled: this lives on the stack of every callback call.
 struct Lanes {
   alignas(64) double ox[kMaxPacket], oy[kMaxPacket], oz[kMaxPacket];
   alignas(64) double dx[kMaxPacket], dy[kMaxPacket], dz[kMaxPacket];
   alignas(64) double tnear[kMaxPacket], tfar[kMaxPacket];
-  bool pending[kMaxPacket];
-  bool found[kMaxPacket];
-  quadrics::QuadricHit hit[kMaxPacket];
+  unsigned pending = 0;  // bit i: lane i still looks for a hit
+  union {                // written by the kernel before it is read; no zero-fill
+    quadrics::QuadricHit hit[kMaxPacket];
+  };
   int offered[kMaxPacket];  // filter valid mask: -1 offered (and accepted), 0 not
   float saved_tfar[kMaxPacket];
   HitBuffer candidates;
 
+  Lanes() {}
+
   void load(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
     const auto& off = g.transform.offset;
     const double s = g.inv_scale;
-    for (unsigned i = 0; i < N; ++i) {
-      pending[i] = valid[i] != 0 && (RTCRayN_mask(rays, N, i) & g.mask) != 0;
+    pending = 0;
+    for (unsigned i = 0; i < N; ++i)
+      if (valid[i] != 0 && (RTCRayN_mask(rays, N, i) & g.mask) != 0) pending |= 1u << i;
+    for_each_lane(pending, [&](unsigned i) {
       ox[i] = (double(RTCRayN_org_x(rays, N, i)) - off[0]) * s;
       oy[i] = (double(RTCRayN_org_y(rays, N, i)) - off[1]) * s;
       oz[i] = (double(RTCRayN_org_z(rays, N, i)) - off[2]) * s;
@@ -79,36 +93,29 @@ struct Lanes {
       dz[i] = double(RTCRayN_dir_z(rays, N, i)) * s;
       tnear[i] = RTCRayN_tnear(rays, N, i);
       tfar[i] = RTCRayN_tfar(rays, N, i);
-    }
+    });
   }
 
-  // Runs the kernel on the pending lanes, then offers their hits to the filters. Returns
-  // whether any lane has a candidate; its t is the ray's tfar while the filters look at it
-  // (Embree's convention).
-  bool offer(const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N, unsigned prim_id,
-             unsigned geom_id, const RTCIntersectContext* context) {
-    // Only pending lanes: GCC 12 does not vectorize this loop (the kernel's AoS hit output),
-    // so skipping inactive lanes is measurably faster than computing all of them.
-    for (unsigned i = 0; i < N; ++i)
-      found[i] = pending[i] && quadrics::intersect_clipped_lane(cell, ox[i], oy[i], oz[i], dx[i],
-                                                                dy[i], dz[i], tnear[i], tfar[i],
-                                                                hit[i]);
-    bool any = false;
-    for (unsigned i = 0; i < N; ++i) {
-      offered[i] = 0;
-      if (!pending[i]) continue;
-      if (!found[i]) {
-        pending[i] = false;
-        continue;
-      }
+  // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
+  // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
+  // while the filters look at it (Embree's convention).
+  bool offer(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell, RTCRayN* rays,
+             unsigned N, unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
+    for_each_lane(pending, [&](unsigned i) {
+      if (!quadrics::intersect_clipped_lane(box, cell, ox[i], oy[i], oz[i], dx[i], dy[i], dz[i],
+                                            tnear[i], tfar[i], hit[i]))
+        pending &= ~(1u << i);
+    });
+    if (pending == 0) return false;
+    for (unsigned i = 0; i < N; ++i) offered[i] = 0;
+    for_each_lane(pending, [&](unsigned i) {
       write_candidate(candidates.get(), N, i, hit[i], prim_id, geom_id, context);
       offered[i] = -1;
       float& ray_tfar = RTCRayN_tfar(rays, N, i);
       saved_tfar[i] = ray_tfar;
       ray_tfar = float(hit[i].t);  // <= the old tfar: a float >= hit t
-      any = true;
-    }
-    return any;
+    });
+    return true;
   }
 
   // A rejected lane gets its tfar back and looks past the rejected root next round. The gap
@@ -128,23 +135,23 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
                      unsigned N, const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::LeafCell& cell = g.cells[args->primID];
+  const quadrics::PaddedBox& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   bool accepted = false;
-  while (lanes.offer(cell, rays, N, args->primID, args->geomID, args->context)) {
+  while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
     RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr, args->context, rays,
                                        lanes.candidates.get(), N};
     rtcFilterIntersection(args, &filter);
-    for (unsigned i = 0; i < N; ++i) {
-      if (!lanes.pending[i]) continue;
+    for_each_lane(lanes.pending, [&](unsigned i) {
       if (lanes.offered[i] != 0) {
         copy_hit(lanes.candidates.get(), hits, N, i);
-        lanes.pending[i] = false;  // the nearest remaining root was accepted
+        lanes.pending &= ~(1u << i);  // the nearest remaining root was accepted
         accepted = true;
       } else {
         lanes.reject(cell, rays, N, i);
       }
-    }
+    });
   }
   return accepted;
 }
@@ -153,21 +160,21 @@ void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, un
                     const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::LeafCell& cell = g.cells[args->primID];
+  const quadrics::PaddedBox& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
-  while (lanes.offer(cell, rays, N, args->primID, args->geomID, args->context)) {
+  while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
     RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr, args->context, rays,
                                        lanes.candidates.get(), N};
     rtcFilterOcclusion(args, &filter);
-    for (unsigned i = 0; i < N; ++i) {
-      if (!lanes.pending[i]) continue;
+    for_each_lane(lanes.pending, [&](unsigned i) {
       if (lanes.offered[i] != 0) {
         RTCRayN_tfar(rays, N, i) = -std::numeric_limits<float>::infinity();  // occluded
-        lanes.pending[i] = false;
+        lanes.pending &= ~(1u << i);
       } else {
         lanes.reject(cell, rays, N, i);
       }
-    }
+    });
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "quadric_core/intersect.hpp"
 #include "quadric_core/leaf_cell.hpp"
 #include "quadric_core/model.hpp"
 
@@ -11,6 +12,9 @@ namespace embree_quadrics {
 
 struct GeometryData {
   std::vector<quadrics::LeafCell> cells;  // non-empty cells, primID order, normalized frame
+  // quadrics::padded_box(cells[i].box), precomputed: the kernel's first (and, for most calls,
+  // only) test, without the per-call tolerance computation.
+  std::vector<quadrics::PaddedBox> padded_boxes;
   quadrics::ModelTransform transform;     // normalized -> input
   double inv_scale = 1.0;                 // 1 / transform.scale
   unsigned mask = 0xFFFFFFFFu;            // geometry mask, tested by the callbacks

@@ -56,6 +56,9 @@ QuadricGeometry::QuadricGeometry(RTCDevice device, std::vector<quadrics::LeafCel
   if (cells.size() > std::numeric_limits<unsigned>::max())
     throw std::runtime_error("embree_quadrics: too many cells for one Embree geometry");
   data_->cells = std::move(cells);
+  data_->padded_boxes.reserve(data_->cells.size());
+  for (const quadrics::LeafCell& c : data_->cells)
+    data_->padded_boxes.push_back(quadrics::padded_box(c.box));
   data_->transform = transform;
   data_->inv_scale = 1.0 / transform.scale;
   create(device);

@@ -2,15 +2,12 @@
 // The one ray / clipped-quadric intersection kernel, shared by the Embree callbacks, the kD-tree
 // reference tracer, the polygonizer's tests and the kernel tests.
 //
-// It is header-inline on purpose: the packet callbacks call intersect_clipped_lane() once per
-// lane in a plain loop over structure-of-arrays rays, and the compiler can if-convert and
-// vectorize that loop because the kernel has no early returns, no allocation, no virtual calls
-// and writes every output unconditionally. The arithmetic is the same double-precision sequence
-// whatever the lane count (the project compiles ISO C++20: no FMA contraction), so 1-, 4-, 8-
-// and 16-wide queries return bit-identical hits.
-// GCC 12 vectorizes such a lane loop at -O3 when the translation unit also has
-// -fno-math-errno -fno-trapping-math (neither changes any result: sqrt and the divisions stay
-// correctly rounded; they only let the compiler evaluate both sides of a select).
+// It is header-inline and allocation-free: the packet callbacks call it once per active lane.
+// Most calls are misses (Embree's float boxes are looser than the kernel's), so it exits after
+// the slab test or the discriminant, and computes the gradient and u, v only for the accepted
+// root. The arithmetic is the same double-precision sequence whatever the lane count (the
+// project compiles ISO C++20: no FMA contraction), so 1-, 4-, 8- and 16-wide queries return
+// bit-identical hits.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -78,35 +75,42 @@ inline double unit_coordinate(double p, double lo, double extent) {
 
 }  // namespace detail
 
-// Scalar core, one ray given as six doubles (model normalized coordinates; the direction need
-// not be unit length). Returns whether the ray hits the cell's quadric at some t in
-// [tnear, tfar] whose point lies in the cell's box (within box_face_tolerance); `hit` is
-// written in every case (its contents are meaningless on a miss).
-//
-// Method: clip [tnear, tfar] to the padded box (slab test), re-center the ray at the middle of
-// that span and map it into the cell's LocalFrame (origin (o - center) * inv_scale, direction
-// d * inv_scale, so t is unchanged). The local origin is then O(1) however far the camera is,
-// so A t^2 + B t + C (A = d^T M d, B = 2 d^T M o, C = o^T M o in homogeneous form) is well
-// conditioned. Roots by the stable formula q = -(B + sign(B) sqrt(D)) / 2, t = C/q and q/A:
-// C/q is the root that stays accurate as A -> 0 and tends to the linear root -C/B, while q/A
-// runs off to infinity (and is discarded by the span test), so the linear case needs no
-// threshold on A: only an exact A == 0 (or q == 0) is excluded to avoid dividing by zero.
-// D < 0 is a miss. The nearer root inside the span wins, else the farther one.
-[[gnu::always_inline]] inline bool intersect_clipped_lane(const LeafCell& cell, double ox, double oy, double oz,
-                                   double dx, double dy, double dz, double tnear, double tfar,
-                                   QuadricHit& hit) {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  const Box3& box = cell.box;
-  const double pad = box_face_tolerance(box);
-  double t0 = tnear, t1 = tfar;
-  detail::clip_slab(ox, dx, box.lo[0] - pad, box.hi[0] + pad, t0, t1);
-  detail::clip_slab(oy, dy, box.lo[1] - pad, box.hi[1] + pad, t0, t1);
-  detail::clip_slab(oz, dz, box.lo[2] - pad, box.hi[2] + pad, t0, t1);
-  const bool moving = (dx != 0.0) | (dy != 0.0) | (dz != 0.0);
-  const bool spans_box = moving & (t0 <= t1);
+// The cell's box grown by box_face_tolerance on every side: the only box the kernel tests
+// against. Callers that run many rays against the same cells precompute it once per cell.
+struct PaddedBox {
+  double lo[3], hi[3];
+};
 
-  // Re-center at the span's middle (finite whenever spans_box: a moving ray leaves the box).
-  const double tm = spans_box ? 0.5 * t0 + 0.5 * t1 : 0.0;
+inline PaddedBox padded_box(const Box3& b) {
+  const double pad = box_face_tolerance(b);
+  return {{b.lo[0] - pad, b.lo[1] - pad, b.lo[2] - pad},
+          {b.hi[0] + pad, b.hi[1] + pad, b.hi[2] + pad}};
+}
+
+// First half of the kernel, cheap (no quadric work): clips [tnear, tfar] to the padded box
+// (closed slab test) into [t0, t1]. Returns false when the ray misses the box or does not move,
+// in which case intersect_clipped_lane reports a miss too.
+[[gnu::always_inline]] inline bool clip_to_padded_box(const PaddedBox& box, double ox, double oy,
+                                                      double oz, double dx, double dy, double dz,
+                                                      double tnear, double tfar, double& t0,
+                                                      double& t1) {
+  t0 = tnear, t1 = tfar;
+  detail::clip_slab(ox, dx, box.lo[0], box.hi[0], t0, t1);
+  detail::clip_slab(oy, dy, box.lo[1], box.hi[1], t0, t1);
+  detail::clip_slab(oz, dz, box.lo[2], box.hi[2], t0, t1);
+  const bool moving = (dx != 0.0) | (dy != 0.0) | (dz != 0.0);
+  return moving & (t0 <= t1);
+}
+
+// Second half of the kernel: the quadric's roots on the span [t0, t1] that clip_to_padded_box
+// returned (true). The gradient and u, v are only computed for the accepted root.
+[[gnu::always_inline]] inline bool intersect_quadric_on_span(const LeafCell& cell, double ox,
+                                                             double oy, double oz, double dx,
+                                                             double dy, double dz, double t0,
+                                                             double t1, QuadricHit& hit) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  // Re-center at the span's middle (finite: a moving ray leaves the box).
+  const double tm = 0.5 * t0 + 0.5 * t1;
   const double mx = ox + tm * dx, my = oy + tm * dy, mz = oz + tm * dz;
   const double s = cell.frame.inv_scale;
   const double lx = (mx - cell.frame.center[0]) * s;
@@ -126,17 +130,18 @@ inline double unit_coordinate(double p, double lo, double extent) {
   const double C = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
 
   const double D = B * B - 4 * A * C;
-  const double root_d = std::sqrt(std::max(D, 0.0));
+  if (!(D >= 0.0)) return false;
+  const double root_d = std::sqrt(D);
   const double q = -0.5 * (B + (B >= 0 ? root_d : -root_d));
-  const double r_a = A != 0.0 ? q / (A != 0.0 ? A : 1.0) : inf;
-  const double r_b = q != 0.0 ? C / (q != 0.0 ? q : 1.0) : inf;
+  const double r_a = A != 0.0 ? q / A : inf;
+  const double r_b = q != 0.0 ? C / q : inf;
   const double dt_near = std::min(r_a, r_b);
   const double dt_far = std::max(r_a, r_b);
   const double t_near = tm + dt_near;
   const double t_far = tm + dt_far;
   const bool near_ok = (t_near >= t0) & (t_near <= t1);
   const bool far_ok = (t_far >= t0) & (t_far <= t1);
-  const bool found = spans_box & (D >= 0.0) & (near_ok | far_ok);
+  if (!(near_ok | far_ok)) return false;
   const double dt = near_ok ? dt_near : dt_far;
 
   // Gradient at the hit: 2 (M3 p + m) in local coordinates, times inv_scale in model ones.
@@ -145,6 +150,7 @@ inline double unit_coordinate(double p, double lo, double extent) {
   const double gy = 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]);
   const double gz = 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]);
 
+  const Box3& box = cell.box;
   const double b0 = detail::unit_coordinate(mx + dt * dx, box.lo[0], box.extent(0));
   const double b1 = detail::unit_coordinate(my + dt * dy, box.lo[1], box.extent(1));
   const double b2 = detail::unit_coordinate(mz + dt * dz, box.lo[2], box.extent(2));
@@ -156,7 +162,42 @@ inline double unit_coordinate(double p, double lo, double extent) {
   hit.gradient = {gx, gy, gz};
   hit.u = x_dominant ? b1 : (y_dominant ? b2 : b0);
   hit.v = x_dominant ? b2 : (y_dominant ? b0 : b1);
-  return found;
+  return true;
+}
+
+// Scalar core, one ray given as six doubles (model normalized coordinates; the direction need
+// not be unit length). Returns whether the ray hits the cell's quadric at some t in
+// [tnear, tfar] whose point lies in the cell's box (within box_face_tolerance); `hit` is
+// written only on a hit.
+//
+// Method: clip [tnear, tfar] to the padded box (slab test; a miss exits before any quadric
+// work), re-center the ray at the middle of that span and map it into the cell's LocalFrame
+// (origin (o - center) * inv_scale, direction d * inv_scale, so t is unchanged). The local
+// origin is then O(1) however far the camera is, so A t^2 + B t + C (A = d^T M d,
+// B = 2 d^T M o, C = o^T M o in homogeneous form) is well conditioned. Roots by the stable
+// formula q = -(B + sign(B) sqrt(D)) / 2, t = C/q and q/A: C/q is the root that stays accurate
+// as A -> 0 and tends to the linear root -C/B, while q/A runs off to infinity (and is discarded
+// by the span test), so the linear case needs no threshold on A: only an exact A == 0 (or
+// q == 0) is excluded to avoid dividing by zero. D < 0 is a miss. The nearer root inside the
+// span wins, else the farther one. The arithmetic is one fixed sequence per ray (the early
+// exits only skip work whose result would be discarded), so every caller, whatever its packet
+// width, gets bit-identical hits.
+[[gnu::always_inline]] inline bool intersect_clipped_lane(const PaddedBox& box,
+                                                          const LeafCell& cell, double ox,
+                                                          double oy, double oz, double dx,
+                                                          double dy, double dz, double tnear,
+                                                          double tfar, QuadricHit& hit) {
+  double t0, t1;
+  if (!clip_to_padded_box(box, ox, oy, oz, dx, dy, dz, tnear, tfar, t0, t1)) return false;
+  return intersect_quadric_on_span(cell, ox, oy, oz, dx, dy, dz, t0, t1, hit);
+}
+
+[[gnu::always_inline]] inline bool intersect_clipped_lane(const LeafCell& cell, double ox,
+                                                          double oy, double oz, double dx,
+                                                          double dy, double dz, double tnear,
+                                                          double tfar, QuadricHit& hit) {
+  return intersect_clipped_lane(padded_box(cell.box), cell, ox, oy, oz, dx, dy, dz, tnear, tfar,
+                                hit);
 }
 
 // Nearest intersection of the ray (model normalized coordinates) with the cell's clipped

@@ -194,12 +194,12 @@ float round_up(double x) {
 
 void bounds(const RTCBoundsFunctionArguments* args) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::Box3& box = g.cells[args->primID].box;
+  const quadrics::Box3& box = g.surface_boxes[args->primID];
   const double s = g.transform.scale;
   const auto& off = g.transform.offset;
-  // Pad by a small fraction of the cell (the kernel accepts hits a hair outside the box, see
-  // intersect.hpp) so Embree's float culling never drops a hit the kernel would report.
-  const double pad = 1e-6 * box.diagonal() * s;
+  // Pad by a small fraction of the cell (far above the roots' rounding) so Embree's float
+  // culling never drops a hit the kernel would report.
+  const double pad = 1e-6 * g.cells[args->primID].box.diagonal() * s;
   float lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     lo[a] = round_down(box.lo[a] * s + off[a] - pad);

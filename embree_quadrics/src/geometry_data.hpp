@@ -15,6 +15,9 @@ struct GeometryData {
   // quadrics::padded_box(cells[i].box), precomputed: the kernel's first (and, for most calls,
   // only) test, without the per-call tolerance computation.
   std::vector<quadrics::PaddedBox> padded_boxes;
+  // Per cell, a box (normalized frame) holding every hit the kernel can return: where the
+  // quadric may vanish in the padded box (see surface_box). What the bounds callback reports.
+  std::vector<quadrics::Box3> surface_boxes;
   quadrics::ModelTransform transform;     // normalized -> input
   double inv_scale = 1.0;                 // 1 / transform.scale
   unsigned mask = 0xFFFFFFFFu;            // geometry mask, tested by the callbacks

@@ -26,6 +26,61 @@ std::vector<quadrics::LeafCell> cut(const quadrics::Model& model, std::optional<
   return non_empty(quadrics::cut_leaves(model, *level));
 }
 
+// The part of the cell's padded box where the quadric can vanish: the union of the subcells of
+// a kGrid^3 grid on which F may reach 0. On a subcell with center x and half-extents h (local
+// coordinates), F(x + e) = F(x) + grad F(x).e + e^T M3 e exactly, so
+// |F(x + e) - F(x)| <= sum |g_a| h_a + sum |M_ab| h_a h_b; the bound is widened for rounding.
+// Every root the kernel accepts lies on F = 0 inside the padded box, hence inside this box,
+// which is usually a thin slab of the cell: Embree then culls most rays that cross the cell
+// but not its surface, before calling the kernel.
+quadrics::Box3 surface_box(const quadrics::LeafCell& cell) {
+  constexpr int kGrid = 8;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const quadrics::PaddedBox pb = quadrics::padded_box(cell.box);
+  const quadrics::Quadric& q = cell.quadric;
+  const auto& c = q.c;
+  const double m[3][3] = {{c[0], c[1], c[2]}, {c[1], c[4], c[5]}, {c[2], c[5], c[7]}};
+  double step[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    step[a] = (pb.hi[a] - pb.lo[a]) / kGrid;
+    h[a] = 0.5 * step[a] * cell.frame.inv_scale * (1 + 1e-6);
+  }
+  double curvature = 0;  // sum |M_ab| h_a h_b
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) curvature += std::abs(m[a][b]) * h[a] * h[b];
+  quadrics::Box3 out;
+  out.lo = {inf, inf, inf};
+  out.hi = {-inf, -inf, -inf};
+  auto edge = [&](int a, int i) { return i == kGrid ? pb.hi[a] : pb.lo[a] + i * step[a]; };
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j)
+      for (int k = 0; k < kGrid; ++k) {
+        const int idx[3] = {i, j, k};
+        std::array<double, 3> p;
+        for (int a = 0; a < 3; ++a) p[a] = pb.lo[a] + (idx[a] + 0.5) * step[a];
+        const auto x = cell.frame.to_local(p);
+        const double f = q.eval(x[0], x[1], x[2]);
+        const auto g = q.gradient(x[0], x[1], x[2]);
+        // Rounding in f: a few ulps of its terms' magnitudes.
+        double terms = std::abs(c[9]);
+        for (int a = 0; a < 3; ++a) {
+          terms += 2 * std::abs(c[a == 0 ? 3 : (a == 1 ? 6 : 8)] * x[a]);
+          for (int b = 0; b < 3; ++b) terms += std::abs(m[a][b] * x[a] * x[b]);
+        }
+        const double reach = (std::abs(g[0]) * h[0] + std::abs(g[1]) * h[1] +
+                              std::abs(g[2]) * h[2] + curvature) * (1 + 1e-6) + 1e-9 * terms;
+        if (!(std::abs(f) <= reach)) continue;
+        for (int a = 0; a < 3; ++a) {
+          out.lo[a] = std::min(out.lo[a], edge(a, idx[a]));
+          out.hi[a] = std::max(out.hi[a], edge(a, idx[a] + 1));
+        }
+      }
+  if (out.lo[0] > out.hi[0]) {  // F != 0 in the whole box: no hit; any valid box will do
+    for (int a = 0; a < 3; ++a) out.lo[a] = out.hi[a] = cell.box.center(a);
+  }
+  return out;
+}
+
 void validate(const quadrics::ModelTransform& t) {
   if (!(t.scale > 0) || !std::isfinite(t.scale))
     throw std::runtime_error("embree_quadrics: model transform scale must be finite and > 0, got " +
@@ -59,6 +114,8 @@ QuadricGeometry::QuadricGeometry(RTCDevice device, std::vector<quadrics::LeafCel
   data_->padded_boxes.reserve(data_->cells.size());
   for (const quadrics::LeafCell& c : data_->cells)
     data_->padded_boxes.push_back(quadrics::padded_box(c.box));
+  data_->surface_boxes.reserve(data_->cells.size());
+  for (const quadrics::LeafCell& c : data_->cells) data_->surface_boxes.push_back(surface_box(c));
   data_->transform = transform;
   data_->inv_scale = 1.0 / transform.scale;
   create(device);

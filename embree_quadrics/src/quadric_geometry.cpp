@@ -26,59 +26,91 @@ std::vector<quadrics::LeafCell> cut(const quadrics::Model& model, std::optional<
   return non_empty(quadrics::cut_leaves(model, *level));
 }
 
-// The part of the cell's padded box where the quadric can vanish: the union of the subcells of
-// a kGrid^3 grid on which F may reach 0. On a subcell with center x and half-extents h (local
-// coordinates), F(x + e) = F(x) + grad F(x).e + e^T M3 e exactly, so
-// |F(x + e) - F(x)| <= sum |g_a| h_a + sum |M_ab| h_a h_b; the bound is widened for rounding.
-// Every root the kernel accepts lies on F = 0 inside the padded box, hence inside this box,
-// which is usually a thin slab of the cell: Embree then culls most rays that cross the cell
-// but not its surface, before calling the kernel.
-quadrics::Box3 surface_box(const quadrics::LeafCell& cell) {
-  constexpr int kGrid = 8;
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  const quadrics::PaddedBox pb = quadrics::padded_box(cell.box);
-  const quadrics::Quadric& q = cell.quadric;
-  const auto& c = q.c;
-  const double m[3][3] = {{c[0], c[1], c[2]}, {c[1], c[4], c[5]}, {c[2], c[5], c[7]}};
-  double step[3], h[3];
-  for (int a = 0; a < 3; ++a) {
-    step[a] = (pb.hi[a] - pb.lo[a]) / kGrid;
-    h[a] = 0.5 * step[a] * cell.frame.inv_scale * (1 + 1e-6);
+// Where a cell's quadric can vanish: a conservative test on sub-boxes of its padded box. On a
+// box with center x and half-extents h (local coordinates), F(x + e) = F(x) + grad F(x).e +
+// e^T M3 e exactly, so |F(x + e) - F(x)| <= sum |g_a| h_a + sum |M_ab| h_a h_b; the bound is
+// widened for rounding (in the box's size and in F's terms).
+class SurfaceBounder {
+ public:
+  explicit SurfaceBounder(const quadrics::LeafCell& cell) : cell_(cell) {
+    const auto& c = cell.quadric.c;
+    const double m[3][3] = {{c[0], c[1], c[2]}, {c[1], c[4], c[5]}, {c[2], c[5], c[7]}};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) abs_m_[a][b] = std::abs(m[a][b]);
   }
-  double curvature = 0;  // sum |M_ab| h_a h_b
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) curvature += std::abs(m[a][b]) * h[a] * h[b];
-  quadrics::Box3 out;
-  out.lo = {inf, inf, inf};
-  out.hi = {-inf, -inf, -inf};
-  auto edge = [&](int a, int i) { return i == kGrid ? pb.hi[a] : pb.lo[a] + i * step[a]; };
-  for (int i = 0; i < kGrid; ++i)
-    for (int j = 0; j < kGrid; ++j)
-      for (int k = 0; k < kGrid; ++k) {
-        const int idx[3] = {i, j, k};
-        std::array<double, 3> p;
-        for (int a = 0; a < 3; ++a) p[a] = pb.lo[a] + (idx[a] + 0.5) * step[a];
-        const auto x = cell.frame.to_local(p);
-        const double f = q.eval(x[0], x[1], x[2]);
-        const auto g = q.gradient(x[0], x[1], x[2]);
-        // Rounding in f: a few ulps of its terms' magnitudes.
-        double terms = std::abs(c[9]);
-        for (int a = 0; a < 3; ++a) {
-          terms += 2 * std::abs(c[a == 0 ? 3 : (a == 1 ? 6 : 8)] * x[a]);
-          for (int b = 0; b < 3; ++b) terms += std::abs(m[a][b] * x[a] * x[b]);
-        }
-        const double reach = (std::abs(g[0]) * h[0] + std::abs(g[1]) * h[1] +
-                              std::abs(g[2]) * h[2] + curvature) * (1 + 1e-6) + 1e-9 * terms;
-        if (!(std::abs(f) <= reach)) continue;
-        for (int a = 0; a < 3; ++a) {
-          out.lo[a] = std::min(out.lo[a], edge(a, idx[a]));
-          out.hi[a] = std::max(out.hi[a], edge(a, idx[a] + 1));
-        }
+
+  // The union of the depth-`depth` octree sub-boxes of the cell's padded box on which F may
+  // reach 0 (refining only those that may), or a point box when F != 0 on all of it.
+  quadrics::Box3 surface_box(int depth) {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    out_.lo = {inf, inf, inf};
+    out_.hi = {-inf, -inf, -inf};
+    const quadrics::PaddedBox pb = quadrics::padded_box(cell_.box);
+    refine({pb.lo[0], pb.lo[1], pb.lo[2]}, {pb.hi[0], pb.hi[1], pb.hi[2]}, depth);
+    if (out_.lo[0] > out_.hi[0])  // no hit is possible; any valid box will do
+      for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = cell_.box.center(a);
+    return out_;
+  }
+
+ private:
+  using Vec = std::array<double, 3>;
+
+  bool may_vanish(const Vec& lo, const Vec& hi) const {
+    const quadrics::Quadric& q = cell_.quadric;
+    Vec p, h;
+    for (int a = 0; a < 3; ++a) {
+      p[a] = 0.5 * (lo[a] + hi[a]);
+      h[a] = 0.5 * (hi[a] - lo[a]) * cell_.frame.inv_scale * (1 + 1e-6);
+    }
+    const Vec x = cell_.frame.to_local(p);
+    const double f = q.eval(x[0], x[1], x[2]);
+    const Vec g = q.gradient(x[0], x[1], x[2]);
+    double reach = 0, terms = std::abs(q.c[9]);
+    const double lin[3] = {q.c[3], q.c[6], q.c[8]};
+    for (int a = 0; a < 3; ++a) {
+      reach += std::abs(g[a]) * h[a];
+      terms += 2 * std::abs(lin[a] * x[a]);
+      for (int b = 0; b < 3; ++b) {
+        reach += abs_m_[a][b] * h[a] * h[b];
+        terms += abs_m_[a][b] * std::abs(x[a] * x[b]);
       }
-  if (out.lo[0] > out.hi[0]) {  // F != 0 in the whole box: no hit; any valid box will do
-    for (int a = 0; a < 3; ++a) out.lo[a] = out.hi[a] = cell.box.center(a);
+    }
+    return std::abs(f) <= reach * (1 + 1e-6) + 1e-9 * terms;
   }
-  return out;
+
+  void refine(const Vec& lo, const Vec& hi, int depth) {
+    if (!may_vanish(lo, hi)) return;
+    if (depth == 0) {
+      for (int a = 0; a < 3; ++a) {
+        out_.lo[a] = std::min(out_.lo[a], lo[a]);
+        out_.hi[a] = std::max(out_.hi[a], hi[a]);
+      }
+      return;
+    }
+    const Vec mid = {0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
+    for (int child = 0; child < 8; ++child) {
+      Vec clo, chi;
+      for (int a = 0; a < 3; ++a) {
+        const bool upper = (child >> a) & 1;
+        clo[a] = upper ? mid[a] : lo[a];
+        chi[a] = upper ? hi[a] : mid[a];
+      }
+      refine(clo, chi, depth - 1);
+    }
+  }
+
+  const quadrics::LeafCell& cell_;
+  double abs_m_[3][3];
+  quadrics::Box3 out_;
+};
+
+// Octree depth of the surface test: 2^-5 of the cell per axis. Every root the kernel accepts
+// lies on F = 0 inside the padded box, hence inside this box, which is usually a thin slab of
+// the cell: Embree then culls most rays that cross the cell but not its surface.
+constexpr int kSurfaceBoxDepth = 5;
+
+quadrics::Box3 surface_box(const quadrics::LeafCell& cell) {
+  return SurfaceBounder(cell).surface_box(kSurfaceBoxDepth);
 }
 
 void validate(const quadrics::ModelTransform& t) {

@@ -78,8 +78,13 @@ class SurfaceBounder {
     return std::abs(f) <= reach * (1 + 1e-6) + 1e-9 * terms;
   }
 
+  bool inside_out(const Vec& lo, const Vec& hi) const {
+    return (lo[0] >= out_.lo[0]) & (lo[1] >= out_.lo[1]) & (lo[2] >= out_.lo[2]) &
+           (hi[0] <= out_.hi[0]) & (hi[1] <= out_.hi[1]) & (hi[2] <= out_.hi[2]);
+  }
+
   void refine(const Vec& lo, const Vec& hi, int depth) {
-    if (!may_vanish(lo, hi)) return;
+    if (inside_out(lo, hi) || !may_vanish(lo, hi)) return;  // nothing to add
     if (depth == 0) {
       for (int a = 0; a < 3; ++a) {
         out_.lo[a] = std::min(out_.lo[a], lo[a]);

@@ -109,10 +109,10 @@ class SurfaceBounder {
   quadrics::Box3 out_;
 };
 
-// Octree depth of the surface test: 2^-5 of the cell per axis. Every root the kernel accepts
+// Octree depth of the surface test: 2^-6 of the cell per axis. Every root the kernel accepts
 // lies on F = 0 inside the padded box, hence inside this box, which is usually a thin slab of
 // the cell: Embree then culls most rays that cross the cell but not its surface.
-constexpr int kSurfaceBoxDepth = 5;
+constexpr int kSurfaceBoxDepth = 6;
 
 quadrics::Box3 surface_box(const quadrics::LeafCell& cell) {
   return SurfaceBounder(cell).surface_box(kSurfaceBoxDepth);

@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "quadric_core/model.hpp"
 #include "reconstruct/cloud_io.hpp"
+#include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
 
 namespace quadrics::cli {
@@ -23,6 +24,7 @@ struct ReconstructArgs {
   std::size_t threads = 0;
   bool stats = false;
   bool progress = true;
+  bool estimate_normals = false;
 };
 
 void print_stats(const ReconstructArgs& args, const ReconstructStats& s, double total_seconds) {
@@ -44,7 +46,18 @@ void run_reconstruct(const ReconstructArgs& args) {
   validate(args.options);
   std::optional<tbb::global_control> limit;
   if (args.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, args.threads);
-  PointCloud cloud = read_cloud(args.cloud);
+  CloudReadReport read_report;
+  PointCloud cloud = read_cloud(args.cloud, &read_report);
+  if (read_report.dropped_zero_normals > 0)
+    std::fprintf(stderr, "reconstruct: warning: %s: dropped %zu points with zero-length normals\n",
+                 args.cloud.c_str(), read_report.dropped_zero_normals);
+  if (args.estimate_normals || !cloud.has_normals()) {
+    NormalReport normals;
+    estimate_normals(cloud, NormalOptions{}, &normals);
+    std::fprintf(stderr, "reconstruct: estimated normals (k %zu, %zu degenerate neighbourhoods, "
+                 "%zu points disagreeing with their neighbours)\n",
+                 normals.k, normals.degenerate, normals.disagreeing);
+  }
   ReconstructStats stats;
   Model model;
   try {
@@ -71,7 +84,9 @@ void add_reconstruct_command(CLI::App& app) {
       "Fit an adaptive kD-tree of clipped quadrics (bivariate and general, MPU-style weighted "
       "least squares) to an oriented point cloud and write the model (.qsm). Every tree node "
       "keeps its fit, so coarser error levels can be cut from the file later (quadrics info).");
-  sub->add_option("cloud", args->cloud, "Oriented point cloud (.ply, .xyz, .off) with normals")
+  sub->add_option("cloud", args->cloud,
+                  "Point cloud (.ply, .xyz, .off); without normals they are estimated as by "
+                  "`quadrics normals` (k 16, MST orientation)")
       ->required();
   sub->add_option("-o,--output", args->output, "Output model (.qsm)")->required();
   sub->add_option("--error", args->options.error,
@@ -108,6 +123,8 @@ void add_reconstruct_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--stats", args->stats,
                 "Print the thesis's table row and the tree's statistics (depth, nodes, memory)");
+  sub->add_flag("--estimate-normals", args->estimate_normals,
+                "Replace the cloud's normals by estimated ones (PCA + MST orientation)");
   sub->add_flag("!--no-progress", args->progress, "No progress bar on stderr");
   sub->callback([args] { run_reconstruct(*args); });
 }

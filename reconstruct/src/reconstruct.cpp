@@ -17,6 +17,7 @@
 
 #include "quadric_core/progress.hpp"
 #include "reconstruct/fit.hpp"
+#include "reconstruct/morton.hpp"
 #include "reconstruct/subdivision.hpp"
 #include "reconstruct/support_pyramid.hpp"
 #include "reconstruct/weights.hpp"
@@ -90,17 +91,6 @@ void normalize_cloud(PointCloud& cloud, Model& model) {
       cloud.nz[i] = float(nz / length);
     }
   });
-}
-
-// Spreads the low 21 bits of v to every third bit.
-std::uint64_t spread_bits(std::uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffull;
-  v = (v | v << 16) & 0x1f0000ff0000ffull;
-  v = (v | v << 8) & 0x100f00f00f00f00full;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-  v = (v | v << 2) & 0x1249249249249249ull;
-  return v;
 }
 
 // Reorders the normalized cloud along the Morton curve, x the most significant axis. The

@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "reconstruct/morton.hpp"
+
 namespace quadrics {
 namespace {
 
@@ -162,17 +164,6 @@ std::array<float, 3> to_float(const std::array<double, 3>& p) {
 }
 
 }  // namespace
-
-// Spreads the low 21 bits of v so that two zero bits separate each (Morton interleaving).
-std::uint64_t spread_bits(std::uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
 
 // Cloud indices sorted along a Morton curve of their bounding box. Building the tree from
 // points already in a space-filling-curve order keeps its partition passes in cache: measured

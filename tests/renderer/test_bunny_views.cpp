@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
 #include "reconstruct/sampler.hpp"
 #include "renderer/compare.hpp"
@@ -35,6 +36,58 @@ ImageFile draw(const World& world, const CameraDesc& desc) {
   return f;
 }
 
+World world_of(const Model& model, const std::string& tag) {
+  const auto qsm = std::filesystem::temp_directory_path() /
+                   ("quadrics_bunny_views_" + tag + std::to_string(::getpid()) + ".qsm");
+  save_model(qsm, model);
+  World world = load_world(scene_for_input(qsm), {});
+  std::filesystem::remove(qsm);
+  return world;
+}
+
+// Axis view v (0..5: +x -x +y -y +z -z) of the bounds, framed so the bounding sphere fits.
+CameraDesc axis_view(const Bounds& b, int v) {
+  const double distance = 1.05 * 0.5 * b.diagonal().norm() / std::sin(20 * M_PI / 180);
+  const Vec3 dirs[6] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitZ()};
+  CameraDesc c;
+  c.look_at = b.center();
+  c.eye = b.center() + distance * dirs[v];
+  c.up = std::abs(dirs[v].y()) > 0.5 ? Vec3::UnitZ() : Vec3::UnitY();
+  return c;
+}
+
+double disagreement(const World& a, const World& truth, const CameraDesc& c) {
+  const CompareResult r = compare_images(draw(a, c), draw(truth, c));
+  return r.hole_fraction + r.extra_fraction;
+}
+
+// Issue 6: a normal-less cloud, with normals estimated and oriented, reconstructs to within one
+// percentage point of the coverage disagreement of the same cloud with exact normals.
+TEST(BunnyViews, EstimatedNormalsCoverAsWellAsExactNormals) {
+  ASSERT_TRUE(std::filesystem::exists(kMesh)) << kMesh << " missing: run scenes/fetch-data.sh";
+  const TriangleMesh mesh = read_mesh(kMesh);
+  SampleOptions so;
+  so.count = 100000;
+  so.seed = 3;
+  const PointCloud exact = sample_mesh(mesh, so);
+  PointCloud bare = exact;
+  bare.nx.clear(), bare.ny.clear(), bare.nz.clear();
+  estimate_normals(bare, NormalOptions{});
+  ReconstructOptions ro;
+  ro.error = kError;
+  const World from_exact = world_of(reconstruct(exact, ro), "exact");
+  const World from_estimated = world_of(reconstruct(std::move(bare), ro), "estimated");
+  const World truth = load_world(scene_for_input(kMesh), {});
+  for (int v = 0; v < 6; ++v) {
+    const CameraDesc c = axis_view(truth.bounds, v);
+    const double with_exact = disagreement(from_exact, truth, c);
+    const double with_estimated = disagreement(from_estimated, truth, c);
+    std::printf("view %d: disagreement exact normals %.4f%%, estimated normals %.4f%%\n", v,
+                100 * with_exact, 100 * with_estimated);
+    EXPECT_LT(with_estimated, with_exact + 0.01) << "view " << v;
+  }
+}
+
 TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
   ASSERT_TRUE(std::filesystem::exists(kMesh)) << kMesh << " missing: run scenes/fetch-data.sh";
   const TriangleMesh mesh = read_mesh(kMesh);
@@ -43,23 +96,11 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
   so.seed = 1;
   ReconstructOptions ro;
   ro.error = kError;
-  const Model model = reconstruct(sample_mesh(mesh, so), ro);
-  const auto qsm = std::filesystem::temp_directory_path() / ("quadrics_bunny_views_" + std::to_string(::getpid()) + ".qsm");
-  save_model(qsm, model);
-  const World quadrics = load_world(scene_for_input(qsm), {});
-  std::filesystem::remove(qsm);
+  const World quadrics = world_of(reconstruct(sample_mesh(mesh, so), ro), "");
   const World truth = load_world(scene_for_input(kMesh), {});
-
-  // Six axis views of the mesh's bounds, framed by the renderer's rule (sphere fits the view).
-  const Bounds& b = truth.bounds;
-  const double distance = 1.05 * 0.5 * b.diagonal().norm() / std::sin(20 * M_PI / 180);
-  const Vec3 dirs[6] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitZ()};
   const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
   for (int v = 0; v < 6; ++v) {
-    CameraDesc c;
-    c.look_at = b.center();
-    c.eye = b.center() + distance * dirs[v];
-    c.up = std::abs(dirs[v].y()) > 0.5 ? Vec3::UnitZ() : Vec3::UnitY();
+    const CameraDesc c = axis_view(truth.bounds, v);
     const CompareResult r = compare_images(draw(quadrics, c), draw(truth, c));
     const double disagreement = r.hole_fraction + r.extra_fraction;
     std::printf("view %s: covered %zu px, holes %zu (%.4f%%), extras %zu (%.4f%%), mean normal angle %.2f deg\n",

@@ -141,6 +141,19 @@ bool same_bits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
 
+// Box, frame, coefficients and kind bit for bit: the part TreeNode and LeafCell share.
+template <class Cell>
+void expect_same_clipped_quadric(const Cell& x, const Cell& y) {
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
+    EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
+    EXPECT_TRUE(same_bits(x.frame.center[k], y.frame.center[k]));
+  }
+  EXPECT_TRUE(same_bits(x.frame.inv_scale, y.frame.inv_scale));
+  for (int k = 0; k < 10; ++k) EXPECT_TRUE(same_bits(x.quadric.c[k], y.quadric.c[k]));
+  EXPECT_EQ(x.kind, y.kind);
+}
+
 void expect_identical(const Model& a, const Model& b) {
   EXPECT_TRUE(same_bits(a.transform.scale, b.transform.scale));
   for (int i = 0; i < 3; ++i) EXPECT_TRUE(same_bits(a.transform.offset[i], b.transform.offset[i]));
@@ -155,14 +168,7 @@ void expect_identical(const Model& a, const Model& b) {
   ASSERT_EQ(a.nodes.size(), b.nodes.size());
   for (std::size_t i = 0; i < a.nodes.size(); ++i) {
     const TreeNode &x = a.nodes[i], &y = b.nodes[i];
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
-      EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
-      EXPECT_TRUE(same_bits(x.frame.center[k], y.frame.center[k]));
-    }
-    EXPECT_TRUE(same_bits(x.frame.inv_scale, y.frame.inv_scale));
-    for (int k = 0; k < 10; ++k) EXPECT_TRUE(same_bits(x.quadric.c[k], y.quadric.c[k]));
-    EXPECT_EQ(x.kind, y.kind);
+    expect_same_clipped_quadric(x, y);
     EXPECT_TRUE(same_bits(x.error, y.error));
     EXPECT_EQ(x.point_count, y.point_count);
     EXPECT_EQ(x.first_child, y.first_child);
@@ -174,14 +180,7 @@ void expect_identical(const Model& a, const Model& b) {
   ASSERT_EQ(a.leaves.size(), b.leaves.size());
   for (std::size_t i = 0; i < a.leaves.size(); ++i) {
     const LeafCell &x = a.leaves[i], &y = b.leaves[i];
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
-      EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
-      EXPECT_TRUE(same_bits(x.frame.center[k], y.frame.center[k]));
-    }
-    EXPECT_TRUE(same_bits(x.frame.inv_scale, y.frame.inv_scale));
-    for (int k = 0; k < 10; ++k) EXPECT_TRUE(same_bits(x.quadric.c[k], y.quadric.c[k]));
-    EXPECT_EQ(x.kind, y.kind);
+    expect_same_clipped_quadric(x, y);
     EXPECT_EQ(x.node, y.node);
   }
 }

@@ -7,7 +7,6 @@ endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-# ISO C++ (not gnu++): no implicit FMA contraction, so scalar and packet paths round identically.
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -19,6 +18,9 @@ option(QUADRICS_BUILD_TESTS "Build tests" ON)
 option(QUADRICS_BUILD_BENCH "Build benchmarks" ON)
 
 add_compile_options(-Wall -Wextra)
+# No FMA contraction: the packet kernel's AVX-512 and AVX2 clones must round exactly as the
+# scalar kernel does (see quadric_core/lane_math.hpp).
+add_compile_options(-ffp-contract=off)
 if(QUADRICS_WERROR)
   add_compile_options(-Werror)
 endif()

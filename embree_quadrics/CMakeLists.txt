@@ -5,10 +5,6 @@ target_include_directories(embree_quadrics PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(embree_quadrics PUBLIC quadric_core embree)
-# Lets GCC if-convert and vectorize the per-lane kernel loop (see quadric_core/intersect.hpp);
-# neither flag changes a result.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/callbacks.cpp PROPERTIES
-  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 # Install: the library, the core library its public header includes, both header trees and a
 # CMake package, so another program does

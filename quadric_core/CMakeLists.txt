@@ -6,3 +6,14 @@ target_include_directories(quadric_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(quadric_core PUBLIC Eigen3::Eigen PRIVATE tinyobjloader::tinyobjloader)
+# The packet kernel, one object per instruction set (intersect_packet.cpp checks the CPU for
+# exactly these flags). -fno-math-errno lets the compiler emit vector square roots (no errno to
+# set; no result changes). -Wno-psabi: its vectors are passed only between always-inlined
+# functions, so GCC's note that their calling convention depends on -mavx512f does not apply.
+set(_packet_common "-fno-math-errno;-Wno-psabi")
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/intersect_packet_baseline.cpp
+  PROPERTIES COMPILE_OPTIONS "${_packet_common}")
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/intersect_packet_avx2.cpp
+  PROPERTIES COMPILE_OPTIONS "${_packet_common};-mavx2")
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/intersect_packet_avx512.cpp
+  PROPERTIES COMPILE_OPTIONS "${_packet_common};-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw")

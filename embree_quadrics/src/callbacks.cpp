@@ -1,13 +1,14 @@
-// The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. Every active
-// lane of a packet runs the same double-precision kernel (quadrics::intersect_clipped_lane,
-// with the cell's padded box precomputed in GeometryData) on the same
-// float inputs, so single rays, packets and streams give bit-identical hits whatever the
-// packet width Embree chooses.
+// The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. The lanes of a
+// packet run the vector kernel eight at a time (quadrics::intersect_clipped_packet, with the
+// cell's padded box precomputed in GeometryData), single rays the scalar form of the same
+// kernel; both compute the same IEEE operations per lane on the same float inputs, so single
+// rays, packets and streams give bit-identical hits whatever the packet width Embree chooses.
 #include <cmath>
 #include <limits>
 
 #include "geometry_data.hpp"
 #include "quadric_core/intersect.hpp"
+#include "quadric_core/intersect_packet.hpp"
 
 namespace embree_quadrics::callbacks {
 namespace {
@@ -23,18 +24,19 @@ struct HitBuffer {
   RTCHitN* get() { return reinterpret_cast<RTCHitN*>(words); }
 };
 
-void write_candidate(RTCHitN* h, unsigned N, unsigned i, const quadrics::QuadricHit& hit,
-                     unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
+// Lane i of the candidate hit packet from the kernel's hit (t, gradient, u, v).
+void write_candidate(RTCHitN* h, unsigned N, unsigned i, double gx, double gy, double gz,
+                     double u, double v, unsigned prim_id, unsigned geom_id,
+                     const RTCIntersectContext* context) {
   // The gradient in the normalized frame points the same way as in input coordinates (the
   // map is a positive uniform scale). Normalized in double so float never under/overflows.
-  const auto& g = hit.gradient;
-  const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  const double len = std::sqrt(gx * gx + gy * gy + gz * gz);
   const double inv = len > 0 ? 1.0 / len : 0.0;
-  RTCHitN_Ng_x(h, N, i) = float(g[0] * inv);
-  RTCHitN_Ng_y(h, N, i) = float(g[1] * inv);
-  RTCHitN_Ng_z(h, N, i) = float(g[2] * inv);
-  RTCHitN_u(h, N, i) = float(hit.u);
-  RTCHitN_v(h, N, i) = float(hit.v);
+  RTCHitN_Ng_x(h, N, i) = float(gx * inv);
+  RTCHitN_Ng_y(h, N, i) = float(gy * inv);
+  RTCHitN_Ng_z(h, N, i) = float(gz * inv);
+  RTCHitN_u(h, N, i) = float(u);
+  RTCHitN_v(h, N, i) = float(v);
   RTCHitN_primID(h, N, i) = prim_id;
   RTCHitN_geomID(h, N, i) = geom_id;
   for (unsigned l = 0; l < RTC_MAX_INSTANCE_LEVEL_COUNT; ++l)
@@ -60,60 +62,97 @@ void for_each_lane(unsigned mask, Fn fn) {
 }
 
 // Lane state shared by intersect and occluded, structure of arrays: the lanes' rays in the
-// model's normalized frame (t is unchanged by the uniform map), which lanes still look for a
-// hit in this cell (a bit mask) and from which t on, and the candidate each one offers to the
-// filters. Only active lanes are ever read or written (Embree often calls with a few valid
-// lanes of 16), and nothing is zero-filled: this lives on the stack of every callback call.
+// model's normalized frame (t is unchanged by the uniform map), in packets of eight for the
+// vector kernel; which lanes still look for a hit in this cell (a bit mask) and from which t
+// on; and the candidate each one offers to the filters. Nothing is zero-filled beyond the
+// lanes of the packets in use: this lives on the stack of every callback call.
 struct Lanes {
-  alignas(64) double ox[kMaxPacket], oy[kMaxPacket], oz[kMaxPacket];
-  alignas(64) double dx[kMaxPacket], dy[kMaxPacket], dz[kMaxPacket];
-  alignas(64) double tnear[kMaxPacket], tfar[kMaxPacket];
+  static constexpr unsigned kPackets = kMaxPacket / 8;
+  static_assert(kMaxPacket % 8 == 0);
+  quadrics::RayPacket8 ray[kPackets];
+  quadrics::HitPacket8 hit[kPackets];
   unsigned pending = 0;  // bit i: lane i still looks for a hit
-  union {                // written by the kernel before it is read; no zero-fill
-    quadrics::QuadricHit hit[kMaxPacket];
-  };
+  unsigned packets = 0;  // packets in use: ceil(N / 8)
+  quadrics::PacketKernelFn kernel = nullptr;
   int offered[kMaxPacket];  // filter valid mask: -1 offered (and accepted), 0 not
   float saved_tfar[kMaxPacket];
   HitBuffer candidates;
 
-  Lanes() {}
+  double& at(double (quadrics::RayPacket8::*field)[8], unsigned i) {
+    return (ray[i / 8].*field)[i % 8];
+  }
+  double hit_at(double (quadrics::HitPacket8::*field)[8], unsigned i) const {
+    return (hit[i / 8].*field)[i % 8];
+  }
 
   void load(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
+    using P = quadrics::RayPacket8;
     const auto& off = g.transform.offset;
     const double s = g.inv_scale;
     pending = 0;
-    for (unsigned i = 0; i < N; ++i)
+    packets = (N + 7) / 8;
+    kernel = g.packet_kernel;
+    for (unsigned i = 0; i < N; ++i) {
       if (valid[i] != 0 && (RTCRayN_mask(rays, N, i) & g.mask) != 0) pending |= 1u << i;
-    for_each_lane(pending, [&](unsigned i) {
-      ox[i] = (double(RTCRayN_org_x(rays, N, i)) - off[0]) * s;
-      oy[i] = (double(RTCRayN_org_y(rays, N, i)) - off[1]) * s;
-      oz[i] = (double(RTCRayN_org_z(rays, N, i)) - off[2]) * s;
-      dx[i] = double(RTCRayN_dir_x(rays, N, i)) * s;
-      dy[i] = double(RTCRayN_dir_y(rays, N, i)) * s;
-      dz[i] = double(RTCRayN_dir_z(rays, N, i)) * s;
-      tnear[i] = RTCRayN_tnear(rays, N, i);
-      tfar[i] = RTCRayN_tfar(rays, N, i);
-    });
+      // Every lane is loaded, active or not, so the vector kernel only ever reads numbers.
+      at(&P::ox, i) = (double(RTCRayN_org_x(rays, N, i)) - off[0]) * s;
+      at(&P::oy, i) = (double(RTCRayN_org_y(rays, N, i)) - off[1]) * s;
+      at(&P::oz, i) = (double(RTCRayN_org_z(rays, N, i)) - off[2]) * s;
+      at(&P::dx, i) = double(RTCRayN_dir_x(rays, N, i)) * s;
+      at(&P::dy, i) = double(RTCRayN_dir_y(rays, N, i)) * s;
+      at(&P::dz, i) = double(RTCRayN_dir_z(rays, N, i)) * s;
+      at(&P::tnear, i) = RTCRayN_tnear(rays, N, i);
+      at(&P::tfar, i) = RTCRayN_tfar(rays, N, i);
+    }
+    if (N == 1) return;  // the scalar kernel reads lane 0 only
+    for (unsigned i = N; i < 8 * packets; ++i)
+      for (auto field : {&P::ox, &P::oy, &P::oz, &P::dx, &P::dy, &P::dz, &P::tnear, &P::tfar})
+        at(field, i) = 0;
   }
 
   // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
   // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
   // while the filters look at it (Embree's convention).
+  // Lane 0 alone through the scalar form of the kernel: the same arithmetic without the
+  // vector set-up, for rtcIntersect1 / rtcOccluded1.
+  bool intersect_single(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell) {
+    const quadrics::RayPacket8& r = ray[0];
+    quadrics::LaneHit<double> h;
+    if (!quadrics::intersect_clipped_lanes(
+            box, cell,
+            quadrics::LaneRay<double>{r.ox[0], r.oy[0], r.oz[0], r.dx[0], r.dy[0], r.dz[0],
+                                      r.tnear[0], r.tfar[0]},
+            h))
+      return false;
+    quadrics::HitPacket8& out = hit[0];
+    out.t[0] = h.t, out.gx[0] = h.gx, out.gy[0] = h.gy, out.gz[0] = h.gz;
+    out.u[0] = h.u, out.v[0] = h.v;
+    return true;
+  }
+
   bool offer(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell, RTCRayN* rays,
              unsigned N, unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
-    for_each_lane(pending, [&](unsigned i) {
-      if (!quadrics::intersect_clipped_lane(box, cell, ox[i], oy[i], oz[i], dx[i], dy[i], dz[i],
-                                            tnear[i], tfar[i], hit[i]))
-        pending &= ~(1u << i);
-    });
+    using H = quadrics::HitPacket8;
+    if (N == 1) {
+      pending = pending != 0 && intersect_single(box, cell) ? 1u : 0u;
+    } else {
+      unsigned found = 0;
+      for (unsigned p = 0; p < packets; ++p) {
+        const unsigned active = (pending >> (8 * p)) & 0xFFu;
+        if (active != 0) found |= kernel(box, cell, ray[p], active, hit[p]) << (8 * p);
+      }
+      pending = found;
+    }
     if (pending == 0) return false;
     for (unsigned i = 0; i < N; ++i) offered[i] = 0;
     for_each_lane(pending, [&](unsigned i) {
-      write_candidate(candidates.get(), N, i, hit[i], prim_id, geom_id, context);
+      write_candidate(candidates.get(), N, i, hit_at(&H::gx, i), hit_at(&H::gy, i),
+                      hit_at(&H::gz, i), hit_at(&H::u, i), hit_at(&H::v, i), prim_id, geom_id,
+                      context);
       offered[i] = -1;
       float& ray_tfar = RTCRayN_tfar(rays, N, i);
       saved_tfar[i] = ray_tfar;
-      ray_tfar = float(hit[i].t);  // <= the old tfar: a float >= hit t
+      ray_tfar = float(hit_at(&H::t, i));  // <= the old tfar: a float >= hit t
     });
     return true;
   }
@@ -122,11 +161,13 @@ struct Lanes {
   // (1e-7 of the cell's diagonal along the ray) is far above the kernel's rounding, so the
   // same root is never offered twice; two roots closer than that are one grazing contact.
   void reject(const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N, unsigned i) {
+    using P = quadrics::RayPacket8;
     RTCRayN_tfar(rays, N, i) = saved_tfar[i];
-    const double speed = std::sqrt(dx[i] * dx[i] + dy[i] * dy[i] + dz[i] * dz[i]);
+    const double dx = at(&P::dx, i), dy = at(&P::dy, i), dz = at(&P::dz, i);
+    const double speed = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double gap = 1e-7 * cell.box.diagonal() / speed;
-    tnear[i] = std::max(hit[i].t + gap,
-                        std::nextafter(hit[i].t, std::numeric_limits<double>::infinity()));
+    const double t = hit_at(&quadrics::HitPacket8::t, i);
+    at(&P::tnear, i) = std::max(t + gap, std::nextafter(t, std::numeric_limits<double>::infinity()));
   }
 };
 

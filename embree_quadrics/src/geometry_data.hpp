@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "quadric_core/intersect.hpp"
+#include "quadric_core/intersect_packet.hpp"
 #include "quadric_core/leaf_cell.hpp"
 #include "quadric_core/model.hpp"
 
@@ -21,6 +22,8 @@ struct GeometryData {
   quadrics::ModelTransform transform;     // normalized -> input
   double inv_scale = 1.0;                 // 1 / transform.scale
   unsigned mask = 0xFFFFFFFFu;            // geometry mask, tested by the callbacks
+  // The packet kernel for this CPU's widest vectors, chosen once when the geometry is made.
+  quadrics::PacketKernelFn packet_kernel = quadrics::best_packet_kernel().intersect;
 };
 
 namespace callbacks {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "quadric_core/intersect.hpp"
+#include "quadric_core/intersect_packet.hpp"
 
 namespace quadrics {
 namespace {
@@ -292,6 +293,16 @@ class CaseGenerator {
     const Vec3 fc(cs.cell.frame.center[0], cs.cell.frame.center[1], cs.cell.frame.center[2]);
     const double s = cs.cell.frame.inv_scale;
     cs.cell.quadric = quadric(shape, (cs.anchor - fc) * s);
+    aim(cs, kind, size);
+    return cs;
+  }
+
+  // A new ray of the given kind for the case's cell and anchor (tnear, tfar reset).
+  void aim(Case& cs, RayKind kind, double size) {
+    const Box3& b = cs.cell.box;
+    const Vec3 fc(cs.cell.frame.center[0], cs.cell.frame.center[1], cs.cell.frame.center[2]);
+    const double s = cs.cell.frame.inv_scale;
+    cs.tnear = 0, cs.tfar = kInf, cs.face_axis = -1;
     const double diag = b.diagonal();
     const double speed = std::pow(10.0, uniform(-2, 2));  // |d|
     Vec3 dir = unit();
@@ -345,7 +356,6 @@ class CaseGenerator {
       cs.tnear = 0;
       cs.tfar = pick(4) ? kInf : uniform(0, diag / speed);
     }
-    return cs;
   }
 
  private:
@@ -643,68 +653,71 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
   EXPECT_LT(box_face_tolerance(c.box), 1e-8);
 }
 
-// A packet loop, as the Embree callbacks write it, against single calls: bit-identical.
-[[gnu::noinline]] bool single(const LeafCell& c, const Ray& r, double tn, double tf,
-                              QuadricHit& h) {
-  return intersect_clipped_lane(c, r.origin[0], r.origin[1], r.origin[2], r.direction[0],
-                                r.direction[1], r.direction[2], tn, tf, h);
-}
-
-template <int N>
-void packet(const LeafCell& cell, const double* ox, const double* oy, const double* oz,
-            const double* dx, const double* dy, const double* dz, const double* tn, double* t,
-            double* gx, double* u, int* hit) {
-  for (int i = 0; i < N; ++i) {
-    QuadricHit h;
-    const bool f = intersect_clipped_lane(cell, ox[i], oy[i], oz[i], dx[i], dy[i], dz[i], tn[i],
-                                          t[i], h);
-    t[i] = f ? h.t : t[i];
-    gx[i] = h.gradient[0];
-    u[i] = h.u;
-    hit[i] = f;
-  }
-}
-
-template <int N>
-void check_packets(std::uint64_t seed) {
+// Every packet kernel this CPU runs (baseline, AVX2, AVX-512) against the scalar kernel, lane
+// by lane: bit-identical hit/miss, t, gradient and u, v, on every shape and ray kind, with
+// random active masks and the lanes' rays differing within a packet as they do in Embree's.
+void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
+  constexpr RayKind kKinds[] = {RayKind::Toward, RayKind::Inside, RayKind::Grazing,
+                                RayKind::AlongFace, RayKind::Clipped};
   CaseGenerator gen(seed);
-  for (int rep = 0; rep < 200; ++rep) {
-    const Case base = gen.make(kShapes[rep % 9], RayKind::Toward, gen.log_uniform(1e-4, 1), 1);
-    alignas(64) double ox[N], oy[N], oz[N], dx[N], dy[N], dz[N], tn[N], t[N], gx[N], u[N];
-    alignas(64) int hit[N];
-    Case lanes[N];
-    for (int i = 0; i < N; ++i) {
-      lanes[i] = gen.make(Shape::General, RayKind::Toward, 1, 1);
-      lanes[i].cell = base.cell;
-      const auto& r = lanes[i].ray;
-      ox[i] = r.origin[0], oy[i] = r.origin[1], oz[i] = r.origin[2];
-      dx[i] = r.direction[0], dy[i] = r.direction[1], dz[i] = r.direction[2];
-      // Aim half the lanes at the cell.
-      if (i % 2 == 0) {
-        const Vec3 target = gen.point_in_box(base.cell.box);
-        dx[i] = target[0] - ox[i], dy[i] = target[1] - oy[i], dz[i] = target[2] - oz[i];
-      }
-      tn[i] = 0, t[i] = kInf;
+  long hits = 0, lanes_checked = 0;
+  for (int rep = 0; rep < 600; ++rep) {
+    const Shape shape = kShapes[rep % 9];
+    const double size = gen.log_uniform(1e-4, 1);
+    const Case base = gen.make(shape, RayKind::Toward, size, 1);
+    const PaddedBox box = padded_box(base.cell.box);
+    RayPacket8 rays;
+    for (int i = 0; i < 8; ++i) {
+      // Rays of every kind at the packet's one cell, as Embree sends them.
+      Case c = base;
+      gen.aim(c, kKinds[gen.pick(5)], size);
+      rays.ox[i] = c.ray.origin[0], rays.oy[i] = c.ray.origin[1], rays.oz[i] = c.ray.origin[2];
+      rays.dx[i] = c.ray.direction[0], rays.dy[i] = c.ray.direction[1];
+      rays.dz[i] = c.ray.direction[2];
+      rays.tnear[i] = c.tnear, rays.tfar[i] = c.tfar;
     }
-    packet<N>(base.cell, ox, oy, oz, dx, dy, dz, tn, t, gx, u, hit);
-    for (int i = 0; i < N; ++i) {
+    const unsigned active = rep % 3 == 0 ? 0xFFu : unsigned(gen.pick(256));
+    HitPacket8 out;
+    const unsigned found = kernel.intersect(box, base.cell, rays, active, out);
+    ASSERT_EQ(found & ~active, 0u) << kernel.name;
+    for (int i = 0; i < 8; ++i) {
+      if (!((active >> i) & 1u)) continue;
+      ++lanes_checked;
       QuadricHit h;
-      const Ray r{{ox[i], oy[i], oz[i]}, {dx[i], dy[i], dz[i]}};
-      const bool f = single(base.cell, r, 0, kInf, h);
-      ASSERT_EQ(f, bool(hit[i]));
-      if (f) {
-        EXPECT_EQ(h.t, t[i]);
-        EXPECT_EQ(h.gradient[0], gx[i]);
-        EXPECT_EQ(h.u, u[i]);
-      }
+      const bool f = intersect_clipped_lane(box, base.cell, rays.ox[i], rays.oy[i], rays.oz[i],
+                                            rays.dx[i], rays.dy[i], rays.dz[i], rays.tnear[i],
+                                            rays.tfar[i], h);
+      ASSERT_EQ(f, bool((found >> i) & 1u)) << kernel.name << " rep " << rep << " lane " << i;
+      if (!f) continue;
+      ++hits;
+      EXPECT_EQ(h.t, out.t[i]) << kernel.name;
+      EXPECT_EQ(h.gradient[0], out.gx[i]) << kernel.name;
+      EXPECT_EQ(h.gradient[1], out.gy[i]) << kernel.name;
+      EXPECT_EQ(h.gradient[2], out.gz[i]) << kernel.name;
+      EXPECT_EQ(h.u, out.u[i]) << kernel.name;
+      EXPECT_EQ(h.v, out.v[i]) << kernel.name;
     }
+  }
+  // The comparison means something only if both outcomes occur often.
+  EXPECT_GT(hits, lanes_checked / 5) << kernel.name;
+  EXPECT_LT(hits, lanes_checked * 4 / 5) << kernel.name;
+}
+
+TEST(PacketKernel, EveryInstructionSetMatchesSingleRaysBitwise) {
+  const std::vector<PacketKernel> kernels = packet_kernels();
+  ASSERT_FALSE(kernels.empty());
+  EXPECT_STREQ(kernels.front().name, "baseline");
+  std::uint64_t seed = 21;
+  for (const PacketKernel& k : kernels) {
+    SCOPED_TRACE(k.name);
+    check_packet_kernel(k, seed++);
   }
 }
 
-TEST(Kernel, PacketsMatchSingleRaysBitwise) {
-  check_packets<4>(21);
-  check_packets<8>(22);
-  check_packets<16>(23);
+TEST(PacketKernel, ChoosesTheWidestAndRefusesUnknownNames) {
+  EXPECT_STREQ(best_packet_kernel().name, packet_kernels().back().name);
+  EXPECT_EQ(packet_kernel("baseline").intersect, packet_kernels().front().intersect);
+  EXPECT_THROW(packet_kernel("avx1024"), std::runtime_error);
 }
 
 }  // namespace

@@ -2,17 +2,20 @@
 // The one ray / clipped-quadric intersection kernel, shared by the Embree callbacks, the kD-tree
 // reference tracer, the polygonizer's tests and the kernel tests.
 //
-// It is header-inline and allocation-free: the packet callbacks call it once per active lane.
-// Most calls are misses (Embree's float boxes are looser than the kernel's), so it exits after
-// the slab test or the discriminant, and computes the gradient and u, v only for the accepted
-// root. The arithmetic is the same double-precision sequence whatever the lane count (the
-// project compiles ISO C++20: no FMA contraction), so 1-, 4-, 8- and 16-wide queries return
+// It is header-inline, allocation-free and written once over a lane type (lane_math.hpp): the
+// scalar form serves single rays, and intersect_packet.hpp runs the same template on eight lanes
+// at a time with AVX-512, AVX2 or SSE2. Most calls are misses (Embree's float boxes are looser
+// than the kernel's), so it exits after the slab test or the discriminant when no lane is left,
+// and computes the gradient and u, v only when some lane has a root. The arithmetic per lane is
+// one fixed double-precision sequence whatever the lane count (the project builds with
+// -ffp-contract=off: no FMA contraction), so 1-, 4-, 8- and 16-wide queries return
 // bit-identical hits.
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
 
+#include "quadric_core/lane_math.hpp"
 #include "quadric_core/leaf_cell.hpp"
 #include "quadric_core/ray.hpp"
 
@@ -51,29 +54,18 @@ inline double box_face_tolerance(const Box3& b) {
   return kBoxFaceRelativeTolerance * extent + kBoxFaceUlpTolerance * magnitude;
 }
 
-namespace detail {
+// A ray, or the lanes of a packet of rays, in model normalized coordinates (the direction need
+// not be unit length), with the t interval searched. V is double or a lanes:: vector.
+template <class V>
+struct LaneRay {
+  V ox, oy, oz, dx, dy, dz, tnear, tfar;
+};
 
-// Narrows [t0, t1] to the ray's span inside the slab lo <= x <= hi (closed). A ray parallel to
-// the slab is inside for all t or for none; no division by zero is evaluated.
-inline void clip_slab(double o, double d, double lo, double hi, double& t0, double& t1) {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  const bool parallel = d == 0.0;
-  const double inv = 1.0 / (parallel ? 1.0 : d);
-  const double ta = (lo - o) * inv;
-  const double tb = (hi - o) * inv;
-  const bool inside = (o >= lo) & (o <= hi);
-  const double tmin = parallel ? (inside ? -inf : inf) : std::min(ta, tb);
-  const double tmax = parallel ? (inside ? inf : -inf) : std::max(ta, tb);
-  t0 = std::max(t0, tmin);
-  t1 = std::min(t1, tmax);
-}
-
-inline double unit_coordinate(double p, double lo, double extent) {
-  const double x = (p - lo) / (extent > 0 ? extent : 1.0);
-  return std::min(std::max(x, 0.0), 1.0);
-}
-
-}  // namespace detail
+// What the kernel reports per lane, as QuadricHit.
+template <class V>
+struct LaneHit {
+  V t, gx, gy, gz, u, v;
+};
 
 // The cell's box grown by box_face_tolerance on every side: the only box the kernel tests
 // against. Callers that run many rays against the same cells precompute it once per cell.
@@ -87,115 +79,157 @@ inline PaddedBox padded_box(const Box3& b) {
           {b.hi[0] + pad, b.hi[1] + pad, b.hi[2] + pad}};
 }
 
+namespace detail {
+
+// Narrows [t0, t1] to the ray's span inside the slab lo <= x <= hi (closed). A ray parallel to
+// the slab is inside for all t or for none; no division by zero is evaluated.
+template <class V>
+[[gnu::always_inline]] inline void clip_slab(V o, V d, double lo, double hi, V& t0, V& t1) {
+  const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
+  const auto parallel = d == 0.0;
+  const V inv = 1.0 / lanes::select(parallel, lanes::broadcast<V>(1.0), d);
+  const V ta = (lo - o) * inv;
+  const V tb = (hi - o) * inv;
+  const auto inside = (o >= lo) & (o <= hi);
+  const V tmin = lanes::select(parallel, lanes::select(inside, -inf, inf), lanes::min(ta, tb));
+  const V tmax = lanes::select(parallel, lanes::select(inside, inf, -inf), lanes::max(ta, tb));
+  t0 = lanes::max(t0, tmin);
+  t1 = lanes::min(t1, tmax);
+}
+
+template <class V>
+[[gnu::always_inline]] inline V unit_coordinate(V p, double lo, double extent) {
+  const V x = (p - lo) / (extent > 0 ? extent : 1.0);
+  return lanes::min(lanes::max(x, lanes::broadcast<V>(0.0)), lanes::broadcast<V>(1.0));
+}
+
+}  // namespace detail
+
 // First half of the kernel, cheap (no quadric work): clips [tnear, tfar] to the padded box
-// (closed slab test) into [t0, t1]. Returns false when the ray misses the box or does not move,
-// in which case intersect_clipped_lane reports a miss too.
-[[gnu::always_inline]] inline bool clip_to_padded_box(const PaddedBox& box, double ox, double oy,
-                                                      double oz, double dx, double dy, double dz,
-                                                      double tnear, double tfar, double& t0,
-                                                      double& t1) {
-  t0 = tnear, t1 = tfar;
-  detail::clip_slab(ox, dx, box.lo[0], box.hi[0], t0, t1);
-  detail::clip_slab(oy, dy, box.lo[1], box.hi[1], t0, t1);
-  detail::clip_slab(oz, dz, box.lo[2], box.hi[2], t0, t1);
-  const bool moving = (dx != 0.0) | (dy != 0.0) | (dz != 0.0);
+// (closed slab test) into [t0, t1]. Lanes that miss the box or do not move are cleared in the
+// returned mask; for them intersect_clipped_lanes reports a miss too.
+template <class V>
+[[gnu::always_inline]] inline lanes::Mask<V> clip_to_padded_box(const PaddedBox& box,
+                                                                const LaneRay<V>& r, V& t0,
+                                                                V& t1) {
+  t0 = r.tnear, t1 = r.tfar;
+  detail::clip_slab(r.ox, r.dx, box.lo[0], box.hi[0], t0, t1);
+  detail::clip_slab(r.oy, r.dy, box.lo[1], box.hi[1], t0, t1);
+  detail::clip_slab(r.oz, r.dz, box.lo[2], box.hi[2], t0, t1);
+  const auto moving = (r.dx != 0.0) | (r.dy != 0.0) | (r.dz != 0.0);
   return moving & (t0 <= t1);
 }
 
-// Second half of the kernel: the quadric's roots on the span [t0, t1] that clip_to_padded_box
-// returned (true). The gradient and u, v are only computed for the accepted root.
-[[gnu::always_inline]] inline bool intersect_quadric_on_span(const LeafCell& cell, double ox,
-                                                             double oy, double oz, double dx,
-                                                             double dy, double dz, double t0,
-                                                             double t1, QuadricHit& hit) {
-  constexpr double inf = std::numeric_limits<double>::infinity();
+// Second half of the kernel: the quadric's roots on the span [t0, t1] of the lanes in `live`
+// (clip_to_padded_box's mask, possibly narrowed by the caller). Returns the lanes that hit; the
+// gradient and u, v are only computed when some lane has an accepted root.
+template <class V>
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_quadric_on_span(
+    const LeafCell& cell, const LaneRay<V>& r, V t0, V t1, lanes::Mask<V> live, LaneHit<V>& hit) {
+  using lanes::select;
+  const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
   // Re-center at the span's middle (finite: a moving ray leaves the box).
-  const double tm = 0.5 * t0 + 0.5 * t1;
-  const double mx = ox + tm * dx, my = oy + tm * dy, mz = oz + tm * dz;
+  const V tm = 0.5 * t0 + 0.5 * t1;
+  const V mx = r.ox + tm * r.dx, my = r.oy + tm * r.dy, mz = r.oz + tm * r.dz;
   const double s = cell.frame.inv_scale;
-  const double lx = (mx - cell.frame.center[0]) * s;
-  const double ly = (my - cell.frame.center[1]) * s;
-  const double lz = (mz - cell.frame.center[2]) * s;
-  const double ux = dx * s, uy = dy * s, uz = dz * s;
+  const V lx = (mx - cell.frame.center[0]) * s;
+  const V ly = (my - cell.frame.center[1]) * s;
+  const V lz = (mz - cell.frame.center[2]) * s;
+  const V ux = r.dx * s, uy = r.dy * s, uz = r.dz * s;
 
   const auto& c = cell.quadric.c;
   // Half the gradient at the local origin: M3 o + m.
-  const double hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
-  const double hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
-  const double hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
-  const double A = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) +
-                   uy * (c[4] * uy + 2 * (c[5] * uz)) + uz * (c[7] * uz);
-  const double B = 2 * (ux * hx + uy * hy + uz * hz);
+  const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
+  const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
+  const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
+  const V A = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) +
+              uy * (c[4] * uy + 2 * (c[5] * uz)) + uz * (c[7] * uz);
+  const V B = 2 * (ux * hx + uy * hy + uz * hz);
   // o^T M3 o + 2 m.o + j = o.(M3 o + m) + m.o + j
-  const double C = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
+  const V C = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
 
-  const double D = B * B - 4 * A * C;
-  if (!(D >= 0.0)) return false;
-  const double root_d = std::sqrt(D);
-  const double q = -0.5 * (B + (B >= 0 ? root_d : -root_d));
-  const double r_a = A != 0.0 ? q / A : inf;
-  const double r_b = q != 0.0 ? C / q : inf;
-  const double dt_near = std::min(r_a, r_b);
-  const double dt_far = std::max(r_a, r_b);
-  const double t_near = tm + dt_near;
-  const double t_far = tm + dt_far;
-  const bool near_ok = (t_near >= t0) & (t_near <= t1);
-  const bool far_ok = (t_far >= t0) & (t_far <= t1);
-  if (!(near_ok | far_ok)) return false;
-  const double dt = near_ok ? dt_near : dt_far;
+  const V D = B * B - 4 * A * C;
+  live = live & (D >= 0.0);
+  if (!lanes::any(live)) return live;
+  const V root_d = lanes::sqrt(select(live, D, lanes::broadcast<V>(0.0)));
+  const V q = -0.5 * (B + select(B >= 0, root_d, -root_d));
+  const V r_a = select(A != 0.0, q / A, inf);
+  const V r_b = select(q != 0.0, C / q, inf);
+  const V dt_near = lanes::min(r_a, r_b);
+  const V dt_far = lanes::max(r_a, r_b);
+  const V t_near = tm + dt_near;
+  const V t_far = tm + dt_far;
+  const auto near_ok = (t_near >= t0) & (t_near <= t1);
+  const auto far_ok = (t_far >= t0) & (t_far <= t1);
+  live = live & (near_ok | far_ok);
+  if (!lanes::any(live)) return live;
+  const V dt = select(near_ok, dt_near, dt_far);
 
   // Gradient at the hit: 2 (M3 p + m) in local coordinates, times inv_scale in model ones.
-  const double px = lx + dt * ux, py = ly + dt * uy, pz = lz + dt * uz;
-  const double gx = 2 * s * (c[0] * px + c[1] * py + c[2] * pz + c[3]);
-  const double gy = 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]);
-  const double gz = 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]);
+  const V px = lx + dt * ux, py = ly + dt * uy, pz = lz + dt * uz;
+  const V gx = 2 * s * (c[0] * px + c[1] * py + c[2] * pz + c[3]);
+  const V gy = 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]);
+  const V gz = 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]);
 
   const Box3& box = cell.box;
-  const double b0 = detail::unit_coordinate(mx + dt * dx, box.lo[0], box.extent(0));
-  const double b1 = detail::unit_coordinate(my + dt * dy, box.lo[1], box.extent(1));
-  const double b2 = detail::unit_coordinate(mz + dt * dz, box.lo[2], box.extent(2));
-  const double ax = std::abs(gx), ay = std::abs(gy), az = std::abs(gz);
-  const bool x_dominant = (ax >= ay) & (ax >= az);
-  const bool y_dominant = !x_dominant & (ay >= az);
+  const V b0 = detail::unit_coordinate(mx + dt * r.dx, box.lo[0], box.extent(0));
+  const V b1 = detail::unit_coordinate(my + dt * r.dy, box.lo[1], box.extent(1));
+  const V b2 = detail::unit_coordinate(mz + dt * r.dz, box.lo[2], box.extent(2));
+  const V ax = lanes::abs(gx), ay = lanes::abs(gy), az = lanes::abs(gz);
+  const auto x_dominant = (ax >= ay) & (ax >= az);
+  const auto y_dominant = ay >= az;  // consulted only where x is not dominant
 
   hit.t = tm + dt;
-  hit.gradient = {gx, gy, gz};
-  hit.u = x_dominant ? b1 : (y_dominant ? b2 : b0);
-  hit.v = x_dominant ? b2 : (y_dominant ? b0 : b1);
-  return true;
+  hit.gx = gx, hit.gy = gy, hit.gz = gz;
+  hit.u = select(x_dominant, b1, select(y_dominant, b2, b0));
+  hit.v = select(x_dominant, b2, select(y_dominant, b0, b1));
+  return live;
 }
 
-// Scalar core, one ray given as six doubles (model normalized coordinates; the direction need
-// not be unit length). Returns whether the ray hits the cell's quadric at some t in
-// [tnear, tfar] whose point lies in the cell's box (within box_face_tolerance); `hit` is
-// written only on a hit.
+// The kernel, on one ray (V = double) or on the lanes of a packet (V a lanes:: vector):
+// whether the ray hits the cell's quadric at some t in [tnear, tfar] whose point lies in the
+// cell's box (within box_face_tolerance). `hit` holds the lanes that hit; other lanes of it
+// are unspecified. Every lane runs the same arithmetic as the scalar form, so a packet's lane
+// is bit-identical to the single ray.
 //
-// Method: clip [tnear, tfar] to the padded box (slab test; a miss exits before any quadric
-// work), re-center the ray at the middle of that span and map it into the cell's LocalFrame
-// (origin (o - center) * inv_scale, direction d * inv_scale, so t is unchanged). The local
-// origin is then O(1) however far the camera is, so A t^2 + B t + C (A = d^T M d,
+// Method: clip [tnear, tfar] to the padded box (slab test; when every lane misses, exit before
+// any quadric work), re-center the ray at the middle of that span and map it into the cell's
+// LocalFrame (origin (o - center) * inv_scale, direction d * inv_scale, so t is unchanged). The
+// local origin is then O(1) however far the camera is, so A t^2 + B t + C (A = d^T M d,
 // B = 2 d^T M o, C = o^T M o in homogeneous form) is well conditioned. Roots by the stable
 // formula q = -(B + sign(B) sqrt(D)) / 2, t = C/q and q/A: C/q is the root that stays accurate
 // as A -> 0 and tends to the linear root -C/B, while q/A runs off to infinity (and is discarded
 // by the span test), so the linear case needs no threshold on A: only an exact A == 0 (or
 // q == 0) is excluded to avoid dividing by zero. D < 0 is a miss. The nearer root inside the
-// span wins, else the farther one. The arithmetic is one fixed sequence per ray (the early
-// exits only skip work whose result would be discarded), so every caller, whatever its packet
-// width, gets bit-identical hits.
-[[gnu::always_inline]] inline bool intersect_clipped_lane(const PaddedBox& box,
-                                                          const LeafCell& cell, double ox,
-                                                          double oy, double oz, double dx,
-                                                          double dy, double dz, double tnear,
-                                                          double tfar, QuadricHit& hit) {
-  double t0, t1;
-  if (!clip_to_padded_box(box, ox, oy, oz, dx, dy, dz, tnear, tfar, t0, t1)) return false;
-  return intersect_quadric_on_span(cell, ox, oy, oz, dx, dy, dz, t0, t1, hit);
+// span wins, else the farther one.
+template <class V>
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_clipped_lanes(const PaddedBox& box,
+                                                                     const LeafCell& cell,
+                                                                     const LaneRay<V>& ray,
+                                                                     LaneHit<V>& hit) {
+  V t0, t1;
+  const lanes::Mask<V> live = clip_to_padded_box(box, ray, t0, t1);
+  if (!lanes::any(live)) return live;
+  return intersect_quadric_on_span(cell, ray, t0, t1, live, hit);
 }
 
-[[gnu::always_inline]] inline bool intersect_clipped_lane(const LeafCell& cell, double ox,
-                                                          double oy, double oz, double dx,
-                                                          double dy, double dz, double tnear,
-                                                          double tfar, QuadricHit& hit) {
+
+// The scalar form with the result as a QuadricHit, written only on a hit.
+inline bool intersect_clipped_lane(const PaddedBox& box, const LeafCell& cell, double ox,
+                                   double oy, double oz, double dx, double dy, double dz,
+                                   double tnear, double tfar, QuadricHit& hit) {
+  LaneHit<double> h;
+  if (!intersect_clipped_lanes(box, cell, LaneRay<double>{ox, oy, oz, dx, dy, dz, tnear, tfar}, h))
+    return false;
+  hit.t = h.t;
+  hit.gradient = {h.gx, h.gy, h.gz};
+  hit.u = h.u, hit.v = h.v;
+  return true;
+}
+
+inline bool intersect_clipped_lane(const LeafCell& cell, double ox, double oy, double oz,
+                                   double dx, double dy, double dz, double tnear, double tfar,
+                                   QuadricHit& hit) {
   return intersect_clipped_lane(padded_box(cell.box), cell, ox, oy, oz, dx, dy, dz, tnear, tfar,
                                 hit);
 }

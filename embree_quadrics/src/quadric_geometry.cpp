@@ -223,6 +223,12 @@ std::span<const quadrics::LeafCell> QuadricGeometry::cells() const { return data
 
 const quadrics::ModelTransform& QuadricGeometry::transform() const { return data_->transform; }
 
+std::size_t QuadricGeometry::memory_bytes() const {
+  return data_->cells.capacity() * sizeof(quadrics::LeafCell) +
+         data_->padded_boxes.capacity() * sizeof(quadrics::PaddedBox) +
+         data_->surface_boxes.capacity() * sizeof(quadrics::Box3);
+}
+
 quadrics::Box3 QuadricGeometry::bounds() const {
   quadrics::Box3 out;
   if (data_->cells.empty()) return out;

@@ -1,8 +1,13 @@
-// Primary-ray throughput, 1024x1024, 2 threads (TBB over 16x16 tiles), on the reconstructed
-// bunny: Embree quadrics with single rays and 8/16-wide packets, the kD-tree reference tracer,
-// and the same view of the original bunny00.off mesh as Embree triangles, all in one run.
-// The model is reconstructed here (1M samples, error 0.001) unless QUADRICS_BENCH_MODEL names
-// a .qsm file. Prints a summary with the ratios the plugin must meet.
+// Render throughput, 1024x1024, 2 threads (TBB over 16x16 tiles), on a reconstructed model:
+//  - primary rays: Embree quadrics with single rays and 8/16-wide packets, the kD-tree reference
+//    tracer, and the same view as Embree triangles on the ground-truth mesh and on the mesh
+//    exported from the model (quadrics::polygonize_model at the CLI's default resolution);
+//  - shadow rays toward a directional light from every primary hit (each geometry its own), with
+//    rtcOccluded16 / rtcOccluded1 and the kD-tree tracer's any-hit query;
+//  - the memory each render geometry takes (application buffers plus Embree's BVH).
+// All in one run, so the ratios in the summary compare like with like. The model is
+// reconstructed here (bunny00, 1M samples, error 0.001) unless QUADRICS_BENCH_MODEL names a
+// .qsm file; QUADRICS_BENCH_MESH names its ground-truth mesh (default bunny00.off).
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
@@ -10,6 +15,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
+#include <vector>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -18,7 +25,9 @@
 #include <string>
 
 #include "embree_quadrics/embree_quadrics.hpp"
+#include "quadric_core/intersect_packet.hpp"
 #include "quadric_core/model.hpp"
+#include "quadric_core/polygonize.hpp"
 #include "quadric_core/triangle_mesh.hpp"
 #include "reconstruct/reconstruct.hpp"
 #include "reconstruct/sampler.hpp"
@@ -52,21 +61,65 @@ struct Camera {  // pinhole looking at a box from the front-top-right
   }
 };
 
-struct Setup {
-  embree_quadrics::Device device{"threads=2"};
-  quadrics::Model model;
-  std::unique_ptr<embree_quadrics::QuadricGeometry> geometry;
-  std::unique_ptr<embree_quadrics::Scene> quadric_scene, mesh_scene;
-  std::unique_ptr<quadrics::KdTreeTracer> tracer;
-  std::unique_ptr<Camera> camera;
-  std::size_t triangles = 0;
+// Bytes Embree holds (the BVH, and any buffer it allocates), from its memory monitor.
+struct EmbreeBytes {
+  std::atomic<long long> current{0};
+  static bool monitor(void* self, ssize_t bytes, bool /*post*/) {
+    static_cast<EmbreeBytes*>(self)->current += bytes;
+    return true;
+  }
 };
 
+// One geometry to trace: its scene, the memory it takes, and where its primary rays hit.
+struct Target {
+  std::unique_ptr<embree_quadrics::Scene> scene;
+  double app_bytes = 0, bvh_bytes = 0;  // geometry buffers the application keeps; Embree's
+  std::vector<float> hit_t;             // per pixel, row-major: primary hit t, or -1
+  long long shadow_rays = 0;            // pixels with a primary hit
+};
+
+struct Setup {
+  EmbreeBytes embree_bytes;
+  embree_quadrics::Device device{"threads=2"};
+  quadrics::Model model;
+  quadrics::TriangleMesh truth_mesh, export_mesh;
+  std::unique_ptr<embree_quadrics::QuadricGeometry> geometry;
+  Target quadrics, truth, exported;
+  std::unique_ptr<quadrics::KdTreeTracer> tracer;
+  std::unique_ptr<Camera> camera;
+  float light[3] = {0.4f, 0.8f, 0.45f};  // toward the directional light, unit length
+  float shadow_tnear = 0;                // 1e-4 of the diagonal: past the surface itself
+};
+
+Setup& setup();
+
+// Builds a scene of one triangle mesh (shared vertex buffer: `mesh` outlives the scene).
+void attach_mesh(Setup& s, Target& target, const quadrics::TriangleMesh& mesh) {
+  const long long before = s.embree_bytes.current;
+  target.scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
+  RTCGeometry g = rtcNewGeometry(s.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.vertices.data(),
+                             0, 3 * sizeof(float), mesh.vertices.size());
+  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh.triangles.data(),
+                             0, 3 * sizeof(unsigned), mesh.triangles.size());
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(target.scene->get(), g);
+  rtcReleaseGeometry(g);
+  target.scene->commit();
+  target.bvh_bytes = double(s.embree_bytes.current - before);
+  target.app_bytes = double(mesh.vertices.size() * sizeof(mesh.vertices[0]) +
+                            mesh.triangles.size() * sizeof(mesh.triangles[0]));
+}
+
+// Built once, in place: the device's memory monitor points into it.
 Setup& setup() {
-  static Setup s = [] {
-    Setup s;
+  static const std::unique_ptr<Setup> instance = [] {
+    auto owned = std::make_unique<Setup>();
+    Setup& s = *owned;
+    rtcSetDeviceMemoryMonitorFunction(s.device.get(), &EmbreeBytes::monitor, &s.embree_bytes);
     const std::string data = QUADRICS_DATA_DIR;
-    const quadrics::TriangleMesh mesh = quadrics::read_mesh(data + "/meshes/bunny00.off");
+    const char* mesh_path = std::getenv("QUADRICS_BENCH_MESH");
+    s.truth_mesh = quadrics::read_mesh(mesh_path ? mesh_path : data + "/meshes/bunny00.off");
     if (const char* path = std::getenv("QUADRICS_BENCH_MODEL")) {
       s.model = quadrics::load_model(path);
     } else {
@@ -74,38 +127,34 @@ Setup& setup() {
       so.count = 1'000'000;
       quadrics::ReconstructOptions ro;
       ro.error = 0.001;
-      s.model = quadrics::reconstruct(quadrics::sample_mesh(mesh, so), ro);
+      s.model = quadrics::reconstruct(quadrics::sample_mesh(s.truth_mesh, so), ro);
     }
+    const long long before = s.embree_bytes.current;
     s.geometry = std::make_unique<embree_quadrics::QuadricGeometry>(s.device.get(), s.model,
                                                                      s.model.options.error);
-    s.quadric_scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
-    s.geometry->attach(s.quadric_scene->get());
-    s.quadric_scene->commit();
+    s.quadrics.scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
+    s.geometry->attach(s.quadrics.scene->get());
+    s.quadrics.scene->commit();
+    s.quadrics.bvh_bytes = double(s.embree_bytes.current - before);
+    s.quadrics.app_bytes = double(s.geometry->memory_bytes());
     s.tracer = std::make_unique<quadrics::KdTreeTracer>(s.model, s.model.options.error);
 
-    s.mesh_scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
-    RTCGeometry g = rtcNewGeometry(s.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.vertices.data(),
-                               0, 3 * sizeof(float), mesh.vertices.size());
-    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
-    for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
-      for (int k = 0; k < 3; ++k) idx[3 * i + k] = mesh.triangles[i][k];
-    rtcCommitGeometry(g);
-    rtcAttachGeometry(s.mesh_scene->get(), g);
-    rtcReleaseGeometry(g);
-    s.mesh_scene->commit();  // the shared vertex buffer is only read during the build... and
-    s.triangles = mesh.triangles.size();
+    s.export_mesh = quadrics::polygonize_model(s.model, s.model.options.error);
+    attach_mesh(s, s.truth, s.truth_mesh);
+    attach_mesh(s, s.exported, s.export_mesh);
     s.device.check();
     s.camera = std::make_unique<Camera>(s.geometry->bounds());
-    std::fprintf(stderr, "bench_render: %zu quadric cells, %zu triangles\n",
-                 s.geometry->cells().size(), s.triangles);
-    return s;
+    s.shadow_tnear = float(1e-4 * s.geometry->bounds().diagonal());
+    std::fprintf(stderr, "bench_render: %zu quadric cells (packet kernel %s), %zu ground-truth "
+                 "triangles, %zu exported triangles\n", s.geometry->cells().size(),
+                 quadrics::best_packet_kernel().name, s.truth_mesh.triangles.size(),
+                 s.export_mesh.triangles.size());
+    return owned;
   }();
-  return s;
+  return *instance;
 }
 
-// Runs `tile(x0, y0, x1, y1)` over all 16x16 tiles on kThreads threads; returns the hit count.
+// Runs `tile(x0, y0, x1, y1)` over all 16x16 tiles on kThreads threads; returns the sum.
 template <typename TileFn>
 long long over_tiles(TileFn tile) {
   std::atomic<long long> hits{0};
@@ -122,33 +171,62 @@ long long over_tiles(TileFn tile) {
   return hits;
 }
 
-long long trace_single(RTCScene scene) {
-  const Camera& cam = *setup().camera;
+// Pixel (x, y)'s ray: the primary ray from the eye, or (shadow) the ray from its primary hit in
+// `target` toward the light. Returns false when a shadow ray has no origin (the primary missed).
+struct PixelRay {
+  float org[3], dir[3], tnear;
+};
+bool pixel_ray(const Target* shadow_of, int x, int y, PixelRay& r) {
+  const Setup& s = setup();
+  float d[3];
+  s.camera->dir(x, y, d);
+  if (shadow_of == nullptr) {
+    for (int a = 0; a < 3; ++a) r.org[a] = s.camera->eye[a], r.dir[a] = d[a];
+    r.tnear = 0;
+    return true;
+  }
+  const float t = shadow_of->hit_t[std::size_t(y) * kWidth + x];
+  if (t < 0) return false;
+  for (int a = 0; a < 3; ++a) r.org[a] = s.camera->eye[a] + t * d[a], r.dir[a] = s.light[a];
+  r.tnear = s.shadow_tnear;
+  return true;
+}
+
+// Single rays; primary rays record their hits in `record` when given. Returns the hits.
+long long trace_single(RTCScene scene, const Target* shadow_of, Target* record = nullptr) {
   return over_tiles([&](int x0, int y0, int x1, int y1) {
     long long h = 0;
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
+        PixelRay pr;
+        if (!pixel_ray(shadow_of, x, y, pr)) continue;
         RTCRayHit rh;
-        float d[3];
-        cam.dir(x, y, d);
-        rh.ray.org_x = cam.eye[0], rh.ray.org_y = cam.eye[1], rh.ray.org_z = cam.eye[2];
-        rh.ray.dir_x = d[0], rh.ray.dir_y = d[1], rh.ray.dir_z = d[2];
-        rh.ray.tnear = 0, rh.ray.tfar = INFINITY, rh.ray.mask = ~0u, rh.ray.flags = 0, rh.ray.time = 0;
+        rh.ray.org_x = pr.org[0], rh.ray.org_y = pr.org[1], rh.ray.org_z = pr.org[2];
+        rh.ray.dir_x = pr.dir[0], rh.ray.dir_y = pr.dir[1], rh.ray.dir_z = pr.dir[2];
+        rh.ray.tnear = pr.tnear, rh.ray.tfar = INFINITY, rh.ray.mask = ~0u, rh.ray.flags = 0;
+        rh.ray.time = 0;
+        if (shadow_of != nullptr) {
+          rtcOccluded1(scene, &ctx, &rh.ray);
+          h += rh.ray.tfar < 0;
+          continue;
+        }
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(scene, &ctx, &rh);
-        h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        const bool hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        if (record) record->hit_t[std::size_t(y) * kWidth + x] = hit ? rh.ray.tfar : -1.0f;
+        h += hit;
       }
     return h;
   });
 }
 
-// Packets of W = PW x PH pixels.
-template <int PW, int PH, typename RayHitW, typename Fn>
-long long trace_packets(RTCScene scene, Fn intersect) {
+// Coherent packets of W = PW x PH pixels: rtcIntersect16 / rtcOccluded16 or the 8-wide ones.
+template <int PW, int PH, typename RayHitW, typename Intersect, typename Occluded>
+long long trace_packets(RTCScene scene, const Target* shadow_of, Intersect intersect,
+                        Occluded occluded) {
   constexpr int W = PW * PH;
-  const Camera& cam = *setup().camera;
   return over_tiles([&](int x0, int y0, int x1, int y1) {
     long long h = 0;
     RTCIntersectContext ctx;
@@ -158,78 +236,111 @@ long long trace_packets(RTCScene scene, Fn intersect) {
       for (int px = x0; px < x1; px += PW) {
         alignas(64) RayHitW p;
         alignas(64) int valid[W];
+        bool any = false;
         for (int i = 0; i < W; ++i) {
           const int x = px + i % PW, y = py + i / PW;
-          valid[i] = x < x1 && y < y1 ? -1 : 0;
-          float d[3];
-          cam.dir(x, y, d);
-          p.ray.org_x[i] = cam.eye[0], p.ray.org_y[i] = cam.eye[1], p.ray.org_z[i] = cam.eye[2];
-          p.ray.dir_x[i] = d[0], p.ray.dir_y[i] = d[1], p.ray.dir_z[i] = d[2];
-          p.ray.tnear[i] = 0, p.ray.tfar[i] = INFINITY, p.ray.mask[i] = ~0u;
+          PixelRay pr{};
+          valid[i] = x < x1 && y < y1 && pixel_ray(shadow_of, x, y, pr) ? -1 : 0;
+          any |= valid[i] != 0;
+          p.ray.org_x[i] = pr.org[0], p.ray.org_y[i] = pr.org[1], p.ray.org_z[i] = pr.org[2];
+          p.ray.dir_x[i] = pr.dir[0], p.ray.dir_y[i] = pr.dir[1], p.ray.dir_z[i] = pr.dir[2];
+          p.ray.tnear[i] = pr.tnear, p.ray.tfar[i] = INFINITY, p.ray.mask[i] = ~0u;
           p.ray.flags[i] = 0, p.ray.time[i] = 0;
           p.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         }
-        intersect(valid, scene, &ctx, &p);
-        for (int i = 0; i < W; ++i) h += valid[i] && p.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+        if (!any) continue;
+        if (shadow_of != nullptr) {
+          occluded(valid, scene, &ctx, &p.ray);
+          for (int i = 0; i < W; ++i) h += valid[i] && p.ray.tfar[i] < 0;
+        } else {
+          intersect(valid, scene, &ctx, &p);
+          for (int i = 0; i < W; ++i) h += valid[i] && p.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+        }
       }
     return h;
   });
 }
 
-long long trace_kdtree() {
-  const Camera& cam = *setup().camera;
+long long trace_p8(RTCScene scene, const Target* shadow_of) {
+  return trace_packets<4, 2, RTCRayHit8>(
+      scene, shadow_of,
+      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* p) { rtcIntersect8(v, s, c, p); },
+      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRay8* r) { rtcOccluded8(v, s, c, r); });
+}
+
+long long trace_p16(RTCScene scene, const Target* shadow_of) {
+  return trace_packets<4, 4, RTCRayHit16>(
+      scene, shadow_of,
+      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) { rtcIntersect16(v, s, c, p); },
+      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRay16* r) { rtcOccluded16(v, s, c, r); });
+}
+
+long long trace_kdtree(const Target* shadow_of) {
   const quadrics::KdTreeTracer& tracer = *setup().tracer;
   return over_tiles([&](int x0, int y0, int x1, int y1) {
     long long h = 0;
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        float d[3];
-        cam.dir(x, y, d);
-        const quadrics::Ray ray{{cam.eye[0], cam.eye[1], cam.eye[2]}, {d[0], d[1], d[2]}};
-        h += tracer.intersect(ray, 0, INFINITY).has_value();
+        PixelRay pr;
+        if (!pixel_ray(shadow_of, x, y, pr)) continue;
+        const quadrics::Ray ray{{pr.org[0], pr.org[1], pr.org[2]}, {pr.dir[0], pr.dir[1], pr.dir[2]}};
+        h += shadow_of ? tracer.occluded(ray, pr.tnear, INFINITY)
+                       : tracer.intersect(ray, pr.tnear, INFINITY).has_value();
       }
     return h;
   });
 }
 
+// Each geometry's primary hits, the origins of its shadow rays.
+void record_primary_hits() {
+  Setup& s = setup();
+  for (Target* t : {&s.quadrics, &s.truth, &s.exported}) {
+    if (!t->hit_t.empty()) continue;
+    t->hit_t.assign(std::size_t(kWidth) * kWidth, -1.0f);
+    t->shadow_rays = trace_single(t->scene->get(), nullptr, t);
+  }
+}
+
 using Results = std::map<std::string, double>;  // benchmark name -> Mrays/s
 
-void run(benchmark::State& state, Results& results, const std::string& name,
-         long long (*trace)()) {
-  setup();
+struct Case {
+  const char* name;
+  long long (*trace)(const Target* shadow_of);  // shadow_of: null for primary rays
+  Target Setup::*target;                          // the geometry traced
+  bool shadow;
+};
+
+long long q_single(const Target* t) { return trace_single(setup().quadrics.scene->get(), t); }
+long long q_p8(const Target* t) { return trace_p8(setup().quadrics.scene->get(), t); }
+long long q_p16(const Target* t) { return trace_p16(setup().quadrics.scene->get(), t); }
+long long kdtree(const Target* t) { return trace_kdtree(t); }
+long long truth_single(const Target* t) { return trace_single(setup().truth.scene->get(), t); }
+long long truth_p16(const Target* t) { return trace_p16(setup().truth.scene->get(), t); }
+long long export_single(const Target* t) { return trace_single(setup().exported.scene->get(), t); }
+long long export_p16(const Target* t) { return trace_p16(setup().exported.scene->get(), t); }
+
+void run(benchmark::State& state, const Case& c) {
+  Setup& s = setup();
+  record_primary_hits();
+  const Target* shadow_of = c.shadow ? &(s.*c.target) : nullptr;
   long long hits = 0;
-  for (auto _ : state) hits = trace();
-  const double rays = double(kWidth) * kWidth;
+  for (auto _ : state) hits = c.trace(shadow_of);
+  const double rays = c.shadow ? double((s.*c.target).shadow_rays) : double(kWidth) * kWidth;
   state.counters["Mrays/s"] = benchmark::Counter(rays * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["hit%"] = 100.0 * double(hits) / rays;
-  // Seconds per iteration from the state's timer: Mrays/s as reported above.
-  results[name] = 0;  // filled by the reporter
 }
 
-long long quadric_single() { return trace_single(setup().quadric_scene->get()); }
-long long quadric_p8() {
-  return trace_packets<4, 2, RTCRayHit8>(setup().quadric_scene->get(),
-      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* p) { rtcIntersect8(v, s, c, p); });
-}
-long long quadric_p16() {
-  return trace_packets<4, 4, RTCRayHit16>(setup().quadric_scene->get(),
-      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) { rtcIntersect16(v, s, c, p); });
-}
-long long mesh_single() { return trace_single(setup().mesh_scene->get()); }
-long long mesh_p16() {
-  return trace_packets<4, 4, RTCRayHit16>(setup().mesh_scene->get(),
-      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) { rtcIntersect16(v, s, c, p); });
-}
-
-// Collects each benchmark's Mrays/s for the summary, and prints as usual.
+// Collects each benchmark's Mrays/s for the summary (the median when repeated), and prints as
+// usual.
 class SummaryReporter : public benchmark::ConsoleReporter {
  public:
   explicit SummaryReporter(Results& r) : results_(r) {}
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs) {
       const auto it = run.counters.find("Mrays/s");
-      if (it != run.counters.end() && run.run_type == Run::RT_Iteration)
-        results_[run.benchmark_name()] = it->second.value;
+      if (it == run.counters.end()) continue;
+      if (run.run_type == Run::RT_Iteration || run.aggregate_name == "median")
+        results_[run.run_name.function_name] = it->second.value;
     }
     ConsoleReporter::ReportRuns(runs);
   }
@@ -238,36 +349,62 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   Results& results_;
 };
 
+void print_summary(const Results& r) {
+  auto get = [&](const char* k) {
+    const auto it = r.find(k);
+    return it == r.end() ? 0.0 : it->second;
+  };
+  for (const char* kind : {"primary", "shadow"}) {
+    const std::string k = kind;
+    const double packets = std::max(get((k + "/quadrics/embree_packet8").c_str()),
+                                    get((k + "/quadrics/embree_packet16").c_str()));
+    const double truth = std::max(get((k + "/truth_mesh/embree_single").c_str()),
+                                  get((k + "/truth_mesh/embree_packet16").c_str()));
+    const double exported = std::max(get((k + "/exported_mesh/embree_single").c_str()),
+                                     get((k + "/exported_mesh/embree_packet16").c_str()));
+    const double kd = get((k + "/quadrics/kdtree").c_str());
+    if (packets > 0 && truth > 0 && exported > 0 && kd > 0)
+      std::printf("summary: %s rays: quadric packets %.2f Mrays/s = %.2fx ground-truth triangles "
+                  "(floor 0.75), %.2fx exported triangles, %.2fx kD-tree (floor 4)\n",
+                  kind, packets, packets / truth, packets / exported, packets / kd);
+  }
+  const Setup& s = setup();
+  for (const auto& [name, t] : {std::pair<const char*, const Target*>{"quadric cells", &s.quadrics},
+                                {"ground-truth mesh", &s.truth},
+                                {"exported mesh", &s.exported}})
+    std::printf("memory: %s: %.2f MB (geometry %.2f MB + Embree %.2f MB)\n", name,
+                (t->app_bytes + t->bvh_bytes) / 1048576.0, t->app_bytes / 1048576.0,
+                t->bvh_bytes / 1048576.0);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, kThreads);
-  Results results;
-  const std::pair<const char*, long long (*)()> cases[] = {
-      {"quadrics/embree_single", quadric_single}, {"quadrics/embree_packet8", quadric_p8},
-      {"quadrics/embree_packet16", quadric_p16},  {"quadrics/kdtree", trace_kdtree},
-      {"triangles/embree_single", mesh_single},   {"triangles/embree_packet16", mesh_p16}};
-  for (const auto& [name, fn] : cases) {
-    benchmark::RegisterBenchmark(name, [&results, name = std::string(name), fn](benchmark::State& st) {
-      run(st, results, name, fn);
-    })->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
-  }
+  static const Case cases[] = {
+      {"primary/quadrics/embree_single", q_single, &Setup::quadrics, false},
+      {"primary/quadrics/embree_packet8", q_p8, &Setup::quadrics, false},
+      {"primary/quadrics/embree_packet16", q_p16, &Setup::quadrics, false},
+      {"primary/quadrics/kdtree", kdtree, &Setup::quadrics, false},
+      {"primary/truth_mesh/embree_single", truth_single, &Setup::truth, false},
+      {"primary/truth_mesh/embree_packet16", truth_p16, &Setup::truth, false},
+      {"primary/exported_mesh/embree_single", export_single, &Setup::exported, false},
+      {"primary/exported_mesh/embree_packet16", export_p16, &Setup::exported, false},
+      {"shadow/quadrics/embree_single", q_single, &Setup::quadrics, true},
+      {"shadow/quadrics/embree_packet16", q_p16, &Setup::quadrics, true},
+      {"shadow/quadrics/kdtree", kdtree, &Setup::quadrics, true},
+      {"shadow/truth_mesh/embree_packet16", truth_p16, &Setup::truth, true},
+      {"shadow/exported_mesh/embree_packet16", export_p16, &Setup::exported, true}};
+  for (const Case& c : cases)
+    benchmark::RegisterBenchmark(c.name, [&c](benchmark::State& st) { run(st, c); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->MinTime(1.0);
   benchmark::Initialize(&argc, argv);
+  Results results;
   SummaryReporter reporter(results);
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  // Registered names gain suffixes ("/min_time:1.000/real_time"); take the best match.
-  auto get = [&](const char* k) {
-    double best = 0.0;
-    for (const auto& [name, v] : results)
-      if (name.rfind(k, 0) == 0) best = std::max(best, v);
-    return best;
-  };
-  const double packets = std::max(get("quadrics/embree_packet8"), get("quadrics/embree_packet16"));
-  const double mesh = std::max(get("triangles/embree_single"), get("triangles/embree_packet16"));
-  const double kd = get("quadrics/kdtree");
-  if (packets > 0 && mesh > 0 && kd > 0)
-    std::printf("summary: quadric packets %.2f Mrays/s = %.2fx triangles (floor 0.75), %.2fx kD-tree "
-                "(floor 4)\n", packets, packets / mesh, packets / kd);
+  print_summary(results);
   benchmark::Shutdown();
   return 0;
 }

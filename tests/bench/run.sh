@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The benchmark suite behind the README's table. Builds Release, then runs every Google
-# Benchmark (3 repetitions, medians reported) and the command-level figures: reconstruction at
-# 1 and 2 threads, mesh accuracy against the ground truth, and the 5M-point cloud.
+# The benchmark suite behind the README's table. Builds Release, then runs the Google Benchmarks
+# (3 repetitions, medians reported) and, for bunny00 at 100k and 1M points and the 5M-point
+# statue: reconstruction at 1 and 2 threads, functions and peak memory, the exported mesh's
+# accuracy against the ground truth, and bench_render (primary and shadow rays, memory).
 # Everything lands in out/bench/ (raw logs); run on an otherwise idle machine.
-# Usage: tests/bench/run.sh [--quick]   (--quick skips the 5M-point cloud)
+# Usage: tests/bench/run.sh [--quick]   (--quick skips the 5M-point statue)
 set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
@@ -15,26 +16,39 @@ out=out/bench
 mkdir -p "$out"
 { echo "commit $(git rev-parse --short HEAD)"; nproc; grep -m1 'model name' /proc/cpuinfo; uptime; } > "$out/machine.txt"
 
-for b in bench_io bench_reconstruct bench_normals bench_render; do
+for b in bench_io bench_reconstruct bench_normals; do
   echo "bench: $b"
-  QUADRICS_BENCH_MODEL="${QUADRICS_BENCH_MODEL:-}" build/bin/$b --benchmark_repetitions=3 \
-    --benchmark_report_aggregates_only=true > "$out/$b.txt" 2>&1 || echo "bench: $b failed (see $out/$b.txt)"
+  build/bin/$b --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+    > "$out/$b.txt" 2>&1 || echo "bench: $b failed (see $out/$b.txt)"
 done
 
 data=scenes/data
 median_wall() {  # median wall seconds of 3 runs of a command
   for _ in 1 2 3; do /usr/bin/time -f %e "$@" 2>&1 >/dev/null | tail -n 1; done | sort -n | sed -n 2p
 }
+# One model: reconstruction at 1 and 2 threads, its stats, the exported mesh's accuracy against
+# the ground truth, and bench_render (primary and shadow rays, memory) on it.
+model_figures() {  # name cloud.ply truth-mesh
+  local name=$1 cloud=$2 truth=$3
+  for t in 1 2; do
+    echo "reconstruct $name, $t threads: $(median_wall "$q" reconstruct "$cloud" -o "$out/$name.qsm" --error 0.001 --threads $t --no-progress) s" | tee -a "$out/reconstruct.txt"
+  done
+  /usr/bin/time -f "reconstruct $name: peak %M KiB" "$q" reconstruct "$cloud" -o "$out/$name.qsm" \
+    --error 0.001 --stats --no-progress >> "$out/reconstruct.txt" 2>&1
+  "$q" mesh "$out/$name.qsm" -o "$out/$name-mesh.ply" --stats > "$out/mesh-$name.txt" 2>&1
+  "$q" distance "$out/$name-mesh.ply" "$truth" > "$out/accuracy-$name.txt"
+  echo "bench: bench_render on $name"
+  QUADRICS_BENCH_MODEL="$out/$name.qsm" QUADRICS_BENCH_MESH="$truth" build/bin/bench_render \
+    --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+    > "$out/render-$name.txt" 2>&1 || echo "bench: bench_render failed (see $out/render-$name.txt)"
+}
+: > "$out/reconstruct.txt"
 for n in 100000 1000000; do
   "$q" sample "$data/meshes/bunny00.off" -n $n --seed 1 -o "$out/bunny$n.ply" >/dev/null
-  for t in 1 2; do
-    echo "reconstruct $n points, $t threads: $(median_wall "$q" reconstruct "$out/bunny$n.ply" -o "$out/bunny$n.qsm" --error 0.001 --threads $t --no-progress) s" | tee -a "$out/reconstruct.txt"
-  done
-  "$q" reconstruct "$out/bunny$n.ply" -o "$out/bunny$n.qsm" --error 0.001 --stats --no-progress >> "$out/reconstruct.txt"
-  "$q" mesh "$out/bunny$n.qsm" -o "$out/bunny$n-mesh.ply" --stats > "$out/mesh$n.txt" 2>&1
-  "$q" distance "$out/bunny$n-mesh.ply" "$data/meshes/bunny00.off" > "$out/accuracy$n.txt"
+  model_figures "bunny$n" "$out/bunny$n.ply" "$data/meshes/bunny00.off"
 done
 if [ "$quick" != "--quick" ]; then
   scenes/statue.sh > "$out/statue.txt" 2>&1
+  model_figures statue "$data/statue.ply" "$data/meshes/refined_elephant.off"
 fi
 echo "bench: results in $out/"

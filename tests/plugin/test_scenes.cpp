@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "embree_quadrics/embree_quadrics.hpp"
+#include "quadric_core/intersect.hpp"
 #include "synthetic_models.hpp"
 #include "trace_helpers.hpp"
 
@@ -157,6 +158,19 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
   EXPECT_EQ(h.geom, sphere);
   EXPECT_NEAR(h.t, 3 + 0.15, 1e-5);
   EXPECT_LT(h.ng[2], -0.99f) << "outward normal at the bottom pole";
+}
+
+// What the geometry reports it keeps: one LeafCell, one padded box and one surface box per
+// non-empty cell, and no more than the vectors' growth slack.
+TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
+  embree_quadrics::Device device;
+  embree_quadrics::QuadricGeometry geometry(device.get(), plugin_test::sphere_model(7));
+  const std::size_t cells = geometry.cells().size();
+  ASSERT_GT(cells, 50u);
+  const std::size_t per_cell = sizeof(quadrics::LeafCell) + sizeof(quadrics::PaddedBox) +
+                               sizeof(quadrics::Box3);
+  EXPECT_GE(geometry.memory_bytes(), cells * per_cell);
+  EXPECT_LT(geometry.memory_bytes(), 2 * cells * per_cell);
 }
 
 }  // namespace

@@ -38,6 +38,7 @@
 /// streams all run the same double-precision kernel per lane and give bit-identical hits.
 #include <embree3/rtcore.h>
 
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -167,6 +168,9 @@ class QuadricGeometry {
   const quadrics::ModelTransform& transform() const;
   /// Bounds of all primitives in input coordinates (empty box when there are no cells).
   quadrics::Box3 bounds() const;
+  /// Bytes of the per-cell arrays the callbacks read (cells, padded and surface boxes); Embree's
+  /// BVH over them is counted by the device's memory monitor, not here.
+  std::size_t memory_bytes() const;
 
  private:
   void create(RTCDevice device);

@@ -50,9 +50,13 @@ void print_stats(const RenderArgs& a, const RenderOptions& opt, const Tracer& tr
   std::printf("rays: %.3fM (%.3fM primary, %.3fM shadow, %.3fM AO) in %.3f s: %.2f Mrays/s\n", s.rays() * 1e-6,
               s.primary_rays * 1e-6, s.shadow_rays * 1e-6, s.ao_rays * 1e-6, s.seconds,
               s.seconds > 0 ? s.rays() * 1e-6 / s.seconds : 0.0);
-  std::printf("load: %.3f s; BVH build: %.3f s; geometry memory: %.2f MB (acceleration %.2f MB, cells/meshes %.2f MB); peak RSS %.1f MB\n",
-              load_seconds, tracer.build_seconds(), (tracer.accel_bytes() + world.geometry_bytes) / 1048576.0,
-              tracer.accel_bytes() / 1048576.0, world.geometry_bytes / 1048576.0, peak_memory_bytes() / 1048576.0);
+  const double mb = 1.0 / 1048576.0;
+  const std::size_t total = tracer.accel_bytes() + tracer.geometry_bytes() + world.geometry_bytes;
+  std::printf("load: %.3f s; BVH build: %.3f s; geometry memory: %.2f MB (acceleration %.2f MB, "
+              "plugin cells %.2f MB, scene cells/meshes %.2f MB); peak RSS %.1f MB\n",
+              load_seconds, tracer.build_seconds(), double(total) * mb, double(tracer.accel_bytes()) * mb,
+              double(tracer.geometry_bytes()) * mb, double(world.geometry_bytes) * mb,
+              double(peak_memory_bytes()) * mb);
 }
 
 void run(const RenderArgs& a) {

@@ -41,6 +41,12 @@ bool any_valid(const RayPacket& p, int first, int n) {
 
 }  // namespace
 
+std::size_t EmbreeTracer::geometry_bytes() const {
+  std::size_t bytes = 0;
+  for (const embree_quadrics::QuadricGeometry& g : quadrics_) bytes += g.memory_bytes();
+  return bytes;
+}
+
 bool EmbreeTracer::monitor(void* counter, ssize_t bytes, bool /*post*/) {
   auto* m = static_cast<MemoryCounter*>(counter);
   const long long now = m->current.fetch_add(bytes) + bytes;

@@ -25,6 +25,7 @@ class EmbreeTracer final : public Tracer {
   std::string name() const override;
   double build_seconds() const override { return build_seconds_; }
   std::size_t accel_bytes() const override { return std::size_t(std::max<long long>(memory_->peak, 0)); }
+  std::size_t geometry_bytes() const override;
 
  private:
   struct MemoryCounter {

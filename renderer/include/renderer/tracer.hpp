@@ -36,6 +36,8 @@ class Tracer {
   // Seconds spent building acceleration structures, and their memory in bytes (when known).
   virtual double build_seconds() const { return 0; }
   virtual std::size_t accel_bytes() const { return 0; }
+  // Bytes of the tracer's own copies of the geometry (the plugin's per-cell arrays).
+  virtual std::size_t geometry_bytes() const { return 0; }
 };
 
 }  // namespace quadrics

@@ -110,9 +110,6 @@ struct Lanes {
         at(field, i) = 0;
   }
 
-  // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
-  // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
-  // while the filters look at it (Embree's convention).
   // Lane 0 alone through the scalar form of the kernel: the same arithmetic without the
   // vector set-up, for rtcIntersect1 / rtcOccluded1.
   bool intersect_single(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell) {
@@ -130,6 +127,9 @@ struct Lanes {
     return true;
   }
 
+  // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
+  // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
+  // while the filters look at it (Embree's convention).
   bool offer(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell, RTCRayN* rays,
              unsigned N, unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
     using H = quadrics::HitPacket8;

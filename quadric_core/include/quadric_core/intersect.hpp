@@ -200,7 +200,8 @@ template <class V>
 // formula q = -(B + sign(B) sqrt(D)) / 2, t = C/q and q/A: C/q is the root that stays accurate
 // as A -> 0 and tends to the linear root -C/B, while q/A runs off to infinity (and is discarded
 // by the span test), so the linear case needs no threshold on A: only an exact A == 0 (or
-// q == 0) is excluded to avoid dividing by zero. D < 0 is a miss. The nearer root inside the
+// q == 0) gives +inf for that root instead of the quotient (the division is evaluated in every
+// lane and its inf or NaN discarded: no trap, IEEE). D < 0 is a miss. The nearer root inside the
 // span wins, else the farther one.
 template <class V>
 [[gnu::always_inline]] inline lanes::Mask<V> intersect_clipped_lanes(const PaddedBox& box,

@@ -7,7 +7,11 @@
 // does not contract a * b + c into an FMA: the project builds with -ffp-contract=off.
 //
 // Vectors are GCC/Clang vector extensions: the compiler lowers them to SSE2, AVX2 or AVX-512
-// depending on the function's target (see intersect_packet.cpp), with no intrinsics here.
+// according to the -m flags of the file including this (quadric_core/src/
+// intersect_packet_<isa>.cpp), with no intrinsics here. Each file uses the vector that fills one
+// of its registers: GCC 12 turns comparisons on wider vectors into one scalar compare per lane,
+// and does the same inside functions with a target attribute or target_clones, which is why
+// there is one file per ISA rather than one multi-versioned function.
 #include <cmath>
 #include <type_traits>
 

@@ -178,6 +178,21 @@ class Integrator {
     }
   }
 
+  // The quadrics' shading normal at world point pw on cell `prim`: the blend of the
+  // neighbouring cells' normals (NormalBlender), in world space, on the side of `ng`.
+  static V3f blended_normal(const Prototype& p, const Surface& s, std::uint32_t prim, const V3f& pw,
+                            const V3f& ng) {
+    const Vec3 input = s.from_world * pw.cast<double>();
+    const ModelTransform& t = p.model->transform;
+    const std::array<double, 3> x{(input[0] - t.offset[0]) / t.scale, (input[1] - t.offset[1]) / t.scale,
+                                  (input[2] - t.offset[2]) / t.scale};
+    const auto n = p.blender->normal(prim, x);
+    const Vec3 nw = s.normal_to_world * Vec3(n[0], n[1], n[2]);
+    if (!(nw.norm() > 0)) return ng;
+    V3f ns = nw.normalized().cast<float>();
+    return ns.dot(ng) < 0 ? V3f(-ns) : ns;
+  }
+
   ShadePoint shade_point(const RayPacket& r, const HitPacket& h, int i) const {
     const auto l = std::size_t(i);
     ShadePoint sp;
@@ -204,6 +219,7 @@ class Integrator {
       }
     }
     if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells.size()) {
+      if (p.blender) sp.ns = blended_normal(p, s, h.prim[l], sp.p, sp.ng);
       const CellKind k = p.cells[h.prim[l]].kind;
       sp.cell = float(h.prim[l]);
       sp.kind = float(static_cast<std::uint32_t>(k));

@@ -206,7 +206,7 @@ class Parser {
     ShapeDesc& s = o.shape;
     s.type = shape_type(j["type"], join(path, "type"));
     switch (s.type) {
-      case ShapeType::Quadrics: check_object(j, path, {"type", "file", "error", "material", "transform"}); break;
+      case ShapeType::Quadrics: check_object(j, path, {"type", "file", "error", "smooth", "material", "transform"}); break;
       case ShapeType::Mesh: check_object(j, path, {"type", "file", "smooth", "material", "transform"}); break;
       case ShapeType::Plane: check_object(j, path, {"type", "size", "material", "transform"}); break;
       case ShapeType::Sphere: check_object(j, path, {"type", "center", "radius", "material", "transform"}); break;

@@ -109,6 +109,10 @@ class Loader {
         p.cells = p.error ? cut_leaves(*p.model, *p.error) : p.model->leaves;
         p.bounds = cells_bounds(p.cells, p.model->transform);
         w.geometry_bytes += p.cells.size() * sizeof(LeafCell);
+        if (o.shape.smooth) {
+          p.blender = std::make_shared<const NormalBlender>(p.cells);
+          w.geometry_bytes += p.cells.size() * sizeof(LeafCell);  // the blender's copy
+        }
         break;
       }
       case ShapeType::Mesh: {
@@ -137,6 +141,7 @@ class Loader {
       if (!bakeable) {
         s.to_world = t;
         s.normal_to_world = t.linear().inverse().transpose();
+        s.from_world = t.inverse();
       }
       w.surfaces.push_back(s);
     }

@@ -98,10 +98,18 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
   ro.error = kError;
   const World quadrics = world_of(reconstruct(sample_mesh(mesh, so), ro), "");
   const World truth = load_world(scene_for_input(kMesh), {});
+  World flat = quadrics;  // shaded with each cell's own gradient, no blending across faces
+  for (Prototype& p : flat.prototypes) p.blender.reset();
   const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
   for (int v = 0; v < 6; ++v) {
     const CameraDesc c = axis_view(truth.bounds, v);
-    const CompareResult r = compare_images(draw(quadrics, c), draw(truth, c));
+    const ImageFile reference = draw(truth, c);
+    const CompareResult r = compare_images(draw(quadrics, c), reference);
+    const CompareResult r_flat = compare_images(draw(flat, c), reference);
+    std::printf("view %s: mean normal angle to the mesh %.2f deg blended, %.2f deg unblended\n",
+                names[v], r.mean_normal_angle, r_flat.mean_normal_angle);
+    EXPECT_LT(r.mean_normal_angle, r_flat.mean_normal_angle) << names[v];
+    EXPECT_LT(r.mean_normal_angle, 5.0) << names[v];
     const double disagreement = r.hole_fraction + r.extra_fraction;
     std::printf("view %s: covered %zu px, holes %zu (%.4f%%), extras %zu (%.4f%%), mean normal angle %.2f deg\n",
                 names[v], r.covered_b, r.holes, 100 * r.hole_fraction, r.extras, 100 * r.extra_fraction,

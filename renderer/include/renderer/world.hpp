@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "quadric_core/blended_normal.hpp"
 #include "quadric_core/leaf_cell.hpp"
 #include "quadric_core/model.hpp"
 #include "quadric_core/triangle_mesh.hpp"
@@ -24,6 +25,8 @@ struct Prototype {
   std::shared_ptr<const Model> model;
   std::optional<double> error;
   std::vector<LeafCell> cells;
+  // Quadrics shaded with normals blended across cell faces (null: the quadric's own gradient).
+  std::shared_ptr<const NormalBlender> blender;
   // Mesh and plane: triangles and unit vertex normals (empty when the mesh is shaded flat).
   TriangleMesh mesh;
   // Sphere.
@@ -38,6 +41,7 @@ struct Surface {
   MaterialDesc material;
   Affine to_world = Affine::Identity();
   Eigen::Matrix3d normal_to_world = Eigen::Matrix3d::Identity();  // inverse transpose
+  Affine from_world = Affine::Identity();                         // inverse of to_world
   bool instanced = false;  // placed through an Embree instance (own object space)
   std::string path;
 };

@@ -58,27 +58,27 @@ template <class V>
   return a < b ? b : a;  // std::max
 }
 
-template <class V>
-[[gnu::always_inline]] inline V sqrt(V x) {
+// f applied to each lane (to x itself for a double). Written per lane: the compiler emits one
+// vector instruction where there is one (sqrtpd with -fno-math-errno, a sign mask for abs).
+template <class V, class F>
+[[gnu::always_inline]] inline V per_lane(V x, F f) {
   if constexpr (is_vector<V>) {
-    // Written per lane; with -fno-math-errno the compiler emits one vector sqrt.
     V r;
-    for (int i = 0; i < width<V>; ++i) r[i] = std::sqrt(x[i]);
+    for (int i = 0; i < width<V>; ++i) r[i] = f(x[i]);
     return r;
   } else {
-    return std::sqrt(x);
+    return f(x);
   }
 }
 
 template <class V>
+[[gnu::always_inline]] inline V sqrt(V x) {
+  return per_lane(x, [](double a) { return std::sqrt(a); });
+}
+
+template <class V>
 [[gnu::always_inline]] inline V abs(V x) {
-  if constexpr (is_vector<V>) {
-    V r;
-    for (int i = 0; i < width<V>; ++i) r[i] = std::abs(x[i]);
-    return r;
-  } else {
-    return std::abs(x);
-  }
+  return per_lane(x, [](double a) { return std::abs(a); });
 }
 
 namespace detail {

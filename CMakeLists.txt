@@ -48,6 +48,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(tinyobjloader REQUIRED)
 
+add_subdirectory(util)
 add_subdirectory(quadric_core)
 add_subdirectory(reconstruct)
 add_subdirectory(embree_quadrics)

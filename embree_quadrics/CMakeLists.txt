@@ -15,11 +15,12 @@ target_link_libraries(embree_quadrics PUBLIC quadric_core embree)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 set(EMBREE_QUADRICS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/embree_quadrics)
-install(TARGETS embree_quadrics quadric_core EXPORT embree_quadricsTargets
+install(TARGETS embree_quadrics quadric_core quadrics_util EXPORT embree_quadricsTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT embree_quadrics
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT embree_quadrics
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ ${PROJECT_SOURCE_DIR}/quadric_core/include/
+  ${PROJECT_SOURCE_DIR}/util/include/
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT embree_quadrics)
 install(EXPORT embree_quadricsTargets NAMESPACE embree_quadrics::
   DESTINATION ${EMBREE_QUADRICS_CMAKE_DIR} COMPONENT embree_quadrics)

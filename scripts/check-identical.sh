@@ -56,12 +56,29 @@ run_all() {
 ( run_all "$work/old" "$old" ) >"$work/old.log" 2>&1 || { cat "$work/old.log"; exit 2; }
 ( run_all "$work/new" "$new" ) >"$work/new.log" 2>&1 || { cat "$work/new.log"; exit 2; }
 
+# Byte comparison; EXR headers carry the time they were written (capDate), which is blanked.
+same() {
+  python3 - "$1" "$2" <<'PY'
+import sys
+def body(path):
+    b = open(path, 'rb').read()
+    if path.endswith('.exr'):
+        key = b'capDate\0string\0\x13\0\0\0'
+        i = b.find(key)
+        if i >= 0:
+            j = i + len(key)
+            b = b[:j] + b'0' * 19 + b[j + 19:]
+    return b
+sys.exit(0 if body(sys.argv[1]) == body(sys.argv[2]) else 1)
+PY
+}
+
 status=0
 count=0
 while IFS= read -r -d '' f; do
   rel=${f#"$work/old/"}
   count=$((count + 1))
-  if ! cmp -s "$f" "$work/new/$rel"; then
+  if ! same "$f" "$work/new/$rel"; then
     echo "differs: $rel"
     status=1
   fi

@@ -53,7 +53,7 @@ TreeSummary summarize(const Model& m) {
     s.depth = std::max<std::size_t>(s.depth, n.depth);
     if (!n.is_leaf()) continue;
     ++s.leaves;
-    if (n.kind == CellKind::Empty) {
+    if (!n.has_fit()) {
       ++s.empty_leaves;
       continue;
     }
@@ -82,24 +82,24 @@ void run_info(const InfoArgs& args) {
   const Model m = load_model(args.model);
   const auto bytes = std::filesystem::file_size(args.model);
   const TreeSummary s = summarize(m);
-  const CutCounts full = count_cut(m, 0.0);
+  const CutCounts full = m.counts();
   const ReconstructOptions& o = m.options;
   std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(), qsm_format::kVersion,
               std::uintmax_t(bytes));
   std::printf("points      %ju\n", std::uintmax_t(m.point_count));
   std::printf("nodes       %zu (depth reached %zu, %zu leaves of which %zu empty)\n",
               m.nodes.size(), s.depth, s.leaves, s.empty_leaves);
-  std::printf("functions   %zu (%zu general, %zu bivariate)\n", m.leaves.size(), full.general,
+  std::printf("functions   %zu (%zu general, %zu bivariate)\n", full.total(), full.general,
               full.bivariate);
   std::printf("options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
               "--split %s\n",
               o.error, o.max_depth, o.min_points, o.alpha, kernel_name(o.kernel),
               split_name(o.split));
   std::printf("transform   input = normalized * %.17g + (%.17g, %.17g, %.17g)\n",
-              m.transform.scale, m.transform.offset[0], m.transform.offset[1],
-              m.transform.offset[2]);
+              m.transform.scale(), m.transform.offset()[0], m.transform.offset()[1],
+              m.transform.offset()[2]);
   std::printf("diagonal    %.17g normalized units (%.6g input units)\n", m.diagonal,
-              m.diagonal * m.transform.scale);
+              m.diagonal * m.transform.scale());
   std::printf("leaf error  max %.4g of the diagonal; %zu leaves over --error %g (depth or point "
               "limit)\n\n",
               s.max_leaf_error, s.over_error, o.error);
@@ -107,7 +107,7 @@ void run_info(const InfoArgs& args) {
   std::printf("| error | general | bivariate | total functions |\n|---|---|---|---|\n");
   bool finer = false;
   for (double level : levels_for(args, m)) {
-    const CutCounts c = count_cut(m, level);
+    const CutCounts c = m.counts(level);
     const bool own = level == o.error;
     finer |= level < o.error;
     std::printf("| %g%s | %zu | %zu | %zu |\n", level, own ? " (model)" : "", c.general,

@@ -30,7 +30,7 @@ void run_mesh(const MeshArgs& args) {
   write_mesh(args.output, mesh);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const CutCounts cut = count_cut(model, level);
+  const CutCounts cut = model.counts(level);
   std::printf("mesh: %zu functions at error %g -> %zu vertices, %zu triangles, %.2f s -> %s\n",
               cut.total(), level, mesh.vertices.size(), mesh.triangles.size(), seconds,
               args.output.c_str());

@@ -8,7 +8,8 @@
 #include <optional>
 
 #include "commands.hpp"
-#include "quadric_core/progress.hpp"
+#include "util/progress.hpp"
+#include "util/memory.hpp"
 #include "renderer/embree_tracer.hpp"
 #include "renderer/kdtree_scene_tracer.hpp"
 #include "renderer/render.hpp"
@@ -79,7 +80,7 @@ void run(const RenderArgs& a) {
   wo.ground = a.ground;
   wo.up = scene.camera.up;
   const World world = load_world(scene, wo);
-  const Bounds framing = a.frame.empty() ? world.bounds : file_bounds(a.frame, a.error);
+  const Box3 framing = a.frame.empty() ? world.bounds : file_bounds(a.frame, a.error);
   const double aspect = double(scene.image.width) / scene.image.height;
   const CameraDesc base = frame_bounds(scene.camera, framing, aspect);
   const std::unique_ptr<Tracer> tracer = make_tracer(a, world);

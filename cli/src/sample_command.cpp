@@ -10,6 +10,7 @@
 #include "quadric_core/triangle_mesh.hpp"
 #include "reconstruct/cloud_io.hpp"
 #include "reconstruct/sampler.hpp"
+#include "util/text.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -27,8 +28,7 @@ void check_args(const SampleArgs& args) {
   if (args.count == 0) throw std::runtime_error("sample: -n/--count must be positive");
   if (!(args.noise >= 0) || !std::isfinite(args.noise))
     throw std::runtime_error("sample: --noise must be a finite value >= 0");
-  std::string ext = std::filesystem::path(args.output).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = lower_extension(args.output);
   if (ext != ".ply" && ext != ".xyz" && ext != ".txt")
     throw std::runtime_error(args.output + ": unknown point-cloud output format (expected .ply, .xyz or .txt)");
 }

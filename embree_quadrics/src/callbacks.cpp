@@ -1,5 +1,5 @@
 // The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. The lanes of a
-// packet run the vector kernel eight at a time (quadrics::intersect_clipped_packet, with the
+// packet run the vector kernel eight at a time (quadrics::intersect_packet8, with the
 // cell's padded box precomputed in GeometryData), single rays the scalar form of the same
 // kernel; both compute the same IEEE operations per lane on the same float inputs, so single
 // rays, packets and streams give bit-identical hits whatever the packet width Embree chooses.
@@ -87,20 +87,19 @@ struct Lanes {
 
   void load(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
     using P = quadrics::RayPacket8;
-    const auto& off = g.transform.offset;
-    const double s = g.inv_scale;
+    const quadrics::ModelTransform& t = g.cell_set->transform();
     pending = 0;
     packets = (N + 7) / 8;
     kernel = g.packet_kernel;
     for (unsigned i = 0; i < N; ++i) {
       if (valid[i] != 0 && (RTCRayN_mask(rays, N, i) & g.mask) != 0) pending |= 1u << i;
       // Every lane is loaded, active or not, so the vector kernel only ever reads numbers.
-      at(&P::ox, i) = (double(RTCRayN_org_x(rays, N, i)) - off[0]) * s;
-      at(&P::oy, i) = (double(RTCRayN_org_y(rays, N, i)) - off[1]) * s;
-      at(&P::oz, i) = (double(RTCRayN_org_z(rays, N, i)) - off[2]) * s;
-      at(&P::dx, i) = double(RTCRayN_dir_x(rays, N, i)) * s;
-      at(&P::dy, i) = double(RTCRayN_dir_y(rays, N, i)) * s;
-      at(&P::dz, i) = double(RTCRayN_dir_z(rays, N, i)) * s;
+      at(&P::ox, i) = t.to_normalized(double(RTCRayN_org_x(rays, N, i)), 0);
+      at(&P::oy, i) = t.to_normalized(double(RTCRayN_org_y(rays, N, i)), 1);
+      at(&P::oz, i) = t.to_normalized(double(RTCRayN_org_z(rays, N, i)), 2);
+      at(&P::dx, i) = double(RTCRayN_dir_x(rays, N, i)) * t.inv_scale();
+      at(&P::dy, i) = double(RTCRayN_dir_y(rays, N, i)) * t.inv_scale();
+      at(&P::dz, i) = double(RTCRayN_dir_z(rays, N, i)) * t.inv_scale();
       at(&P::tnear, i) = RTCRayN_tnear(rays, N, i);
       at(&P::tfar, i) = RTCRayN_tfar(rays, N, i);
     }
@@ -112,10 +111,10 @@ struct Lanes {
 
   // Lane 0 alone through the scalar form of the kernel: the same arithmetic without the
   // vector set-up, for rtcIntersect1 / rtcOccluded1.
-  bool intersect_single(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell) {
+  bool intersect_single(const quadrics::Box3& box, const quadrics::ClippedQuadric& cell) {
     const quadrics::RayPacket8& r = ray[0];
     quadrics::LaneHit<double> h;
-    if (!quadrics::intersect_clipped_lanes(
+    if (!quadrics::intersect_lanes(
             box, cell,
             quadrics::LaneRay<double>{r.ox[0], r.oy[0], r.oz[0], r.dx[0], r.dy[0], r.dz[0],
                                       r.tnear[0], r.tfar[0]},
@@ -130,7 +129,7 @@ struct Lanes {
   // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
   // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
   // while the filters look at it (Embree's convention).
-  bool offer(const quadrics::PaddedBox& box, const quadrics::LeafCell& cell, RTCRayN* rays,
+  bool offer(const quadrics::Box3& box, const quadrics::ClippedQuadric& cell, RTCRayN* rays,
              unsigned N, unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
     using H = quadrics::HitPacket8;
     if (N == 1) {
@@ -160,7 +159,7 @@ struct Lanes {
   // A rejected lane gets its tfar back and looks past the rejected root next round. The gap
   // (1e-7 of the cell's diagonal along the ray) is far above the kernel's rounding, so the
   // same root is never offered twice; two roots closer than that are one grazing contact.
-  void reject(const quadrics::LeafCell& cell, RTCRayN* rays, unsigned N, unsigned i) {
+  void reject(const quadrics::ClippedQuadric& cell, RTCRayN* rays, unsigned N, unsigned i) {
     using P = quadrics::RayPacket8;
     RTCRayN_tfar(rays, N, i) = saved_tfar[i];
     const double dx = at(&P::dx, i), dy = at(&P::dy, i), dz = at(&P::dz, i);
@@ -175,8 +174,8 @@ struct Lanes {
 bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, RTCHitN* hits,
                      unsigned N, const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::LeafCell& cell = g.cells[args->primID];
-  const quadrics::PaddedBox& box = g.padded_boxes[args->primID];
+  const quadrics::ClippedQuadric& cell = g.cells[args->primID].surface;
+  const quadrics::Box3& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   bool accepted = false;
@@ -200,8 +199,8 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
 void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, unsigned N,
                     const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::LeafCell& cell = g.cells[args->primID];
-  const quadrics::PaddedBox& box = g.padded_boxes[args->primID];
+  const quadrics::ClippedQuadric& cell = g.cells[args->primID].surface;
+  const quadrics::Box3& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
@@ -236,15 +235,14 @@ float round_up(double x) {
 void bounds(const RTCBoundsFunctionArguments* args) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::Box3& box = g.surface_boxes[args->primID];
-  const double s = g.transform.scale;
-  const auto& off = g.transform.offset;
+  const quadrics::ModelTransform& t = g.cell_set->transform();
   // Pad by a small fraction of the cell (far above the roots' rounding) so Embree's float
   // culling never drops a hit the kernel would report.
-  const double pad = 1e-6 * g.cells[args->primID].box.diagonal() * s;
+  const double pad = 1e-6 * g.cells[args->primID].surface.box.diagonal() * t.scale();
   float lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
-    lo[a] = round_down(box.lo[a] * s + off[a] - pad);
-    hi[a] = round_up(box.hi[a] * s + off[a] + pad);
+    lo[a] = round_down(t.to_input(box.lo[a], a) - pad);
+    hi[a] = round_up(t.to_input(box.hi[a], a) + pad);
   }
   RTCBounds* b = args->bounds_o;
   b->lower_x = lo[0];

@@ -10,29 +10,13 @@
 namespace embree_quadrics {
 namespace {
 
-std::vector<quadrics::LeafCell> non_empty(std::span<const quadrics::LeafCell> cells) {
-  std::vector<quadrics::LeafCell> out;
-  out.reserve(cells.size());
-  for (const quadrics::LeafCell& c : cells)
-    if (c.kind != quadrics::CellKind::Empty) out.push_back(c);
-  return out;
-}
-
-std::vector<quadrics::LeafCell> cut(const quadrics::Model& model, std::optional<double> level) {
-  if (!level) return non_empty(model.leaves);
-  if (!(*level >= 0) || !std::isfinite(*level))
-    throw std::runtime_error("embree_quadrics: error level must be a finite number >= 0, got " +
-                             std::to_string(*level));
-  return non_empty(quadrics::cut_leaves(model, *level));
-}
-
 // Where a cell's quadric can vanish: a conservative test on sub-boxes of its padded box. On a
 // box with center x and half-extents h (local coordinates), F(x + e) = F(x) + grad F(x).e +
 // e^T M3 e exactly, so |F(x + e) - F(x)| <= sum |g_a| h_a + sum |M_ab| h_a h_b; the bound is
 // widened for rounding (in the box's size and in F's terms).
 class SurfaceBounder {
  public:
-  explicit SurfaceBounder(const quadrics::LeafCell& cell) : cell_(cell) {
+  explicit SurfaceBounder(const quadrics::ClippedQuadric& cell) : cell_(cell) {
     const auto& c = cell.quadric.c;
     const double m[3][3] = {{c[0], c[1], c[2]}, {c[1], c[4], c[5]}, {c[2], c[5], c[7]}};
     for (int a = 0; a < 3; ++a)
@@ -45,15 +29,15 @@ class SurfaceBounder {
     constexpr double inf = std::numeric_limits<double>::infinity();
     out_.lo = {inf, inf, inf};
     out_.hi = {-inf, -inf, -inf};
-    const quadrics::PaddedBox pb = quadrics::padded_box(cell_.box);
-    refine({pb.lo[0], pb.lo[1], pb.lo[2]}, {pb.hi[0], pb.hi[1], pb.hi[2]}, depth);
+    const quadrics::Box3 pb = quadrics::padded_box(cell_.box);
+    refine(pb.lo, pb.hi, depth);
     if (out_.lo[0] > out_.hi[0])  // no hit is possible; any valid box will do
       for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = cell_.box.center(a);
     return out_;
   }
 
  private:
-  using Vec = std::array<double, 3>;
+  using Vec = quadrics::Vec3;
 
   bool may_vanish(const Vec& lo, const Vec& hi) const {
     const quadrics::Quadric& q = cell_.quadric;
@@ -104,7 +88,7 @@ class SurfaceBounder {
     }
   }
 
-  const quadrics::LeafCell& cell_;
+  const quadrics::ClippedQuadric& cell_;
   double abs_m_[3][3];
   quadrics::Box3 out_;
 };
@@ -114,17 +98,8 @@ class SurfaceBounder {
 // the cell: Embree then culls most rays that cross the cell but not its surface.
 constexpr int kSurfaceBoxDepth = 6;
 
-quadrics::Box3 surface_box(const quadrics::LeafCell& cell) {
+quadrics::Box3 surface_box(const quadrics::ClippedQuadric& cell) {
   return SurfaceBounder(cell).surface_box(kSurfaceBoxDepth);
-}
-
-void validate(const quadrics::ModelTransform& t) {
-  if (!(t.scale > 0) || !std::isfinite(t.scale))
-    throw std::runtime_error("embree_quadrics: model transform scale must be finite and > 0, got " +
-                             std::to_string(t.scale));
-  for (double o : t.offset)
-    if (!std::isfinite(o))
-      throw std::runtime_error("embree_quadrics: model transform offset is not finite");
 }
 
 void throw_if_embree_failed(RTCDevice device, const char* what) {
@@ -136,31 +111,30 @@ void throw_if_embree_failed(RTCDevice device, const char* what) {
 
 }  // namespace
 
-QuadricGeometry::QuadricGeometry(RTCDevice device, std::span<const quadrics::LeafCell> cells,
-                                 const quadrics::ModelTransform& transform)
-    : QuadricGeometry(device, non_empty(cells), transform) {}
-
-QuadricGeometry::QuadricGeometry(RTCDevice device, std::vector<quadrics::LeafCell>&& cells,
-                                 const quadrics::ModelTransform& transform)
+QuadricGeometry::QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::CellSet> cells)
     : data_(std::make_unique<GeometryData>()) {
-  validate(transform);
-  std::erase_if(cells, [](const quadrics::LeafCell& c) { return c.kind == quadrics::CellKind::Empty; });
-  if (cells.size() > std::numeric_limits<unsigned>::max())
+  if (!cells) throw std::runtime_error("embree_quadrics: null cell set");
+  if (cells->size() > std::numeric_limits<unsigned>::max())
     throw std::runtime_error("embree_quadrics: too many cells for one Embree geometry");
-  data_->cells = std::move(cells);
-  data_->padded_boxes.reserve(data_->cells.size());
-  for (const quadrics::LeafCell& c : data_->cells)
-    data_->padded_boxes.push_back(quadrics::padded_box(c.box));
-  data_->surface_boxes.reserve(data_->cells.size());
-  for (const quadrics::LeafCell& c : data_->cells) data_->surface_boxes.push_back(surface_box(c));
-  data_->transform = transform;
-  data_->inv_scale = 1.0 / transform.scale;
+  data_->cell_set = std::move(cells);
+  const quadrics::CellSet& set = *data_->cell_set;
+  data_->cells = set.cells().data();
+  data_->padded_boxes = set.padded_boxes().data();
+  data_->surface_boxes.reserve(set.size());
+  for (const quadrics::LeafCell& c : set.cells())
+    data_->surface_boxes.push_back(surface_box(c.surface));
   create(device);
 }
 
+QuadricGeometry::QuadricGeometry(RTCDevice device, std::span<const quadrics::LeafCell> cells,
+                                 const quadrics::ModelTransform& transform)
+    : QuadricGeometry(device, std::make_shared<const quadrics::CellSet>(
+                                  std::vector<quadrics::LeafCell>(cells.begin(), cells.end()),
+                                  transform)) {}
+
 QuadricGeometry::QuadricGeometry(RTCDevice device, const quadrics::Model& model,
                                  std::optional<double> error_level)
-    : QuadricGeometry(device, cut(model, error_level), model.transform) {}
+    : QuadricGeometry(device, quadrics::CellSet::cut(model, error_level)) {}
 
 QuadricGeometry::QuadricGeometry(RTCDevice device, const std::filesystem::path& qsm_path,
                                  std::optional<double> error_level)
@@ -173,7 +147,7 @@ void QuadricGeometry::create(RTCDevice device) {
     throw_if_embree_failed(device, "rtcNewGeometry(RTC_GEOMETRY_TYPE_USER)");
     throw std::runtime_error("embree_quadrics: rtcNewGeometry(RTC_GEOMETRY_TYPE_USER) failed");
   }
-  rtcSetGeometryUserPrimitiveCount(geometry_, unsigned(data_->cells.size()));
+  rtcSetGeometryUserPrimitiveCount(geometry_, unsigned(data_->cell_set->size()));
   rtcSetGeometryUserData(geometry_, data_.get());
   rtcSetGeometryBoundsFunction(geometry_, &callbacks::bounds, data_.get());
   rtcSetGeometryIntersectFunction(geometry_, &callbacks::intersect);
@@ -219,29 +193,22 @@ void QuadricGeometry::set_mask(unsigned mask) {
 
 unsigned QuadricGeometry::mask() const { return data_->mask; }
 
-std::span<const quadrics::LeafCell> QuadricGeometry::cells() const { return data_->cells; }
+std::span<const quadrics::LeafCell> QuadricGeometry::cells() const {
+  return data_->cell_set->cells();
+}
 
-const quadrics::ModelTransform& QuadricGeometry::transform() const { return data_->transform; }
+const std::shared_ptr<const quadrics::CellSet>& QuadricGeometry::cell_set() const {
+  return data_->cell_set;
+}
+
+const quadrics::ModelTransform& QuadricGeometry::transform() const {
+  return data_->cell_set->transform();
+}
 
 std::size_t QuadricGeometry::memory_bytes() const {
-  return data_->cells.capacity() * sizeof(quadrics::LeafCell) +
-         data_->padded_boxes.capacity() * sizeof(quadrics::PaddedBox) +
-         data_->surface_boxes.capacity() * sizeof(quadrics::Box3);
+  return data_->surface_boxes.capacity() * sizeof(quadrics::Box3);
 }
 
-quadrics::Box3 QuadricGeometry::bounds() const {
-  quadrics::Box3 out;
-  if (data_->cells.empty()) return out;
-  const double inf = std::numeric_limits<double>::infinity();
-  out.lo = {inf, inf, inf};
-  out.hi = {-inf, -inf, -inf};
-  const auto& t = data_->transform;
-  for (const quadrics::LeafCell& c : data_->cells)
-    for (int a = 0; a < 3; ++a) {
-      out.lo[a] = std::min(out.lo[a], c.box.lo[a] * t.scale + t.offset[a]);
-      out.hi[a] = std::max(out.hi[a], c.box.hi[a] * t.scale + t.offset[a]);
-    }
-  return out;
-}
+quadrics::Box3 QuadricGeometry::bounds() const { return data_->cell_set->input_bounds(); }
 
 }  // namespace embree_quadrics

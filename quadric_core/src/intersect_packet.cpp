@@ -9,7 +9,7 @@ namespace quadrics {
 namespace packet_isa {
 #define QUADRICS_DECLARE_PACKET_KERNEL(isa)                                             \
   namespace isa {                                                                       \
-  unsigned intersect_clipped_packet(const PaddedBox&, const LeafCell&, const RayPacket8&, \
+  unsigned intersect_packet8(const Box3&, const ClippedQuadric&, const RayPacket8&, \
                                     unsigned, HitPacket8&);                             \
   }
 QUADRICS_DECLARE_PACKET_KERNEL(baseline)
@@ -19,14 +19,14 @@ QUADRICS_DECLARE_PACKET_KERNEL(avx512)
 }  // namespace packet_isa
 
 std::vector<PacketKernel> packet_kernels() {
-  std::vector<PacketKernel> kernels{{"baseline", packet_isa::baseline::intersect_clipped_packet}};
+  std::vector<PacketKernel> kernels{{"baseline", packet_isa::baseline::intersect_packet8}};
   // Exactly the instruction sets each kernel is compiled with (quadric_core/CMakeLists.txt).
   // __builtin_cpu_supports reports what the CPU and the OS both allow.
   if (__builtin_cpu_supports("avx2"))
-    kernels.push_back({"avx2", packet_isa::avx2::intersect_clipped_packet});
+    kernels.push_back({"avx2", packet_isa::avx2::intersect_packet8});
   if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
       __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw"))
-    kernels.push_back({"avx512", packet_isa::avx512::intersect_clipped_packet});
+    kernels.push_back({"avx512", packet_isa::avx512::intersect_packet8});
   return kernels;
 }
 

@@ -27,7 +27,7 @@ static_assert(8 % kWidth == 0);
 }
 
 // Lanes [k, k + kWidth) of the packet; returns the bits (from bit 0) of those that hit.
-[[gnu::always_inline]] inline unsigned intersect_chunk(const PaddedBox& box, const LeafCell& cell,
+[[gnu::always_inline]] inline unsigned intersect_chunk(const Box3& box, const ClippedQuadric& cell,
                                                        const RayPacket8& rays, int k,
                                                        unsigned active, HitPacket8& hits) {
   const LaneRay<Lane> ray{load(rays.ox + k),    load(rays.oy + k), load(rays.oz + k),
@@ -45,7 +45,7 @@ static_assert(8 % kWidth == 0);
   return found;
 }
 
-unsigned intersect_clipped_packet(const PaddedBox& box, const LeafCell& cell,
+unsigned intersect_packet8(const Box3& box, const ClippedQuadric& cell,
                                   const RayPacket8& rays, unsigned active, HitPacket8& hits) {
   constexpr unsigned chunk_mask = (1u << kWidth) - 1;
   unsigned found = 0;

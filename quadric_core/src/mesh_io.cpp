@@ -17,19 +17,11 @@
 
 #include "quadric_core/ply.hpp"
 #include "quadric_core/triangle_mesh.hpp"
+#include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics {
 namespace {
-
-[[noreturn]] void fail(const std::string& name, const std::string& what) {
-  throw std::runtime_error(name + ": " + what);
-}
-
-float narrow(double v) {
-  if (v > static_cast<double>(FLT_MAX)) return std::numeric_limits<float>::infinity();
-  if (v < -static_cast<double>(FLT_MAX)) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
-}
 
 // Appends the fan triangulation of one polygon after checking its indices.
 void add_polygon(TriangleMesh& mesh, const std::int64_t* indices, std::size_t n,
@@ -168,8 +160,8 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
     for (std::size_t k = 0; k < values; ++k)
       if (!parse_number(words[k], v[k]))
         at("vertex " + std::to_string(i) + ": bad number '" + std::string(words[k].substr(0, 40)) + "'");
-    mesh.vertices.push_back({narrow(v[0]), narrow(v[1]), narrow(v[2])});
-    if (keyword.normals) mesh.normals.push_back({narrow(v[3]), narrow(v[4]), narrow(v[5])});
+    mesh.vertices.push_back({narrow_to_float(v[0]), narrow_to_float(v[1]), narrow_to_float(v[2])});
+    if (keyword.normals) mesh.normals.push_back({narrow_to_float(v[3]), narrow_to_float(v[4]), narrow_to_float(v[5])});
   }
   mesh.triangles.reserve(std::min<std::uint64_t>(nf, text.size() / 8 + 1));
   std::vector<std::int64_t> indices;
@@ -248,7 +240,7 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
   const std::size_t nv = attrib.vertices.size() / 3;
   mesh.vertices.resize(nv);
   for (std::size_t i = 0; i < nv; ++i)
-    for (int a = 0; a < 3; ++a) mesh.vertices[i][a] = narrow(attrib.vertices[3 * i + a]);
+    for (int a = 0; a < 3; ++a) mesh.vertices[i][a] = narrow_to_float(attrib.vertices[3 * i + a]);
   // OBJ indexes normals per corner; a vertex takes the normal of its first corner that has one.
   const std::size_t nn = attrib.normals.size() / 3;
   std::vector<std::array<float, 3>> normals(nn > 0 ? nv : 0, {0, 0, 0});
@@ -269,8 +261,8 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
             !has_normal[static_cast<std::size_t>(c.vertex_index)]) {
           const std::size_t v = static_cast<std::size_t>(c.vertex_index);
           const std::size_t m = static_cast<std::size_t>(c.normal_index);
-          normals[v] = {narrow(attrib.normals[3 * m]), narrow(attrib.normals[3 * m + 1]),
-                        narrow(attrib.normals[3 * m + 2])};
+          normals[v] = {narrow_to_float(attrib.normals[3 * m]), narrow_to_float(attrib.normals[3 * m + 1]),
+                        narrow_to_float(attrib.normals[3 * m + 2])};
           has_normal[v] = true;
         }
       }
@@ -284,13 +276,6 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
 }
 
 // ---- format choice --------------------------------------------------------------------------
-
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
 
 std::optional<MeshFormat> sniff(std::string_view bytes) {
   std::size_t i = 0;

@@ -1,4 +1,6 @@
 // Cutting the stored hierarchy at an error level (thesis 5.1-5.4: one tree, every threshold).
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,16 +15,20 @@ namespace {
 // never stops the descent: an empty leaf holds no surface and is skipped, an inner node without
 // a fit (a failed fit with points below it) is replaced by its children.
 template <typename Visit>
-void visit_cut(const Model& model, double error_fraction, Visit&& visit) {
+void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&& visit) {
   if (model.nodes.empty()) return;
-  const double level = error_fraction * model.diagonal;
+  if (error_fraction && !(*error_fraction >= 0 && std::isfinite(*error_fraction)))
+    throw std::runtime_error("error level must be a finite number >= 0, got " +
+                                std::to_string(*error_fraction));
+  // Without a level no inner node stops the descent: the finest cut.
+  const double level =
+      error_fraction ? *error_fraction * model.diagonal : -std::numeric_limits<double>::infinity();
   std::vector<std::uint32_t> stack{0};
   while (!stack.empty()) {
     const std::uint32_t i = stack.back();
     stack.pop_back();
     const TreeNode& node = model.nodes[i];
-    const bool has_fit = node.kind != CellKind::Empty;
-    if (has_fit && (node.is_leaf() || node.error <= level)) {
+    if (node.has_fit() && (node.is_leaf() || node.error <= level)) {
       visit(i, node);
       continue;
     }
@@ -39,24 +45,18 @@ void visit_cut(const Model& model, double error_fraction, Visit&& visit) {
 
 }  // namespace
 
-std::vector<LeafCell> cut_leaves(const Model& model, double error_fraction) {
+std::vector<LeafCell> Model::cells(std::optional<double> error_fraction) const {
   std::vector<LeafCell> cells;
-  visit_cut(model, error_fraction, [&](std::uint32_t i, const TreeNode& node) {
-    LeafCell cell;
-    cell.box = node.box;
-    cell.frame = node.frame;
-    cell.quadric = node.quadric;
-    cell.kind = node.kind;
-    cell.node = i;
-    cells.push_back(cell);
+  visit_cut(*this, error_fraction, [&](std::uint32_t i, const TreeNode& node) {
+    cells.push_back({node.surface, i});
   });
   return cells;
 }
 
-CutCounts count_cut(const Model& model, double error_fraction) {
+CutCounts Model::counts(std::optional<double> error_fraction) const {
   CutCounts counts;
-  visit_cut(model, error_fraction, [&](std::uint32_t, const TreeNode& node) {
-    ++(node.kind == CellKind::General ? counts.general : counts.bivariate);
+  visit_cut(*this, error_fraction, [&](std::uint32_t, const TreeNode& node) {
+    ++(node.surface.kind == CellKind::General ? counts.general : counts.bivariate);
   });
   return counts;
 }

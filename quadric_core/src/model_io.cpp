@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "quadric_core/model.hpp"
+#include "util/error.hpp"
 
 namespace quadrics {
 namespace {
@@ -57,10 +58,13 @@ void write_box(Writer& w, const Box3& b) {
   for (double v : b.lo) w.f64(v);
   for (double v : b.hi) w.f64(v);
 }
-void write_fit(Writer& w, const LocalFrame& f, const Quadric& q) {
-  for (double v : f.center) w.f64(v);
-  w.f64(f.inv_scale);
-  for (double v : q.c) w.f64(v);
+// box, frame and coefficients: the part of node and leaf records that a ClippedQuadric holds
+// (the kind follows later in both records).
+void write_surface(Writer& w, const ClippedQuadric& s) {
+  write_box(w, s.box);
+  for (double v : s.frame.center) w.f64(v);
+  w.f64(s.frame.inv_scale);
+  for (double v : s.quadric.c) w.f64(v);
 }
 
 // ---- Reading: a bounds-checked cursor. Sizes are checked against the file before any
@@ -104,20 +108,20 @@ Box3 read_box(Reader& r) {
   for (double& v : b.hi) v = r.f64();
   return b;
 }
-void read_fit(Reader& r, LocalFrame& f, Quadric& q) {
-  for (double& v : f.center) v = r.f64();
-  f.inv_scale = r.f64();
-  for (double& v : q.c) v = r.f64();
+void read_surface(Reader& r, ClippedQuadric& s) {
+  s.box = read_box(r);
+  for (double& v : s.frame.center) v = r.f64();
+  s.frame.inv_scale = r.f64();
+  for (double& v : s.quadric.c) v = r.f64();
 }
 
 // ---- Validation, shared by save (refuse to write a bad model) and load.
 class Validator {
  public:
-  Validator(const std::string& prefix) : prefix_(prefix) {}
+  // `where`: "<file>: corrupt" or "<file>: cannot save".
+  explicit Validator(std::string where) : where_(std::move(where)) {}
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error(prefix_ + what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { quadrics::fail(where_, what); }
   void finite(double v, const std::string& what) const {
     if (!std::isfinite(v)) fail(what + " is not finite");
   }
@@ -128,28 +132,24 @@ class Validator {
       if (!(b.lo[i] <= b.hi[i])) fail(what + " box has lo > hi on axis " + std::to_string(i));
     }
   }
-  void fit(const LocalFrame& f, const Quadric& q, const std::string& what) const {
-    for (double v : f.center) finite(v, what + " frame center");
-    finite(f.inv_scale, what + " frame scale");
-    if (!(f.inv_scale > 0)) fail(what + " frame scale is not positive");
-    for (double v : q.c) finite(v, what + " quadric coefficient");
-  }
-  void kind(CellKind k, const std::string& what) const {
-    if (std::uint32_t(k) > std::uint32_t(CellKind::General))
-      fail(what + " has unknown kind " + std::to_string(std::uint32_t(k)));
+  void surface(const ClippedQuadric& s, const std::string& what) const {
+    box(s.box, what);
+    for (double v : s.frame.center) finite(v, what + " frame center");
+    finite(s.frame.inv_scale, what + " frame scale");
+    if (!(s.frame.inv_scale > 0)) fail(what + " frame scale is not positive");
+    for (double v : s.quadric.c) finite(v, what + " quadric coefficient");
+    if (std::uint32_t(s.kind) > std::uint32_t(CellKind::General))
+      fail(what + " has unknown kind " + std::to_string(std::uint32_t(s.kind)));
   }
 
  private:
-  std::string prefix_;
+  std::string where_;
 };
 
 std::string node_name(std::size_t i) { return "node " + std::to_string(i); }
 std::string leaf_name(std::size_t i) { return "leaf " + std::to_string(i); }
 
 void validate_header(const Model& m, const Validator& v) {
-  v.finite(m.transform.scale, "transform scale");
-  if (!(m.transform.scale > 0)) v.fail("transform scale is not positive");
-  for (double x : m.transform.offset) v.finite(x, "transform offset");
   v.finite(m.diagonal, "diagonal");
   if (!(m.diagonal > 0)) v.fail("diagonal is not positive");
   const ReconstructOptions& o = m.options;
@@ -170,14 +170,12 @@ void validate_header(const Model& m, const Validator& v) {
 // parent. Since parents precede children, the shape is acyclic and every node is reachable.
 void validate_nodes(const Model& m, const Validator& v) {
   const std::size_t n = m.nodes.size();
-  const Box3& root = m.nodes[0].box;
+  const Box3& root = m.root_box();
   for (std::size_t i = 0; i < n; ++i) {
     const TreeNode& node = m.nodes[i];
     const std::string name = node_name(i);
-    v.box(node.box, name);
-    if (!root.contains(node.box)) v.fail(name + " box is outside the root box");
-    v.fit(node.frame, node.quadric, name);
-    v.kind(node.kind, name);
+    v.surface(node.surface, name);
+    if (!root.contains(node.box())) v.fail(name + " box is outside the root box");
     v.finite(node.error, name + " error");
     if (!(node.error >= 0)) v.fail(name + " error is negative");
     v.finite(node.split, name + " split");
@@ -194,7 +192,7 @@ void validate_nodes(const Model& m, const Validator& v) {
     for (std::size_t c = node.first_child; c <= std::size_t(node.first_child) + 1; ++c) {
       if (has_parent[c]) v.fail(node_name(c) + " has two parents");
       has_parent[c] = 1;
-      if (!node.box.contains(m.nodes[c].box))
+      if (!node.box().contains(m.nodes[c].box()))
         v.fail(node_name(c) + " box is outside its parent " + name);
     }
   }
@@ -202,34 +200,42 @@ void validate_nodes(const Model& m, const Validator& v) {
     if (!has_parent[i]) v.fail(node_name(i) + " is not reachable from the root");
 }
 
-void validate_leaves(const Model& m, const Validator& v) {
-  const Box3& root = m.nodes[0].box;
-  for (std::size_t i = 0; i < m.leaves.size(); ++i) {
-    const LeafCell& leaf = m.leaves[i];
+// Leaf records repeat their nodes (format version 1): they must be exactly Model::cells(), the
+// non-empty leaves in depth-first order, each bitwise equal to its node's clipped quadric.
+void validate_leaves(const Model& m, std::span<const LeafCell> leaves, const Validator& v) {
+  const std::vector<LeafCell> expected = m.cells();
+  if (leaves.size() != expected.size())
+    v.fail(std::to_string(leaves.size()) + " leaf records for " + std::to_string(expected.size()) +
+           " non-empty leaf nodes");
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    const LeafCell& leaf = leaves[i];
     const std::string name = leaf_name(i);
-    v.box(leaf.box, name);
-    if (!root.contains(leaf.box)) v.fail(name + " box is outside the root box");
-    v.fit(leaf.frame, leaf.quadric, name);
-    v.kind(leaf.kind, name);
-    if (leaf.kind == CellKind::Empty) v.fail(name + " is empty (only non-empty leaves are stored)");
+    v.surface(leaf.surface, name);
+    if (leaf.surface.kind == CellKind::Empty)
+      v.fail(name + " is empty (only non-empty leaves are stored)");
     if (leaf.node >= m.nodes.size())
       v.fail(name + " refers to node " + std::to_string(leaf.node) + " of " +
              std::to_string(m.nodes.size()));
     if (!m.nodes[leaf.node].is_leaf())
       v.fail(name + " refers to inner node " + std::to_string(leaf.node));
+    if (leaf.node != expected[i].node)
+      v.fail(name + " refers to node " + std::to_string(leaf.node) + ", expected node " +
+             std::to_string(expected[i].node) + " (leaves follow the tree's depth-first order)");
+    if (!leaf.surface.same_bits(m.nodes[leaf.node].surface))
+      v.fail(name + " disagrees with its node " + std::to_string(leaf.node));
   }
 }
 
 void validate_model(const Model& m, const Validator& v) {
   validate_header(m, v);
   validate_nodes(m, v);
-  validate_leaves(m, v);
 }
 
 std::vector<std::byte> serialize(const Model& m) {
   using namespace qsm_format;
+  const std::vector<LeafCell> leaves = m.cells();
   Writer w;
-  w.reserve(kHeaderSize + m.nodes.size() * kNodeRecordSize + m.leaves.size() * kLeafRecordSize +
+  w.reserve(kHeaderSize + m.nodes.size() * kNodeRecordSize + leaves.size() * kLeafRecordSize +
             kTrailerSize);
   w.raw(kMagic, 4);
   w.u32(kVersion);
@@ -237,9 +243,9 @@ std::vector<std::byte> serialize(const Model& m) {
   w.u32(kNodeRecordSize);
   w.u32(kLeafRecordSize);
   w.u64(m.nodes.size());
-  w.u64(m.leaves.size());
-  w.f64(m.transform.scale);
-  for (double v : m.transform.offset) w.f64(v);
+  w.u64(leaves.size());
+  w.f64(m.transform.scale());
+  for (double v : m.transform.offset()) w.f64(v);
   w.f64(m.diagonal);
   w.u64(m.point_count);
   w.f64(m.options.error);
@@ -250,9 +256,8 @@ std::vector<std::byte> serialize(const Model& m) {
   w.u32(std::uint32_t(m.options.split));
   w.u32(0);  // reserved, keeps the records 8-byte aligned
   for (const TreeNode& n : m.nodes) {
-    write_box(w, n.box);
-    write_fit(w, n.frame, n.quadric);
-    w.u32(std::uint32_t(n.kind));
+    write_surface(w, n.surface);
+    w.u32(std::uint32_t(n.surface.kind));
     w.u32(n.point_count);
     w.f64(n.error);
     w.u32(n.first_child);
@@ -261,10 +266,9 @@ std::vector<std::byte> serialize(const Model& m) {
     w.u16(n.reserved);
     w.f64(n.split);
   }
-  for (const LeafCell& l : m.leaves) {
-    write_box(w, l.box);
-    write_fit(w, l.frame, l.quadric);
-    w.u32(std::uint32_t(l.kind));
+  for (const LeafCell& l : leaves) {
+    write_surface(w, l.surface);
+    w.u32(std::uint32_t(l.surface.kind));
     w.u32(l.node);
   }
   w.u32(crc32(w.bytes()));
@@ -274,7 +278,7 @@ std::vector<std::byte> serialize(const Model& m) {
 }  // namespace
 
 std::vector<std::byte> serialize_model(const Model& model, const std::string& name) {
-  validate_model(model, Validator(name + ": cannot save: "));
+  validate_model(model, Validator(name + ": cannot save"));
   return serialize(model);
 }
 
@@ -319,8 +323,8 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
                   bool verify_checksum) {
   using namespace qsm_format;
   Reader r(bytes, name);
-  auto fail = [&](const std::string& kind, const std::string& what) -> void {
-    throw std::runtime_error(name + ": " + kind + ": " + what);
+  auto fail = [&](const std::string& kind, const std::string& what) {
+    quadrics::fail(name + ": " + kind, what);
   };
   if (bytes.size() < 4 || std::memcmp(bytes.data(), kMagic, 4) != 0)
     fail("not a .qsm model", "bad magic (expected \"QSM\\0\")");
@@ -359,8 +363,13 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
   if (verify_checksum && crc32(covered) != stored_crc) fail("corrupt", "checksum mismatch");
 
   Model m;
-  m.transform.scale = r.f64();
-  for (double& v : m.transform.offset) v = r.f64();
+  const double scale = r.f64();
+  Vec3 offset;
+  for (double& v : offset) v = r.f64();
+  if (!(scale > 0) || !std::isfinite(scale))
+    fail("corrupt", "transform scale is not finite and positive");
+  if (!offset.allFinite()) fail("corrupt", "transform offset is not finite");
+  m.transform = ModelTransform(scale, offset);
   m.diagonal = r.f64();
   m.point_count = r.u64();
   m.options.error = r.f64();
@@ -373,9 +382,8 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
   if (r.pos() != kHeaderSize) fail("corrupt", "internal header size mismatch");
   m.nodes.resize(node_count);
   for (TreeNode& n : m.nodes) {
-    n.box = read_box(r);
-    read_fit(r, n.frame, n.quadric);
-    n.kind = CellKind(r.u32());
+    read_surface(r, n.surface);
+    n.surface.kind = CellKind(r.u32());
     n.point_count = r.u32();
     n.error = r.f64();
     n.first_child = r.u32();
@@ -384,14 +392,16 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
     n.reserved = r.u16();
     n.split = r.f64();
   }
-  m.leaves.resize(leaf_count);
-  for (LeafCell& l : m.leaves) {
-    l.box = read_box(r);
-    read_fit(r, l.frame, l.quadric);
-    l.kind = CellKind(r.u32());
+  std::vector<LeafCell> leaves(leaf_count);
+  for (LeafCell& l : leaves) {
+    read_surface(r, l.surface);
+    l.surface.kind = CellKind(r.u32());
     l.node = r.u32();
   }
-  validate_model(m, Validator(name + ": corrupt: "));
+  const Validator validator(name + ": corrupt");
+  validate_model(m, validator);
+  // The records only repeat the tree; once checked against it they are dropped.
+  validate_leaves(m, leaves, validator);
   return m;
 }
 

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "quadric_core/ply.hpp"
+#include "util/error.hpp"
 
 namespace quadrics {
 namespace {
@@ -53,7 +54,7 @@ FileBytes::~FileBytes() {
 // no SIGBUS if the file is truncated meanwhile (as a file mapping would risk).
 FileBytes read_file_bytes(const std::filesystem::path& path) {
   const auto fail = [&](const std::string& what) {
-    throw std::runtime_error(path.string() + ": cannot open: " + what);
+    quadrics::fail(path.string(), "cannot open: " + what);
   };
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) fail(std::strerror(errno));

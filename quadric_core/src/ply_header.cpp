@@ -2,6 +2,7 @@
 #include <stdexcept>
 
 #include "quadric_core/ply.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::ply {
 namespace {
@@ -135,8 +136,7 @@ class HeaderParser {
   }
 
   [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error(name_ + ": PLY header line " + std::to_string(line_number_) + ": " +
-                             what);
+    quadrics::fail(name_, "PLY header line " + std::to_string(line_number_) + ": " + what);
   }
 
   std::string_view bytes_;

@@ -9,6 +9,8 @@
 #include <type_traits>
 
 #include "quadric_core/ply.hpp"
+#include "util/text.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::ply {
 namespace {
@@ -42,17 +44,10 @@ T load(const char* p) {
   return value;
 }
 
-// double -> float without undefined behaviour for values beyond float's range.
-inline float narrow(double v) {
-  if (v > static_cast<double>(FLT_MAX)) return std::numeric_limits<float>::infinity();
-  if (v < -static_cast<double>(FLT_MAX)) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);  // NaN stays NaN
-}
-
 template <class T>
 float to_float(T v) {
   if constexpr (std::is_same_v<T, float>) return v;
-  else if constexpr (std::is_same_v<T, double>) return narrow(v);
+  else if constexpr (std::is_same_v<T, double>) return narrow_to_float(v);
   else return static_cast<float>(v);
 }
 
@@ -275,7 +270,7 @@ class BodyReader {
           if (targets[k].kind == Target::scalar) {
             double value = 0;
             if (!parse_number(token, value)) bad_value(element, i, token);
-            out->scalars[targets[k].slot].push_back(narrow(value));
+            out->scalars[targets[k].slot].push_back(narrow_to_float(value));
           }
           continue;
         }
@@ -345,9 +340,7 @@ class BodyReader {
     fail(element.name + " " + std::to_string(index) + " of " + std::to_string(element.count) +
          ": " + what);
   }
-  [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error(name_ + ": " + what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { quadrics::fail(name_, what); }
 
   std::string_view bytes_;
   const Header& header_;

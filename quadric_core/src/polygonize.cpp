@@ -14,15 +14,13 @@
 namespace quadrics {
 namespace {
 
-using Vec = std::array<double, 3>;
-
 // Kuhn triangulation of the unit cube: for each permutation (a, b, c) of the axes the
 // tetrahedron 0 -> e_a -> e_a + e_b -> (1,1,1). Corner index = x + 2y + 4z.
 constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
                              {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
 
 struct PositionHash {
-  std::size_t operator()(const Vec& p) const {
+  std::size_t operator()(const Vec3& p) const {
     std::uint64_t h = 0x9E3779B97F4A7C15ull;
     for (double v : p) h = (h ^ std::bit_cast<std::uint64_t>(v + 0.0)) * 0x100000001B3ull;
     return std::size_t(h ^ (h >> 29));
@@ -33,8 +31,8 @@ class MeshBuilder {
  public:
   explicit MeshBuilder(TriangleMesh& mesh) : mesh_(mesh) {}
 
-  std::uint32_t vertex(const Vec& p, const Vec& normal) {
-    const Vec key{p[0] + 0.0, p[1] + 0.0, p[2] + 0.0};
+  std::uint32_t vertex(const Vec3& p, const Vec3& normal) {
+    const Vec3 key{p[0] + 0.0, p[1] + 0.0, p[2] + 0.0};
     const auto [it, inserted] = index_.try_emplace(key, std::uint32_t(positions_.size()));
     if (inserted) {
       positions_.push_back(key);
@@ -53,13 +51,12 @@ class MeshBuilder {
     mesh_.triangles.push_back({a, b, c});
   }
 
-  void finish(double scale, const Vec& offset) {
+  void finish(const ModelTransform& transform) {
     mesh_.vertices.reserve(positions_.size());
     mesh_.normals.reserve(normals_.size());
     for (std::size_t i = 0; i < positions_.size(); ++i) {
-      const Vec& p = positions_[i];
-      mesh_.vertices.push_back({float(p[0] * scale + offset[0]), float(p[1] * scale + offset[1]),
-                                float(p[2] * scale + offset[2])});
+      const Vec3 p = transform.to_input(positions_[i]);
+      mesh_.vertices.push_back({float(p[0]), float(p[1]), float(p[2])});
       mesh_.normals.push_back(
           {float(normals_[i][0]), float(normals_[i][1]), float(normals_[i][2])});
     }
@@ -67,13 +64,13 @@ class MeshBuilder {
 
  private:
   TriangleMesh& mesh_;
-  std::unordered_map<Vec, std::uint32_t, PositionHash> index_;
-  std::vector<Vec> positions_, normals_;
+  std::unordered_map<Vec3, std::uint32_t, PositionHash> index_;
+  std::vector<Vec3> positions_, normals_;
 };
 
 class CellPolygonizer {
  public:
-  CellPolygonizer(const LeafCell& cell, double step, const PolygonizeOptions& o,
+  CellPolygonizer(const ClippedQuadric& cell, double step, const PolygonizeOptions& o,
                   MeshBuilder& out)
       : cell_(cell), out_(out) {
     for (int a = 0; a < 3; ++a) {
@@ -98,24 +95,18 @@ class CellPolygonizer {
   std::size_t index(int i, int j, int k) const {
     return (std::size_t(k) * (n_[1] + 1) + j) * (n_[0] + 1) + i;
   }
-  Vec position(std::size_t idx) const {
+  Vec3 position(std::size_t idx) const {
     const int i = int(idx % (n_[0] + 1));
     const int j = int((idx / (n_[0] + 1)) % (n_[1] + 1));
     const int k = int(idx / (std::size_t(n_[0] + 1) * (n_[1] + 1)));
     return {coord(0, i), coord(1, j), coord(2, k)};
   }
-  double eval(const Vec& p) const {
-    const auto l = cell_.frame.to_local(p);
-    return cell_.quadric.eval(l[0], l[1], l[2]);
-  }
-  Vec gradient(const Vec& p) const {
-    const auto l = cell_.frame.to_local(p);
-    return cell_.quadric.gradient(l[0], l[1], l[2]);
-  }
+  // The local gradient: only its direction is used (the vertex normal).
+  Vec3 gradient(const Vec3& p) const { return cell_.quadric.gradient(cell_.frame.to_local(p)); }
 
   void sample() {
     values_.resize(std::size_t(n_[0] + 1) * (n_[1] + 1) * (n_[2] + 1));
-    for (std::size_t idx = 0; idx < values_.size(); ++idx) values_[idx] = eval(position(idx));
+    for (std::size_t idx = 0; idx < values_.size(); ++idx) values_[idx] = cell_.eval(position(idx));
   }
 
   // The surface vertex on the grid edge (a, b), whose ends have opposite signs.
@@ -123,10 +114,10 @@ class CellPolygonizer {
     if (a > b) std::swap(a, b);  // one direction per edge: identical roots from both cells
     const std::uint64_t key = std::uint64_t(a) * values_.size() + b;
     if (const auto it = edges_.find(key); it != edges_.end()) return it->second;
-    const Vec pa = position(a), pb = position(b);
+    const Vec3 pa = position(a), pb = position(b);
     const Ray ray{pa, {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]}};
-    Vec p;
-    if (const auto hit = intersect_clipped(cell_, ray, 0, 1)) {
+    Vec3 p;
+    if (const auto hit = intersect_ray(cell_, ray, 0, 1)) {
       for (int i = 0; i < 3; ++i) p[i] = pa[i] + hit->t * ray.direction[i];
     } else {  // rounding disagreed with the sampled signs: interpolate linearly
       const double fa = values_[a], fb = values_[b];
@@ -181,15 +172,15 @@ class CellPolygonizer {
 
   // det(b - a, c - a, d - a) of grid corners: a grid-cell-sized, never-degenerate volume.
   double orientation(std::size_t a, std::size_t b, std::size_t c, std::size_t d) const {
-    const Vec pa = position(a), pb = position(b), pc = position(c), pd = position(d);
-    const Vec u{pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
-    const Vec v{pc[0] - pa[0], pc[1] - pa[1], pc[2] - pa[2]};
-    const Vec w{pd[0] - pa[0], pd[1] - pa[1], pd[2] - pa[2]};
+    const Vec3 pa = position(a), pb = position(b), pc = position(c), pd = position(d);
+    const Vec3 u{pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
+    const Vec3 v{pc[0] - pa[0], pc[1] - pa[1], pc[2] - pa[2]};
+    const Vec3 w{pd[0] - pa[0], pd[1] - pa[1], pd[2] - pa[2]};
     return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
            u[2] * (v[0] * w[1] - v[1] * w[0]);
   }
 
-  const LeafCell& cell_;
+  const ClippedQuadric& cell_;
   MeshBuilder& out_;
   int n_[3];
   std::vector<double> values_;
@@ -197,7 +188,7 @@ class CellPolygonizer {
 };
 
 TriangleMesh polygonize_mapped(std::span<const LeafCell> cells, const Box3& root,
-                               const PolygonizeOptions& options, double scale, const Vec& offset) {
+                               const PolygonizeOptions& options, const ModelTransform& transform) {
   if (options.resolution < 1 || options.min_cells_per_leaf < 1 ||
       options.max_cells_per_leaf < options.min_cells_per_leaf)
     throw std::runtime_error("polygonize: resolution and cells per leaf must be >= 1");
@@ -206,10 +197,10 @@ TriangleMesh polygonize_mapped(std::span<const LeafCell> cells, const Box3& root
   TriangleMesh mesh;
   MeshBuilder builder(mesh);
   for (const LeafCell& cell : cells) {
-    if (cell.kind == CellKind::Empty) continue;
-    CellPolygonizer(cell, step, options, builder).run();
+    if (cell.surface.kind == CellKind::Empty) continue;
+    CellPolygonizer(cell.surface, step, options, builder).run();
   }
-  builder.finish(scale, offset);
+  builder.finish(transform);
   return mesh;
 }
 
@@ -217,15 +208,14 @@ TriangleMesh polygonize_mapped(std::span<const LeafCell> cells, const Box3& root
 
 TriangleMesh polygonize(std::span<const LeafCell> cells, const Box3& root,
                         const PolygonizeOptions& options) {
-  return polygonize_mapped(cells, root, options, 1.0, {0, 0, 0});
+  return polygonize_mapped(cells, root, options, ModelTransform());
 }
 
-TriangleMesh polygonize_model(const Model& model, double error_fraction,
+TriangleMesh polygonize_model(const Model& model, std::optional<double> error_fraction,
                               const PolygonizeOptions& options) {
   if (model.nodes.empty()) throw std::runtime_error("polygonize: the model has no tree");
-  const std::vector<LeafCell> cells = cut_leaves(model, error_fraction);
-  return polygonize_mapped(cells, model.nodes[0].box, options, model.transform.scale,
-                           model.transform.offset);
+  return polygonize_mapped(model.cells(error_fraction), model.root_box(), options,
+                           model.transform);
 }
 
 MeshTopology mesh_topology(const TriangleMesh& mesh) {

@@ -11,23 +11,14 @@
 
 #include "cloud_io_finalize.hpp"
 #include "quadric_core/ply.hpp"
+#include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics {
 namespace {
 
 // Normals shorter than this are "zero-length": no direction can be trusted.
 constexpr double kMinNormalLength = 1e-12;
-
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
-[[noreturn]] void fail(const std::string& name, const std::string& what) {
-  throw std::runtime_error(name + ": " + what);
-}
 
 void check_coordinates(const PointCloud& cloud, const std::string& name) {
   for (std::size_t i = 0; i < cloud.size(); ++i)

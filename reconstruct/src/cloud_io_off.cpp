@@ -9,8 +9,8 @@ namespace quadrics {
 namespace {
 
 // Sum over the incident triangles of their cross products: normals weighted by area.
-std::vector<std::array<double, 3>> area_weighted_normals(const TriangleMesh& mesh) {
-  std::vector<std::array<double, 3>> normals(mesh.vertices.size(), {0, 0, 0});
+std::vector<Vec3> area_weighted_normals(const TriangleMesh& mesh) {
+  std::vector<Vec3> normals(mesh.vertices.size(), {0, 0, 0});
   for (const auto& t : mesh.triangles) {
     const auto& a = mesh.vertices[t[0]];
     const auto& b = mesh.vertices[t[1]];

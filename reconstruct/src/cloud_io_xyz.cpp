@@ -9,18 +9,13 @@
 #include "cloud_io_finalize.hpp"
 #include "quadric_core/ply.hpp"
 #include "reconstruct/cloud_io.hpp"
+#include "util/text.hpp"
 
 namespace quadrics {
 namespace {
 
 inline bool is_separator(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == ',' || c == '\v' || c == '\f';
-}
-
-float narrow(double v) {
-  if (v > static_cast<double>(FLT_MAX)) return std::numeric_limits<float>::infinity();
-  if (v < -static_cast<double>(FLT_MAX)) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
 }
 
 // Parses up to 7 numbers of one line (7 so that a 7-column line is detected); returns how
@@ -91,13 +86,13 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(values[k]) || std::abs(values[k]) > FLT_MAX)
         throw std::runtime_error(where() + "non-finite coordinate");
-    cloud.x.push_back(narrow(values[0]));
-    cloud.y.push_back(narrow(values[1]));
-    cloud.z.push_back(narrow(values[2]));
+    cloud.x.push_back(narrow_to_float(values[0]));
+    cloud.y.push_back(narrow_to_float(values[1]));
+    cloud.z.push_back(narrow_to_float(values[2]));
     if (columns == 6) {
-      cloud.nx.push_back(narrow(values[3]));
-      cloud.ny.push_back(narrow(values[4]));
-      cloud.nz.push_back(narrow(values[5]));
+      cloud.nx.push_back(narrow_to_float(values[3]));
+      cloud.ny.push_back(narrow_to_float(values[4]));
+      cloud.nz.push_back(narrow_to_float(values[5]));
     }
   }
   detail::finalize_cloud(cloud, name, report);

@@ -9,8 +9,6 @@ namespace {
 
 using Eigen::Vector3d;
 
-Vector3d to_eigen(const Vec3& a) { return {a[0], a[1], a[2]}; }
-Vec3 to_array(const Vector3d& a) { return {a.x(), a.y(), a.z()}; }
 
 // Minimum-norm least-squares solution of the symmetric positive semi-definite system A x = b:
 // eigen-directions with eigenvalues below a relative tolerance are dropped, so rank-deficient
@@ -60,8 +58,7 @@ Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k
 void orient_outward(QuadricFit& fit, const FitSample& sample) {
   double alignment = 0;
   for (std::size_t i = 0; i < sample.size(); ++i) {
-    Vec3 g;
-    eval_model(fit.frame, fit.quadric, sample.points[i], &g);
+    const Vec3 g = fit.gradient(sample.points[i]);
     const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     if (!(len > 0)) continue;
     const Vec3& n = sample.normals[i];
@@ -99,21 +96,21 @@ WeightedMoments weighted_moments(const FitSample& sample) {
   double total = 0;
   for (std::size_t i = 0; i < sample.size(); ++i) {
     const double w = weight(i);
-    center += w * to_eigen(sample.points[i]);
-    normal += w * to_eigen(sample.normals[i]);
+    center += w * sample.points[i];
+    normal += w * sample.normals[i];
     total += w;
   }
   if (!(total > 0)) return m;
   center /= total;
-  m.center = to_array(center);
+  m.center = Vec3(center);
   m.weight_sum = total;
   const double length = normal.norm();
   if (length > 1e-9 * total) {
     normal /= length;
     double min_cos = 1;
     for (std::size_t i = 0; i < sample.size(); ++i)
-      if (weight(i) > 0) min_cos = std::min(min_cos, normal.dot(to_eigen(sample.normals[i])));
-    m.normal = to_array(normal);
+      if (weight(i) > 0) min_cos = std::min(min_cos, normal.dot(sample.normals[i]));
+    m.normal = Vec3(normal);
     m.min_normal_cos = min_cos;
     return m;
   }
@@ -121,15 +118,15 @@ WeightedMoments weighted_moments(const FitSample& sample) {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
   Vector3d normal_sum = Vector3d::Zero();
   for (std::size_t i = 0; i < sample.size(); ++i) {
-    const Vector3d d = to_eigen(sample.points[i]) - center;
+    const Vector3d d = sample.points[i] - center;
     covariance += weight(i) * d * d.transpose();
-    normal_sum += weight(i) * to_eigen(sample.normals[i]);
+    normal_sum += weight(i) * sample.normals[i];
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(covariance);
   Vector3d pca = eig.eigenvectors().col(0);
   if (!pca.allFinite() || pca.norm() == 0) pca = Vector3d::UnitZ();
   if (pca.dot(normal_sum) < 0) pca = -pca;
-  m.normal = to_array(pca.normalized());
+  m.normal = Vec3(pca.normalized());
   m.min_normal_cos = -1;
   return m;
 }
@@ -137,23 +134,23 @@ WeightedMoments weighted_moments(const FitSample& sample) {
 HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal) {
   HeightField field;
   field.origin = center;
-  Vector3d w = to_eigen(normal);
+  Vector3d w = normal;
   if (!(w.norm() > 0) || !w.allFinite()) w = Vector3d::UnitZ();
   w.normalize();
   Vector3d u, v;
   tangent_frame(w, u, v);
-  field.axis_u = to_array(u), field.axis_v = to_array(v), field.axis_w = to_array(w);
+  field.axis_u = Vec3(u), field.axis_v = Vec3(v), field.axis_w = Vec3(w);
   field.scale = sample_extent(sample, center);
   const double inv_scale = 1.0 / field.scale;
 
   using Vector6d = Eigen::Matrix<double, 6, 1>;
   Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
   Vector6d b = Vector6d::Zero();
-  const Vector3d c = to_eigen(center);
+  const Vector3d c = center;
   for (std::size_t i = 0; i < sample.size(); ++i) {
     const double weight = sample.weights[i];
     if (!(weight > 0)) continue;
-    const Vector3d d = (to_eigen(sample.points[i]) - c) * inv_scale;
+    const Vector3d d = (sample.points[i] - c) * inv_scale;
     const double pu = d.dot(u), pv = d.dot(v), pw = d.dot(w);
     const Vector6d basis{pu * pu, pu * pv, pv * pv, pu, pv, 1.0};
     A.selfadjointView<Eigen::Lower>().rankUpdate(basis, weight);
@@ -166,8 +163,8 @@ HeightField fit_height_field(const FitSample& sample, const Vec3& center, const 
 }
 
 QuadricFit bivariate_quadric(const HeightField& field) {
-  const Vector3d u = to_eigen(field.axis_u), v = to_eigen(field.axis_v),
-                 w = to_eigen(field.axis_w);
+  const Vector3d u = field.axis_u, v = field.axis_v,
+                 w = field.axis_w;
   const auto& k = field.coef;
   // F(x) = w.x - (a (u.x)^2 + b (u.x)(v.x) + c (v.x)^2 + d u.x + e v.x + f)
   const Eigen::Matrix3d M =
@@ -240,7 +237,7 @@ std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& cente
     const double weight = sample.weights[i];
     if (!(weight > 0)) continue;
     const Vector3d x = local(sample.points[i]);
-    const Vector3d n = to_eigen(sample.normals[i]);
+    const Vector3d n = sample.normals[i];
     const Eigen::Matrix<double, 3, 10> J = jacobian(x);
     Eigen::Matrix3d cross;
     cross << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
@@ -292,27 +289,6 @@ std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& cente
       std::all_of(fit.quadric.c.begin(), fit.quadric.c.end(), [](double c) { return c == 0; }))
     return std::nullopt;
   return fit;
-}
-
-double eval_model(const LocalFrame& frame, const Quadric& quadric, const Vec3& p, Vec3* gradient) {
-  const Vec3 x = frame.to_local(p);
-  if (gradient) {
-    const Vec3 g = quadric.gradient(x[0], x[1], x[2]);
-    *gradient = {g[0] * frame.inv_scale, g[1] * frame.inv_scale, g[2] * frame.inv_scale};
-  }
-  return quadric.eval(x[0], x[1], x[2]);
-}
-
-double taubin_distance(const LocalFrame& frame, const Quadric& quadric, const Vec3& p) {
-  constexpr double kHuge = 1e30;
-  const Vec3 x = frame.to_local(p);
-  const double f = std::abs(quadric.eval(x[0], x[1], x[2]));
-  const Vec3 g = quadric.gradient(x[0], x[1], x[2]);
-  const double g_len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-  if (f == 0) return 0;
-  // Local distance |F|/|grad F| back to model units (local = model * inv_scale).
-  const double distance = f / (g_len * frame.inv_scale);
-  return std::isfinite(distance) ? std::min(distance, kHuge) : kHuge;
 }
 
 }  // namespace quadrics

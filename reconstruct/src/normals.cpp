@@ -4,7 +4,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "quadric_core/progress.hpp"
+#include "util/progress.hpp"
+#include "util/memory.hpp"
 #include "reconstruct/normals.hpp"
 
 namespace quadrics {

@@ -169,7 +169,7 @@ std::size_t orient_by_propagation(PointCloud& cloud, const NeighbourGraph& graph
   return roots.size();
 }
 
-void orient_toward(PointCloud& cloud, const std::array<double, 3>& sensor) {
+void orient_toward(PointCloud& cloud, const Vec3& sensor) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), kGrain), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       const double facing = (sensor[0] - cloud.x[i]) * cloud.nx[i] +

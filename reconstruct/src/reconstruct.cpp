@@ -15,12 +15,14 @@
 #include <stdexcept>
 #include <string>
 
-#include "quadric_core/progress.hpp"
+#include "util/progress.hpp"
+#include "util/memory.hpp"
 #include "reconstruct/fit.hpp"
 #include "reconstruct/morton.hpp"
 #include "reconstruct/subdivision.hpp"
 #include "reconstruct/support_pyramid.hpp"
 #include "reconstruct/weights.hpp"
+#include "util/error.hpp"
 
 namespace quadrics {
 namespace {
@@ -68,18 +70,18 @@ void normalize_cloud(PointCloud& cloud, Model& model) {
   // All points coincide: any scale maps them to the cube's center.
   if (!(scale > 0)) scale = 1;
   double diagonal2 = 0;
+  Vec3 offset;
   for (std::size_t a = 0; a < 3; ++a) {
-    model.transform.offset[a] = 0.5 * (bounds[a] + bounds[a + 3]) - 0.5 * scale;
+    offset[a] = 0.5 * (bounds[a] + bounds[a + 3]) - 0.5 * scale;
     const double extent = (bounds[a + 3] - bounds[a]) / scale;
     diagonal2 += extent * extent;
   }
-  model.transform.scale = scale;
+  model.transform = ModelTransform(scale, offset);
   model.diagonal = std::sqrt(diagonal2);
-  const auto offset = model.transform.offset;
-  const double inv_scale = 1.0 / scale;
+  const ModelTransform& transform = model.transform;
   tbb::parallel_for(std::size_t(0), cloud.size(), [&](std::size_t i) {
-    auto to_unit = [&](float v, std::size_t a) {
-      return float(std::clamp((double(v) - offset[a]) * inv_scale, 0.0, 1.0));
+    auto to_unit = [&](float v, int a) {
+      return float(std::clamp(transform.to_normalized(double(v), a), 0.0, 1.0));
     };
     cloud.x[i] = to_unit(cloud.x[i], 0);
     cloud.y[i] = to_unit(cloud.y[i], 1);
@@ -162,7 +164,7 @@ class TreeBuilder {
   void build(BuildNode& out, const Box3& box, std::span<std::uint32_t> points, int depth,
              double expected_support, Frontier* frontier) const {
     TreeNode& node = out.node;
-    node.box = box;
+    node.surface.box = box;
     node.depth = std::uint8_t(depth);
     node.point_count = std::uint32_t(points.size());
     if (points.empty()) return;  // Empty: no surface, no fit
@@ -173,9 +175,8 @@ class TreeBuilder {
       frontier->add({&out, box, points, depth, parent_support});
       return;
     }
-    node.frame = fit->frame;
-    node.quadric = fit->quadric;
-    node.kind = fit->kind;
+    node.surface = *fit;
+    node.surface.box = box;
     node.error = max_error(*fit, points);
     if (!(node.error > eps_) || depth >= int(options_.max_depth) || points.size() < 2) {
       progress_.advance(points.size());
@@ -216,7 +217,7 @@ class TreeBuilder {
   std::optional<int> gather_support(const Box3& box, std::size_t cell_points, double& expected,
                                     bool allow_base, FitSample& sample,
                                     std::size_t& support) const {
-    const Vec3 center{box.center(0), box.center(1), box.center(2)};
+    const Vec3 center = box.center();
     double radius = options_.alpha * box.diagonal();
     int level = 0;
     // The support holds at least the cell's points (they lie within diagonal/2 of the center).
@@ -262,9 +263,8 @@ class TreeBuilder {
     std::vector<AuxPoint> aux;
     std::vector<Vec3> candidates;
     for (int corner = 0; corner < 8; ++corner)
-      candidates.push_back({corner & 1 ? box.hi[0] : box.lo[0], corner & 2 ? box.hi[1] : box.lo[1],
-                            corner & 4 ? box.hi[2] : box.lo[2]});
-    candidates.push_back({box.center(0), box.center(1), box.center(2)});
+      candidates.push_back(box.corner(corner));
+    candidates.push_back(box.center());
     std::vector<std::uint32_t> ids;
     std::vector<float> distances;
     std::vector<Vec3> points, normals;
@@ -299,7 +299,7 @@ class TreeBuilder {
   double max_error(const QuadricFit& fit, std::span<const std::uint32_t> points) const {
     auto range_max = [&](std::size_t begin, std::size_t end, double m) {
       for (std::size_t k = begin; k < end; ++k)
-        m = std::max(m, taubin_distance(fit.frame, fit.quadric, cloud_.point(points[k])));
+        m = std::max(m, fit.taubin_distance(cloud_.point(points[k])));
       return m;
     };
     if (points.size() <= kParallelErrorGrain) return range_max(0, points.size(), 0.0);
@@ -320,21 +320,10 @@ class TreeBuilder {
 };
 
 // Depth-first layout: a node's two children are adjacent (first_child, first_child + 1) and
-// each child's subtree follows in order. Leaves are collected in the same order.
+// each child's subtree follows in order.
 void flatten(BuildNode& build, std::uint32_t self, Model& model) {
   model.nodes[self] = build.node;
-  if (!build.low) {
-    if (build.node.kind != CellKind::Empty) {
-      LeafCell leaf;
-      leaf.box = build.node.box;
-      leaf.frame = build.node.frame;
-      leaf.quadric = build.node.quadric;
-      leaf.kind = build.node.kind;
-      leaf.node = self;
-      model.leaves.push_back(leaf);
-    }
-    return;
-  }
+  if (!build.low) return;
   const auto first_child = std::uint32_t(model.nodes.size());
   model.nodes[self].first_child = first_child;
   model.nodes.resize(model.nodes.size() + 2);
@@ -347,15 +336,15 @@ void flatten(BuildNode& build, std::uint32_t self, Model& model) {
 void fill_stats(const Model& model, double eps, ReconstructStats& stats) {
   stats.points = model.point_count;
   stats.nodes = model.nodes.size();
-  stats.leaves = model.leaves.size();
   for (const TreeNode& node : model.nodes) {
     stats.depth_reached = std::max<std::size_t>(stats.depth_reached, node.depth);
     if (!node.is_leaf()) continue;
-    if (node.kind == CellKind::Empty) {
+    if (!node.has_fit()) {
       ++stats.empty_leaves;
       continue;
     }
-    ++(node.kind == CellKind::General ? stats.general : stats.bivariate);
+    ++stats.leaves;
+    ++(node.surface.kind == CellKind::General ? stats.general : stats.bivariate);
     if (model.diagonal > 0)
       stats.max_leaf_error = std::max(stats.max_leaf_error, node.error / model.diagonal);
     if (!(node.error > eps)) continue;
@@ -369,9 +358,7 @@ void fill_stats(const Model& model, double eps, ReconstructStats& stats) {
 }  // namespace
 
 void validate(const ReconstructOptions& options) {
-  auto fail = [](const std::string& what) {
-    throw std::runtime_error("reconstruct: invalid option: " + what);
-  };
+  auto fail = [](const std::string& what) { quadrics::fail("reconstruct: invalid option", what); };
   if (!(options.error >= 0) || !std::isfinite(options.error))
     fail("--error must be a finite fraction >= 0 of the bounding-box diagonal");
   if (options.max_depth > 64) fail("--max-depth must be at most 64");

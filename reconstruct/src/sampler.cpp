@@ -43,7 +43,7 @@ class SampleRandom {
   std::uint64_t counter_;
 };
 
-using Vec3 = std::array<double, 3>;
+using Vec3 = Vec3;
 
 Vec3 to_double(const std::array<float, 3>& v) { return {v[0], v[1], v[2]}; }
 

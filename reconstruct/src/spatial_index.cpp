@@ -159,7 +159,7 @@ class RadiusResult {
   std::vector<std::uint32_t>& out_;
 };
 
-std::array<float, 3> to_float(const std::array<double, 3>& p) {
+std::array<float, 3> to_float(const Vec3& p) {
   return {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
 }
 
@@ -251,7 +251,7 @@ const std::vector<std::uint32_t>& PointIndex::locality_order() const {
   return impl_->points.original;
 }
 
-void PointIndex::within_radius(const std::array<double, 3>& center, double radius,
+void PointIndex::within_radius(const Vec3& center, double radius,
                                std::vector<std::uint32_t>& out) const {
   out.clear();
   if (!(radius >= 0.0) || size() == 0) return;
@@ -261,7 +261,7 @@ void PointIndex::within_radius(const std::array<double, 3>& center, double radiu
   std::sort(out.begin(), out.end());
 }
 
-void PointIndex::nearest(const std::array<double, 3>& center, std::size_t k,
+void PointIndex::nearest(const Vec3& center, std::size_t k,
                          std::vector<std::uint32_t>& indices,
                          std::vector<float>& squared_distances) const {
   k = std::min(k, size());

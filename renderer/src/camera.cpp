@@ -15,11 +15,11 @@ Vec3 front_for(const Vec3& up) {
 }
 }  // namespace
 
-CameraDesc frame_bounds(CameraDesc camera, const Bounds& bounds, double aspect) {
+CameraDesc frame_bounds(CameraDesc camera, const Box3& bounds, double aspect) {
   if (camera.eye && camera.look_at) return camera;
-  const bool empty = bounds.isEmpty();
+  const bool empty = bounds.is_empty();
   const Vec3 center = empty ? Vec3(Vec3::Zero()) : Vec3(bounds.center());
-  const double radius = empty ? 1.0 : std::max(0.5 * bounds.diagonal().norm(), 1e-9);
+  const double radius = empty ? 1.0 : std::max(0.5 * bounds.size().norm(), 1e-9);
   if (!camera.look_at) camera.look_at = center;
   if (!camera.eye) {
     const Vec3 up = camera.up.normalized();

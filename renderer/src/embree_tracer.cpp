@@ -112,7 +112,7 @@ void EmbreeTracer::add_surface_id(unsigned geom_id, std::uint32_t surface) {
 
 RTCGeometry EmbreeTracer::make_geometry(const Prototype& p) {
   if (p.type == ShapeType::Quadrics) {
-    quadrics_.emplace_back(device_.get(), std::span<const LeafCell>(p.cells), p.model->transform);
+    quadrics_.emplace_back(device_.get(), p.cells);
     return quadrics_.back().get();
   }
   RTCGeometry g = nullptr;

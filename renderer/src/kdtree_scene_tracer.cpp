@@ -4,7 +4,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "renderer/kdtree_tracer.hpp"
+#include "quadric_core/kdtree_tracer.hpp"
 
 namespace quadrics {
 
@@ -37,7 +37,7 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
     pl->type = p.type;
     if (p.type == ShapeType::Quadrics) {
       auto& tracer = tracers[s.prototype];
-      if (!tracer) tracer = std::make_shared<const KdTreeTracer>(*p.model, p.error);
+      if (!tracer) tracer = std::make_shared<const KdTreeTracer>(*p.model, p.cells);
       pl->kdtree = tracer;
       pl->to_object = s.to_world.inverse();
       pl->normal_to_world = s.normal_to_world;

@@ -10,7 +10,8 @@
 #include <limits>
 #include <stdexcept>
 
-#include "quadric_core/progress.hpp"
+#include "util/progress.hpp"
+#include "util/memory.hpp"
 #include "renderer/sampling.hpp"
 
 namespace quadrics {
@@ -39,11 +40,11 @@ Vec3 kind_color(CellKind kind) {
   return {0.5, 0.5, 0.5};
 }
 
-Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Bounds& bounds) {
+Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Box3& bounds) {
   Lighting l;
   l.ambient = scene.ambient;
   l.ao_samples = scene.ao.samples;
-  const double diag = bounds.isEmpty() ? 1.0 : bounds.diagonal().norm();
+  const double diag = bounds.is_empty() ? 1.0 : bounds.size().norm();
   l.ao_distance = scene.ao.distance ? *scene.ao.distance : 0.2 * diag;
   l.lights = scene.lights;
   if (l.lights.empty()) {
@@ -90,7 +91,7 @@ class Integrator {
  public:
   Integrator(const World& w, const Tracer& t, const Camera& c, const Lighting& l, const RenderOptions& o)
       : world_(w), tracer_(t), camera_(c), lighting_(l), opt_(o), strata_(strata(o.spp)) {
-    const double diag = w.bounds.isEmpty() ? 1.0 : w.bounds.diagonal().norm();
+    const double diag = w.bounds.is_empty() ? 1.0 : w.bounds.size().norm();
     eps_ = float(1e-4 * diag);
   }
 
@@ -183,11 +184,8 @@ class Integrator {
   static V3f blended_normal(const Prototype& p, const Surface& s, std::uint32_t prim, const V3f& pw,
                             const V3f& ng) {
     const Vec3 input = s.from_world * pw.cast<double>();
-    const ModelTransform& t = p.model->transform;
-    const std::array<double, 3> x{(input[0] - t.offset[0]) / t.scale, (input[1] - t.offset[1]) / t.scale,
-                                  (input[2] - t.offset[2]) / t.scale};
-    const auto n = p.blender->normal(prim, x);
-    const Vec3 nw = s.normal_to_world * Vec3(n[0], n[1], n[2]);
+    const Vec3 n = p.blender->normal(prim, p.cells->transform().to_normalized(input));
+    const Vec3 nw = s.normal_to_world * n;
     if (!(nw.norm() > 0)) return ng;
     V3f ns = nw.normalized().cast<float>();
     return ns.dot(ng) < 0 ? V3f(-ns) : ns;
@@ -218,9 +216,9 @@ class Integrator {
         if (sp.ns.dot(sp.ng) < 0) sp.ns = -sp.ns;
       }
     }
-    if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells.size()) {
+    if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells->size()) {
       if (p.blender) sp.ns = blended_normal(p, s, h.prim[l], sp.p, sp.ng);
-      const CellKind k = p.cells[h.prim[l]].kind;
+      const CellKind k = (*p.cells)[h.prim[l]].surface.kind;
       sp.cell = float(h.prim[l]);
       sp.kind = float(static_cast<std::uint32_t>(k));
       if (opt_.aov == Aov::Kind) sp.albedo = kind_color(k).cast<float>();

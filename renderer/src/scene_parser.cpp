@@ -8,6 +8,8 @@
 
 #include "renderer/sampling.hpp"
 #include "renderer/scene_desc.hpp"
+#include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics {
 
@@ -43,7 +45,7 @@ class Parser {
   Parser(std::string name, std::filesystem::path base) : name_(std::move(name)), base_(std::move(base)) {}
 
   [[noreturn]] void fail(const std::string& path, const std::string& problem) const {
-    throw std::runtime_error(name_ + ": " + (path.empty() ? "" : path + ": ") + problem);
+    quadrics::fail(path.empty() ? name_ : name_ + ": " + path, problem);
   }
 
   // Rejects keys outside `allowed` ("comment" is always allowed, as JSON has no comments).
@@ -397,8 +399,7 @@ SceneDesc load_scene(const std::filesystem::path& file) {
 }
 
 SceneDesc scene_for_input(const std::filesystem::path& file) {
-  std::string ext = file.extension().string();
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = lower_extension(file);
   if (ext == ".json") return load_scene(file);
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) throw std::runtime_error(file.string() + ": no such file");

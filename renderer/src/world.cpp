@@ -1,5 +1,7 @@
 #include "renderer/world.hpp"
 
+#include "util/text.hpp"
+
 #include <map>
 #include <stdexcept>
 
@@ -7,25 +9,15 @@ namespace quadrics {
 
 namespace {
 
-Bounds transformed(const Bounds& b, const Affine& a) {
-  Bounds out;
-  if (b.isEmpty()) return out;
-  for (int i = 0; i < 8; ++i) out.extend(a * b.corner(Bounds::CornerType(i)));
+Box3 transformed(const Box3& b, const Affine& a) {
+  Box3 out;
+  if (b.is_empty()) return out;
+  for (int i = 0; i < 8; ++i) out.extend(a * b.corner(i));
   return out;
 }
 
-Bounds cells_bounds(const std::vector<LeafCell>& cells, const ModelTransform& t) {
-  Bounds b;
-  const Vec3 offset(t.offset[0], t.offset[1], t.offset[2]);
-  for (const LeafCell& c : cells) {
-    b.extend(Vec3(c.box.lo[0], c.box.lo[1], c.box.lo[2]) * t.scale + offset);
-    b.extend(Vec3(c.box.hi[0], c.box.hi[1], c.box.hi[2]) * t.scale + offset);
-  }
-  return b;
-}
-
-Bounds mesh_bounds(const TriangleMesh& m) {
-  Bounds b;
+Box3 mesh_bounds(const TriangleMesh& m) {
+  Box3 b;
   for (const auto& v : m.vertices) b.extend(Vec3(v[0], v[1], v[2]));
   return b;
 }
@@ -69,11 +61,11 @@ TriangleMesh plane_mesh(double size) {
 }
 
 // Placement of the ground: the plane y = 0 turned to `up` and moved to the bounds' lowest point.
-Affine ground_transform(const Bounds& b, const Vec3& up_in) {
+Affine ground_transform(const Box3& b, const Vec3& up_in) {
   const Vec3 up = up_in.normalized();
-  const Vec3 c = b.isEmpty() ? Vec3(Vec3::Zero()) : Vec3(b.center());
+  const Vec3 c = b.is_empty() ? Vec3(Vec3::Zero()) : Vec3(b.center());
   double lowest = c.dot(up);
-  for (int i = 0; i < 8 && !b.isEmpty(); ++i) lowest = std::min(lowest, b.corner(Bounds::CornerType(i)).dot(up));
+  for (int i = 0; i < 8 && !b.is_empty(); ++i) lowest = std::min(lowest, b.corner(i).dot(up));
   Affine a = Affine::Identity();
   a.translate(c - (c.dot(up) - lowest) * up);
   a.rotate(Eigen::Quaterniond::FromTwoVectors(Vec3::UnitY(), up));
@@ -106,12 +98,12 @@ class Loader {
       case ShapeType::Quadrics: {
         p.model = model(o.shape.file);
         p.error = o.shape.error ? o.shape.error : options_.default_error;
-        p.cells = p.error ? cut_leaves(*p.model, *p.error) : p.model->leaves;
-        p.bounds = cells_bounds(p.cells, p.model->transform);
-        w.geometry_bytes += p.cells.size() * sizeof(LeafCell);
+        p.cells = CellSet::cut(*p.model, p.error);
+        p.bounds = p.cells->input_bounds();
+        w.geometry_bytes += p.cells->memory_bytes();
         if (o.shape.smooth) {
           p.blender = std::make_shared<const NormalBlender>(p.cells);
-          w.geometry_bytes += p.cells.size() * sizeof(LeafCell);  // the blender's copy
+          w.geometry_bytes += p.blender->memory_bytes();
         }
         break;
       }
@@ -128,7 +120,7 @@ class Loader {
       case ShapeType::Sphere:
         p.center = o.shape.center;
         p.radius = o.shape.radius;
-        p.bounds = Bounds(p.center - Vec3::Constant(p.radius), p.center + Vec3::Constant(p.radius));
+        p.bounds = Box3(p.center - Vec3::Constant(p.radius), p.center + Vec3::Constant(p.radius));
         break;
     }
     const auto index = std::uint32_t(w.prototypes.size());
@@ -159,7 +151,7 @@ class Loader {
   }
 
   static double default_plane_size(const World& w) {
-    return w.bounds.isEmpty() ? 100.0 : 50.0 * w.bounds.diagonal().norm();
+    return w.bounds.is_empty() ? 100.0 : 50.0 * w.bounds.size().norm();
   }
 
  private:
@@ -191,13 +183,8 @@ World load_world(const SceneDesc& scene, const WorldOptions& options) {
   return w;
 }
 
-Bounds file_bounds(const std::filesystem::path& file, std::optional<double> error) {
-  std::string ext = file.extension().string();
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".qsm") {
-    const Model m = load_model(file);
-    return cells_bounds(error ? cut_leaves(m, *error) : m.leaves, m.transform);
-  }
+Box3 file_bounds(const std::filesystem::path& file, std::optional<double> error) {
+  if (lower_extension(file) == ".qsm") return CellSet::cut(load_model(file), error)->input_bounds();
   return mesh_bounds(read_mesh(file));
 }
 

@@ -11,7 +11,8 @@
 #include <optional>
 #include <random>
 
-#include "quadric_core/progress.hpp"
+#include "util/progress.hpp"
+#include "util/memory.hpp"
 #include "quadric_core/triangle_mesh.hpp"
 #include "reconstruct/normals.hpp"
 #include "reconstruct/sampler.hpp"

@@ -31,7 +31,7 @@
 #include "quadric_core/triangle_mesh.hpp"
 #include "reconstruct/reconstruct.hpp"
 #include "reconstruct/sampler.hpp"
-#include "renderer/kdtree_tracer.hpp"
+#include "quadric_core/kdtree_tracer.hpp"
 
 namespace {
 
@@ -136,7 +136,8 @@ Setup& setup() {
     s.geometry->attach(s.quadrics.scene->get());
     s.quadrics.scene->commit();
     s.quadrics.bvh_bytes = double(s.embree_bytes.current - before);
-    s.quadrics.app_bytes = double(s.geometry->memory_bytes());
+    s.quadrics.app_bytes =
+        double(s.geometry->memory_bytes() + s.geometry->cell_set()->memory_bytes());
     s.tracer = std::make_unique<quadrics::KdTreeTracer>(s.model, s.model.options.error);
 
     s.export_mesh = quadrics::polygonize_model(s.model, s.model.options.error);

@@ -11,12 +11,12 @@ for obj in $(echo "$1" | tr ';' ' '); do
   isa=$(basename "$obj" | sed 's/^intersect_packet_\(.*\)\.cpp\.o$/\1/')
   symbols=$(nm --defined-only --extern-only -C "$obj" | awk '{ $1 = ""; $2 = ""; print }')
   count=$(printf '%s\n' "$symbols" | grep -c .)
-  if [ "$count" -ne 1 ] || ! printf '%s\n' "$symbols" | grep -q "packet_isa::$isa::intersect_clipped_packet"; then
+  if [ "$count" -ne 1 ] || ! printf '%s\n' "$symbols" | grep -q "packet_isa::$isa::intersect_packet8"; then
     echo "$obj defines other external symbols than its kernel:"
     printf '%s\n' "$symbols"
     exit 1
   fi
-  echo "$isa: only packet_isa::$isa::intersect_clipped_packet"
+  echo "$isa: only packet_isa::$isa::intersect_packet8"
   found=$((found + 1))
 done
 [ "$found" -eq 3 ] || { echo "expected 3 packet-kernel objects, found $found"; exit 1; }

@@ -4,36 +4,42 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include "quadric_core/blended_normal.hpp"
 
 namespace quadrics {
 namespace {
 
-using V3 = std::array<double, 3>;
-
 // Accurate for tiny angles too (acos is not).
-double angle_deg(const V3& a, const V3& b) {
+double angle_deg(const Vec3& a, const Vec3& b) {
   const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2],
                cz = a[0] * b[1] - a[1] * b[0];
   const double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
   return std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), d) * 180 / M_PI;
 }
 
-LeafCell cell(V3 lo, V3 hi) {
+LeafCell cell(Vec3 lo, Vec3 hi) {
   LeafCell c;
-  c.box.lo = lo, c.box.hi = hi;
-  for (int a = 0; a < 3; ++a) c.frame.center[a] = c.box.center(a);
-  c.frame.inv_scale = 1 / c.box.diagonal();
-  c.kind = CellKind::General;
+  ClippedQuadric& s = c.surface;
+  s.box.lo = lo, s.box.hi = hi;
+  for (int a = 0; a < 3; ++a) s.frame.center[a] = s.box.center(a);
+  s.frame.inv_scale = 1 / s.box.diagonal();
+  s.kind = CellKind::General;
   return c;
 }
 
+// The blender shares its cells through a CellSet (identity transform: the normalized frame).
+std::shared_ptr<const CellSet> cell_set(std::vector<LeafCell> cells) {
+  return std::make_shared<const CellSet>(std::move(cells), ModelTransform());
+}
+
 // |p - center|^2 - r^2 in the cell's local frame (p = x / s + frame center).
-Quadric sphere_in(const LocalFrame& f, V3 center, double r) {
+Quadric sphere_in(const LocalFrame& f, Vec3 center, double r) {
   const double s = f.inv_scale;
-  const V3 o{f.center[0] - center[0], f.center[1] - center[1], f.center[2] - center[2]};
+  const Vec3 o{f.center[0] - center[0], f.center[1] - center[1], f.center[2] - center[2]};
   return Quadric{{1 / (s * s), 0, 0, o[0] / s, 1 / (s * s), 0, o[1] / s, 1 / (s * s), o[2] / s,
                   o[0] * o[0] + o[1] * o[1] + o[2] * o[2] - r * r}};
 }
@@ -47,22 +53,22 @@ Quadric plane_in(const LocalFrame& f, double k) {
 
 TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
   std::vector<LeafCell> cells;
-  const V3 c{0.5, 0.5, 0.5};
+  const Vec3 c{0.5, 0.5, 0.5};
   for (int i = 0; i < 8; ++i) {
-    const V3 lo{0.5 * (i & 1), 0.5 * ((i >> 1) & 1), 0.5 * ((i >> 2) & 1)};
+    const Vec3 lo{0.5 * (i & 1), 0.5 * ((i >> 1) & 1), 0.5 * ((i >> 2) & 1)};
     LeafCell l = cell(lo, {lo[0] + 0.5, lo[1] + 0.5, lo[2] + 0.5});
-    l.quadric = sphere_in(l.frame, c, 0.3);
+    l.surface.quadric = sphere_in(l.surface.frame, c, 0.3);
     cells.push_back(l);
   }
-  const NormalBlender blender(cells);
+  const NormalBlender blender(cell_set(cells));
   EXPECT_EQ(blender.neighbors(0).size(), 7u);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> g;
   for (int k = 0; k < 2000; ++k) {
-    V3 d{g(rng), g(rng), g(rng)};
+    Vec3 d{g(rng), g(rng), g(rng)};
     const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     for (double& x : d) x /= len;
-    const V3 p{c[0] + 0.3 * d[0], c[1] + 0.3 * d[1], c[2] + 0.3 * d[2]};
+    const Vec3 p{c[0] + 0.3 * d[0], c[1] + 0.3 * d[1], c[2] + 0.3 * d[2]};
     const std::uint32_t in = std::uint32_t((p[0] >= 0.5) | ((p[1] >= 0.5) << 1) | ((p[2] >= 0.5) << 2));
     EXPECT_LT(angle_deg(blender.normal(in, p), d), 1e-6);
   }
@@ -72,19 +78,19 @@ TEST(NormalBlender, KinkIsSmoothedAcrossTheFaceAndUntouchedInside) {
   // Two cells meeting at x = 0: z = 0 on the left, z = 0.2 x on the right (11.3 degrees apart).
   std::vector<LeafCell> cells{cell({-1, -1, -1}, {0, 1, 1}), cell({0, -1, -1}, {1, 1, 1}),
                               cell({5, 5, 5}, {6, 6, 6})};
-  cells[0].quadric = plane_in(cells[0].frame, 0.0);
-  cells[1].quadric = plane_in(cells[1].frame, 0.2);
-  cells[2].quadric = plane_in(cells[2].frame, 0.0);
-  const NormalBlender blender(cells);
+  cells[0].surface.quadric = plane_in(cells[0].surface.frame, 0.0);
+  cells[1].surface.quadric = plane_in(cells[1].surface.frame, 0.2);
+  cells[2].surface.quadric = plane_in(cells[2].surface.frame, 0.0);
+  const NormalBlender blender(cell_set(cells));
   ASSERT_EQ(blender.neighbors(0).size(), 1u);
   EXPECT_EQ(blender.neighbors(0)[0], 1u);
   EXPECT_TRUE(blender.neighbors(2).empty());
 
-  auto on_surface = [](double x) { return V3{x, 0.1, x > 0 ? 0.2 * x : 0.0}; };
+  auto on_surface = [](double x) { return Vec3{x, 0.1, x > 0 ? 0.2 * x : 0.0}; };
   auto normal_at = [&](double x) { return blender.normal(x < 0 ? 0u : 1u, on_surface(x)); };
-  const V3 up{0, 0, 1};
+  const Vec3 up{0, 0, 1};
   const double tilt = std::sqrt(1 + 0.04);
-  const V3 right_up{-0.2 / tilt, 0, 1 / tilt};
+  const Vec3 right_up{-0.2 / tilt, 0, 1 / tilt};
   // Deeper than the margin (0.25 of the smallest extent, 1): exactly the cell's own normal.
   EXPECT_LT(angle_deg(normal_at(-0.5), up), 1e-12);
   EXPECT_LT(angle_deg(normal_at(0.5), right_up), 1e-12);

@@ -1,4 +1,4 @@
-// Kernel vs brute force: intersect_clipped() against dense sampling of the sign of F along the
+// Kernel vs brute force: intersect_ray() against dense sampling of the sign of F along the
 // ray clipped to the box, plus bisection, evaluated in long double in the cell's frame without
 // the kernel's re-centering or quadratic formula.
 #include <gtest/gtest.h>
@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -16,7 +17,6 @@
 namespace quadrics {
 namespace {
 
-using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using LD = long double;
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -52,7 +52,7 @@ struct Brute {
 
 class BruteForce {
  public:
-  BruteForce(const LeafCell& cell, const Ray& ray) : cell_(cell), ray_(ray) {}
+  BruteForce(const ClippedQuadric& cell, const Ray& ray) : cell_(cell), ray_(ray) {}
 
   // First root of F in [tnear, tfar] with the point inside the box grown by `grow` (model
   // units, negative shrinks); the t interval is grown by `tgrow`.
@@ -146,7 +146,7 @@ class BruteForce {
     return hidden_roots(t0, t1);
   }
 
-  const LeafCell& cell_;
+  const ClippedQuadric& cell_;
   const Ray& ray_;
 };
 
@@ -162,7 +162,7 @@ constexpr Shape kShapes[] = {Shape::General,   Shape::Plane,       Shape::Parall
 enum class RayKind { Toward, Inside, Grazing, AlongFace, Clipped };
 
 struct Case {
-  LeafCell cell;
+  ClippedQuadric cell;
   Ray ray;
   double tnear = 0, tfar = kInf;
   Vec3 anchor;  // a point of the surface inside the box (model coordinates)
@@ -184,8 +184,8 @@ class CaseGenerator {
   Mat3 rotation() { return Eigen::Quaterniond::UnitRandom().toRotationMatrix(); }
 
   // A cell of size `size` centered within `reach` of the origin.
-  LeafCell cell(double size, double reach) {
-    LeafCell c;
+  ClippedQuadric cell(double size, double reach) {
+    ClippedQuadric c;
     Vec3 center(uniform(-reach, reach), uniform(-reach, reach), uniform(-reach, reach));
     for (int i = 0; i < 3; ++i) {
       const double e = size * uniform(0.3, 1.0);
@@ -400,7 +400,7 @@ void check(const Case& cs, Tally& tally) {
   const double pad = 2 * box_face_tolerance(cs.cell.box);
   const double dt = 1e-9 * L;
 
-  const auto k = intersect_clipped(cs.cell, cs.ray, cs.tnear, cs.tfar);
+  const auto k = intersect_ray(cs.cell, cs.ray, cs.tnear, cs.tfar);
   const bool khit = k.has_value();
   const double kt = khit ? k->t : 0;
   const Brute exact = brute.run(cs.tnear, cs.tfar, 0, 0);
@@ -518,8 +518,8 @@ TEST(KernelVsBruteForce, TinyCellsFarFromOrigin) {
 // ---------------------------------------------------------------------------------------------
 // Exact answers.
 
-LeafCell unit_cell(const Quadric& q) {
-  LeafCell c;
+ClippedQuadric unit_cell(const Quadric& q) {
+  ClippedQuadric c;
   c.box.lo = {-1, -1, -1};
   c.box.hi = {1, 1, 1};
   c.quadric = q;
@@ -529,13 +529,13 @@ LeafCell unit_cell(const Quadric& q) {
 
 TEST(Kernel, SphereNearRootAndGradient) {
   // x^2 + y^2 + z^2 - 0.25, in a frame centered at 0.5 with scale 2 in a box [0,1]^3.
-  LeafCell c;
+  ClippedQuadric c;
   c.box.lo = {0, 0, 0};
   c.box.hi = {1, 1, 1};
   c.frame.center = {0.5, 0.5, 0.5};
   c.frame.inv_scale = 2;  // local radius 0.5 -> model radius 0.25
   c.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25};
-  const auto h = intersect_clipped(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
+  const auto h = intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, (2.25) / 2);  // z = 0.25
   EXPECT_NEAR(h->gradient[0], 0, 1e-15);
@@ -544,53 +544,89 @@ TEST(Kernel, SphereNearRootAndGradient) {
   EXPECT_DOUBLE_EQ(h->u, 0.5);
   EXPECT_DOUBLE_EQ(h->v, 0.5);
   // From inside: the far root.
-  const auto in = intersect_clipped(c, Ray{{0.5, 0.5, 0.5}, {0, 0, 1}}, 0, kInf);
+  const auto in = intersect_ray(c, Ray{{0.5, 0.5, 0.5}, {0, 0, 1}}, 0, kInf);
   ASSERT_TRUE(in);
   EXPECT_DOUBLE_EQ(in->t, 0.25);
   // tfar before the surface: miss; tnear past both roots: miss.
-  EXPECT_FALSE(intersect_clipped(c, Ray{{0.5, 0.5, -2}, {0, 0, 1}}, 0, 2.2));
-  EXPECT_FALSE(intersect_clipped(c, Ray{{0.5, 0.5, -2}, {0, 0, 1}}, 2.8, kInf));
+  EXPECT_FALSE(intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 1}}, 0, 2.2));
+  EXPECT_FALSE(intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 1}}, 2.8, kInf));
   // tnear between the roots: the far root.
-  const auto mid = intersect_clipped(c, Ray{{0.5, 0.5, -2}, {0, 0, 1}}, 2.5, kInf);
+  const auto mid = intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 1}}, 2.5, kInf);
   ASSERT_TRUE(mid);
   EXPECT_DOUBLE_EQ(mid->t, 2.75);
   // D < 0.
-  EXPECT_FALSE(intersect_clipped(c, Ray{{0.9, 0.5, -2}, {0, 0, 1}}, 0, kInf));
+  EXPECT_FALSE(intersect_ray(c, Ray{{0.9, 0.5, -2}, {0, 0, 1}}, 0, kInf));
+}
+
+TEST(ClippedQuadric, EvalGradientAndTaubinDistanceInModelCoordinates) {
+  // The sphere above: F = (2 (p - 0.5))^2 - 0.25 with p in model coordinates.
+  ClippedQuadric c;
+  c.box = Box3{{0, 0, 0}, {1, 1, 1}};
+  c.frame.center = {0.5, 0.5, 0.5};
+  c.frame.inv_scale = 2;
+  c.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25};
+  c.kind = CellKind::General;
+  const Vec3 p{0.5, 0.5, 1};  // local (0, 0, 1)
+  EXPECT_EQ(c.eval(p), 0.75);
+  EXPECT_EQ(c.gradient(p), Vec3(0, 0, 4));  // local gradient (0, 0, 2) times inv_scale
+  EXPECT_EQ(c.taubin_distance(p), 0.75 / 4);
+  EXPECT_EQ(c.eval(Vec3{0.5, 0.75, 0.5}), 0);  // on the sphere
+  EXPECT_EQ(c.taubin_distance(Vec3{0.5, 0.75, 0.5}), 0);
+  EXPECT_EQ(c.taubin_distance(Vec3{0.5, 0.5, 0.5}), 1e30);  // grad F = 0, F != 0
+  // The kernel's gradient is this gradient at the hit.
+  const auto h = intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
+  ASSERT_TRUE(h);
+  EXPECT_LT((h->gradient - c.gradient(Vec3{0.5, 0.5, 0.25})).norm(), 1e-14);
+  // Bitwise equality of every field.
+  ClippedQuadric d = c;
+  EXPECT_TRUE(d.same_bits(c));
+  d.quadric.c[9] = std::nextafter(-0.25, 0.0);
+  EXPECT_FALSE(d.same_bits(c));
+  d = c;
+  d.box.hi[1] = 0.75;
+  EXPECT_FALSE(d.same_bits(c));
+  d = c;
+  d.kind = CellKind::Bivariate;
+  EXPECT_FALSE(d.same_bits(c));
+  d = c;
+  d.quadric.c[1] = -0.0;  // equal as a number, not as bits
+  EXPECT_EQ(c.quadric.c[1], 0.0);
+  EXPECT_FALSE(d.same_bits(c));
 }
 
 TEST(Kernel, NearRootOutsideBoxTakesFarRoot) {
   // Sphere of radius 0.5 at the origin, box only the upper half z in [0, 1]: a ray up the
   // z axis enters the sphere at z = -0.5 (outside the box) and leaves at z = 0.5 (inside).
-  LeafCell c = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25}});
+  ClippedQuadric c = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25}});
   c.box.lo[2] = 0;
-  const auto h = intersect_clipped(c, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf);
+  const auto h = intersect_ray(c, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, 3.5);
   EXPECT_GT(h->gradient[2], 0);
   // Both roots outside the box: miss.
   c.box.lo[2] = -0.4;
   c.box.hi[2] = 0.4;
-  EXPECT_FALSE(intersect_clipped(c, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf));
+  EXPECT_FALSE(intersect_ray(c, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf));
 }
 
 TEST(Kernel, LinearCaseAndDegenerateRays) {
   // Plane z = 0.25 (F = 2 * 0.5 z - 0.25): A == 0 exactly.
-  const LeafCell plane = unit_cell(Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});
-  const auto h = intersect_clipped(plane, Ray{{0.1, 0.2, -1}, {0, 0, 4}}, 0, kInf);
+  const ClippedQuadric plane = unit_cell(Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});
+  const auto h = intersect_ray(plane, Ray{{0.1, 0.2, -1}, {0, 0, 4}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, 1.25 / 4);
   EXPECT_DOUBLE_EQ(h->gradient[2], 1.0);
   // Ray parallel to the plane (A = B = 0): miss, also when lying in it (F == 0 along the ray).
-  EXPECT_FALSE(intersect_clipped(plane, Ray{{-2, 0, 0}, {1, 0, 0}}, 0, kInf));
-  EXPECT_FALSE(intersect_clipped(plane, Ray{{-2, 0, 0.25}, {1, 0, 0}}, 0, kInf));
+  EXPECT_FALSE(intersect_ray(plane, Ray{{-2, 0, 0}, {1, 0, 0}}, 0, kInf));
+  EXPECT_FALSE(intersect_ray(plane, Ray{{-2, 0, 0.25}, {1, 0, 0}}, 0, kInf));
   // Zero direction: miss, no NaN trouble.
-  EXPECT_FALSE(intersect_clipped(plane, Ray{{0, 0, 0.25}, {0, 0, 0}}, 0, kInf));
+  EXPECT_FALSE(intersect_ray(plane, Ray{{0, 0, 0.25}, {0, 0, 0}}, 0, kInf));
   // Cylinder x^2 + y^2 = 0.25 along z, ray along its axis: A = 0, B = 0, C < 0: miss.
-  const LeafCell cyl = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, 0, 0, -0.25}});
-  EXPECT_FALSE(intersect_clipped(cyl, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf));
+  const ClippedQuadric cyl = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, 0, 0, -0.25}});
+  EXPECT_FALSE(intersect_ray(cyl, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf));
   // A cone x^2 + y^2 - z^2 through its apex: a double root at the apex.
-  const LeafCell cone = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, -1, 0, 0}});
-  const auto apex = intersect_clipped(cone, Ray{{-2, 0, 0}, {1, 0, 0}}, 0, kInf);
+  const ClippedQuadric cone = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, -1, 0, 0}});
+  const auto apex = intersect_ray(cone, Ray{{-2, 0, 0}, {1, 0, 0}}, 0, kInf);
   ASSERT_TRUE(apex);
   EXPECT_DOUBLE_EQ(apex->t, 2.0);
 }
@@ -599,9 +635,9 @@ TEST(Kernel, NearlyPlanarIsAccurate) {
   // F = eps x^2 + z, a ray along x at height z0: roots of eps t^2 ... the physically relevant
   // root is where z + eps x^2 = 0. With eps = 1e-12 the naive formula loses ~12 digits.
   const double eps = 1e-12;
-  const LeafCell c = unit_cell(Quadric{{eps, 0, 0, 0, 0, 0, 0, 0, 0.5, 0}});
+  const ClippedQuadric c = unit_cell(Quadric{{eps, 0, 0, 0, 0, 0, 0, 0, 0.5, 0}});
   // Ray from (-0.5, 0, 1) downward-slanted: o + t d, d = (1, 0, -1).
-  const auto h = intersect_clipped(c, Ray{{-0.5, 0, 1}, {1, 0, -1}}, 0, kInf);
+  const auto h = intersect_ray(c, Ray{{-0.5, 0, 1}, {1, 0, -1}}, 0, kInf);
   ASSERT_TRUE(h);
   // eps (t - 0.5)^2 + 1 - t = 0 -> t = 1 + eps (t-0.5)^2 ~ 1 + eps/4.
   const double expect = 1 + eps * 0.25;
@@ -620,13 +656,13 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
     const Vec3 p(0.5, U(rng), U(rng));
     Vec3 n(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
     n.normalize();
-    LeafCell a, b;
+    ClippedQuadric a, b;
     a.box = left, b.box = right;
     a.frame.center = {0.31 + 0.1 * U(rng), 0.47, 0.52};
     a.frame.inv_scale = 1.7 + U(rng);
     b.frame.center = {0.77, 0.4 + 0.1 * U(rng), 0.58};
     b.frame.inv_scale = 1.3 + U(rng);
-    for (LeafCell* c : {&a, &b}) {
+    for (ClippedQuadric* c : {&a, &b}) {
       // Model F = n.(x - p) = n.(local / s + center - p): g = n / s, k = n.(center - p).
       const Vec3 ctr(c->frame.center[0], c->frame.center[1], c->frame.center[2]);
       const double s = c->frame.inv_scale;
@@ -636,8 +672,8 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
     const Vec3 eye(U(rng) * 3 - 1, U(rng) * 3 - 1, -2 - U(rng));
     Ray r;
     for (int k = 0; k < 3; ++k) r.origin[k] = eye[k], r.direction[k] = p[k] - eye[k];
-    const bool ha = intersect_clipped(a, r, 0, kInf).has_value();
-    const bool hb = intersect_clipped(b, r, 0, kInf).has_value();
+    const bool ha = intersect_ray(a, r, 0, kInf).has_value();
+    const bool hb = intersect_ray(b, r, 0, kInf).has_value();
     hits += ha || hb;
     cracks += !(ha || hb);
   }
@@ -645,11 +681,11 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
   EXPECT_EQ(cracks, 0);
   EXPECT_GT(hits, 19000);
   // And the tolerance is tiny: a surface point 1e-7 of the cell outside the box is rejected.
-  LeafCell c = unit_cell(Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});  // z = 0.25
+  ClippedQuadric c = unit_cell(Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});  // z = 0.25
   c.box.hi[0] = 0.1;
-  EXPECT_TRUE(intersect_clipped(c, Ray{{0.1, 0, -1}, {0, 0, 1}}, 0, kInf));
-  EXPECT_TRUE(intersect_clipped(c, Ray{{0.1 + 1e-10, 0, -1}, {0, 0, 1}}, 0, kInf));
-  EXPECT_FALSE(intersect_clipped(c, Ray{{0.1 + 2e-7, 0, -1}, {0, 0, 1}}, 0, kInf));
+  EXPECT_TRUE(intersect_ray(c, Ray{{0.1, 0, -1}, {0, 0, 1}}, 0, kInf));
+  EXPECT_TRUE(intersect_ray(c, Ray{{0.1 + 1e-10, 0, -1}, {0, 0, 1}}, 0, kInf));
+  EXPECT_FALSE(intersect_ray(c, Ray{{0.1 + 2e-7, 0, -1}, {0, 0, 1}}, 0, kInf));
   EXPECT_LT(box_face_tolerance(c.box), 1e-8);
 }
 
@@ -665,7 +701,7 @@ void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
     const Shape shape = kShapes[rep % 9];
     const double size = gen.log_uniform(1e-4, 1);
     const Case base = gen.make(shape, RayKind::Toward, size, 1);
-    const PaddedBox box = padded_box(base.cell.box);
+    const Box3 box = padded_box(base.cell.box);
     RayPacket8 rays;
     for (int i = 0; i < 8; ++i) {
       // Rays of every kind at the packet's one cell, as Embree sends them.
@@ -683,19 +719,19 @@ void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
     for (int i = 0; i < 8; ++i) {
       if (!((active >> i) & 1u)) continue;
       ++lanes_checked;
-      QuadricHit h;
-      const bool f = intersect_clipped_lane(box, base.cell, rays.ox[i], rays.oy[i], rays.oz[i],
-                                            rays.dx[i], rays.dy[i], rays.dz[i], rays.tnear[i],
-                                            rays.tfar[i], h);
-      ASSERT_EQ(f, bool((found >> i) & 1u)) << kernel.name << " rep " << rep << " lane " << i;
-      if (!f) continue;
+      const Ray ray{{rays.ox[i], rays.oy[i], rays.oz[i]}, {rays.dx[i], rays.dy[i], rays.dz[i]}};
+      const std::optional<QuadricHit> h =
+          intersect_ray(box, base.cell, ray, rays.tnear[i], rays.tfar[i]);
+      ASSERT_EQ(h.has_value(), bool((found >> i) & 1u))
+          << kernel.name << " rep " << rep << " lane " << i;
+      if (!h) continue;
       ++hits;
-      EXPECT_EQ(h.t, out.t[i]) << kernel.name;
-      EXPECT_EQ(h.gradient[0], out.gx[i]) << kernel.name;
-      EXPECT_EQ(h.gradient[1], out.gy[i]) << kernel.name;
-      EXPECT_EQ(h.gradient[2], out.gz[i]) << kernel.name;
-      EXPECT_EQ(h.u, out.u[i]) << kernel.name;
-      EXPECT_EQ(h.v, out.v[i]) << kernel.name;
+      EXPECT_EQ(h->t, out.t[i]) << kernel.name;
+      EXPECT_EQ(h->gradient[0], out.gx[i]) << kernel.name;
+      EXPECT_EQ(h->gradient[1], out.gy[i]) << kernel.name;
+      EXPECT_EQ(h->gradient[2], out.gz[i]) << kernel.name;
+      EXPECT_EQ(h->u, out.u[i]) << kernel.name;
+      EXPECT_EQ(h->v, out.v[i]) << kernel.name;
     }
   }
   // The comparison means something only if both outcomes occur often.

@@ -8,7 +8,10 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "quadric_core/model.hpp"
 
@@ -19,15 +22,15 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 TreeNode make_node(Box3 box, CellKind kind, double error, std::uint8_t depth) {
   TreeNode n;
-  n.box = box;
-  n.kind = kind;
+  n.surface.box = box;
+  n.surface.kind = kind;
   n.error = error;
   n.depth = depth;
   n.point_count = kind == CellKind::Empty ? 0 : 100u >> depth;
   if (kind != CellKind::Empty) {
-    for (int i = 0; i < 3; ++i) n.frame.center[i] = box.center(i);
-    n.frame.inv_scale = 1 / (0.75 * box.diagonal());
-    for (int k = 0; k < 10; ++k) n.quadric.c[k] = 0.1 * (k + 1) * (depth + 1);
+    for (int i = 0; i < 3; ++i) n.surface.frame.center[i] = box.center(i);
+    n.surface.frame.inv_scale = 1 / (0.75 * box.diagonal());
+    for (int k = 0; k < 10; ++k) n.surface.quadric.c[k] = 0.1 * (k + 1) * (depth + 1);
   }
   return n;
 }
@@ -36,8 +39,8 @@ void split(Model& m, std::uint32_t parent, int axis) {
   TreeNode& p = m.nodes[parent];
   p.first_child = std::uint32_t(m.nodes.size());
   p.split_axis = std::uint8_t(axis);
-  p.split = p.box.center(axis);
-  Box3 lo = p.box, hi = p.box;
+  p.split = p.box().center(axis);
+  Box3 lo = p.box(), hi = p.box();
   lo.hi[axis] = p.split;
   hi.lo[axis] = p.split;
   const auto depth = std::uint8_t(p.depth + 1);
@@ -51,8 +54,7 @@ void split(Model& m, std::uint32_t parent, int axis) {
 //                    7 (B, .002) 8 (B, .003)
 Model hand_built() {
   Model m;
-  m.transform.scale = 2.5;
-  m.transform.offset = {-1, 0.5, 3};
+  m.transform = ModelTransform(2.5, {-1, 0.5, 3});
   m.diagonal = 1.0;
   m.point_count = 1234;
   m.options.error = 0.01;
@@ -69,24 +71,20 @@ Model hand_built() {
                             CellKind::Empty,     CellKind::Bivariate, CellKind::Bivariate};
   const double errors[] = {0.5, 0.2, 0.05, 0.01, 0.08, 0.004, 0, 0.002, 0.003};
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
-    const TreeNode fresh = make_node(m.nodes[i].box, kinds[i], errors[i], m.nodes[i].depth);
-    m.nodes[i].kind = fresh.kind;
+    const TreeNode fresh = make_node(m.nodes[i].box(), kinds[i], errors[i], m.nodes[i].depth);
+    m.nodes[i].surface.kind = fresh.surface.kind;
     m.nodes[i].error = fresh.error;
-    m.nodes[i].frame = fresh.frame;
-    m.nodes[i].quadric = fresh.quadric;
+    m.nodes[i].surface.frame = fresh.surface.frame;
+    m.nodes[i].surface.quadric = fresh.surface.quadric;
     m.nodes[i].point_count = fresh.point_count;
   }
-  // The full tree's non-empty leaves, depth first.
-  for (std::uint32_t i : {3u, 7u, 8u, 5u}) {
-    const TreeNode& n = m.nodes[i];
-    m.leaves.push_back(LeafCell{n.box, n.frame, n.quadric, n.kind, i});
-  }
+  // The full tree's non-empty leaves, depth first, are nodes 3, 7, 8, 5 (Model::cells()).
   return m;
 }
 
-std::vector<std::uint32_t> cut_nodes(const Model& m, double level) {
+std::vector<std::uint32_t> cut_nodes(const Model& m, std::optional<double> level) {
   std::vector<std::uint32_t> out;
-  for (const LeafCell& c : cut_leaves(m, level)) out.push_back(c.node);
+  for (const LeafCell& c : m.cells(level)) out.push_back(c.node);
   return out;
 }
 
@@ -100,39 +98,57 @@ TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
   EXPECT_EQ(cut_nodes(m, 0.05), (V{3, 7, 8, 2}));
   EXPECT_EQ(cut_nodes(m, 0.01), (V{3, 7, 8, 5}));  // the empty leaf 6 is skipped
   EXPECT_EQ(cut_nodes(m, 0.0), (V{3, 7, 8, 5}));   // leaves stop the descent
+  EXPECT_EQ(cut_nodes(m, std::nullopt), (V{3, 7, 8, 5}));  // no level: the finest cut
   // The diagonal scales the level: errors are absolute, levels are fractions of it.
   Model scaled = m;
   scaled.diagonal = 2.0;
   EXPECT_EQ(cut_nodes(scaled, 0.15), (V{1, 2}));
 
-  const CutCounts c = count_cut(m, 0.1);
+  const CutCounts c = m.counts(0.1);
   EXPECT_EQ(c.general, 1u);  // node 4
   EXPECT_EQ(c.bivariate, 2u);  // nodes 3, 2
   EXPECT_EQ(c.total(), 3u);
-  EXPECT_EQ(count_cut(m, 0.01).bivariate, 4u);
-  EXPECT_EQ(count_cut(m, 0.01).general, 0u);
+  EXPECT_EQ(m.counts(0.01).bivariate, 4u);
+  EXPECT_EQ(m.counts(0.01).general, 0u);
+  EXPECT_EQ(m.counts().bivariate, 4u);
+  EXPECT_EQ(m.counts().general, 0u);
+  // Each cell is its node's clipped quadric.
+  for (const LeafCell& cell : m.cells(0.1))
+    EXPECT_TRUE(cell.surface.same_bits(m.nodes[cell.node].surface)) << "node " << cell.node;
 }
 
-TEST(Cut, AtTheModelErrorGivesTheStoredLeaves) {
-  const Model m = hand_built();
-  const auto cells = cut_leaves(m, m.options.error);
-  ASSERT_EQ(cells.size(), m.leaves.size());
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    EXPECT_EQ(cells[i].node, m.leaves[i].node);
-    EXPECT_EQ(cells[i].kind, m.leaves[i].kind);
-    EXPECT_EQ(cells[i].quadric.c, m.leaves[i].quadric.c);
-    EXPECT_EQ(cells[i].box.lo, m.leaves[i].box.lo);
-    EXPECT_EQ(cells[i].frame.inv_scale, m.leaves[i].frame.inv_scale);
+// The message of what `f` throws ("(no exception)" if nothing).
+template <class F>
+std::string thrown_message(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
   }
+  return "(no exception)";
+}
+
+TEST(Cut, InvalidLevelsAreRefused) {
+  const Model m = hand_built();
+  for (double level : {-0.1, -1e-300, kNaN}) {
+    EXPECT_THROW(m.cells(level), std::runtime_error) << level;
+    EXPECT_THROW(m.counts(level), std::runtime_error) << level;
+    const std::string e = thrown_message([&] { m.cells(level); });
+    EXPECT_EQ(e.rfind("error level must be a finite number >= 0", 0), 0u) << e;
+  }
+  EXPECT_NO_THROW(m.cells(0.0));
+  EXPECT_NO_THROW(m.cells(std::nullopt));
 }
 
 TEST(Cut, InnerNodeWithoutFitIsReplacedByItsChildren) {
   Model m = hand_built();
-  m.nodes[1].kind = CellKind::Empty;  // e.g. a failed fit
+  m.nodes[1].surface.kind = CellKind::Empty;  // e.g. a failed fit
   EXPECT_EQ(cut_nodes(m, 0.3), (std::vector<std::uint32_t>{3, 4, 2}));
   m.nodes[1].first_child = 0xFFFF;  // a hand-built malformed tree is refused, not followed
-  m.nodes[1].kind = CellKind::General;
-  EXPECT_THROW(cut_leaves(m, 0.0), std::runtime_error);
+  m.nodes[1].surface.kind = CellKind::General;
+  EXPECT_THROW(m.cells(0.0), std::runtime_error);
+  EXPECT_THROW(m.cells(), std::runtime_error);
+  EXPECT_THROW(m.counts(0.0), std::runtime_error);
 }
 
 // ---- Round trip and layout.
@@ -142,8 +158,7 @@ bool same_bits(double a, double b) {
 }
 
 // Box, frame, coefficients and kind bit for bit: the part TreeNode and LeafCell share.
-template <class Cell>
-void expect_same_clipped_quadric(const Cell& x, const Cell& y) {
+void expect_same_clipped_quadric(const ClippedQuadric& x, const ClippedQuadric& y) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
     EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
@@ -155,8 +170,10 @@ void expect_same_clipped_quadric(const Cell& x, const Cell& y) {
 }
 
 void expect_identical(const Model& a, const Model& b) {
-  EXPECT_TRUE(same_bits(a.transform.scale, b.transform.scale));
-  for (int i = 0; i < 3; ++i) EXPECT_TRUE(same_bits(a.transform.offset[i], b.transform.offset[i]));
+  EXPECT_TRUE(same_bits(a.transform.scale(), b.transform.scale()));
+  EXPECT_TRUE(same_bits(a.transform.inv_scale(), b.transform.inv_scale()));
+  for (int i = 0; i < 3; ++i)
+    EXPECT_TRUE(same_bits(a.transform.offset()[i], b.transform.offset()[i]));
   EXPECT_TRUE(same_bits(a.diagonal, b.diagonal));
   EXPECT_EQ(a.point_count, b.point_count);
   EXPECT_TRUE(same_bits(a.options.error, b.options.error));
@@ -168,7 +185,7 @@ void expect_identical(const Model& a, const Model& b) {
   ASSERT_EQ(a.nodes.size(), b.nodes.size());
   for (std::size_t i = 0; i < a.nodes.size(); ++i) {
     const TreeNode &x = a.nodes[i], &y = b.nodes[i];
-    expect_same_clipped_quadric(x, y);
+    expect_same_clipped_quadric(x.surface, y.surface);
     EXPECT_TRUE(same_bits(x.error, y.error));
     EXPECT_EQ(x.point_count, y.point_count);
     EXPECT_EQ(x.first_child, y.first_child);
@@ -177,19 +194,19 @@ void expect_identical(const Model& a, const Model& b) {
     EXPECT_EQ(x.reserved, y.reserved);
     EXPECT_TRUE(same_bits(x.split, y.split));
   }
-  ASSERT_EQ(a.leaves.size(), b.leaves.size());
-  for (std::size_t i = 0; i < a.leaves.size(); ++i) {
-    const LeafCell &x = a.leaves[i], &y = b.leaves[i];
-    expect_same_clipped_quadric(x, y);
+  const std::vector<LeafCell> la = a.cells(), lb = b.cells();
+  ASSERT_EQ(la.size(), lb.size());
+  for (std::size_t i = 0; i < la.size(); ++i) {
+    const LeafCell &x = la[i], &y = lb[i];
+    expect_same_clipped_quadric(x.surface, y.surface);
     EXPECT_EQ(x.node, y.node);
   }
 }
 
 TEST(ModelFile, RoundTripIsBitExact) {
   Model m = hand_built();
-  m.nodes[3].quadric.c[2] = -0.0;  // signed zero and subnormals survive
-  m.nodes[3].quadric.c[4] = 4.9e-324;
-  m.leaves[0].quadric = m.nodes[3].quadric;
+  m.nodes[3].surface.quadric.c[2] = -0.0;  // signed zero and subnormals survive
+  m.nodes[3].surface.quadric.c[4] = 4.9e-324;
   const auto bytes = serialize_model(m, "mem.qsm");
   EXPECT_EQ(bytes.size(), 120u + 9 * 192 + 4 * 168 + 4);
   expect_identical(m, parse_model(bytes, "mem.qsm"));
@@ -245,7 +262,7 @@ TEST(ModelFile, LayoutMatchesTheSpec) {
   EXPECT_EQ(le32(b, 112), 1u);       // point median
   const std::size_t node1 = 120 + 192;
   EXPECT_EQ(le_f64(b, node1 + 24), 0.5);  // node 1 box hi x (split at 0.5)
-  EXPECT_EQ(le_f64(b, node1 + 80), m.nodes[1].quadric.c[0]);
+  EXPECT_EQ(le_f64(b, node1 + 80), m.nodes[1].surface.quadric.c[0]);
   EXPECT_EQ(le32(b, node1 + 160), 2u);                    // kind general
   EXPECT_EQ(le_f64(b, node1 + 168), 0.2);                 // error
   EXPECT_EQ(le32(b, node1 + 176), m.nodes[1].first_child);
@@ -256,6 +273,50 @@ TEST(ModelFile, LayoutMatchesTheSpec) {
   EXPECT_EQ(le32(b, leaf2 + 160), 1u);  // bivariate
   EXPECT_EQ(le32(b, leaf2 + 164), 8u);  // node 8
   EXPECT_EQ(le32(b, b.size() - 4), crc32_bitwise(b, b.size() - 4));
+}
+
+std::uint64_t le64(const std::vector<std::byte>& b, std::size_t at) {
+  return std::uint64_t(le32(b, at)) | std::uint64_t(le32(b, at + 4)) << 32;
+}
+
+// The leaf records of a file image, decoded straight from the bytes (layout in model.hpp).
+std::vector<LeafCell> leaf_records(const std::vector<std::byte>& b) {
+  const std::uint64_t nodes = le64(b, 20), leaves = le64(b, 28);
+  std::vector<LeafCell> out(leaves);
+  for (std::size_t i = 0; i < leaves; ++i) {
+    const std::size_t at = 120 + nodes * 192 + i * 168;
+    ClippedQuadric& s = out[i].surface;
+    for (int k = 0; k < 3; ++k) {
+      s.box.lo[k] = le_f64(b, at + 8 * k);
+      s.box.hi[k] = le_f64(b, at + 24 + 8 * k);
+      s.frame.center[k] = le_f64(b, at + 48 + 8 * k);
+    }
+    s.frame.inv_scale = le_f64(b, at + 72);
+    for (int k = 0; k < 10; ++k) s.quadric.c[k] = le_f64(b, at + 80 + 8 * k);
+    s.kind = CellKind(le32(b, at + 160));
+    out[i].node = le32(b, at + 164);
+  }
+  return out;
+}
+
+// The file's leaf records are the cut at the model's error (here: the finest cut), each
+// repeating its node's clipped quadric bit for bit.
+TEST(Cut, AtTheModelErrorGivesTheStoredLeaves) {
+  const Model m = hand_built();
+  const auto cells = m.cells(m.options.error);
+  const auto finest = m.cells();
+  const auto stored = leaf_records(serialize_model(m, "mem.qsm"));
+  ASSERT_EQ(cells.size(), 4u);
+  ASSERT_EQ(cells.size(), stored.size());
+  ASSERT_EQ(cells.size(), finest.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(cells[i].node, stored[i].node);
+    EXPECT_EQ(cells[i].node, finest[i].node);
+    expect_same_clipped_quadric(cells[i].surface, stored[i].surface);
+    expect_same_clipped_quadric(cells[i].surface, finest[i].surface);
+    expect_same_clipped_quadric(cells[i].surface, m.nodes[cells[i].node].surface);
+  }
 }
 
 // ---- Corruption: each class is refused with its message.
@@ -322,7 +383,9 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
        "no root node"},
       {"flipped bit", [&](auto& b) { b[node(2, 80)] ^= std::byte(1); }, "checksum mismatch",
        false},
-      {"scale", [](auto& b) { put_f64(b, 36, 0); }, "transform scale is not positive"},
+      {"scale", [](auto& b) { put_f64(b, 36, 0); }, "transform scale is not finite and positive"},
+      {"scale inf", [](auto& b) { put_f64(b, 36, INFINITY); },
+       "transform scale is not finite and positive"},
       {"offset", [](auto& b) { put_f64(b, 52, kNaN); }, "transform offset is not finite"},
       {"diagonal", [](auto& b) { put_f64(b, 68, -1); }, "diagonal is not positive"},
       {"option error", [](auto& b) { put_f64(b, 84, kNaN); }, "option error is not finite"},
@@ -352,7 +415,43 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
       {"split axis", [&](auto& b) { b[node(0, 180)] = std::byte(3); }, "node 0 splits axis 3"},
       {"split NaN", [&](auto& b) { put_f64(b, node(0, 184), kNaN); }, "node 0 split"},
       {"leaf NaN", [&](auto& b) { put_f64(b, leaf(1, 80), kNaN); }, "leaf 1 quadric"},
-      {"leaf box", [&](auto& b) { put_f64(b, leaf(1, 0), -3); }, "leaf 1 box is outside"},
+      // A leaf record must repeat its node bit for bit: any field that differs is refused.
+      {"leaf box", [&](auto& b) { put_f64(b, leaf(1, 0), -3); },
+       "corrupt: leaf 1 disagrees with its node 7"},
+      {"leaf box hi", [&](auto& b) { put_f64(b, leaf(2, 32), 0.9); },
+       "corrupt: leaf 2 disagrees with its node 8"},
+      {"leaf coefficient", [&](auto& b) { put_f64(b, leaf(0, 80 + 8 * 3), 0.125); },
+       "corrupt: leaf 0 disagrees with its node 3"},
+      {"leaf coefficient ulp",
+       [&](auto& b) {
+         put64(b, leaf(0, 80), std::bit_cast<std::uint64_t>(le_f64(b, leaf(0, 80))) ^ 1);
+       },
+       "corrupt: leaf 0 disagrees with its node 3"},
+      {"leaf frame center", [&](auto& b) { put_f64(b, leaf(3, 56), 0.123); },
+       "corrupt: leaf 3 disagrees with its node 5"},
+      {"leaf inv scale", [&](auto& b) { put_f64(b, leaf(1, 72), 3.0); },
+       "corrupt: leaf 1 disagrees with its node 7"},
+      {"leaf other kind", [&](auto& b) { put32(b, leaf(0, 160), 2); },
+       "corrupt: leaf 0 disagrees with its node 3"},
+      // Leaf records follow Model::cells() order and count.
+      {"leaf order", [&](auto& b) { put32(b, leaf(1, 164), 8); put32(b, leaf(2, 164), 7); },
+       "corrupt: leaf 1 refers to node 8, expected node 7"},
+      {"leaf on empty node", [&](auto& b) { put32(b, leaf(3, 164), 6); },
+       "corrupt: leaf 3 refers to node 6, expected node 5"},
+      {"missing leaf record",
+       [&](auto& b) {
+         put64(b, 28, 3);
+         b.erase(b.begin() + std::ptrdiff_t(leaf(3, 0)), b.begin() + std::ptrdiff_t(leaf(4, 0)));
+       },
+       "corrupt: 3 leaf records for 4 non-empty leaf nodes"},
+      {"extra leaf record",
+       [&](auto& b) {
+         put64(b, 28, 5);
+         const std::vector<std::byte> copy(b.begin() + std::ptrdiff_t(leaf(3, 0)),
+                                           b.begin() + std::ptrdiff_t(leaf(4, 0)));
+         b.insert(b.begin() + std::ptrdiff_t(leaf(4, 0)), copy.begin(), copy.end());
+       },
+       "corrupt: 5 leaf records for 4 non-empty leaf nodes"},
       {"leaf kind", [&](auto& b) { put32(b, leaf(0, 160), 3); }, "leaf 0 has unknown kind 3"},
       {"leaf empty", [&](auto& b) { put32(b, leaf(0, 160), 0); }, "leaf 0 is empty"},
       {"leaf node range", [&](auto& b) { put32(b, leaf(3, 164), 9); }, "leaf 3 refers to node 9"},
@@ -376,17 +475,60 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
 
 TEST(ModelFile, SaveRefusesModelsThatWouldNotLoad) {
   Model m = hand_built();
-  m.leaves[1].quadric.c[3] = kNaN;
+  m.nodes[7].surface.quadric.c[3] = kNaN;  // leaf 1 of the file (leaves are the nodes' cells)
   const auto path = std::filesystem::temp_directory_path() / "quadrics_test_refused.qsm";
   try {
     save_model(path, m);
     FAIL() << "saved a NaN coefficient";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot save: leaf 1 quadric coefficient"),
+    EXPECT_NE(std::string(e.what()).find("cannot save: node 7 quadric coefficient"),
               std::string::npos)
         << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+void write_file(const std::filesystem::path& p, const std::vector<std::byte>& b);
+
+// Leaf records only repeat their nodes: a file whose leaf record was edited (and re-checksummed)
+// is refused rather than silently rendering a surface the tree does not hold.
+TEST(ModelFile, LeafDisagreeingWithItsNodeIsRefused) {
+  auto bytes = serialize_model(hand_built(), "mem.qsm");
+  const std::size_t leaf0 = 120 + 9 * 192;
+  put_f64(bytes, leaf0 + 80 + 8 * 9, le_f64(bytes, leaf0 + 80 + 8 * 9) + 0.5);  // coefficient j
+  fix_crc(bytes);
+  const auto path = std::filesystem::temp_directory_path() / "quadrics_test_disagree.qsm";
+  write_file(path, bytes);
+  try {
+    load_model(path);
+    FAIL() << "loaded a leaf record that disagrees with its node";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(path.string() + ": corrupt: leaf 0 disagrees with its node 3", 0), 0u)
+        << what;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(ModelTransform, MapsBothWaysAndRefusesBadScales) {
+  const ModelTransform identity;
+  EXPECT_EQ(identity.scale(), 1.0);
+  EXPECT_EQ(identity.offset(), Vec3::Zero());
+  const ModelTransform t(2.5, {-1, 0.5, 3});
+  EXPECT_EQ(t.inv_scale(), 1 / 2.5);
+  const Vec3 p{0.25, 0.5, 1};
+  EXPECT_EQ(t.to_input(p), Vec3(-0.375, 1.75, 5.5));
+  EXPECT_EQ(t.to_input(0.5, 1), 1.75);
+  EXPECT_NEAR((t.to_normalized(t.to_input(p)) - p).norm(), 0, 1e-15);
+  EXPECT_NEAR(t.to_normalized(1.75, 1), 0.5, 1e-15);
+  EXPECT_EQ(t.direction_to_normalized(Vec3(2.5, 0, -5)), Vec3(1, 0, -2));
+  const Box3 b = t.to_input(Box3({0, 0, 0}, {1, 1, 1}));
+  EXPECT_EQ(b.lo, Vec3(-1, 0.5, 3));
+  EXPECT_EQ(b.hi, Vec3(1.5, 3, 5.5));
+  for (double bad : {0.0, -1.0, kNaN, double(INFINITY)})
+    EXPECT_THROW(ModelTransform(bad, Vec3::Zero()), std::runtime_error) << bad;
+  EXPECT_THROW(ModelTransform(1, Vec3(0, kNaN, 0)), std::runtime_error);
+  EXPECT_THROW(ModelTransform(1, Vec3(INFINITY, 0, 0)), std::runtime_error);
 }
 
 TEST(ModelFile, MissingFileIsAClearError) {
@@ -405,7 +547,7 @@ TEST(ModelFile, FuzzCorpusSeedsLoad) {
   const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
   ASSERT_TRUE(std::filesystem::exists(dir / "tree.qsm"));
   EXPECT_EQ(load_model(dir / "tree.qsm").nodes.size(), 9u);
-  EXPECT_EQ(load_model(dir / "root.qsm").leaves.size(), 1u);
+  EXPECT_EQ(load_model(dir / "root.qsm").cells().size(), 1u);
   EXPECT_THROW(load_model(dir / "tree_truncated.qsm"), std::runtime_error);
 }
 
@@ -422,8 +564,6 @@ TEST(ModelFile, DISABLED_WriteFuzzCorpus) {
   write_file(dir / "tree_truncated.qsm", {tree.begin(), tree.begin() + 700});
   Model root;
   root.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, CellKind::General, 0.001, 0));
-  root.leaves.push_back(LeafCell{root.nodes[0].box, root.nodes[0].frame, root.nodes[0].quadric,
-                                 CellKind::General, 0});
   const auto one = serialize_model(root, "root.qsm");
   write_file(dir / "root.qsm", one);
   write_file(dir / "root_header_only.qsm", {one.begin(), one.begin() + 120});

@@ -12,9 +12,9 @@ constexpr double kPi = 3.14159265358979323846;
 
 // A sphere of radius r at c (model coordinates) expressed in `frame`'s local coordinates:
 // |local / s + center - c|^2 - r^2, divided by 1/s^2 to keep the coefficients O(1).
-Quadric sphere_in(const LocalFrame& f, const std::array<double, 3>& c, double r) {
+Quadric sphere_in(const LocalFrame& f, const Vec3& c, double r) {
   const double s = f.inv_scale;
-  std::array<double, 3> d;  // center - c, in local units
+  Vec3 d;  // center - c, in local units
   for (int i = 0; i < 3; ++i) d[i] = (f.center[i] - c[i]) * s;
   // |x + d|^2 - (r s)^2
   return Quadric{{1, 0, 0, d[0], 1, 0, d[1], 1, d[2],
@@ -33,7 +33,7 @@ double signed_volume(const TriangleMesh& m) {
   return v;
 }
 
-void expect_sphere(const TriangleMesh& m, const std::array<double, 3>& c, double r) {
+void expect_sphere(const TriangleMesh& m, const Vec3& c, double r) {
   ASSERT_GT(m.triangles.size(), 100u);
   ASSERT_EQ(m.normals.size(), m.vertices.size());
   for (std::size_t i = 0; i < m.vertices.size(); ++i) {
@@ -54,14 +54,14 @@ void expect_sphere(const TriangleMesh& m, const std::array<double, 3>& c, double
 
 TEST(Polygonize, SphereInOneLeafIsWatertight) {
   LeafCell cell;
-  cell.box = Box3{{0, 0, 0}, {1, 1, 1}};
-  cell.frame.center = {0.45, 0.5, 0.55};
-  cell.frame.inv_scale = 1.6;
-  cell.kind = CellKind::General;
-  cell.quadric = sphere_in(cell.frame, {0.5, 0.5, 0.5}, 0.3);
+  cell.surface.box = Box3{{0, 0, 0}, {1, 1, 1}};
+  cell.surface.frame.center = {0.45, 0.5, 0.55};
+  cell.surface.frame.inv_scale = 1.6;
+  cell.surface.kind = CellKind::General;
+  cell.surface.quadric = sphere_in(cell.surface.frame, {0.5, 0.5, 0.5}, 0.3);
   PolygonizeOptions o;
   o.resolution = 40;
-  const TriangleMesh m = polygonize(std::span(&cell, 1), cell.box, o);
+  const TriangleMesh m = polygonize(std::span(&cell, 1), cell.surface.box, o);
   expect_sphere(m, {0.5, 0.5, 0.5}, 0.3);
   const MeshTopology t = mesh_topology(m);
   EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
@@ -73,15 +73,14 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
   // The root split in 8 octants, one shared frame: neighbouring leaves compute identical roots
   // on shared faces, so the merged mesh is closed; each leaf only meshes inside its box.
   Model model;
-  model.transform.scale = 2.0;
-  model.transform.offset = {10, 0, -5};
+  model.transform = ModelTransform(2.0, {10, 0, -5});
   TreeNode root;
-  root.box = Box3{{0, 0, 0}, {1, 1, 1}};
-  root.kind = CellKind::General;
+  root.surface.box = Box3{{0, 0, 0}, {1, 1, 1}};
+  root.surface.kind = CellKind::General;
   root.error = 1;  // coarse level: never chosen below
-  root.frame.center = {0.5, 0.5, 0.5};
-  root.frame.inv_scale = 1.3;
-  root.quadric = sphere_in(root.frame, {0.5, 0.5, 0.5}, 0.35);
+  root.surface.frame.center = {0.5, 0.5, 0.5};
+  root.surface.frame.inv_scale = 1.3;
+  root.surface.quadric = sphere_in(root.surface.frame, {0.5, 0.5, 0.5}, 0.35);
   model.nodes.push_back(root);
   // Depth-first octree as a binary kD-tree: x, then y, then z splits.
   std::vector<std::uint32_t> level{0};
@@ -94,8 +93,8 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
       parent.split = 0.5;
       TreeNode lo = parent, hi = parent;
       lo.first_child = hi.first_child = 0;
-      lo.box.hi[axis] = 0.5;
-      hi.box.lo[axis] = 0.5;
+      lo.surface.box.hi[axis] = 0.5;
+      hi.surface.box.lo[axis] = 0.5;
       lo.error = hi.error = axis == 2 ? 0.0 : 1.0;
       next.push_back(std::uint32_t(model.nodes.size()));
       model.nodes.push_back(lo);
@@ -113,14 +112,14 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
                               << t.inconsistent_edges;
 
   // One octant alone is an open patch: the boundary is reported.
-  const auto cells = cut_leaves(model, 0.001);
+  const auto cells = model.cells(0.001);
   ASSERT_EQ(cells.size(), 8u);
-  const TriangleMesh part = polygonize(std::span(cells.data(), 1), root.box, o);
+  const TriangleMesh part = polygonize(std::span(cells.data(), 1), model.root_box(), o);
   EXPECT_GT(mesh_topology(part).boundary_edges, 10u);
   for (const auto& v : part.vertices)
     for (int k = 0; k < 3; ++k) {
-      EXPECT_GE(v[k], cells[0].box.lo[k] - 1e-7);
-      EXPECT_LE(v[k], cells[0].box.hi[k] + 1e-7);
+      EXPECT_GE(v[k], cells[0].surface.box.lo[k] - 1e-7);
+      EXPECT_LE(v[k], cells[0].surface.box.hi[k] + 1e-7);
     }
 }
 

@@ -11,7 +11,7 @@
 namespace quadrics {
 namespace {
 
-using Vec = std::array<double, 3>;
+using Vec = Vec3;
 
 void add(PointCloud& c, const Vec& p) {
   c.x.push_back(static_cast<float>(p[0]));

@@ -11,14 +11,14 @@ namespace quadrics {
 namespace {
 
 // The same float arithmetic the index documents: float query, ((dx² + dy²) + dz²).
-float squared_distance(const PointCloud& c, std::size_t i, const std::array<double, 3>& q) {
+float squared_distance(const PointCloud& c, std::size_t i, const Vec3& q) {
   const float dx = static_cast<float>(q[0]) - c.x[i];
   const float dy = static_cast<float>(q[1]) - c.y[i];
   const float dz = static_cast<float>(q[2]) - c.z[i];
   return dx * dx + dy * dy + dz * dz;
 }
 
-std::vector<std::uint32_t> brute_radius(const PointCloud& c, const std::array<double, 3>& q,
+std::vector<std::uint32_t> brute_radius(const PointCloud& c, const Vec3& q,
                                         double r) {
   std::vector<std::uint32_t> out;
   const float bound = static_cast<float>(r * r);
@@ -29,7 +29,7 @@ std::vector<std::uint32_t> brute_radius(const PointCloud& c, const std::array<do
 
 // All points by (squared distance, index): the k nearest are its first k entries.
 std::vector<std::pair<float, std::uint32_t>> brute_ranking(const PointCloud& c,
-                                                           const std::array<double, 3>& q) {
+                                                           const Vec3& q) {
   std::vector<std::pair<float, std::uint32_t>> all;
   for (std::size_t i = 0; i < c.size(); ++i)
     all.emplace_back(squared_distance(c, i, q), static_cast<std::uint32_t>(i));
@@ -58,10 +58,10 @@ PointCloud random_cloud(std::size_t n, unsigned seed) {
   return c;
 }
 
-std::vector<std::array<double, 3>> queries(const PointCloud& c, unsigned seed) {
+std::vector<Vec3> queries(const PointCloud& c, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.2, 1.2);
-  std::vector<std::array<double, 3>> q;
+  std::vector<Vec3> q;
   for (int i = 0; i < 100; ++i) q.push_back({u(rng), u(rng), u(rng)});
   for (std::size_t i = 0; i < c.size(); i += std::max<std::size_t>(1, c.size() / 100))
     q.push_back(c.point(i));  // on cloud points: zero distances, duplicates

@@ -1,10 +1,7 @@
 # Embree plugin tests: plugin vs the kD-tree reference tracer, packet widths, filters,
 # instancing, mixed scenes, and a build of the example against the installed package.
 file(GLOB PLUGIN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# The reference tracer is compiled in directly so these tests do not wait on the rest of the
-# renderer library.
-add_executable(test_plugin ${PLUGIN_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/renderer/src/kdtree_tracer.cpp)
-target_include_directories(test_plugin PRIVATE ${PROJECT_SOURCE_DIR}/renderer/include)
+add_executable(test_plugin ${PLUGIN_TEST_SOURCES})
 target_link_libraries(test_plugin PRIVATE embree_quadrics quadric_core GTest::gtest_main)
 target_compile_definitions(test_plugin PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")
 gtest_discover_tests(test_plugin DISCOVERY_TIMEOUT 60)
@@ -30,8 +27,7 @@ set_tests_properties(plugin_example_against_installed_package PROPERTIES
   FIXTURES_REQUIRED plugin_example_model LABELS slow TIMEOUT 300)
 
 # The reconstructed bunny (reconstruction + 2 x 512^2 rays through both tracers): slow.
-add_executable(test_plugin_bunny bunny/test_bunny.cpp ${PROJECT_SOURCE_DIR}/renderer/src/kdtree_tracer.cpp)
-target_include_directories(test_plugin_bunny PRIVATE ${PROJECT_SOURCE_DIR}/renderer/include)
+add_executable(test_plugin_bunny bunny/test_bunny.cpp)
 target_link_libraries(test_plugin_bunny PRIVATE embree_quadrics quadrics_reconstruct quadric_core
   GTest::gtest_main)
 target_compile_definitions(test_plugin_bunny PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")

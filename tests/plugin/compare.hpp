@@ -27,7 +27,8 @@ inline std::vector<TestRay> shadow_rays(const std::vector<TestRay>& primary,
     if (!hits[i]) continue;
     const TestRay& r = primary[i];
     TestRay s;
-    std::array<double, 3> p, n = hits[i]->normal;
+    const quadrics::Vec3 n = hits[i]->normal;
+    quadrics::Vec3 p;
     for (int a = 0; a < 3; ++a) p[a] = r.org[a] + hits[i]->t * r.dir[a];
     const double side = n[0] * r.dir[0] + n[1] * r.dir[1] + n[2] * r.dir[2] < 0 ? 1 : -1;
     for (int a = 0; a < 3; ++a) {

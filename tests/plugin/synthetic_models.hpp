@@ -14,11 +14,11 @@ namespace plugin_test {
 
 // F(x) = x^T Q x + 2 q.x + k in the model's normalized frame.
 struct AnalyticQuadric {
-  std::array<std::array<double, 3>, 3> Q{};
-  std::array<double, 3> q{0, 0, 0};
+  std::array<std::array<double, 3>, 3> Q{};  // zero-initialized
+  quadrics::Vec3 q{0, 0, 0};
   double k = 0;
 
-  double eval(const std::array<double, 3>& x) const {
+  double eval(const quadrics::Vec3& x) const {
     double f = k;
     for (int i = 0; i < 3; ++i) {
       f += 2 * q[i] * x[i];
@@ -29,7 +29,7 @@ struct AnalyticQuadric {
 };
 
 // (x - c)^T diag(1/r^2) (x - c) - 1 (an ellipsoid; a sphere when the radii are equal).
-inline AnalyticQuadric ellipsoid(std::array<double, 3> c, std::array<double, 3> r) {
+inline AnalyticQuadric ellipsoid(quadrics::Vec3 c, quadrics::Vec3 r) {
   AnalyticQuadric f;
   f.k = -1;
   for (int i = 0; i < 3; ++i) {
@@ -46,7 +46,7 @@ inline AnalyticQuadric ellipsoid(std::array<double, 3> c, std::array<double, 3> 
 inline quadrics::Quadric in_frame(const AnalyticQuadric& f, const quadrics::LocalFrame& frame) {
   const double h = 1 / frame.inv_scale;
   const auto& c = frame.center;
-  std::array<double, 3> lin{};  // Q c + q
+  quadrics::Vec3 lin;  // Q c + q
   for (int i = 0; i < 3; ++i) {
     lin[i] = f.q[i];
     for (int j = 0; j < 3; ++j) lin[i] += f.Q[i][j] * c[j];
@@ -65,7 +65,7 @@ inline bool crosses(const AnalyticQuadric& f, const quadrics::Box3& b) {
   for (int i = 0; i <= n; ++i)
     for (int j = 0; j <= n; ++j)
       for (int k = 0; k <= n; ++k) {
-        const std::array<double, 3> p{b.lo[0] + b.extent(0) * i / n, b.lo[1] + b.extent(1) * j / n,
+        const quadrics::Vec3 p{b.lo[0] + b.extent(0) * i / n, b.lo[1] + b.extent(1) * j / n,
                                       b.lo[2] + b.extent(2) * k / n};
         (f.eval(p) >= 0 ? pos : neg) = true;
       }
@@ -82,50 +82,37 @@ inline quadrics::Model build_model(int depth,
   model.transform = transform;
   model.diagonal = std::sqrt(3.0);
   model.nodes.push_back({});
-  model.nodes[0].box.hi = {1, 1, 1};
+  model.nodes[0].surface.box = quadrics::Box3({0, 0, 0}, {1, 1, 1});
   std::vector<std::pair<std::uint32_t, int>> todo{{0, 0}};
   // Breadth-first so children are allocated in pairs after their parents.
   for (std::size_t next = 0; next < todo.size(); ++next) {
     const auto [index, level] = todo[next];
     quadrics::TreeNode node = model.nodes[index];
-    const AnalyticQuadric f = surface_of(node.box);
-    node.frame.center = {node.box.center(0), node.box.center(1), node.box.center(2)};
-    node.frame.inv_scale = 1 / node.box.diagonal();
-    node.quadric = in_frame(f, node.frame);
+    quadrics::ClippedQuadric& cell = node.surface;
+    const AnalyticQuadric f = surface_of(cell.box);
+    cell.frame.center = cell.box.center();
+    cell.frame.inv_scale = 1 / cell.box.diagonal();
+    cell.quadric = in_frame(f, cell.frame);
     // Inner nodes are never empty (their children decide); leaves hold surface if it crosses.
-    node.kind = level < depth || crosses(f, node.box) ? quadrics::CellKind::General
+    cell.kind = level < depth || crosses(f, cell.box) ? quadrics::CellKind::General
                                                       : quadrics::CellKind::Empty;
     node.depth = std::uint8_t(level);
-    node.point_count = node.kind == quadrics::CellKind::Empty ? 0 : 100;
+    node.point_count = cell.kind == quadrics::CellKind::Empty ? 0 : 100;
     node.error = level < depth ? 1.0 : 0.0;
     if (level < depth) {
-      const int axis = node.box.longest_axis();
+      const int axis = cell.box.longest_axis();
       node.split_axis = std::uint8_t(axis);
-      node.split = node.box.center(axis);
+      node.split = cell.box.center(axis);
       node.first_child = std::uint32_t(model.nodes.size());
       quadrics::TreeNode lo, hi;
-      lo.box = hi.box = node.box;
-      lo.box.hi[axis] = hi.box.lo[axis] = node.split;
+      lo.surface.box = hi.surface.box = cell.box;
+      lo.surface.box.hi[axis] = hi.surface.box.lo[axis] = node.split;
       model.nodes.push_back(lo);
       model.nodes.push_back(hi);
       todo.push_back({node.first_child, level + 1});
       todo.push_back({node.first_child + 1, level + 1});
     }
     model.nodes[index] = node;
-  }
-  // Leaves in depth-first order (as a cut would list them).
-  std::vector<std::uint32_t> stack{0};
-  while (!stack.empty()) {
-    const std::uint32_t i = stack.back();
-    stack.pop_back();
-    const quadrics::TreeNode& n = model.nodes[i];
-    if (n.kind == quadrics::CellKind::Empty && n.is_leaf()) continue;
-    if (n.is_leaf()) {
-      model.leaves.push_back({n.box, n.frame, n.quadric, n.kind, i});
-      continue;
-    }
-    stack.push_back(n.first_child + 1);
-    stack.push_back(n.first_child);
   }
   return model;
 }

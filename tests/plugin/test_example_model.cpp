@@ -16,7 +16,7 @@ TEST(ExampleModel, WriteSphere) {
            : std::filesystem::temp_directory_path() / "plugin_example_sphere.qsm";
   quadrics::save_model(out, model);
   const quadrics::Model back = quadrics::load_model(out);
-  EXPECT_EQ(back.leaves.size(), model.leaves.size());
+  EXPECT_EQ(back.cells().size(), model.cells().size());
   if (!path) std::filesystem::remove(out);
 }
 

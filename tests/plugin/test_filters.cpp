@@ -210,17 +210,16 @@ TEST(Device, EmbreeErrorsBecomeExceptions) {
 TEST(Geometry, BadInputIsRejectedWithAMessage) {
   embree_quadrics::Device device;
   const quadrics::Model model = plugin_test::sphere_model(3);
-  EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), model.leaves,
-                                                quadrics::ModelTransform{0.0, {0, 0, 0}}),
-               std::runtime_error);
+  EXPECT_THROW(quadrics::ModelTransform(0.0, {0, 0, 0}), std::runtime_error);
+  EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), nullptr), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), model, -1.0), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), std::filesystem::path("/nonexistent.qsm")),
                std::runtime_error);
   // Empty cells are dropped; primIDs index the non-empty ones.
-  std::vector<quadrics::LeafCell> cells = model.leaves;
+  std::vector<quadrics::LeafCell> cells = model.cells();
   cells.insert(cells.begin(), quadrics::LeafCell{});
   embree_quadrics::QuadricGeometry g(device.get(), cells, model.transform);
-  EXPECT_EQ(g.cells().size(), model.leaves.size());
+  EXPECT_EQ(g.cells().size(), model.cells().size());
   // Moves keep the geometry usable.
   embree_quadrics::QuadricGeometry moved = std::move(g);
   embree_quadrics::Scene scene(device.get());

@@ -14,7 +14,7 @@ TEST(EmbreeVsKdTree, SphereFinestLeaves) {
 }
 
 TEST(EmbreeVsKdTree, TwoSurfacesWithTransform) {
-  const quadrics::ModelTransform t{2.5, {-1.0, 3.0, 0.25}};
+  const quadrics::ModelTransform t(2.5, {-1.0, 3.0, 0.25});
   const plugin_test::Agreement a =
       plugin_test::compare_with_reference(plugin_test::two_surface_model(11, t), 0.0, 256);
   plugin_test::expect_agreement(a);

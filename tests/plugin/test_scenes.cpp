@@ -160,17 +160,30 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
   EXPECT_LT(h.ng[2], -0.99f) << "outward normal at the bottom pole";
 }
 
-// What the geometry reports it keeps: one LeafCell, one padded box and one surface box per
-// non-empty cell, and no more than the vectors' growth slack.
+// What the geometry keeps of its own: one surface box per non-empty cell, no more than the
+// vector's growth slack. The cells and padded boxes are the shared CellSet's (one LeafCell and
+// one padded box per cell), which the geometry reads in place.
 TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
   embree_quadrics::Device device;
-  embree_quadrics::QuadricGeometry geometry(device.get(), plugin_test::sphere_model(7));
-  const std::size_t cells = geometry.cells().size();
-  ASSERT_GT(cells, 50u);
-  const std::size_t per_cell = sizeof(quadrics::LeafCell) + sizeof(quadrics::PaddedBox) +
-                               sizeof(quadrics::Box3);
-  EXPECT_GE(geometry.memory_bytes(), cells * per_cell);
-  EXPECT_LT(geometry.memory_bytes(), 2 * cells * per_cell);
+  const auto cells = quadrics::CellSet::cut(plugin_test::sphere_model(7));
+  embree_quadrics::QuadricGeometry geometry(device.get(), cells);
+  const std::size_t n = geometry.cells().size();
+  ASSERT_GT(n, 50u);
+  EXPECT_GE(geometry.memory_bytes(), n * sizeof(quadrics::Box3));
+  EXPECT_LT(geometry.memory_bytes(), 2 * n * sizeof(quadrics::Box3));
+  const std::size_t per_cell = sizeof(quadrics::LeafCell) + sizeof(quadrics::Box3);
+  EXPECT_GE(cells->memory_bytes(), n * per_cell);
+  EXPECT_LT(cells->memory_bytes(), 2 * n * per_cell);
+}
+
+// The geometry shares the application's cells: no copy, the same array.
+TEST(QuadricGeometryMemory, SharesTheApplicationsCells) {
+  embree_quadrics::Device device;
+  const auto cells = quadrics::CellSet::cut(plugin_test::sphere_model(5));
+  embree_quadrics::QuadricGeometry geometry(device.get(), cells);
+  EXPECT_EQ(geometry.cells().data(), cells->cells().data());
+  EXPECT_EQ(geometry.cell_set().get(), cells.get());
+  EXPECT_EQ(cells.use_count(), 2);
 }
 
 }  // namespace

@@ -9,8 +9,8 @@
 #include <cstring>
 #include <vector>
 
-#include "quadric_core/box.hpp"
-#include "renderer/kdtree_tracer.hpp"
+#include "quadric_core/vecmath.hpp"
+#include "quadric_core/kdtree_tracer.hpp"
 
 namespace plugin_test {
 

@@ -100,20 +100,17 @@ inline PointCloud sample_patch(const HeightPatch& patch, double h, std::size_t n
   return cloud;
 }
 
-// Input coordinates to the model's normalized frame.
+// Input coordinates to the model's normalized frame (the model's own mapping).
 inline Vec3 to_normalized(const Model& model, const Vec3& p) {
-  const auto& t = model.transform;
-  return {(p[0] - t.offset[0]) / t.scale, (p[1] - t.offset[1]) / t.scale,
-          (p[2] - t.offset[2]) / t.scale};
+  return model.transform.to_normalized(p);
 }
 
-// Distance from p along the unit direction n to the zero set of F (both in the same frame): the
-// smallest |t| with F(p + t n) = 0, an upper bound of the Euclidean distance. Infinity if the
-// line misses the zero set.
-inline double distance_along(const LocalFrame& frame, const Quadric& q, const Vec3& p,
-                             const Vec3& n) {
+// Distance from p along the unit direction n to the zero set of the fit's F (p, n in the model's
+// normalized frame, the fit's box ignored): the smallest |t| with F(p + t n) = 0, an upper bound
+// of the Euclidean distance. Infinity if the line misses the zero set.
+inline double distance_along(const QuadricFit& fit, const Vec3& p, const Vec3& n) {
   auto f = [&](double t) {
-    return eval_model(frame, q, {p[0] + t * n[0], p[1] + t * n[1], p[2] + t * n[2]}, nullptr);
+    return fit.eval(Vec3{p[0] + t * n[0], p[1] + t * n[1], p[2] + t * n[2]});
   };
   const double h = 0.01;
   const double f0 = f(0), fp = f(h), fm = f(-h);

@@ -24,7 +24,7 @@ Eigen::Matrix<double, 10, 1> model_polynomial(const QuadricFit& fit) {
   for (int r = 0; r < 40; ++r) {
     const double x = u(rng), y = u(rng), z = u(rng);
     A.row(r) << x * x, x * y, x * z, x, y * y, y * z, y, z * z, z, 1;
-    b[r] = eval_model(fit.frame, fit.quadric, {x, y, z}, nullptr);
+    b[r] = fit.eval(Vec3{x, y, z});
   }
   return A.colPivHouseholderQr().solve(b);
 }
@@ -47,6 +47,7 @@ void expect_recovers_height_field(const test::HeightPatch& patch) {
   const WeightedMoments m = weighted_moments(sample);
   const QuadricFit fit = fit_bivariate(sample, m.center, {0, 0, 1});
   EXPECT_EQ(fit.kind, CellKind::Bivariate);
+  EXPECT_TRUE(fit.box.is_empty()) << "a fit has no cell until it is placed in one";
   Eigen::Matrix<double, 10, 1> poly = model_polynomial(fit);
   // F = lambda (z - h(x, y)): normalize by the z coefficient, then compare with -h.
   ASSERT_GT(poly[8], 0) << "grad F must point along the normals (+z)";
@@ -89,7 +90,7 @@ TEST(BivariateFit, DegenerateSamplesGiveFiniteCoefficients) {
     const QuadricFit fit = fit_bivariate(*s, m.center, m.normal);
     for (double c : fit.quadric.c) EXPECT_TRUE(std::isfinite(c));
     EXPECT_TRUE(std::isfinite(fit.frame.inv_scale));
-    for (const Vec3& p : s->points) EXPECT_NEAR(taubin_distance(fit.frame, fit.quadric, p), 0, 1e-12);
+    for (const Vec3& p : s->points) EXPECT_NEAR(fit.taubin_distance(p), 0, 1e-12);
   }
 }
 
@@ -129,8 +130,8 @@ QuadricFit root_fit(const PointCloud& cloud, Model* out = nullptr) {
   options.error = 10;
   Model model = reconstruct(cloud, options);
   EXPECT_EQ(model.nodes.size(), 1u);
-  EXPECT_EQ(model.leaves.size(), 1u);
-  QuadricFit fit{model.nodes[0].frame, model.nodes[0].quadric, model.nodes[0].kind};
+  EXPECT_EQ(model.cells().size(), 1u);
+  QuadricFit fit = model.nodes[0].surface;
   if (out) *out = std::move(model);
   return fit;
 }
@@ -146,16 +147,15 @@ double max_fresh_distance(const Model& model, const QuadricFit& fit, Surface&& s
     const auto [p, n] = surface(rng);
     const Vec3 q = test::to_normalized(model, p);
     const double len = std::hypot(n[0], n[1], n[2]);
-    const double d = distance_along(fit.frame, fit.quadric, q, {n[0] / len, n[1] / len, n[2] / len});
-    worst = std::max(worst, d * model.transform.scale / radius);
+    const double d = distance_along(fit, q, {n[0] / len, n[1] / len, n[2] / len});
+    worst = std::max(worst, d * model.transform.scale() / radius);
   }
   return worst;
 }
 
 void expect_outward(const Model& model, const QuadricFit& fit, const PointCloud& cloud) {
   for (std::size_t i = 0; i < cloud.size(); i += 97) {
-    Vec3 g;
-    eval_model(fit.frame, fit.quadric, test::to_normalized(model, cloud.point(i)), &g);
+    const Vec3 g = fit.gradient(test::to_normalized(model, cloud.point(i)));
     const Vec3 n = cloud.normal(i);
     EXPECT_GT(g[0] * n[0] + g[1] * n[1] + g[2] * n[2], 0) << "grad F must point outward";
   }

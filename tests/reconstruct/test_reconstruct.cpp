@@ -7,6 +7,7 @@
 #include <functional>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "reconstruct/fit.hpp"
 #include "reconstruct/reconstruct.hpp"
@@ -28,12 +29,14 @@ void expect_well_formed(const Model& model) {
   std::size_t non_empty_leaves = 0;
   for (std::size_t i = 0; i < model.nodes.size(); ++i) {
     const TreeNode& n = model.nodes[i];
-    EXPECT_TRUE(finite(n.quadric)) << "node " << i;
+    EXPECT_TRUE(finite(n.surface.quadric)) << "node " << i;
     EXPECT_TRUE(std::isfinite(n.error) && n.error >= 0) << "node " << i;
-    EXPECT_TRUE(std::isfinite(n.frame.inv_scale) && n.frame.inv_scale > 0) << "node " << i;
-    EXPECT_EQ(n.kind == CellKind::Empty, n.point_count == 0) << "node " << i;
+    EXPECT_TRUE(std::isfinite(n.surface.frame.inv_scale) && n.surface.frame.inv_scale > 0)
+        << "node " << i;
+    EXPECT_EQ(n.surface.kind == CellKind::Empty, n.point_count == 0) << "node " << i;
+    EXPECT_EQ(n.has_fit(), n.surface.kind != CellKind::Empty) << "node " << i;
     if (n.is_leaf()) {
-      non_empty_leaves += n.kind != CellKind::Empty;
+      non_empty_leaves += n.surface.kind != CellKind::Empty;
       continue;
     }
     ASSERT_GT(n.first_child, i);
@@ -42,17 +45,26 @@ void expect_well_formed(const Model& model) {
     const TreeNode& b = model.nodes[n.first_child + 1];
     EXPECT_EQ(a.point_count + b.point_count, n.point_count);
     EXPECT_EQ(a.depth, n.depth + 1);
-    EXPECT_DOUBLE_EQ(a.box.hi[n.split_axis], n.split);
-    EXPECT_DOUBLE_EQ(b.box.lo[n.split_axis], n.split);
-    EXPECT_TRUE(n.box.contains(a.box) && n.box.contains(b.box));
+    EXPECT_DOUBLE_EQ(a.box().hi[n.split_axis], n.split);
+    EXPECT_DOUBLE_EQ(b.box().lo[n.split_axis], n.split);
+    EXPECT_TRUE(n.box().contains(a.box()) && n.box().contains(b.box()));
   }
-  EXPECT_EQ(model.leaves.size(), non_empty_leaves);
-  for (const LeafCell& leaf : model.leaves) {
+  // The finest cut is every non-empty leaf, each its node's clipped quadric.
+  const std::vector<LeafCell> leaves = model.cells();
+  EXPECT_EQ(leaves.size(), non_empty_leaves);
+  for (const LeafCell& leaf : leaves) {
     ASSERT_LT(leaf.node, model.nodes.size());
     const TreeNode& n = model.nodes[leaf.node];
     EXPECT_TRUE(n.is_leaf());
-    EXPECT_EQ(leaf.kind, n.kind);
-    EXPECT_EQ(std::memcmp(&leaf.quadric, &n.quadric, sizeof(Quadric)), 0);
+    EXPECT_EQ(leaf.surface.kind, n.surface.kind);
+    EXPECT_NE(leaf.surface.kind, CellKind::Empty);
+    EXPECT_EQ(std::memcmp(&leaf.surface.quadric, &n.surface.quadric, sizeof(Quadric)), 0);
+    EXPECT_TRUE(leaf.surface.same_bits(n.surface));
+  }
+  // And the model passes the file validation (tree shape, boxes, leaf records vs nodes). A cloud
+  // without extent (a single point, or coincident ones) has diagonal 0, which the format refuses.
+  if (model.diagonal > 0) {
+    EXPECT_NO_THROW(parse_model(serialize_model(model, "reconstructed.qsm"), "reconstructed.qsm"));
   }
 }
 
@@ -73,10 +85,10 @@ TEST(Reconstruct, TorusSplitsUntilEveryLeafMeetsTheErrorOrTheDepthLimit) {
   ReconstructStats stats;
   const Model model = reconstruct(torus_cloud(), options, &stats);
   expect_well_formed(model);
-  EXPECT_GT(model.leaves.size(), 20u);
+  EXPECT_GT(model.cells().size(), 20u);
   const double eps = options.error * model.diagonal;
   for (const TreeNode& n : model.nodes) {
-    if (!n.is_leaf() || n.kind == CellKind::Empty) continue;
+    if (!n.is_leaf() || n.surface.kind == CellKind::Empty) continue;
     EXPECT_TRUE(n.error <= eps || n.depth == options.max_depth || n.point_count < 2)
         << "leaf error " << n.error << " at depth " << int(n.depth);
   }
@@ -85,7 +97,7 @@ TEST(Reconstruct, TorusSplitsUntilEveryLeafMeetsTheErrorOrTheDepthLimit) {
     if (!n.is_leaf()) {
       EXPECT_GT(n.error, eps);
     }
-  EXPECT_EQ(stats.leaves, model.leaves.size());
+  EXPECT_EQ(stats.leaves, model.cells().size());
   EXPECT_EQ(stats.general + stats.bivariate, stats.leaves);
   EXPECT_EQ(stats.nodes, model.nodes.size());
   EXPECT_LE(stats.depth_reached, options.max_depth);
@@ -107,8 +119,8 @@ TEST(Reconstruct, NoisyTorusStaysWithinHalfAPercentOfCleanSamples) {
   for (std::size_t i = 0; i < clean.size(); ++i) {
     const Vec3 p = test::to_normalized(model, clean.point(i));
     const TreeNode& leaf = leaf_at(model, p);
-    ASSERT_NE(leaf.kind, CellKind::Empty);
-    worst = std::max(worst, taubin_distance(leaf.frame, leaf.quadric, p) / model.diagonal);
+    ASSERT_NE(leaf.surface.kind, CellKind::Empty);
+    worst = std::max(worst, leaf.surface.taubin_distance(p) / model.diagonal);
   }
   EXPECT_LT(worst, 0.005);
 }
@@ -122,8 +134,7 @@ TEST(Reconstruct, GradientPointsOutwardInEveryLeaf) {
   for (std::size_t i = 0; i < cloud.size(); i += 7) {
     const Vec3 p = test::to_normalized(model, cloud.point(i));
     const TreeNode& leaf = leaf_at(model, p);
-    Vec3 g;
-    eval_model(leaf.frame, leaf.quadric, p, &g);
+    const Vec3 g = leaf.surface.gradient(p);
     const Vec3 n = cloud.normal(i);
     wrong += g[0] * n[0] + g[1] * n[1] + g[2] * n[2] <= 0;
     ++checked;
@@ -136,12 +147,16 @@ template <class T>
 bool same_bits(const T& a, const T& b) {
   return std::memcmp(&a, &b, sizeof(T)) == 0;
 }
-bool same_node(const TreeNode& a, const TreeNode& b) {
-  return same_bits(a.box, b.box) && same_bits(a.frame.center, b.frame.center) &&
+bool same_surface(const ClippedQuadric& a, const ClippedQuadric& b) {
+  return same_bits(a.box.lo, b.box.lo) && same_bits(a.box.hi, b.box.hi) &&
+         same_bits(a.frame.center, b.frame.center) &&
          same_bits(a.frame.inv_scale, b.frame.inv_scale) && same_bits(a.quadric, b.quadric) &&
-         a.kind == b.kind && same_bits(a.error, b.error) && a.point_count == b.point_count &&
-         a.first_child == b.first_child && a.split_axis == b.split_axis && a.depth == b.depth &&
-         same_bits(a.split, b.split);
+         a.kind == b.kind;
+}
+bool same_node(const TreeNode& a, const TreeNode& b) {
+  return same_surface(a.surface, b.surface) && same_bits(a.error, b.error) &&
+         a.point_count == b.point_count && a.first_child == b.first_child &&
+         a.split_axis == b.split_axis && a.depth == b.depth && same_bits(a.split, b.split);
 }
 
 Model reconstruct_with_threads(int threads, const PointCloud& cloud,
@@ -160,15 +175,17 @@ TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
     const Model two = reconstruct_with_threads(2, cloud, options);
     expect_well_formed(two);
     ASSERT_EQ(one.nodes.size(), two.nodes.size());
-    ASSERT_EQ(one.leaves.size(), two.leaves.size());
+    const std::vector<LeafCell> one_leaves = one.cells(), two_leaves = two.cells();
+    ASSERT_EQ(one_leaves.size(), two_leaves.size());
     for (std::size_t i = 0; i < one.nodes.size(); ++i)
       ASSERT_TRUE(same_node(one.nodes[i], two.nodes[i])) << "node " << i;
-    for (std::size_t i = 0; i < one.leaves.size(); ++i) {
-      ASSERT_TRUE(same_bits(one.leaves[i].quadric, two.leaves[i].quadric)) << "leaf " << i;
-      ASSERT_TRUE(same_bits(one.leaves[i].box, two.leaves[i].box)) << "leaf " << i;
-      ASSERT_EQ(one.leaves[i].node, two.leaves[i].node);
+    for (std::size_t i = 0; i < one_leaves.size(); ++i) {
+      ASSERT_TRUE(same_surface(one_leaves[i].surface, two_leaves[i].surface)) << "leaf " << i;
+      ASSERT_EQ(one_leaves[i].node, two_leaves[i].node);
     }
-    EXPECT_TRUE(same_bits(one.transform, two.transform));
+    EXPECT_TRUE(same_bits(one.transform.scale(), two.transform.scale()));
+    EXPECT_TRUE(same_bits(one.transform.inv_scale(), two.transform.inv_scale()));
+    EXPECT_TRUE(same_bits(one.transform.offset(), two.transform.offset()));
     // The saved file images, byte for byte.
     EXPECT_EQ(serialize_model(one, "one"), serialize_model(two, "two"));
   }
@@ -185,7 +202,7 @@ TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
       const Model model = reconstruct(cloud, options);
       expect_well_formed(model);
       for (const TreeNode& n : model.nodes) {
-        if (!n.is_leaf() || n.kind == CellKind::Empty) continue;
+        if (!n.is_leaf() || n.surface.kind == CellKind::Empty) continue;
         EXPECT_TRUE(n.error <= options.error * model.diagonal || n.depth == options.max_depth ||
                     n.point_count < 2);
       }
@@ -198,7 +215,7 @@ TEST(Reconstruct, NormalizesIntoTheUnitCube) {
   options.error = 0.01;
   const Model model = reconstruct(cloud, options);
   // 3000 random samples nearly reach the ellipsoid's extremes.
-  EXPECT_NEAR(model.transform.scale, 8, 0.02);
+  EXPECT_NEAR(model.transform.scale(), 8, 0.02);
   EXPECT_NEAR(model.diagonal, std::sqrt(1 + 0.25 + 0.0625), 0.01);
   EXPECT_EQ(model.point_count, cloud.size());
   for (std::size_t i = 0; i < cloud.size(); i += 11) {
@@ -216,9 +233,9 @@ void expect_finite_model(const PointCloud& cloud) {
   options.max_depth = 12;
   const Model model = reconstruct(cloud, options);
   expect_well_formed(model);
-  EXPECT_FALSE(model.leaves.empty());
+  EXPECT_FALSE(model.cells().empty());
   EXPECT_TRUE(std::isfinite(model.diagonal));
-  EXPECT_TRUE(std::isfinite(model.transform.scale) && model.transform.scale > 0);
+  EXPECT_TRUE(std::isfinite(model.transform.scale()) && model.transform.scale() > 0);
 }
 
 TEST(Degenerate, CollinearPoints) {

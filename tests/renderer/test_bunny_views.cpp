@@ -46,8 +46,8 @@ World world_of(const Model& model, const std::string& tag) {
 }
 
 // Axis view v (0..5: +x -x +y -y +z -z) of the bounds, framed so the bounding sphere fits.
-CameraDesc axis_view(const Bounds& b, int v) {
-  const double distance = 1.05 * 0.5 * b.diagonal().norm() / std::sin(20 * M_PI / 180);
+CameraDesc axis_view(const Box3& b, int v) {
+  const double distance = 1.05 * 0.5 * b.size().norm() / std::sin(20 * M_PI / 180);
   const Vec3 dirs[6] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitZ()};
   CameraDesc c;
   c.look_at = b.center();

@@ -15,18 +15,12 @@ namespace {
 std::shared_ptr<const Model> sphere_model() {
   auto m = std::make_shared<Model>();
   TreeNode root;
-  root.box = {{-1.25, -1.25, -1.25}, {1.25, 1.25, 1.25}};
-  root.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -1};  // x^2 + y^2 + z^2 - 1
-  root.kind = CellKind::General;
+  root.surface.box = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
+  root.surface.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -1};  // x^2 + y^2 + z^2 - 1
+  root.surface.kind = CellKind::General;
   root.point_count = 100;
   m->nodes = {root};
-  LeafCell leaf;
-  leaf.box = root.box;
-  leaf.frame = root.frame;
-  leaf.quadric = root.quadric;
-  leaf.kind = root.kind;
-  m->leaves = {leaf};
-  m->diagonal = root.box.diagonal();
+  m->diagonal = root.box().diagonal();
   return m;
 }
 
@@ -38,8 +32,8 @@ World sphere_world(std::vector<Affine> placements = {Affine::Identity()}, bool p
   p.type = ShapeType::Quadrics;
   p.path = "sphere";
   p.model = sphere_model();
-  p.cells = p.model->leaves;
-  p.bounds = Bounds(Vec3::Constant(-1.25), Vec3::Constant(1.25));
+  p.cells = CellSet::cut(*p.model);
+  p.bounds = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
   w.prototypes.push_back(p);
   for (const Affine& a : placements) {
     Surface s;
@@ -48,7 +42,7 @@ World sphere_world(std::vector<Affine> placements = {Affine::Identity()}, bool p
     s.instanced = !a.matrix().isIdentity(0);
     s.path = "sphere";
     w.surfaces.push_back(s);
-    for (int i = 0; i < 8; ++i) w.bounds.extend(a * p.bounds.corner(Bounds::CornerType(i)));
+    for (int i = 0; i < 8; ++i) w.bounds.extend(a * p.bounds.corner(i));
   }
   if (plane) {
     Prototype g;

@@ -47,9 +47,9 @@
 #include <string>
 #include <vector>
 
-#include "quadric_core/box.hpp"
-#include "quadric_core/leaf_cell.hpp"
+#include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
+#include "quadric_core/vecmath.hpp"
 
 namespace embree_quadrics {
 
@@ -115,27 +115,28 @@ struct GeometryData;
 /// non-empty leaf cell, placed in the model's input coordinates (input = normalized * scale +
 /// offset, quadrics::ModelTransform).
 ///
-/// Lifetimes: the QuadricGeometry owns a copy of the cells and the RTCGeometry (one reference).
-/// The caller's span/vector/file can be freed as soon as the constructor returns. Embree keeps
-/// the RTCGeometry alive while a scene holds it, but the callbacks read this object's cell
-/// array, so the QuadricGeometry must outlive every scene it is attached to (release those
-/// scenes, or detach it and recommit them, before destroying it). Moving a QuadricGeometry
-/// keeps the cells at the same address, so moves are safe even while attached.
+/// Lifetimes: the callbacks read the cells of a quadrics::CellSet, which the geometry shares
+/// (std::shared_ptr: the application's own cells, never copied, when it passes a CellSet; a
+/// set made by the constructor from a span, Model or file otherwise), and the geometry owns one
+/// reference to its RTCGeometry. Embree keeps the RTCGeometry alive while a scene holds it,
+/// but the callbacks read this object's data, so the QuadricGeometry must outlive every scene
+/// it is attached to (release those scenes, or detach it and recommit them, before destroying
+/// it). Moving a QuadricGeometry keeps its data at the same address, so moves are safe even
+/// while attached.
 ///
 /// Thread safety: after construction the object is immutable (except set_mask, which must not
 /// race with traversal); any number of threads may trace rays through it.
 class QuadricGeometry {
  public:
-  /// Copies the non-empty cells (in order: primID i is the i-th non-empty cell), creates and
-  /// commits the geometry on `device`. Throws std::runtime_error on invalid input (no
-  /// non-empty cells is allowed: the geometry then has zero primitives) or Embree errors.
+  /// Shares `cells` (primID i is cells[i]; nothing is copied), creates and commits the
+  /// geometry on `device`. Throws std::runtime_error on invalid input (an empty set is
+  /// allowed: the geometry then has zero primitives) or Embree errors.
+  QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::CellSet> cells);
+  /// Copies the non-empty cells into a new CellSet (primID i is the i-th non-empty cell).
   QuadricGeometry(RTCDevice device, std::span<const quadrics::LeafCell> cells,
                   const quadrics::ModelTransform& transform);
-  /// Same, taking the cells by value (no copy when moved in).
-  QuadricGeometry(RTCDevice device, std::vector<quadrics::LeafCell>&& cells,
-                  const quadrics::ModelTransform& transform);
   /// The model cut at `error_level` (a fraction of the model's diagonal, see
-  /// quadrics::cut_leaves), or its finest leaves when no level is given.
+  /// quadrics::Model::cells), or its finest leaves when no level is given.
   QuadricGeometry(RTCDevice device, const quadrics::Model& model,
                   std::optional<double> error_level = std::nullopt);
   /// Loads a .qsm file (quadrics::load_model; its errors name the file) and cuts it as above.
@@ -165,11 +166,13 @@ class QuadricGeometry {
 
   /// The cells, in primID order, in the model's normalized frame.
   std::span<const quadrics::LeafCell> cells() const;
+  const std::shared_ptr<const quadrics::CellSet>& cell_set() const;
   const quadrics::ModelTransform& transform() const;
   /// Bounds of all primitives in input coordinates (empty box when there are no cells).
   quadrics::Box3 bounds() const;
-  /// Bytes of the per-cell arrays the callbacks read (cells, padded and surface boxes); Embree's
-  /// BVH over them is counted by the device's memory monitor, not here.
+  /// Bytes of the geometry's own per-cell array (the surface boxes the bounds callback
+  /// reports). The shared cells and padded boxes are counted by CellSet::memory_bytes(), and
+  /// Embree's BVH by the device's memory monitor.
   std::size_t memory_bytes() const;
 
  private:

@@ -12,31 +12,34 @@
 // side of a shared face is the same: continuous shading. Inside a cell, farther than a margin
 // from every face, it is exactly the cell's own normal. It changes shading only: hits, t and
 // the geometric normal stay the clipped quadric's.
-#include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
-#include "quadric_core/leaf_cell.hpp"
+#include "quadric_core/cell_set.hpp"
 
 namespace quadrics {
 
 class NormalBlender {
  public:
-  // Keeps a copy of `cells` (normalized frame). `margin_fraction`: each cell's margin as a
+  // Shares `cells` (normalized frame; not copied). `margin_fraction`: each cell's margin as a
   // fraction of its smallest extent.
-  explicit NormalBlender(std::span<const LeafCell> cells, double margin_fraction = 0.25);
+  explicit NormalBlender(std::shared_ptr<const CellSet> cells, double margin_fraction = 0.25);
 
   // Unit blended normal at p (normalized coordinates) on cell `cell`'s surface, oriented like
   // that cell's gradient. Falls back to the cell's own gradient where the blend cancels.
-  std::array<double, 3> normal(std::uint32_t cell, const std::array<double, 3>& p) const;
+  Vec3 normal(std::uint32_t cell, const Vec3& p) const;
 
   // Cells whose margin-grown box meets `cell`'s (the only ones that can weigh on its points),
   // not including `cell` itself.
   std::span<const std::uint32_t> neighbors(std::uint32_t cell) const;
 
+  // Bytes of the blender's own arrays (margins and neighbour lists; the cells are shared).
+  std::size_t memory_bytes() const;
+
  private:
-  std::vector<LeafCell> cells_;
+  std::shared_ptr<const CellSet> cells_;
   std::vector<double> margin_;           // per cell, normalized units
   std::vector<std::uint32_t> first_;     // CSR: neighbors of i are ids_[first_[i] .. first_[i+1])
   std::vector<std::uint32_t> ids_;

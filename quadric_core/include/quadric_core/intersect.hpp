@@ -1,6 +1,8 @@
 #pragma once
 // The one ray / clipped-quadric intersection kernel, shared by the Embree callbacks, the kD-tree
-// reference tracer, the polygonizer's tests and the kernel tests.
+// reference tracer, the polygonizer and the kernel tests, in three forms of one template:
+// intersect_lanes (any lane type), intersect_ray (one ray) and intersect_packet8 (eight lanes,
+// intersect_packet.hpp).
 //
 // It is header-inline, allocation-free and written once over a lane type (lane_math.hpp): the
 // scalar form serves single rays, and intersect_packet.hpp runs the same template on eight lanes
@@ -15,9 +17,9 @@
 #include <limits>
 #include <optional>
 
+#include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/lane_math.hpp"
-#include "quadric_core/leaf_cell.hpp"
-#include "quadric_core/ray.hpp"
+#include "quadric_core/vecmath.hpp"
 
 namespace quadrics {
 
@@ -25,7 +27,7 @@ struct QuadricHit {
   double t = 0;
   // Gradient of F at the hit in model (normalized) coordinates, unnormalized and oriented as
   // F's gradient (the fits orient it outward), never flipped toward the ray.
-  std::array<double, 3> gradient{0, 0, 0};
+  Vec3 gradient = Vec3::Zero();
   // Surface parameterization, both in [0, 1]: the hit's position in the cell box, on the two
   // box axes orthogonal to the gradient's dominant axis k, taken cyclically:
   //   u = (p[(k+1)%3] - lo) / extent,   v = (p[(k+2)%3] - lo) / extent.
@@ -47,7 +49,7 @@ inline constexpr double kBoxFaceRelativeTolerance = 1e-9;
 inline constexpr double kBoxFaceUlpTolerance = 8 * std::numeric_limits<double>::epsilon();
 
 inline double box_face_tolerance(const Box3& b) {
-  const double extent = std::max(std::max(b.extent(0), b.extent(1)), b.extent(2));
+  const double extent = b.largest_extent();
   double magnitude = 0;
   for (int i = 0; i < 3; ++i)
     magnitude = std::max(magnitude, std::max(std::abs(b.lo[i]), std::abs(b.hi[i])));
@@ -68,16 +70,8 @@ struct LaneHit {
 };
 
 // The cell's box grown by box_face_tolerance on every side: the only box the kernel tests
-// against. Callers that run many rays against the same cells precompute it once per cell.
-struct PaddedBox {
-  double lo[3], hi[3];
-};
-
-inline PaddedBox padded_box(const Box3& b) {
-  const double pad = box_face_tolerance(b);
-  return {{b.lo[0] - pad, b.lo[1] - pad, b.lo[2] - pad},
-          {b.hi[0] + pad, b.hi[1] + pad, b.hi[2] + pad}};
-}
+// against. CellSet precomputes it once per cell.
+inline Box3 padded_box(const Box3& b) { return b.grown(box_face_tolerance(b)); }
 
 namespace detail {
 
@@ -107,9 +101,9 @@ template <class V>
 
 // First half of the kernel, cheap (no quadric work): clips [tnear, tfar] to the padded box
 // (closed slab test) into [t0, t1]. Lanes that miss the box or do not move are cleared in the
-// returned mask; for them intersect_clipped_lanes reports a miss too.
+// returned mask; for them intersect_lanes reports a miss too.
 template <class V>
-[[gnu::always_inline]] inline lanes::Mask<V> clip_to_padded_box(const PaddedBox& box,
+[[gnu::always_inline]] inline lanes::Mask<V> clip_to_padded_box(const Box3& box,
                                                                 const LaneRay<V>& r, V& t0,
                                                                 V& t1) {
   t0 = r.tnear, t1 = r.tfar;
@@ -125,7 +119,8 @@ template <class V>
 // gradient and u, v are only computed when some lane has an accepted root.
 template <class V>
 [[gnu::always_inline]] inline lanes::Mask<V> intersect_quadric_on_span(
-    const LeafCell& cell, const LaneRay<V>& r, V t0, V t1, lanes::Mask<V> live, LaneHit<V>& hit) {
+    const ClippedQuadric& cell, const LaneRay<V>& r, V t0, V t1, lanes::Mask<V> live,
+    LaneHit<V>& hit) {
   using lanes::select;
   const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
   // Re-center at the span's middle (finite: a moving ray leaves the box).
@@ -204,47 +199,30 @@ template <class V>
 // lane and its inf or NaN discarded: no trap, IEEE). D < 0 is a miss. The nearer root inside the
 // span wins, else the farther one.
 template <class V>
-[[gnu::always_inline]] inline lanes::Mask<V> intersect_clipped_lanes(const PaddedBox& box,
-                                                                     const LeafCell& cell,
-                                                                     const LaneRay<V>& ray,
-                                                                     LaneHit<V>& hit) {
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_lanes(const Box3& padded,
+                                                             const ClippedQuadric& cell,
+                                                             const LaneRay<V>& ray,
+                                                             LaneHit<V>& hit) {
   V t0, t1;
-  const lanes::Mask<V> live = clip_to_padded_box(box, ray, t0, t1);
+  const lanes::Mask<V> live = clip_to_padded_box(padded, ray, t0, t1);
   if (!lanes::any(live)) return live;
   return intersect_quadric_on_span(cell, ray, t0, t1, live, hit);
 }
 
-
-// The scalar form with the result as a QuadricHit, written only on a hit.
-inline bool intersect_clipped_lane(const PaddedBox& box, const LeafCell& cell, double ox,
-                                   double oy, double oz, double dx, double dy, double dz,
-                                   double tnear, double tfar, QuadricHit& hit) {
+// The kernel on one ray (model normalized coordinates), with the cell's padded box given
+// (CellSet::padded_boxes) or computed: the nearest hit with t in [tnear, tfar].
+inline std::optional<QuadricHit> intersect_ray(const Box3& padded, const ClippedQuadric& cell,
+                                               const Ray& ray, double tnear, double tfar) {
+  const LaneRay<double> r{ray.origin[0],    ray.origin[1],    ray.origin[2], ray.direction[0],
+                          ray.direction[1], ray.direction[2], tnear,         tfar};
   LaneHit<double> h;
-  if (!intersect_clipped_lanes(box, cell, LaneRay<double>{ox, oy, oz, dx, dy, dz, tnear, tfar}, h))
-    return false;
-  hit.t = h.t;
-  hit.gradient = {h.gx, h.gy, h.gz};
-  hit.u = h.u, hit.v = h.v;
-  return true;
+  if (!intersect_lanes(padded, cell, r, h)) return std::nullopt;
+  return QuadricHit{h.t, {h.gx, h.gy, h.gz}, h.u, h.v};
 }
 
-inline bool intersect_clipped_lane(const LeafCell& cell, double ox, double oy, double oz,
-                                   double dx, double dy, double dz, double tnear, double tfar,
-                                   QuadricHit& hit) {
-  return intersect_clipped_lane(padded_box(cell.box), cell, ox, oy, oz, dx, dy, dz, tnear, tfar,
-                                hit);
-}
-
-// Nearest intersection of the ray (model normalized coordinates) with the cell's clipped
-// quadric with t in [tnear, tfar]; see intersect_clipped_lane.
-inline std::optional<QuadricHit> intersect_clipped(const LeafCell& cell, const Ray& ray,
-                                                   double tnear, double tfar) {
-  QuadricHit hit;
-  const bool found =
-      intersect_clipped_lane(cell, ray.origin[0], ray.origin[1], ray.origin[2], ray.direction[0],
-                             ray.direction[1], ray.direction[2], tnear, tfar, hit);
-  if (!found) return std::nullopt;
-  return hit;
+inline std::optional<QuadricHit> intersect_ray(const ClippedQuadric& cell, const Ray& ray,
+                                               double tnear, double tfar) {
+  return intersect_ray(padded_box(cell.box), cell, ray, tnear, tfar);
 }
 
 }  // namespace quadrics

@@ -19,11 +19,11 @@ struct HitPacket8 {
   alignas(64) double t[8], gx[8], gy[8], gz[8], u[8], v[8];
 };
 
-// intersect_clipped_lanes on the lanes of `rays` whose bit is set in `active` (bit i = lane i).
+// intersect_lanes on the lanes of `rays` whose bit is set in `active` (bit i = lane i).
 // Returns the bit mask of the active lanes that hit; their hits are bit-identical to
-// intersect_clipped_lane on the same ray. There is one such function per instruction set
+// intersect_ray on the same ray. There is one such function per instruction set
 // (baseline x86-64, AVX2, AVX-512), each the same template compiled for its registers.
-using PacketKernelFn = unsigned (*)(const PaddedBox& box, const LeafCell& cell,
+using PacketKernelFn = unsigned (*)(const Box3& box, const ClippedQuadric& cell,
                                     const RayPacket8& rays, unsigned active, HitPacket8& hits);
 
 struct PacketKernel {

@@ -5,17 +5,12 @@
 #include <string>
 #include <vector>
 
-#include "quadric_core/leaf_cell.hpp"
-#include "quadric_core/tree_node.hpp"
+#include <optional>
+
+#include "quadric_core/clipped_quadric.hpp"
+#include "quadric_core/model_transform.hpp"
 
 namespace quadrics {
-
-// Normalized -> input coordinates: input = normalized * scale + offset (uniform scale, so ray
-// parameters t are the same in both frames).
-struct ModelTransform {
-  double scale = 1.0;
-  std::array<double, 3> offset{0, 0, 0};
-};
 
 enum class WeightKernel : std::uint32_t { BSpline = 0, Gaussian = 1, Linear = 2 };
 enum class SplitRule : std::uint32_t { Median = 0 /* spatial median of the longest axis */,
@@ -31,6 +26,15 @@ struct ReconstructOptions {
   SplitRule split = SplitRule::Median;
 };
 
+// Counts per kind of a cut (the thesis's tables 5.2-5.5).
+struct CutCounts {
+  std::size_t general = 0;
+  std::size_t bivariate = 0;
+  std::size_t total() const { return general + bivariate; }
+};
+
+// A reconstructed model: the whole kD-tree, every node with its fit. Each clipped quadric is
+// stored once, in its node; the cells a consumer traces are cut from the tree by cells().
 struct Model {
   ModelTransform transform;
   // Diagonal of the cloud's bounding box in normalized units: error fraction * diagonal is an
@@ -38,21 +42,17 @@ struct Model {
   double diagonal = 1.0;
   std::uint64_t point_count = 0;
   ReconstructOptions options;
-  std::vector<TreeNode> nodes;   // nodes[0] is the root
-  std::vector<LeafCell> leaves;  // non-empty leaves of the full tree
-};
+  std::vector<TreeNode> nodes;  // nodes[0] is the root, depth-first order
 
-// Leaves of the tree cut at an error level (fraction of the diagonal): descend from the root and
-// stop at the first node whose error meets the level, or at a leaf. Empty nodes are skipped.
-std::vector<LeafCell> cut_leaves(const Model& model, double error_fraction);
-
-// Counts per kind of a cut (the thesis's tables 5.2-5.5).
-struct CutCounts {
-  std::size_t general = 0;
-  std::size_t bivariate = 0;
-  std::size_t total() const { return general + bivariate; }
+  // The cells of the tree cut at an error level (a fraction of the diagonal): descend from the
+  // root and stop at the first node whose error meets the level, or at a leaf; empty nodes are
+  // skipped. Without a level, the finest cut: every non-empty leaf. Depth-first order, first
+  // child first (the primID order of every consumer). Throws std::runtime_error on a
+  // malformed tree (hand-built models; loaded ones are validated).
+  std::vector<LeafCell> cells(std::optional<double> error_fraction = std::nullopt) const;
+  CutCounts counts(std::optional<double> error_fraction = std::nullopt) const;
+  const Box3& root_box() const { return nodes.front().surface.box; }
 };
-CutCounts count_cut(const Model& model, double error_fraction);
 
 // Binary .qsm I/O. Throws std::runtime_error naming the file and the problem:
 //   "<name>: not a .qsm model: ...", "<name>: unsupported version: ...",
@@ -82,7 +82,8 @@ std::vector<std::byte> serialize_model(const Model& model, const std::string& na
 //     u32 kind (0 empty, 1 bivariate, 2 general) | u32 point_count | f64 error |
 //     u32 first_child (0 = leaf; children are first_child and first_child + 1) |
 //     u8 split_axis | u8 depth | u16 reserved | f64 split
-//   leaf_count leaf records (168 bytes each: the non-empty leaves of the full tree)
+//   leaf_count leaf records (168 bytes each: the non-empty leaves of the full tree, in
+//   Model::cells() order; each repeats its node's fields, and loading checks that it does)
 //     f64 box_lo[3] | f64 box_hi[3] | f64 frame_center[3] | f64 inv_scale | f64 coef[10] |
 //     u32 kind | u32 node (index of the tree node it comes from)
 //   u32 CRC-32 (IEEE, as zlib's crc32) of every preceding byte

@@ -2,7 +2,9 @@
 #include <cstddef>
 #include <span>
 
-#include "quadric_core/leaf_cell.hpp"
+#include <optional>
+
+#include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model.hpp"
 #include "quadric_core/triangle_mesh.hpp"
 
@@ -27,8 +29,9 @@ struct PolygonizeOptions {
 TriangleMesh polygonize(std::span<const LeafCell> cells, const Box3& root,
                         const PolygonizeOptions& options = {});
 
-// The model's cut at `error_fraction`, polygonized and mapped to input coordinates.
-TriangleMesh polygonize_model(const Model& model, double error_fraction,
+// The model's cut at `error_fraction` (Model::cells), polygonized and mapped to input
+// coordinates.
+TriangleMesh polygonize_model(const Model& model, std::optional<double> error_fraction,
                               const PolygonizeOptions& options = {});
 
 struct MeshTopology {

@@ -1,6 +1,10 @@
 #pragma once
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
+
+#include "quadric_core/vecmath.hpp"
 
 namespace quadrics {
 
@@ -20,22 +24,28 @@ struct Quadric {
     return x * (c[0] * x + 2 * (c[1] * y + c[2] * z + c[3])) +
            y * (c[4] * y + 2 * (c[5] * z + c[6])) + z * (c[7] * z + 2 * c[8]) + c[9];
   }
+  double eval(const Vec3& x) const { return eval(x[0], x[1], x[2]); }
   // Gradient of F with respect to the local coordinates.
-  std::array<double, 3> gradient(double x, double y, double z) const {
+  Vec3 gradient(double x, double y, double z) const {
     return {2 * (c[0] * x + c[1] * y + c[2] * z + c[3]),
             2 * (c[1] * x + c[4] * y + c[5] * z + c[6]),
             2 * (c[2] * x + c[5] * y + c[7] * z + c[8])};
   }
+  Vec3 gradient(const Vec3& x) const { return gradient(x[0], x[1], x[2]); }
+  bool operator==(const Quadric&) const = default;
 };
 
 // Local frame: local = (model - center) * inv_scale.
 struct LocalFrame {
-  std::array<double, 3> center{0, 0, 0};
+  Vec3 center = Vec3::Zero();
   double inv_scale = 1.0;
 
-  std::array<double, 3> to_local(const std::array<double, 3>& p) const {
+  Vec3 to_local(const Vec3& p) const {
     return {(p[0] - center[0]) * inv_scale, (p[1] - center[1]) * inv_scale,
             (p[2] - center[2]) * inv_scale};
+  }
+  bool operator==(const LocalFrame& f) const {
+    return center == f.center && inv_scale == f.inv_scale;
   }
 };
 

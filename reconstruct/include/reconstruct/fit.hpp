@@ -5,11 +5,10 @@
 #include <span>
 #include <vector>
 
-#include "quadric_core/quadric.hpp"
+#include "quadric_core/clipped_quadric.hpp"
+#include "quadric_core/vecmath.hpp"
 
 namespace quadrics {
-
-using Vec3 = std::array<double, 3>;
 
 // The points a cell's quadric is fitted to (its support, possibly subsampled), in model
 // normalized coordinates, with unit normals and kernel weights theta(|c - p|).
@@ -46,11 +45,8 @@ struct HeightField {
   std::array<double, 6> coef{};  // a b c d e f
 };
 
-struct QuadricFit {
-  LocalFrame frame;
-  Quadric quadric;
-  CellKind kind = CellKind::Empty;
-};
+// A fit: frame, quadric and kind; the box is the cell's, set by whoever places the fit in it.
+using QuadricFit = ClippedQuadric;
 
 // Weighted least squares height field in the frame (u, v, w = normal) at `center`. Never fails:
 // rank-deficient systems (collinear or coincident points, a single point) get the minimum-norm
@@ -76,12 +72,5 @@ std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neig
 // system would be homogeneous) or when the result is not finite.
 std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
                                       std::span<const AuxPoint> aux);
-
-// Taubin distance |F| / |grad F| of model point p, in model normalized units. Finite: a point
-// where the gradient vanishes but F does not gets a huge distance (1e30).
-double taubin_distance(const LocalFrame& frame, const Quadric& quadric, const Vec3& p);
-
-// F and grad F at model point p, with the gradient w.r.t. model coordinates.
-double eval_model(const LocalFrame& frame, const Quadric& quadric, const Vec3& p, Vec3* gradient);
 
 }  // namespace quadrics

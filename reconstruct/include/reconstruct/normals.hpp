@@ -16,7 +16,7 @@ struct NormalOptions {
   std::size_t k = 16;  // neighbours per point, the point itself included
   // Single-view scans: flip each normal to face this position (the sensor) instead of
   // propagating an orientation over the neighbour graph.
-  std::optional<std::array<double, 3>> orient_toward;
+  std::optional<Vec3> orient_toward;
 };
 
 struct NormalReport {
@@ -69,7 +69,7 @@ void estimate_unoriented_normals(PointCloud& cloud, const PointIndex& index,
 // with the normal turned up (+z, i.e. outward for a closed surface), then propagated.
 // Returns the number of trees.
 std::size_t orient_by_propagation(PointCloud& cloud, const NeighbourGraph& graph);
-void orient_toward(PointCloud& cloud, const std::array<double, 3>& sensor);
+void orient_toward(PointCloud& cloud, const Vec3& sensor);
 // The points whose orientation disagrees with most of their neighbours.
 std::size_t count_disagreeing(const PointCloud& cloud, const NeighbourGraph& graph);
 

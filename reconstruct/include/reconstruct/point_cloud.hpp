@@ -3,6 +3,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "quadric_core/vecmath.hpp"
+
 namespace quadrics {
 
 // Points stored once, structure-of-arrays floats (5M points = 120 MB with normals).
@@ -13,8 +15,8 @@ struct PointCloud {
   std::size_t size() const { return x.size(); }
   bool empty() const { return x.empty(); }
   bool has_normals() const { return !nx.empty(); }
-  std::array<double, 3> point(std::size_t i) const { return {x[i], y[i], z[i]}; }
-  std::array<double, 3> normal(std::size_t i) const { return {nx[i], ny[i], nz[i]}; }
+  Vec3 point(std::size_t i) const { return {x[i], y[i], z[i]}; }
+  Vec3 normal(std::size_t i) const { return {nx[i], ny[i], nz[i]}; }
   void reserve(std::size_t n, bool normals) {
     x.reserve(n), y.reserve(n), z.reserve(n);
     if (normals) nx.reserve(n), ny.reserve(n), nz.reserve(n);

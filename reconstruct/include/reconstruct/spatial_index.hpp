@@ -29,10 +29,10 @@ class PointIndex {
   const std::vector<std::uint32_t>& locality_order() const;
 
   // Indices of the points within `radius` of `center`, ascending by index.
-  void within_radius(const std::array<double, 3>& center, double radius,
+  void within_radius(const Vec3& center, double radius,
                      std::vector<std::uint32_t>& out) const;
   // The k nearest points (fewer if the cloud is smaller), ascending by distance, then index.
-  void nearest(const std::array<double, 3>& center, std::size_t k,
+  void nearest(const Vec3& center, std::size_t k,
                std::vector<std::uint32_t>& indices, std::vector<float>& squared_distances) const;
 
  private:

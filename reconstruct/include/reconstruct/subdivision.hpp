@@ -4,7 +4,7 @@
 #include <span>
 #include <utility>
 
-#include "quadric_core/box.hpp"
+#include "quadric_core/vecmath.hpp"
 #include "quadric_core/model.hpp"
 #include "reconstruct/point_cloud.hpp"
 

@@ -7,12 +7,11 @@
 
 namespace quadrics {
 
-using Bounds = Eigen::AlignedBox<double, 3>;
 
 // Fills in a missing eye and/or look_at: look_at = the bounds' center; the eye looks at it
 // from the front-right-above direction (relative to `up`, +z is "front" when up is +y) at the
 // distance where the bounding sphere just fits both fields of view.
-CameraDesc frame_bounds(CameraDesc camera, const Bounds& bounds, double aspect);
+CameraDesc frame_bounds(CameraDesc camera, const Box3& bounds, double aspect);
 
 // The camera turned about the axis (look_at, up) by `degrees` (turntables).
 CameraDesc orbit(const CameraDesc& camera, double degrees);

@@ -26,7 +26,7 @@ struct Lighting {
 
 // The scene's lights, or (when it has none) a key light from above, left and behind the
 // camera, casting shadows, plus a weak shadowless fill from the right.
-Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Bounds& bounds);
+Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Box3& bounds);
 
 struct RenderOptions {
   int width = 800, height = 600, spp = 4;

@@ -9,9 +9,9 @@
 #include <string_view>
 #include <vector>
 
-namespace quadrics {
+#include "quadric_core/vecmath.hpp"
 
-using Vec3 = Eigen::Vector3d;
+namespace quadrics {
 using Affine = Eigen::Transform<double, 3, Eigen::Affine, Eigen::DontAlign>;
 
 // Unset eye/look_at are filled in by framing the scene's bounds (camera.hpp).

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "quadric_core/blended_normal.hpp"
-#include "quadric_core/leaf_cell.hpp"
+#include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
 #include "quadric_core/triangle_mesh.hpp"
 #include "renderer/camera.hpp"
@@ -21,10 +21,11 @@ struct Prototype {
   ShapeType type = ShapeType::Mesh;
   std::string path;  // JSON path of the object, for messages
   // Quadrics: the model (shared between objects naming the same file) and its cut, in primID
-  // order; the cut's leaf boxes, mapped to input coordinates, bound the shape.
+  // order, shared with the tracers (one copy of the cells); the cut's leaf boxes, mapped to
+  // input coordinates, bound the shape.
   std::shared_ptr<const Model> model;
   std::optional<double> error;
-  std::vector<LeafCell> cells;
+  std::shared_ptr<const CellSet> cells;
   // Quadrics shaded with normals blended across cell faces (null: the quadric's own gradient).
   std::shared_ptr<const NormalBlender> blender;
   // Mesh and plane: triangles and unit vertex normals (empty when the mesh is shaded flat).
@@ -32,7 +33,7 @@ struct Prototype {
   // Sphere.
   Vec3 center{0, 0, 0};
   double radius = 1;
-  Bounds bounds;  // object space
+  Box3 bounds;  // object space
   bool baked = false;
 };
 
@@ -50,7 +51,7 @@ struct World {
   std::string name;
   std::vector<Prototype> prototypes;
   std::vector<Surface> surfaces;
-  Bounds bounds;  // of every surface except planes, in world space
+  Box3 bounds;  // of every surface except planes, in world space
   std::size_t geometry_bytes = 0;  // cells and meshes held by the renderer
 };
 
@@ -64,8 +65,8 @@ struct WorldOptions {
 // naming the file or the object's JSON path.
 World load_world(const SceneDesc& scene, const WorldOptions& options);
 
-// Bounds of a file's geometry as the renderer places it (quadrics: the cut's leaf boxes; mesh:
+// Box3 of a file's geometry as the renderer places it (quadrics: the cut's leaf boxes; mesh:
 // its vertices), for framing one input with another's bounds (`render --frame`).
-Bounds file_bounds(const std::filesystem::path& file, std::optional<double> error);
+Box3 file_bounds(const std::filesystem::path& file, std::optional<double> error);
 
 }  // namespace quadrics

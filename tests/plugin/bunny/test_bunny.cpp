@@ -27,7 +27,7 @@ quadrics::Model reconstructed_bunny() {
 
 TEST(BunnyEmbreeVsKdTree, PrimaryAndShadowRays512) {
   const quadrics::Model model = reconstructed_bunny();
-  ASSERT_GT(model.leaves.size(), 100u);
+  ASSERT_GT(model.cells().size(), 100u);
   // The finest leaves, and a coarser cut of the same tree.
   for (std::optional<double> level : {std::optional<double>(), std::optional<double>(0.01)}) {
     const plugin_test::Agreement a = plugin_test::compare_with_reference(model, level, 512);

@@ -33,7 +33,4 @@ class ProgressBar {
   bool finished_ = false;
 };
 
-// Peak resident set size of this process, in bytes (getrusage).
-std::size_t peak_memory_bytes();
-
 }  // namespace quadrics

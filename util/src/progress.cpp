@@ -1,6 +1,5 @@
-#include "quadric_core/progress.hpp"
+#include "util/progress.hpp"
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -44,12 +43,6 @@ void ProgressBar::finish() {
   if (!enabled_) return;
   draw(total_);
   std::fprintf(stderr, "\n");
-}
-
-std::size_t peak_memory_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return std::size_t(usage.ru_maxrss) * 1024;  // Linux reports kilobytes
 }
 
 }  // namespace quadrics

@@ -1,4 +1,4 @@
-#include "renderer/kdtree_tracer.hpp"
+#include "quadric_core/kdtree_tracer.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -26,20 +26,25 @@ std::runtime_error malformed(const std::string& what) {
 }  // namespace
 
 KdTreeTracer::KdTreeTracer(const Model& model, std::optional<double> error_level)
-    : transform_(model.transform) {
+    : KdTreeTracer(model, model.nodes.empty() ? nullptr : CellSet::cut(model, error_level)) {}
+
+KdTreeTracer::KdTreeTracer(const Model& model, std::shared_ptr<const CellSet> cells)
+    : cells_(std::move(cells)) {
   if (model.nodes.empty()) throw malformed("no nodes");
-  if (!(transform_.scale > 0) || !std::isfinite(transform_.scale))
-    throw malformed("transform scale must be finite and > 0");
-  inv_scale_ = 1.0 / transform_.scale;
-  root_box_ = model.nodes[0].box;
-  cells_ = error_level ? cut_leaves(model, *error_level) : model.leaves;
+  if (!cells_) throw malformed("no cells");
+  if (!(cells_->transform() == model.transform))
+    throw malformed("the cells are not the model's (their transforms differ)");
+  root_box_ = model.root_box();
 
   const std::size_t count = model.nodes.size();
   nodes_.assign(count, Node{0, 0, kNothing});
-  for (std::uint32_t c = 0; c < cells_.size(); ++c) {
-    const std::uint32_t n = cells_[c].node;
+  for (std::uint32_t c = 0; c < cells_->size(); ++c) {
+    const LeafCell& cell = (*cells_)[c];
+    const std::uint32_t n = cell.node;
     if (n >= count) throw malformed("cell " + std::to_string(c) + " names node " + std::to_string(n));
     if (nodes_[n].kind == kCell) throw malformed("two cells name node " + std::to_string(n));
+    if (!cell.surface.same_bits(model.nodes[n].surface))
+      throw malformed("cell " + std::to_string(c) + " differs from its node " + std::to_string(n));
     nodes_[n] = Node{0, c, kCell};
   }
   // Inner nodes above the cut; checked top-down so cycles and deep chains are caught.
@@ -48,7 +53,7 @@ KdTreeTracer::KdTreeTracer(const Model& model, std::optional<double> error_level
     const auto [i, depth] = todo.back();
     todo.pop_back();
     const TreeNode& n = model.nodes[i];
-    if (nodes_[i].kind == kCell || n.is_leaf() || n.kind == CellKind::Empty) continue;
+    if (nodes_[i].kind == kCell || n.is_leaf()) continue;
     if (depth >= kMaxDepth) throw malformed("deeper than " + std::to_string(kMaxDepth));
     if (n.first_child <= i || std::size_t(n.first_child) + 1 >= count)
       throw malformed("node " + std::to_string(i) + " has child index " +
@@ -72,11 +77,7 @@ template <bool kAnyHit>
 std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
                                              double tfar) const {
   // Same map as the Embree callbacks, so both feed the kernel identical rays.
-  Ray ray;
-  for (int a = 0; a < 3; ++a) {
-    ray.origin[a] = (input_ray.origin[a] - transform_.offset[a]) * inv_scale_;
-    ray.direction[a] = input_ray.direction[a] * inv_scale_;
-  }
+  const Ray ray = cells_->transform().to_normalized(input_ray);
   // Clip to the root box, a hair enlarged (the kernel accepts hits on the faces).
   double t0 = tnear, t1 = tfar;
   const double pad = 1e-6 * root_box_.diagonal();
@@ -112,7 +113,8 @@ std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
       const Node& n = nodes_[e.node];
       if (n.kind == kNothing) break;
       if (n.kind == kCell) {
-        const auto hit = intersect_clipped(cells_[n.index], ray, tnear, best_t);
+        const auto hit = intersect_ray(cells_->padded_boxes()[n.index],
+                                       (*cells_)[n.index].surface, ray, tnear, best_t);
         if (hit) {
           best = hit;
           best_cell = n.index;
@@ -152,7 +154,7 @@ std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
   TracerHit out;
   out.t = best->t;
   out.cell = best_cell;
-  const auto& g = best->gradient;
+  const Vec3& g = best->gradient;
   const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   const double inv = len > 0 ? 1.0 / len : 0.0;
   out.normal = {g[0] * inv, g[1] * inv, g[2] * inv};

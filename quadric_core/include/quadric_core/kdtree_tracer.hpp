@@ -1,15 +1,16 @@
 #pragma once
 // The reference tracer (the thesis's own method): walks the reconstruction's kD-tree front to
-// back and runs the clipped-quadric kernel (quadrics::intersect_clipped) in each cell of the
-// cut. It is the correctness reference for the Embree plugin and its performance baseline.
-#include <array>
+// back and runs the clipped-quadric kernel (intersect_ray) in each cell of the cut. It is the
+// correctness reference for the Embree plugin and its performance baseline; it lives beside the
+// kernel, as pbrt's kD-tree aggregate beside its BVH, and the renderer adapts it to scenes.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
-#include "quadric_core/leaf_cell.hpp"
+#include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
-#include "quadric_core/ray.hpp"
+#include "quadric_core/vecmath.hpp"
 
 namespace quadrics {
 
@@ -17,20 +18,20 @@ namespace quadrics {
 struct TracerHit {
   double t = 0;               // ray parameter (same in input and normalized coordinates)
   std::uint32_t cell = 0;     // index into KdTreeTracer::cells() (= the Embree primID)
-  std::array<double, 3> normal{0, 0, 0};  // unit gradient of F, input frame, not flipped
+  Vec3 normal = Vec3::Zero();  // unit gradient of F, input frame, not flipped
   double u = 0, v = 0;        // as quadrics::QuadricHit
 };
 
-// Scalar kD-tree tracer. Self-contained after construction (copies what it needs from the
-// model: a compact node array and the cells of the cut), immutable, safe to share between
-// threads.
+// Scalar kD-tree tracer. Self-contained after construction (a compact node array built from
+// the model's tree, and the shared cells of the cut), immutable, safe to share between threads.
 class KdTreeTracer {
  public:
-  // The model cut at `error_level` (fraction of the diagonal, quadrics::cut_leaves: stop at
-  // nodes whose error <= level * diagonal, or leaves), or its finest leaves when no level is
-  // given. Cells are numbered exactly as cut_leaves (or model.leaves) returns them, so cell
-  // indices equal the primIDs of an embree_quadrics::QuadricGeometry built the same way.
-  // Throws std::runtime_error if the model's tree is malformed.
+  // Traces `cells`, a cut of `model` (CellSet::cut(model, level)); cell indices are the
+  // primIDs of an embree_quadrics::QuadricGeometry on the same CellSet. Throws
+  // std::runtime_error if the tree is malformed or the cells are not a cut of it.
+  KdTreeTracer(const Model& model, std::shared_ptr<const CellSet> cells);
+  // The model cut at `error_level` (a fraction of the diagonal, Model::cells), or its finest
+  // leaves when no level is given.
   explicit KdTreeTracer(const Model& model, std::optional<double> error_level = std::nullopt);
 
   // Nearest hit with t in [tnear, tfar]; `ray` in input coordinates.
@@ -38,8 +39,8 @@ class KdTreeTracer {
   // Whether any hit with t in [tnear, tfar] exists (stops at the first one found).
   bool occluded(const Ray& ray, double tnear, double tfar) const;
 
-  const std::vector<LeafCell>& cells() const { return cells_; }
-  const ModelTransform& transform() const { return transform_; }
+  const CellSet& cells() const { return *cells_; }
+  const ModelTransform& transform() const { return cells_->transform(); }
 
  private:
   // 16 bytes per node: traversal touches only these.
@@ -55,9 +56,7 @@ class KdTreeTracer {
   std::optional<TracerHit> trace(const Ray& ray, double tnear, double tfar) const;
 
   std::vector<Node> nodes_;
-  std::vector<LeafCell> cells_;
-  ModelTransform transform_;
-  double inv_scale_ = 1;
+  std::shared_ptr<const CellSet> cells_;
   Box3 root_box_;
 };
 

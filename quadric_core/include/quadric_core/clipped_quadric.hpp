@@ -1,0 +1,89 @@
+#pragma once
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+
+#include "quadric_core/quadric.hpp"
+#include "quadric_core/vecmath.hpp"
+
+namespace quadrics {
+
+// A clipped quadric: the zero set of `quadric` (in `frame`'s local coordinates) restricted to
+// `box` (the model's normalized coordinates), and what kind of fit it is. Tree nodes and leaf
+// cells both hold one; the ray kernel, the polygonizer and the blenders read it. Also the result
+// of a fit, whose box is the cell it was fitted for.
+struct ClippedQuadric {
+  Box3 box;
+  LocalFrame frame;
+  Quadric quadric;
+  CellKind kind = CellKind::Empty;
+
+  // F at point p of the normalized frame. The one place where F, grad F and the Taubin
+  // distance in model coordinates are derived from the local quadric.
+  double eval(const Vec3& p) const { return quadric.eval(frame.to_local(p)); }
+  // grad F with respect to the normalized coordinates (the local gradient times inv_scale).
+  Vec3 gradient(const Vec3& p) const {
+    const Vec3 g = quadric.gradient(frame.to_local(p));
+    return {g[0] * frame.inv_scale, g[1] * frame.inv_scale, g[2] * frame.inv_scale};
+  }
+  // Taubin distance |F| / |grad F| of p, in normalized units: the first-order distance to the
+  // zero set. Finite: where the gradient vanishes but F does not it is huge (1e30).
+  double taubin_distance(const Vec3& p) const {
+    constexpr double kHuge = 1e30;
+    const Vec3 x = frame.to_local(p);
+    const double f = std::abs(quadric.eval(x));
+    const Vec3 g = quadric.gradient(x);
+    const double g_len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    if (f == 0) return 0;
+    // Local distance |F|/|grad F| back to model units (local = model * inv_scale).
+    const double distance = f / (g_len * frame.inv_scale);
+    return std::isfinite(distance) ? std::min(distance, kHuge) : kHuge;
+  }
+  // Bit-identical fields (what a leaf record must share with its node: -0.0 differs from 0.0,
+  // a NaN equals the same NaN).
+  bool same_bits(const ClippedQuadric& o) const {
+    auto doubles = [](const ClippedQuadric& q) {
+      std::array<std::uint64_t, 20> bits;
+      for (int a = 0; a < 3; ++a) {
+        bits[a] = std::bit_cast<std::uint64_t>(q.box.lo[a]);
+        bits[3 + a] = std::bit_cast<std::uint64_t>(q.box.hi[a]);
+        bits[6 + a] = std::bit_cast<std::uint64_t>(q.frame.center[a]);
+      }
+      bits[9] = std::bit_cast<std::uint64_t>(q.frame.inv_scale);
+      for (int i = 0; i < 10; ++i) bits[10 + i] = std::bit_cast<std::uint64_t>(q.quadric.c[i]);
+      return bits;
+    };
+    return kind == o.kind && doubles(*this) == doubles(o);
+  }
+};
+
+// One node of the reconstruction kD-tree. Every node, inner or leaf, keeps its own fit and
+// that fit's error, so a coarser model is a cut of the tree, with no refitting.
+struct TreeNode {
+  ClippedQuadric surface;  // box: the node's cell; kind Empty: no fit (no points, or failed)
+  // Max Taubin distance of the node's points to its quadric, in normalized model units
+  // (not a fraction of the diagonal). 0 for empty nodes.
+  double error = 0;
+  std::uint32_t point_count = 0;  // points inside the box (not the support)
+  // Index of the first child; the second is first_child + 1. 0 means leaf (the root is node 0
+  // and nobody's child).
+  std::uint32_t first_child = 0;
+  std::uint8_t split_axis = 0;
+  std::uint8_t depth = 0;
+  std::uint16_t reserved = 0;
+  double split = 0;  // split plane position along split_axis
+
+  bool is_leaf() const { return first_child == 0; }
+  const Box3& box() const { return surface.box; }
+  bool has_fit() const { return surface.kind != CellKind::Empty; }
+};
+
+// One cell of a cut of the tree (Model::cells): the node's clipped quadric and which node it is.
+// What the Embree plugin, the kD-tree tracer and the polygonizer consume.
+struct LeafCell {
+  ClippedQuadric surface;
+  std::uint32_t node = 0;  // index of the tree node this cell was cut from
+};
+
+}  // namespace quadrics

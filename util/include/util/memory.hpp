@@ -1,0 +1,9 @@
+#pragma once
+#include <cstddef>
+
+namespace quadrics {
+
+// Peak resident set size of this process, in bytes (getrusage).
+std::size_t peak_memory_bytes();
+
+}  // namespace quadrics

@@ -1,8 +1,12 @@
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include <exception>
+#include <iostream>
+#include <string>
+
 // Each subcommand lives in its own file and registers itself here. Callbacks throw
-// std::exception on failure; main() catches once, prints "quadrics: error: ..." and exits 1.
+// std::exception on failure; run() catches once, prints "quadrics: error: ..." and exits 1.
 namespace quadrics::cli {
 void add_sample_command(CLI::App& app);
 void add_reconstruct_command(CLI::App& app);
@@ -12,4 +16,22 @@ void add_render_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_mesh_command(CLI::App& app);
 void add_distance_command(CLI::App& app);
+
+// render and compare (render_command.cpp, compare_command.cpp) are linked into the helper
+// executable kImageHelper, not into `quadrics`, which registers for each a stub that execs the
+// helper with argv (helper_command.cpp, render_main.cpp).
+inline constexpr const char* kImageHelper = "quadrics-render";
+void add_helper_command(CLI::App& app, const std::string& name, const std::string& description, char** argv);
+
+inline int run(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "quadrics: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
 }  // namespace quadrics::cli

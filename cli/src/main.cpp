@@ -1,6 +1,3 @@
-#include <exception>
-#include <iostream>
-
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
@@ -11,16 +8,9 @@ int main(int argc, char** argv) {
   quadrics::cli::add_reconstruct_command(app);
   quadrics::cli::add_info_command(app);
   quadrics::cli::add_mesh_command(app);
-  quadrics::cli::add_render_command(app);
-  quadrics::cli::add_compare_command(app);
+  // Same descriptions as render_command.cpp and compare_command.cpp (ctest cli_helper_commands).
+  quadrics::cli::add_helper_command(app, "render", "Ray trace a scene (.json), a model (.qsm) or a mesh (.off/.ply/.obj)", argv);
+  quadrics::cli::add_helper_command(app, "compare", "Compare two renders of the same view (B is the reference)", argv);
   quadrics::cli::add_distance_command(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const std::exception& e) {
-    std::cerr << "quadrics: error: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+  return quadrics::cli::run(app, argc, argv);
 }

@@ -13,3 +13,13 @@ target_link_libraries(quadrics-render PRIVATE quadrics_renderer embree_quadrics 
 # Building `quadrics` builds a whole CLI, render included.
 add_dependencies(quadrics quadrics-render)
 
+if(QUADRICS_BUILD_TESTS)
+  # This directory is added before the top level's enable_testing().
+  enable_testing()
+  add_test(NAME cli_no_openimageio
+    COMMAND ${CMAKE_COMMAND} -D QUADRICS=$<TARGET_FILE:quadrics> -D HELPER=$<TARGET_FILE:quadrics-render>
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/no_openimageio.cmake)
+  add_test(NAME cli_helper_commands
+    COMMAND ${CMAKE_COMMAND} -D QUADRICS=$<TARGET_FILE:quadrics> -D HELPER=$<TARGET_FILE:quadrics-render>
+      -D WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/helper_test -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/helper_commands.cmake)
+endif()

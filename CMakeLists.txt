@@ -53,6 +53,7 @@ add_subdirectory(quadric_core)
 add_subdirectory(reconstruct)
 add_subdirectory(embree_quadrics)
 add_subdirectory(renderer)
+add_subdirectory(image_io)
 add_subdirectory(cli)
 
 if(QUADRICS_BUILD_TESTS)

@@ -5,10 +5,10 @@ set(CLI_IMAGE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/render_main.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/render_command.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/compare_command.cpp)
 list(REMOVE_ITEM CLI_SOURCES ${CLI_IMAGE_SOURCES})
 add_executable(quadrics ${CLI_SOURCES})
-target_link_libraries(quadrics PRIVATE quadrics_reconstruct quadrics_renderer_noimage embree_quadrics
+target_link_libraries(quadrics PRIVATE quadrics_reconstruct quadrics_renderer embree_quadrics
   quadric_core CLI11::CLI11 TBB::tbb)
 add_executable(quadrics-render ${CLI_IMAGE_SOURCES})
-target_link_libraries(quadrics-render PRIVATE quadrics_renderer embree_quadrics quadric_core CLI11::CLI11
+target_link_libraries(quadrics-render PRIVATE quadrics_image_io quadrics_renderer embree_quadrics quadric_core CLI11::CLI11
   TBB::tbb)
 # Building `quadrics` builds a whole CLI, render included.
 add_dependencies(quadrics quadrics-render)

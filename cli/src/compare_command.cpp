@@ -5,6 +5,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "image_io/image_io.hpp"
 #include "renderer/compare.hpp"
 
 namespace quadrics::cli {

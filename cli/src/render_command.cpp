@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "image_io/image_io.hpp"
 #include "util/progress.hpp"
 #include "util/memory.hpp"
 #include "renderer/embree_tracer.hpp"

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "renderer/framebuffer.hpp"
+#include "image_io/image_io.hpp"
 #include "renderer/sampling.hpp"
 
 namespace quadrics {

@@ -24,11 +24,8 @@ struct Framebuffer {
   std::size_t pixels() const { return std::size_t(width) * std::size_t(height); }
 };
 
-// Format from the extension (.exr, .png, .jpg/.jpeg). Throws std::runtime_error naming the file.
-void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background);
-
-// Throws std::runtime_error unless the extension names a supported format (check before
-// rendering, so a typo does not cost a render).
+// Throws quadrics::Error unless the extension names a supported image format (.png, .jpg,
+// .jpeg, .exr), so a typo is caught before rendering.
 void check_image_path(const std::filesystem::path& path);
 
 // An image file as read back: the channels it has (by name; PNG/JPEG give RGB, maybe A).
@@ -38,8 +35,6 @@ struct ImageFile {
   bool has_normal = false;
   bool has_aovs = false;  // Z, cell, kind
 };
-ImageFile read_image(const std::filesystem::path& path);
-
 // sRGB transfer function (IEC 61966-2-1), linear -> encoded, both in [0, 1].
 float srgb_encode(float linear);
 

@@ -5,26 +5,12 @@
 #include <limits>
 #include <stdexcept>
 
-#include "renderer/framebuffer.hpp"
+#include "image_io/image_io.hpp"
+#include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics {
-
-Framebuffer::Framebuffer(int w, int h)
-    : width(w), height(h), rgb(pixels() * 3, 0.f), alpha(pixels(), 0.f), normal(pixels() * 3, 0.f),
-      depth(pixels(), std::numeric_limits<float>::infinity()), cell(pixels(), -1.f), kind(pixels(), 0.f) {}
-
-float srgb_encode(float x) {
-  x = std::clamp(x, 0.f, 1.f);
-  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1 / 2.4f) - 0.055f;
-}
-
 namespace {
-
-std::string lower_extension(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
 
 void write_exr(const std::filesystem::path& path, const Framebuffer& fb) {
   constexpr int kChannels = 10;
@@ -63,12 +49,6 @@ void write_8bit(const std::filesystem::path& path, const Framebuffer& fb, const 
 }
 
 }  // namespace
-
-void check_image_path(const std::filesystem::path& path) {
-  const std::string ext = lower_extension(path);
-  if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
-    throw std::runtime_error(path.string() + ": unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
-}
 
 void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background) {
   check_image_path(path);

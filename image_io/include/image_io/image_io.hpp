@@ -1,0 +1,15 @@
+#pragma once
+// Image files through OpenImageIO: the only code that links it, so that commands without images
+// do not load its ~250 shared libraries (quadrics-render links this; quadrics does not).
+#include <filesystem>
+
+#include "renderer/framebuffer.hpp"
+
+namespace quadrics {
+
+// Format from the extension (.exr, .png, .jpg/.jpeg). Throws std::runtime_error naming the file.
+void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background);
+
+ImageFile read_image(const std::filesystem::path& path);
+
+}  // namespace quadrics

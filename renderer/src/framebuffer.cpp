@@ -1,0 +1,27 @@
+#include "renderer/framebuffer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "util/error.hpp"
+#include "util/text.hpp"
+
+namespace quadrics {
+
+Framebuffer::Framebuffer(int w, int h)
+    : width(w), height(h), rgb(pixels() * 3, 0.f), alpha(pixels(), 0.f), normal(pixels() * 3, 0.f),
+      depth(pixels(), std::numeric_limits<float>::infinity()), cell(pixels(), -1.f), kind(pixels(), 0.f) {}
+
+float srgb_encode(float x) {
+  x = std::clamp(x, 0.f, 1.f);
+  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1 / 2.4f) - 0.055f;
+}
+
+void check_image_path(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+    fail(path.string(), "unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
+}
+
+}  // namespace quadrics

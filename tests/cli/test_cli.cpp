@@ -1,0 +1,1081 @@
+// Smoke tests of the `quadrics` executable: every subcommand is run as a user would run it
+// (through the shell, in a fresh temporary directory per test), and its exit status, messages
+// and output files are checked. The library tests cover the algorithms; these cover the
+// options, the file formats on disk and the error contract of README.md:
+// `quadrics: error: <file or option>: <problem>` on stderr and exit status 1.
+//
+// Every test makes the files it needs, so tests are independent (ctest -j). Inputs are small
+// (a few thousand points, images of 64x48) to keep the executable fast under AddressSanitizer.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kCli = QUADRICS_CLI;
+const fs::path kBunny = fs::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
+
+// ---- files ----------------------------------------------------------------------------------
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_file(const fs::path& path, std::string_view bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+bool contains(std::string_view text, std::string_view part) {
+  return text.find(part) != std::string_view::npos;
+}
+
+// The number printed right after `key` in `text` (e.g. after "functions   "), or -1.
+double number_after(const std::string& text, const std::string& key) {
+  const auto pos = text.find(key);
+  if (pos == std::string::npos) return -1;
+  return std::strtod(text.c_str() + pos + key.size(), nullptr);
+}
+
+// A point on the unit sphere for i of n (Fibonacci spiral: even spacing, no randomness).
+std::array<double, 3> sphere_point(int i, int n) {
+  const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z);
+  const double t = std::numbers::pi * (3 - std::sqrt(5.0)) * i;
+  return {r * std::cos(t), r * std::sin(t), z};
+}
+
+// n points on the unit sphere as XYZ text, with their exact (outward) normals or without.
+std::string sphere_xyz(int n, bool normals) {
+  std::string text = "# unit sphere\n";
+  char line[160];
+  for (int i = 0; i < n; ++i) {
+    const auto p = sphere_point(i, n);
+    if (normals)
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g\n", p[0], p[1], p[2], p[0],
+                    p[1], p[2]);
+    else
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g\n", p[0], p[1], p[2]);
+    text += line;
+  }
+  return text;
+}
+
+// Torus of radii 1 and 0.4 about z: a regular grid of 1800 points with exact outward normals.
+// No single quadric fits it, so its model mixes general and bivariate cells (about 120 at
+// --error 0.003).
+constexpr double kTorusR = 1, kTorusr = 0.4;
+std::string torus_xyz() {
+  std::string text = "# torus R 1, r 0.4\n";
+  char line[160];
+  const int nu = 60, nv = 30;
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      const double u = 2 * std::numbers::pi * (i + 0.5 * (j % 2)) / nu;
+      const double v = 2 * std::numbers::pi * j / nv;
+      const double n[3] = {std::cos(u) * std::cos(v), std::sin(u) * std::cos(v), std::sin(v)};
+      const double ring = kTorusR + kTorusr * std::cos(v);
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g\n", ring * std::cos(u),
+                    ring * std::sin(u), kTorusr * std::sin(v), n[0], n[1], n[2]);
+      text += line;
+    }
+  return text;
+}
+double torus_distance(double x, double y, double z) {
+  return std::abs(std::hypot(std::hypot(x, y) - kTorusR, z) - kTorusr);
+}
+
+// A binary PLY header announcing `announced` oriented vertices, followed by only `present`.
+std::string truncated_ply(int announced, int present) {
+  std::string bytes = "ply\nformat binary_little_endian 1.0\nelement vertex " +
+                      std::to_string(announced) +
+                      "\nproperty float x\nproperty float y\nproperty float z\n"
+                      "property float nx\nproperty float ny\nproperty float nz\nend_header\n";
+  for (int i = 0; i < present; ++i) {
+    const auto p = sphere_point(i, present);
+    const float v[6] = {float(p[0]), float(p[1]), float(p[2]),
+                        float(p[0]), float(p[1]), float(p[2])};
+    bytes.append(reinterpret_cast<const char*>(v), sizeof v);
+  }
+  return bytes;
+}
+
+// A unit square at height z, two triangles.
+std::string square_off(double z) {
+  char text[200];
+  std::snprintf(text, sizeof text, "OFF\n4 2 0\n0 0 %g\n1 0 %g\n1 1 %g\n0 1 %g\n3 0 1 2\n3 0 2 3\n",
+                z, z, z, z);
+  return text;
+}
+
+// ---- PLY, PNG and EXR headers as written by the tool ----------------------------------------
+
+struct Ply {
+  std::string format;
+  std::map<std::string, std::size_t> elements;  // name -> count
+  std::vector<std::string> vertex_properties;   // "float x", ...
+  std::string body;
+};
+
+Ply parse_ply(const std::string& bytes) {
+  const std::string end = "end_header\n";
+  const auto header_end = bytes.find(end);
+  if (bytes.rfind("ply\n", 0) != 0 || header_end == std::string::npos)
+    throw std::runtime_error("not a PLY file");
+  Ply ply;
+  std::istringstream header(bytes.substr(0, header_end));
+  std::string line, element;
+  while (std::getline(header, line)) {
+    std::istringstream words(line);
+    std::string word;
+    words >> word;
+    if (word == "format") {
+      words >> ply.format;
+    } else if (word == "element") {
+      std::size_t count = 0;
+      words >> element >> count;
+      ply.elements[element] = count;
+    } else if (word == "property" && element == "vertex") {
+      std::string type, name;
+      words >> type >> name;
+      ply.vertex_properties.push_back(type + " " + name);
+    }
+  }
+  ply.body = bytes.substr(header_end + end.size());
+  return ply;
+}
+
+// Vertex records of a binary little-endian PLY whose vertex properties are all floats.
+std::vector<std::vector<float>> ply_float_vertices(const Ply& ply) {
+  const std::size_t n = ply.elements.at("vertex"), width = ply.vertex_properties.size();
+  if (ply.body.size() < n * width * sizeof(float)) throw std::runtime_error("PLY body too short");
+  std::vector<std::vector<float>> rows(n, std::vector<float>(width));
+  for (std::size_t i = 0; i < n; ++i)
+    std::memcpy(rows[i].data(), ply.body.data() + i * width * sizeof(float), width * sizeof(float));
+  return rows;
+}
+
+std::uint32_t big_endian_u32(const std::string& bytes, std::size_t at) {
+  std::uint32_t v = 0;
+  for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes.at(at + i));
+  return v;
+}
+
+// Width and height from a PNG's IHDR chunk (the first chunk, right after the signature).
+std::array<std::uint32_t, 2> png_size(const std::string& bytes) {
+  if (bytes.size() < 24 || bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 ||
+      bytes.compare(12, 4, "IHDR") != 0)
+    throw std::runtime_error("not a PNG file");
+  return {big_endian_u32(bytes, 16), big_endian_u32(bytes, 20)};
+}
+
+// Width and height from an OpenEXR header's dataWindow (box2i: xmin ymin xmax ymax, LE int32).
+std::array<std::int32_t, 2> exr_size(const std::string& bytes) {
+  if (bytes.size() < 8 || bytes.compare(0, 4, "\x76\x2f\x31\x01") != 0)
+    throw std::runtime_error("not an OpenEXR file");
+  const std::string key("dataWindow\0box2i\0", 17);
+  const auto pos = bytes.find(key);
+  if (pos == std::string::npos || pos + key.size() + 4 + 16 > bytes.size())
+    throw std::runtime_error("EXR without dataWindow");
+  std::int32_t box[4];
+  std::memcpy(box, bytes.data() + pos + key.size() + 4, sizeof box);
+  return {box[2] - box[0] + 1, box[3] - box[1] + 1};
+}
+
+// The header's channel list holds each name followed by NUL.
+bool exr_has_channel(const std::string& bytes, const std::string& name) {
+  const auto header_end = std::min<std::size_t>(bytes.size(), 4096);
+  return contains(std::string_view(bytes).substr(0, header_end), std::string(name) + '\0');
+}
+
+// "OFF"/"NOFF" header counts of a mesh written by `quadrics mesh`.
+struct OffCounts {
+  std::size_t vertices = 0, faces = 0;
+};
+OffCounts off_counts(const std::string& text) {
+  std::istringstream in(text);
+  std::string magic;
+  OffCounts c;
+  in >> magic >> c.vertices >> c.faces;
+  if (!magic.ends_with("OFF") || !in) throw std::runtime_error("not an OFF file");
+  return c;
+}
+
+// ---- running the tool -----------------------------------------------------------------------
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct Outcome {
+  std::string command;
+  int status = -1;  // exit status; 128 + signal if killed
+  std::string out, err;
+};
+
+std::ostream& operator<<(std::ostream& os, const Outcome& r) {
+  return os << "command: " << r.command << "\nexit status: " << r.status << "\nstdout:\n"
+            << r.out << "\nstderr:\n"
+            << r.err;
+}
+
+// Success: exit 0 and no "error" on stderr.
+::testing::AssertionResult Succeeded(const Outcome& r) {
+  if (r.status == 0 && !contains(r.err, "error")) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << r;
+}
+
+// The README's error contract: exit 1, stderr starts with "quadrics: error: " and names
+// `what` (the file or the option at fault).
+::testing::AssertionResult FailedNaming(const Outcome& r, const std::string& what) {
+  if (r.status == 1 && r.err.rfind("quadrics: error: ", 0) == 0 && contains(r.err, what))
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure()
+         << "expected exit 1 and 'quadrics: error: ...' naming '" << what << "'\n"
+         << r;
+}
+
+// The weaker contract every refusal meets today: non-zero exit (not a crash) and `what`
+// named on stderr.
+::testing::AssertionResult RejectedNaming(const Outcome& r, const std::string& what) {
+  if (r.status != 0 && r.status < 128 && contains(r.err, what))
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "expected a non-zero exit naming '" << what << "'\n" << r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = std::string("quadrics_cli_") + info->test_suite_name() + "_" + info->name();
+    for (char& c : name)
+      if (c == '/') c = '_';
+    dir_ = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (HasFailure()) {
+      std::cerr << "test files kept in " << dir_ << "\n";
+      return;
+    }
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  // A path in the test's directory.
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, std::string_view bytes) const {
+    write_file(dir_ / name, bytes);
+    return path(name);
+  }
+  std::string read(const std::string& name) const { return read_file(dir_ / name); }
+  bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
+
+  // Runs `quadrics ARGS...` in the test's directory, stdin empty, capturing stdout and stderr.
+  Outcome run(const std::vector<std::string>& args) const {
+    Outcome r;
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on `" " + std::string`.
+    r.command = kCli.string();
+    std::string cmd = "cd ";
+    cmd.append(shell_quote(dir_.string())).append(" && ").append(shell_quote(kCli.string()));
+    for (const std::string& a : args) {
+      r.command.append(1, ' ').append(a);
+      cmd.append(1, ' ').append(shell_quote(a));
+    }
+    const fs::path out = dir_ / ".stdout", err = dir_ / ".stderr";
+    cmd.append(" >").append(shell_quote(out.string()));
+    cmd.append(" 2>").append(shell_quote(err.string())).append(" </dev/null");
+    const int raw = std::system(cmd.c_str());
+    if (raw == -1)
+      r.status = -1;
+    else if (WIFEXITED(raw))
+      r.status = WEXITSTATUS(raw);
+    else if (WIFSIGNALED(raw))
+      r.status = 128 + WTERMSIG(raw);
+    r.out = read_file(out);
+    r.err = read_file(err);
+    fs::remove(out);
+    fs::remove(err);
+    return r;
+  }
+
+  // A step the test builds on: throws (failing the test with the step's output) unless it
+  // succeeds.
+  Outcome must(const std::vector<std::string>& args) const {
+    Outcome r = run(args);
+    if (!Succeeded(r)) {
+      std::ostringstream s;
+      s << "setup step failed\n" << r;
+      throw std::runtime_error(s.str());
+    }
+    return r;
+  }
+
+  // The ground-truth bunny mesh (scenes/fetch-data.sh extracts it).
+  static std::string bunny() {
+    if (!fs::exists(kBunny))
+      throw std::runtime_error(kBunny.string() + " is missing: run scenes/fetch-data.sh");
+    return kBunny.string();
+  }
+  // An oriented cloud of `n` points on the bunny (binary PLY).
+  std::string bunny_cloud(const std::string& name = "bunny.ply", int n = 3000) const {
+    must({"sample", bunny(), "-n", std::to_string(n), "--seed", "1", "-o", path(name)});
+    return path(name);
+  }
+  // The torus model: ~120 cells of both kinds, one run (no sampling step).
+  std::string torus_model(const std::string& name = "torus.qsm") const {
+    const std::string cloud = write("torus.xyz", torus_xyz());
+    must({"reconstruct", cloud, "-o", path(name), "--error", "0.003", "--no-progress"});
+    return path(name);
+  }
+  // The unit sphere with exact normals: one general quadric fits it exactly.
+  std::string sphere_model(const std::string& name = "sphere.qsm") const {
+    const std::string cloud = write("sphere.xyz", sphere_xyz(2000, true));
+    must({"reconstruct", cloud, "-o", path(name), "--no-progress"});
+    return path(name);
+  }
+  // A valid mesh that renders in no time.
+  std::string square_mesh(const std::string& name = "square.off") const {
+    return write(name, square_off(0));
+  }
+
+  fs::path dir_;
+};
+
+// One suite per subcommand (ctest: cli.Sample.*, cli.Render.*, ...).
+class CommandLine : public Cli {};
+class Sample : public Cli {};
+class Normals : public Cli {};
+class Reconstruct : public Cli {};
+class Info : public Cli {};
+class Mesh : public Cli {};
+class Render : public Cli {};
+class Compare : public Cli {};
+class Distance : public Cli {};
+
+// ---- the command line itself ----------------------------------------------------------------
+
+TEST_F(CommandLine, NoSubcommandFailsWithUsageHint) {
+  const Outcome r = run({});
+  EXPECT_NE(r.status, 0) << r;
+  EXPECT_TRUE(contains(r.err, "subcommand is required")) << r;
+  EXPECT_TRUE(contains(r.err, "--help")) << r;
+}
+
+TEST_F(CommandLine, UnknownSubcommandFails) {
+  const Outcome r = run({"frobnicate"});
+  EXPECT_NE(r.status, 0) << r;
+  EXPECT_LT(r.status, 128) << r;
+  EXPECT_FALSE(r.err.empty()) << r;
+}
+
+// BUG: an unknown subcommand is reported as "A subcommand is required" (exit 106, no
+// "quadrics: error: " prefix); the word the user typed is never named.
+TEST_F(CommandLine, DISABLED_UnknownSubcommandIsNamedInTheError) {
+  EXPECT_TRUE(FailedNaming(run({"frobnicate"}), "frobnicate"));
+}
+
+TEST_F(CommandLine, TopLevelHelpListsEverySubcommand) {
+  const Outcome r = run({"--help"});
+  ASSERT_EQ(r.status, 0) << r;
+  for (const char* sub :
+       {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare", "distance"})
+    EXPECT_TRUE(contains(r.out, std::string("  ") + sub + " ")) << sub << "\n" << r;
+}
+
+// `SUB --help` exits 0 and documents every option (README: "Every subcommand documents every
+// option in quadrics SUBCOMMAND --help").
+struct HelpCase {
+  std::string sub;
+  std::vector<std::string> options;
+};
+
+class Help : public Cli, public ::testing::WithParamInterface<HelpCase> {};
+
+TEST_P(Help, ExitsZeroAndListsEveryOption) {
+  const Outcome r = run({GetParam().sub, "--help"});
+  ASSERT_EQ(r.status, 0) << r;
+  EXPECT_TRUE(contains(r.out, "Usage:")) << r;
+  EXPECT_TRUE(contains(r.out, " " + GetParam().sub + " ")) << r;
+  for (const std::string& option : GetParam().options)
+    EXPECT_TRUE(contains(r.out, option)) << option << "\n" << r;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Subcommands, Help,
+    ::testing::Values(
+        HelpCase{"sample", {"mesh", "-n,--count", "--noise", "--seed", "-o,--output"}},
+        HelpCase{"normals",
+                 {"cloud", "-o,--output", "-k,--k", "--orient-toward", "--threads", "--stats"}},
+        HelpCase{
+            "reconstruct",
+            {"cloud", "-o,--output", "--error", "--max-depth", "--min-points", "--alpha",
+             "--kernel", "--split", "--threads", "--stats", "--estimate-normals", "--no-progress"}},
+        HelpCase{"info", {"model", "--levels"}},
+        HelpCase{"mesh", {"model", "-o,--output", "--resolution", "--error", "--stats"}},
+        HelpCase{"render",
+                 {"input",    "-o,--output", "--width", "--height",  "--spp", "--threads",
+                  "--tracer", "--packet",    "--aov",   "--error",   "--eye", "--look-at",
+                  "--up",     "--fov",       "--frame", "--orbit",   "--ao",  "--ao-distance",
+                  "--seed",   "--ground",    "--stats", "-q,--quiet"}},
+        HelpCase{"compare",
+                 {"--max-holes", "--max-extras", "--max-disagreement", "--max-normal-angle",
+                  "--min-psnr"}},
+        HelpCase{"distance", {"mesh", "reference", "--samples", "--seed"}}),
+    [](const auto& info) { return info.param.sub; });
+
+// ---- sample ---------------------------------------------------------------------------------
+
+TEST_F(Sample, WritesBinaryPlyWithRequestedPointCount) {
+  const Outcome r = run({"sample", bunny(), "-n", "500", "-o", path("s.ply")});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "500 points")) << r;
+  const Ply ply = parse_ply(read("s.ply"));
+  EXPECT_EQ(ply.format, "binary_little_endian");
+  EXPECT_EQ(ply.elements.at("vertex"), 500u);
+  EXPECT_EQ(ply.vertex_properties, (std::vector<std::string>{"float x", "float y", "float z",
+                                                             "float nx", "float ny", "float nz"}));
+  EXPECT_EQ(ply.body.size(), 500u * 6 * sizeof(float));  // no trailing bytes
+  for (const auto& v : ply_float_vertices(ply))
+    ASSERT_NEAR(std::hypot(v[3], v[4], v[5]), 1.0, 1e-5);  // exact unit face normals
+}
+
+TEST_F(Sample, WritesXyzTextWithSixColumns) {
+  ASSERT_TRUE(Succeeded(run({"sample", bunny(), "-n", "200", "-o", path("s.xyz")})));
+  std::istringstream in(read("s.xyz"));
+  std::string line;
+  int lines = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream cols(line);
+    std::vector<double> v;
+    for (double x; cols >> x;) v.push_back(x);
+    ASSERT_EQ(v.size(), 6u) << line;
+    ASSERT_NEAR(std::hypot(v[3], v[4], v[5]), 1.0, 1e-5) << line;
+    ++lines;
+  }
+  EXPECT_EQ(lines, 200);
+}
+
+// README: sample i depends only on (seed, i).
+TEST_F(Sample, IsByteIdenticalForOneSeedAndDiffersForAnother) {
+  for (const char* name : {"a.ply", "b.ply"})
+    ASSERT_TRUE(Succeeded(run({"sample", bunny(), "-n", "300", "--seed", "7", "-o", path(name)})));
+  ASSERT_TRUE(Succeeded(run({"sample", bunny(), "-n", "300", "--seed", "8", "-o", path("c.ply")})));
+  EXPECT_EQ(read("a.ply"), read("b.ply"));
+  EXPECT_NE(read("a.ply"), read("c.ply"));
+}
+
+TEST_F(Sample, MissingMeshFailsNamingTheFile) {
+  EXPECT_TRUE(FailedNaming(run({"sample", path("nothere.off"), "-n", "10", "-o", path("s.ply")}),
+                           "nothere.off"));
+  EXPECT_FALSE(exists("s.ply"));
+}
+
+TEST_F(Sample, TruncatedOffFailsNamingTheFile) {
+  const std::string mesh = write("cut.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
+  const Outcome r = run({"sample", mesh, "-n", "10", "-o", path("s.ply")});
+  EXPECT_TRUE(FailedNaming(r, "cut.off: truncated"));
+}
+
+TEST_F(Sample, MeshWithoutAreaFailsNamingTheFile) {
+  const std::string mesh = write("line.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
+  EXPECT_TRUE(FailedNaming(run({"sample", mesh, "-n", "10", "-o", path("s.ply")}), "line.off"));
+}
+
+TEST_F(Sample, ZeroCountFailsNamingTheOption) {
+  EXPECT_TRUE(FailedNaming(run({"sample", bunny(), "-n", "0", "-o", path("s.ply")}), "--count"));
+}
+
+TEST_F(Sample, UnknownOutputFormatFailsNamingTheFile) {
+  EXPECT_TRUE(FailedNaming(run({"sample", bunny(), "-n", "10", "-o", path("s.abc")}), "s.abc"));
+}
+
+// ---- normals --------------------------------------------------------------------------------
+
+// Normals estimated on a sphere without normals: unit length, radial, and turned outward by
+// the MST orientation (seeded at the highest point, normal up).
+TEST_F(Normals, AddsOutwardUnitNormalsToAPointOnlyCloud) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(1000, false));
+  const Outcome r = run({"normals", cloud, "-o", path("n.ply"), "--stats"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "normals: 1000 points, k 16, 1 component")) << r;
+  EXPECT_TRUE(contains(r.out, "normals stats:")) << r;
+  const Ply ply = parse_ply(read("n.ply"));
+  ASSERT_EQ(ply.elements.at("vertex"), 1000u);
+  ASSERT_EQ(ply.vertex_properties.size(), 6u);
+  EXPECT_EQ(ply.vertex_properties[3], "float nx");
+  for (const auto& v : ply_float_vertices(ply)) {
+    ASSERT_NEAR(std::hypot(v[3], v[4], v[5]), 1.0, 1e-5);
+    const double radial = (v[0] * v[3] + v[1] * v[4] + v[2] * v[5]) / std::hypot(v[0], v[1], v[2]);
+    ASSERT_GT(radial, 0.99) << v[0] << " " << v[1] << " " << v[2];
+  }
+}
+
+TEST_F(Normals, OrientTowardTurnsNormalsToTheSensor) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(1000, false));
+  const Outcome r = run({"normals", cloud, "-o", path("n.ply"), "--orient-toward", "0,0,0"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "oriented toward the sensor")) << r;
+  for (const auto& v : ply_float_vertices(parse_ply(read("n.ply")))) {
+    const double radial = (v[0] * v[3] + v[1] * v[4] + v[2] * v[5]) / std::hypot(v[0], v[1], v[2]);
+    ASSERT_LT(radial, -0.99);  // the sensor is at the center: every normal points inward
+  }
+}
+
+// README: deterministic for any thread count.
+TEST_F(Normals, AreByteIdenticalForOneAndTwoThreads) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(1000, false));
+  ASSERT_TRUE(Succeeded(run({"normals", cloud, "-o", path("t1.ply"), "--threads", "1"})));
+  ASSERT_TRUE(Succeeded(run({"normals", cloud, "-o", path("t2.ply"), "--threads", "2"})));
+  EXPECT_EQ(read("t1.ply"), read("t2.ply"));
+}
+
+TEST_F(Normals, MissingCloudFailsNamingTheFile) {
+  EXPECT_TRUE(
+      FailedNaming(run({"normals", path("nothere.xyz"), "-o", path("n.ply")}), "nothere.xyz"));
+}
+
+TEST_F(Normals, TruncatedPlyFailsNamingTheFile) {
+  const std::string cloud = write("cut.ply", truncated_ply(100, 50));
+  const Outcome r = run({"normals", cloud, "-o", path("n.ply")});
+  EXPECT_TRUE(FailedNaming(r, "cut.ply: truncated binary body: vertex 50 of 100"));
+  EXPECT_FALSE(exists("n.ply"));
+}
+
+TEST_F(Normals, IdenticalPointsFailNamingTheFile) {
+  const std::string cloud = write("same.xyz", "1 2 3\n1 2 3\n1 2 3\n1 2 3\n");
+  EXPECT_TRUE(FailedNaming(run({"normals", cloud, "-o", path("n.ply")}), "same.xyz"));
+}
+
+TEST_F(Normals, UnknownOutputFormatFailsNamingTheFile) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(100, false));
+  EXPECT_TRUE(FailedNaming(run({"normals", cloud, "-o", path("n.abc")}), "n.abc"));
+}
+
+// ---- reconstruct ----------------------------------------------------------------------------
+
+TEST_F(Reconstruct, StatsPrintFunctionCountsThatInfoReadsBack) {
+  const std::string cloud = bunny_cloud();
+  const Outcome r = run({"reconstruct", cloud, "-o", path("m.qsm"), "--error", "0.01", "--stats",
+                         "--no-progress", "--threads", "2"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "reconstruct: 3000 points -> ")) << r;
+  EXPECT_TRUE(contains(r.out, "| error | general | bivariate | total functions |")) << r;
+  EXPECT_TRUE(contains(r.out, "points 3000, depth reached")) << r;
+  const double total = number_after(r.out, "3000 points -> ");
+  const double general = number_after(r.out, "functions (");
+  const double bivariate = number_after(r.out, "general, ");
+  ASSERT_GT(total, 1) << r;
+  EXPECT_EQ(general + bivariate, total) << r;
+  // The stats table row repeats the same counts.
+  char row[128];
+  std::snprintf(row, sizeof row, "| 0.01 | %.0f | %.0f | %.0f |", general, bivariate, total);
+  EXPECT_TRUE(contains(r.out, row)) << row << "\n" << r;
+
+  EXPECT_EQ(read("m.qsm").substr(0, 4), std::string("QSM\0", 4));
+  const Outcome info = run({"info", path("m.qsm")});
+  ASSERT_TRUE(Succeeded(info));
+  char functions[128];
+  std::snprintf(functions, sizeof functions, "functions   %.0f (%.0f general, %.0f bivariate)",
+                total, general, bivariate);
+  EXPECT_TRUE(contains(info.out, functions)) << functions << "\n" << info;
+  EXPECT_TRUE(contains(info.out, "points      3000")) << info;
+  EXPECT_TRUE(contains(info.out, "--error 0.01 --max-depth 18")) << info;
+}
+
+// README: bit-identical output for any thread count.
+TEST_F(Reconstruct, IsByteIdenticalForOneAndTwoThreads) {
+  const std::string cloud = bunny_cloud();
+  for (const char* threads : {"1", "2"})
+    ASSERT_TRUE(
+        Succeeded(run({"reconstruct", cloud, "-o", path(std::string("t") + threads + ".qsm"),
+                       "--error", "0.005", "--threads", threads, "--no-progress"})));
+  const std::string one = read("t1.qsm"), two = read("t2.qsm");
+  EXPECT_GT(one.size(), 120u);
+  EXPECT_TRUE(one == two) << "t1.qsm and t2.qsm differ (" << one.size() << " vs " << two.size()
+                          << " bytes)";
+}
+
+// A cloud without normals gets them estimated (as by `quadrics normals`) before the fit.
+TEST_F(Reconstruct, EstimatesMissingNormals) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(1000, false));
+  const Outcome r = run({"reconstruct", cloud, "-o", path("m.qsm"), "--no-progress"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.err, "estimated normals")) << r;
+  EXPECT_EQ(read("m.qsm").substr(0, 4), std::string("QSM\0", 4));
+}
+
+TEST_F(Reconstruct, MissingCloudFailsNamingTheFile) {
+  EXPECT_TRUE(
+      FailedNaming(run({"reconstruct", path("nothere.ply"), "-o", path("m.qsm")}), "nothere.ply"));
+}
+
+TEST_F(Reconstruct, TruncatedPlyFailsNamingTheFile) {
+  const std::string cloud = write("cut.ply", truncated_ply(1000, 999));
+  const Outcome r = run({"reconstruct", cloud, "-o", path("m.qsm"), "--no-progress"});
+  EXPECT_TRUE(FailedNaming(r, "cut.ply: truncated binary body: vertex 999 of 1000"));
+  EXPECT_FALSE(exists("m.qsm"));
+}
+
+TEST_F(Reconstruct, NonFiniteErrorFailsNamingTheOption) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(100, true));
+  EXPECT_TRUE(
+      FailedNaming(run({"reconstruct", cloud, "-o", path("m.qsm"), "--error", "nan"}), "--error"));
+}
+
+TEST_F(Reconstruct, UnwritableOutputFailsNamingTheFile) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(100, true));
+  EXPECT_TRUE(FailedNaming(
+      run({"reconstruct", cloud, "-o", path("no/such/dir/m.qsm"), "--no-progress"}), "m.qsm"));
+}
+
+// ---- info -----------------------------------------------------------------------------------
+
+TEST_F(Info, PrintsHeaderAndOneRowPerRequestedLevel) {
+  const std::string model = torus_model();
+  const Outcome r = run({"info", model, "--levels", "0.3,0.02"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(
+      contains(r.out, ".qsm format version 1, " + std::to_string(fs::file_size(model)) + " bytes"))
+      << r;
+  EXPECT_TRUE(contains(r.out, "| error | general | bivariate | total functions |")) << r;
+  EXPECT_TRUE(contains(r.out, "| 0.3 | 1 | 0 | 1 |")) << r;  // the root: one general quadric
+  EXPECT_TRUE(contains(r.out, "| 0.02 | ")) << r;
+  EXPECT_FALSE(contains(r.out, "| 0.1 |")) << r;  // only the levels asked for
+}
+
+// One quadric recovers a sphere (README), so the unit sphere's model is one general function.
+TEST_F(Info, SphereModelHasOneGeneralFunction) {
+  const Outcome r = run({"info", sphere_model()});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "points      2000")) << r;
+  EXPECT_TRUE(contains(r.out, "functions   1 (1 general, 0 bivariate)")) << r;
+}
+
+TEST_F(Info, GarbageFileFailsNamingTheFile) {
+  const std::string model = write("garbage.qsm", "this is not a model\n");
+  EXPECT_TRUE(FailedNaming(run({"info", model}), "garbage.qsm: not a .qsm model"));
+}
+
+// Half a model is "truncated"; one flipped bit in a node record fails the CRC ("corrupt").
+TEST_F(Info, TruncatedOrBitFlippedModelFailsNamingTheFile) {
+  const std::string full = read_file(sphere_model());
+  write("cut.qsm", std::string_view(full).substr(0, full.size() / 2));
+  EXPECT_TRUE(FailedNaming(run({"info", path("cut.qsm")}), "cut.qsm: truncated"));
+  std::string flipped = full;
+  flipped[200] = char(flipped[200] ^ 0x40);
+  write("flip.qsm", flipped);
+  EXPECT_TRUE(FailedNaming(run({"info", path("flip.qsm")}), "flip.qsm: corrupt"));
+}
+
+TEST_F(Info, NegativeLevelFailsNamingTheOption) {
+  EXPECT_TRUE(FailedNaming(run({"info", sphere_model(), "--levels", "0.1,-0.5"}), "--levels"));
+}
+
+// ---- mesh -----------------------------------------------------------------------------------
+
+// OFF and PLY hold the same polygonization; its vertices lie on the torus to within twice the
+// fit's error bound (0.003 of the diagonal, 4.04).
+TEST_F(Mesh, WritesOffAndPlyOfTheTorusWithTopologyStats) {
+  const std::string model = torus_model();
+  const Outcome r = run({"mesh", model, "-o", path("m.off"), "--resolution", "32", "--stats"});
+  ASSERT_TRUE(Succeeded(r));
+  const OffCounts c = off_counts(read("m.off"));
+  EXPECT_GT(c.vertices, 1000u);
+  EXPECT_GT(c.faces, 1000u);
+  // The summary line counts what the file holds.
+  EXPECT_TRUE(contains(
+      r.out, std::to_string(c.vertices) + " vertices, " + std::to_string(c.faces) + " triangles"))
+      << r;
+  EXPECT_TRUE(contains(r.out, "boundary edges ")) << r;
+  std::istringstream off(read("m.off"));
+  std::string line;
+  std::getline(off, line), std::getline(off, line);  // magic, counts
+  for (std::size_t i = 0; i < c.vertices && std::getline(off, line); ++i) {
+    double x = 0, y = 0, z = 0;
+    std::istringstream(line) >> x >> y >> z;
+    ASSERT_LT(torus_distance(x, y, z), 2 * 0.003 * 4.04) << "vertex " << i << ": " << line;
+  }
+
+  ASSERT_TRUE(Succeeded(run({"mesh", model, "-o", path("m.ply"), "--resolution", "32"})));
+  const Ply ply = parse_ply(read("m.ply"));
+  EXPECT_EQ(ply.format, "binary_little_endian");
+  EXPECT_EQ(ply.elements.at("vertex"), c.vertices);
+  EXPECT_EQ(ply.elements.at("face"), c.faces);
+}
+
+// The sphere model meshes onto the unit sphere: vertices are exact roots of F.
+TEST_F(Mesh, SphereModelLiesOnTheSphere) {
+  ASSERT_TRUE(Succeeded(run({"mesh", sphere_model(), "-o", path("s.off"), "--resolution", "24"})));
+  std::istringstream in(read("s.off"));
+  std::string magic;
+  std::size_t vertices = 0, faces = 0, zero = 0;
+  in >> magic >> vertices >> faces >> zero;
+  ASSERT_EQ(magic, "NOFF");  // with normals
+  ASSERT_GT(faces, 1000u);
+  for (std::size_t i = 0; i < vertices; ++i) {
+    double p[3], n[3];
+    in >> p[0] >> p[1] >> p[2] >> n[0] >> n[1] >> n[2];
+    ASSERT_NEAR(std::hypot(p[0], p[1], p[2]), 1.0, 1e-5) << "vertex " << i;
+    ASSERT_GT(p[0] * n[0] + p[1] * n[1] + p[2] * n[2], 0.99) << "vertex " << i;  // outward
+  }
+}
+
+TEST_F(Mesh, GarbageModelFailsNamingTheFile) {
+  const std::string model = write("garbage.qsm", std::string(200, 'x'));
+  EXPECT_TRUE(FailedNaming(run({"mesh", model, "-o", path("m.off")}), "garbage.qsm"));
+  EXPECT_FALSE(exists("m.off"));
+}
+
+TEST_F(Mesh, UnknownOutputFormatFailsNamingTheFile) {
+  EXPECT_TRUE(FailedNaming(run({"mesh", sphere_model(), "-o", path("m.stl"), "--resolution", "8"}),
+                           "m.stl"));
+}
+
+// ---- render ---------------------------------------------------------------------------------
+
+TEST_F(Render, WritesPngAndExrOfRequestedSize) {
+  const std::string model = torus_model();
+  ASSERT_TRUE(Succeeded(run({"render", model, "-o", path("r.png"), "--width", "64", "--height",
+                             "48", "--spp", "1", "-q"})));
+  const auto png = png_size(read("r.png"));
+  EXPECT_EQ(png[0], 64u);
+  EXPECT_EQ(png[1], 48u);
+
+  const Outcome r = run({"render", model, "-o", path("r.exr"), "--width", "64", "--height", "48",
+                         "--spp", "1", "-q", "--stats"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "render: 64x48, 1 spp")) << r;
+  EXPECT_TRUE(contains(r.out, "Mrays/s")) << r;
+  const std::string exr = read("r.exr");
+  const auto size = exr_size(exr);
+  EXPECT_EQ(size[0], 64);
+  EXPECT_EQ(size[1], 48);
+  // README: EXR always carries color, coverage, normals, depth and the cell AOVs.
+  for (const char* channel : {"R", "G", "B", "A", "N.x", "N.y", "N.z", "Z", "cell", "kind"})
+    EXPECT_TRUE(exr_has_channel(exr, channel)) << channel;
+}
+
+// Image size, samples and objects come from the scene file when no option overrides them.
+TEST_F(Render, SceneFileWithModelPlaneAndSphere) {
+  sphere_model("sphere.qsm");
+  const std::string scene = write("scene.json", R"({
+    "comment": "a quadric model on a plane beside an analytic sphere",
+    "image": {"width": 40, "height": 30, "spp": 1},
+    "objects": [
+      {"type": "quadrics", "file": "sphere.qsm", "material": {"color": [0.8, 0.2, 0.2]}},
+      {"type": "sphere", "center": [2.5, 0, 0], "radius": 1},
+      {"type": "plane", "size": 10, "transform": {"translate": [0, -1, 0]}}
+    ]
+  })");
+  ASSERT_TRUE(Succeeded(run({"render", scene, "-o", path("s.png"), "-q"})));
+  const auto size = png_size(read("s.png"));
+  EXPECT_EQ(size[0], 40u);
+  EXPECT_EQ(size[1], 30u);
+}
+
+// README: `--orbit N` writes turntable frames OUT_0000.ext ...
+TEST_F(Render, OrbitWritesNumberedFrames) {
+  ASSERT_TRUE(Succeeded(run({"render", square_mesh(), "-o", path("o.png"), "--orbit", "3",
+                             "--width", "16", "--height", "12", "--spp", "1", "-q"})));
+  for (const char* frame : {"o_0000.png", "o_0001.png", "o_0002.png"}) {
+    ASSERT_TRUE(exists(frame)) << frame;
+    EXPECT_EQ(png_size(read(frame))[0], 16u) << frame;
+  }
+  EXPECT_FALSE(exists("o.png"));
+  EXPECT_FALSE(exists("o_0003.png"));
+}
+
+// The reference kD-tree tracer and Embree call the same kernel: same coverage, same colors.
+TEST_F(Render, KdTreeTracerMatchesEmbreeTracer) {
+  const std::string model = torus_model();
+  for (const char* tracer : {"embree", "kdtree"})
+    ASSERT_TRUE(
+        Succeeded(run({"render", model, "-o", path(std::string(tracer) + ".exr"), "--tracer",
+                       tracer, "--width", "64", "--height", "48", "--spp", "1", "-q"})));
+  const Outcome r = run({"compare", path("kdtree.exr"), path("embree.exr"), "--max-disagreement",
+                         "0", "--min-psnr", "60"});
+  EXPECT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "holes: 0 ")) << r;
+}
+
+TEST_F(Render, MissingInputFailsNamingTheFile) {
+  EXPECT_TRUE(
+      FailedNaming(run({"render", path("nothere.qsm"), "-o", path("r.png"), "-q"}), "nothere.qsm"));
+}
+
+TEST_F(Render, GarbageModelFailsNamingTheFile) {
+  const std::string model = write("garbage.qsm", "QSM");
+  EXPECT_TRUE(FailedNaming(run({"render", model, "-o", path("r.png"), "-q"}), "garbage.qsm"));
+  EXPECT_FALSE(exists("r.png"));
+}
+
+TEST_F(Render, SceneWithUnknownKeyFailsNamingFileAndJsonPath) {
+  const std::string scene =
+      write("bad.json", R"({"objects": [{"type": "sphere", "radius": 1, "bogus": 2}]})");
+  EXPECT_TRUE(FailedNaming(run({"render", scene, "-o", path("r.png"), "-q"}),
+                           "bad.json: objects[0].bogus: unknown key"));
+}
+
+TEST_F(Render, SceneWithSyntaxErrorFailsNamingTheFile) {
+  const std::string scene = write("broken.json", "{\"objects\": [ {\"type\": ");
+  EXPECT_TRUE(
+      FailedNaming(run({"render", scene, "-o", path("r.png"), "-q"}), "broken.json: invalid JSON"));
+}
+
+TEST_F(Render, SceneWithMissingModelFailsNamingTheModel) {
+  const std::string scene =
+      write("scene.json", R"({"objects": [{"type": "quadrics", "file": "nothere.qsm"}]})");
+  EXPECT_TRUE(FailedNaming(run({"render", scene, "-o", path("r.png"), "-q"}), "nothere.qsm"));
+}
+
+TEST_F(Render, UnknownImageFormatFailsNamingTheFile) {
+  EXPECT_TRUE(FailedNaming(run({"render", square_mesh(), "-o", path("r.bmp"), "-q"}), "r.bmp"));
+}
+
+TEST_F(Render, ZeroUpVectorFailsNamingTheOption) {
+  EXPECT_TRUE(FailedNaming(run({"render", square_mesh(), "-o", path("r.png"), "--up", "0,0,0",
+                                "--width", "8", "--height", "8", "-q"}),
+                           "--up"));
+}
+
+// ---- compare --------------------------------------------------------------------------------
+
+TEST_F(Compare, ImageWithItselfPassesStrictThresholds) {
+  ASSERT_TRUE(Succeeded(run({"render", torus_model(), "-o", path("a.exr"), "--width", "64",
+                             "--height", "48", "--spp", "1", "-q"})));
+  const Outcome r = run({"compare", path("a.exr"), path("a.exr"), "--max-holes", "0",
+                         "--max-extras", "0", "--max-disagreement", "0", "--min-psnr", "100"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "pixels: 3072 (64x48)")) << r;
+  EXPECT_TRUE(contains(r.out, "holes: 0 ")) << r;
+  EXPECT_TRUE(contains(r.out, "extras: 0 ")) << r;
+  EXPECT_TRUE(contains(r.out, "psnr: inf dB")) << r;
+  EXPECT_GT(number_after(r.out, "covered: A "), 50) << r;  // the torus is in view
+}
+
+// BUG: an EXR compared with itself reports a non-zero mean normal angle (compare.cpp takes
+// acos of float dot products that round just below 1), so `--max-normal-angle 0` fails with
+// "quadrics: error: compare: a.exr vs a.exr: mean normal angle 0.000000 > 0.000000".
+TEST_F(Compare, DISABLED_ImageWithItselfHasZeroNormalAngle) {
+  ASSERT_TRUE(Succeeded(run({"render", torus_model(), "-o", path("a.exr"), "--width", "64",
+                             "--height", "48", "--spp", "1", "-q"})));
+  EXPECT_TRUE(Succeeded(run({"compare", path("a.exr"), path("a.exr"), "--max-normal-angle", "0"})));
+}
+
+// A wider field of view shrinks the torus: holes, a lower PSNR and a large normal angle.
+TEST_F(Compare, DifferentRenderFailsNamingEachThreshold) {
+  const std::string model = torus_model();
+  for (const char* fov : {"40", "60"})
+    ASSERT_TRUE(
+        Succeeded(run({"render", model, "-o", path(std::string("fov") + fov + ".exr"), "--fov", fov,
+                       "--width", "64", "--height", "48", "--spp", "1", "-q"})));
+  const Outcome one =
+      run({"compare", path("fov60.exr"), path("fov40.exr"), "--max-disagreement", "0.01"});
+  EXPECT_TRUE(FailedNaming(one, "holes+extras"));
+  EXPECT_TRUE(contains(one.err, "> 0.010000")) << one;
+
+  const Outcome all = run({"compare", path("fov60.exr"), path("fov40.exr"), "--max-holes", "0.01",
+                           "--max-extras", "1", "--max-normal-angle", "1", "--min-psnr", "60"});
+  EXPECT_TRUE(FailedNaming(all, "fov60.exr vs "));
+  EXPECT_TRUE(contains(all.err, "holes ")) << all;
+  EXPECT_FALSE(contains(all.err, "extras ")) << all;  // within its (loose) threshold
+  EXPECT_TRUE(contains(all.err, "mean normal angle ")) << all;
+  EXPECT_TRUE(contains(all.err, "psnr ")) << all;
+}
+
+TEST_F(Compare, CoverageThresholdOnPngFailsNamingTheOption) {
+  ASSERT_TRUE(Succeeded(run({"render", square_mesh(), "-o", path("a.png"), "--width", "16",
+                             "--height", "12", "--spp", "1", "-q"})));
+  // Without thresholds PNGs compare by color only.
+  ASSERT_TRUE(Succeeded(run({"compare", path("a.png"), path("a.png")})));
+  EXPECT_TRUE(FailedNaming(run({"compare", path("a.png"), path("a.png"), "--max-holes", "0"}),
+                           "--max-holes"));
+}
+
+TEST_F(Compare, UnreadableImageFailsNamingTheFile) {
+  const std::string garbage = write("garbage.exr", "not an image");
+  EXPECT_TRUE(FailedNaming(run({"compare", garbage, garbage}), "garbage.exr"));
+}
+
+TEST_F(Compare, ImagesOfDifferentSizesFail) {
+  const std::string model = square_mesh();
+  for (const char* width : {"16", "20"})
+    ASSERT_TRUE(Succeeded(run({"render", model, "-o", path(std::string("w") + width + ".exr"),
+                               "--width", width, "--height", "12", "--spp", "1", "-q"})));
+  EXPECT_TRUE(FailedNaming(run({"compare", path("w16.exr"), path("w20.exr")}),
+                           "image sizes differ (16x12 vs 20x12)"));
+}
+
+// BUG: the size mismatch is reported as "quadrics: error: compare: image sizes differ (16x12 vs
+// 20x12)", naming neither file (README: errors name the file).
+TEST_F(Compare, DISABLED_ImagesOfDifferentSizesNamesTheFiles) {
+  const std::string model = square_mesh();
+  for (const char* width : {"16", "20"})
+    ASSERT_TRUE(Succeeded(run({"render", model, "-o", path(std::string("w") + width + ".exr"),
+                               "--width", width, "--height", "12", "--spp", "1", "-q"})));
+  const Outcome r = run({"compare", path("w16.exr"), path("w20.exr")});
+  EXPECT_TRUE(FailedNaming(r, "w16.exr"));
+  EXPECT_TRUE(contains(r.err, "w20.exr")) << r;
+}
+
+// ---- distance -------------------------------------------------------------------------------
+
+TEST_F(Distance, MeshToItselfIsZero) {
+  const Outcome r = run({"distance", bunny(), bunny(), "--samples", "2000"});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "samples per mesh:      2000")) << r;
+  const double chamfer = number_after(r.out, "chamfer mean:");
+  const double hausdorff = number_after(r.out, "hausdorff:");
+  EXPECT_GE(chamfer, 0) << r;
+  EXPECT_LT(chamfer, 1e-6) << r;  // float vertices: ~1e-9 of the diagonal
+  EXPECT_GE(hausdorff, 0) << r;
+  EXPECT_LT(hausdorff, 1e-6) << r;
+}
+
+// Two parallel unit squares 0.1 apart: every sample is exactly 0.1 from the other square,
+// and the reference's diagonal is sqrt(2).
+TEST_F(Distance, BetweenParallelSquaresIsTheirGap) {
+  const std::string a = write("a.off", square_off(0.1)), b = write("b.off", square_off(0));
+  const Outcome r = run({"distance", a, b, "--samples", "500"});
+  ASSERT_TRUE(Succeeded(r));
+  const double expected = 0.1 / std::sqrt(2.0);
+  EXPECT_NEAR(number_after(r.out, "reference diagonal:"), std::sqrt(2.0), 1e-5) << r;
+  EXPECT_NEAR(number_after(r.out, "chamfer mean:"), expected, 1e-4) << r;
+  EXPECT_NEAR(number_after(r.out, "hausdorff:"), expected, 1e-4) << r;
+}
+
+TEST_F(Distance, TruncatedMeshFailsNamingTheFile) {
+  const std::string cut = write("cut.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n");
+  const std::string ok = write("ok.off", square_off(0));
+  EXPECT_TRUE(FailedNaming(run({"distance", cut, ok}), "cut.off: truncated"));
+  EXPECT_TRUE(FailedNaming(run({"distance", ok, cut}), "cut.off: truncated"));
+}
+
+TEST_F(Distance, UnknownMeshFormatFailsNamingTheFile) {
+  const std::string ok = write("ok.off", square_off(0));
+  const std::string odd = write("mesh.dat", "12 34 56\n");
+  EXPECT_TRUE(FailedNaming(run({"distance", odd, ok}), "mesh.dat: unknown mesh format"));
+}
+
+// ---- refusals by the option parser (CLI11) --------------------------------------------------
+
+// Arguments the option parser refuses before any subcommand runs: bad numbers, out-of-range
+// values, wrong counts, missing required options, and missing files checked by CLI11's
+// ExistingFile. `what` is the option or file the message must name.
+struct ParserCase {
+  std::string name;
+  std::vector<std::string> args;  // "@" stands for an existing file
+  std::string what;
+};
+
+class OptionParser : public Cli, public ::testing::WithParamInterface<ParserCase> {
+ protected:
+  std::vector<std::string> args() const {
+    std::vector<std::string> a = GetParam().args;
+    const std::string any = square_mesh("any.off");
+    for (std::string& s : a)
+      if (s == "@") s = any;
+    return a;
+  }
+};
+
+// Today's behaviour, which a fix must keep: refused (non-zero exit, no crash), the option or
+// file named, nothing written.
+TEST_P(OptionParser, RejectedNamingTheOptionOrFile) {
+  const Outcome r = run(args());
+  EXPECT_TRUE(RejectedNaming(r, GetParam().what));
+  for (const char* out : {"out.ply", "out.qsm", "out.png", "out.off"})
+    EXPECT_FALSE(exists(out)) << out;
+}
+
+// BUG: these refusals take CLI11's own error path (main.cpp returns app.exit(e)): exit status
+// 104-114 instead of 1 and messages without "quadrics: error: ", e.g.
+//   quadrics normals c.ply -o n.ply -k 2   -> 105, "--k: Value 2 not in range 3 to 1024"
+//   quadrics info nothere.qsm              -> 105, "model: File does not exist: nothere.qsm"
+//   quadrics distance a.off b.off --samples 0 -> 105, "--samples: Value 0 not in range
+//       0.000000 to 179769313486231570814527423731704356798070567525844996598917476803157..."
+//       (PositiveNumber: self-contradictory, and a 300-digit bound)
+// README: `quadrics: error: <file or option>: <problem>`, exit status 1.
+TEST_P(OptionParser, DISABLED_ExitsOneWithErrorPrefix) {
+  EXPECT_TRUE(FailedNaming(run(args()), GetParam().what));
+}
+
+// One case per subcommand; each costs a process start (0.2-0.3 s, mostly the dynamic loader).
+INSTANTIATE_TEST_SUITE_P(
+    Options, OptionParser,
+    ::testing::Values(
+        ParserCase{
+            "SampleCountNotANumber", {"sample", "@", "-n", "many", "-o", "out.ply"}, "--count"},
+        ParserCase{"NormalsKTooSmall", {"normals", "@", "-o", "out.ply", "-k", "2"}, "--k"},
+        ParserCase{"ReconstructUnknownKernel",
+                   {"reconstruct", "@", "-o", "out.qsm", "--kernel", "cubic"},
+                   "--kernel"},
+        ParserCase{"InfoMissingModel", {"info", "nothere.qsm"}, "nothere.qsm"},
+        ParserCase{"MeshZeroResolution",
+                   {"mesh", "@", "-o", "out.off", "--resolution", "0"},
+                   "--resolution"},
+        ParserCase{"RenderZeroWidth", {"render", "@", "-o", "out.png", "--width", "0"}, "--width"},
+        ParserCase{"CompareMissingImage", {"compare", "nothere.exr", "@"}, "nothere.exr"},
+        ParserCase{"DistanceZeroSamples", {"distance", "@", "@", "--samples", "0"}, "--samples"}),
+    [](const auto& info) { return info.param.name; });
+
+// More of the same bug, kept disabled only (their enabled twins would add run time and test
+// the same CLI11 path as above).
+class OptionParserMore : public OptionParser {};
+
+TEST_P(OptionParserMore, DISABLED_ExitsOneWithErrorPrefix) {
+  EXPECT_TRUE(FailedNaming(run(args()), GetParam().what));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Options, OptionParserMore,
+    ::testing::Values(
+        ParserCase{"SampleCountMissing", {"sample", "@", "-o", "out.ply"}, "--count"},
+        ParserCase{"NormalsSensorNeedsThreeNumbers",
+                   {"normals", "@", "-o", "out.ply", "--orient-toward", "1,2"},
+                   "--orient-toward"},
+        ParserCase{"ReconstructNegativeError",
+                   {"reconstruct", "@", "-o", "out.qsm", "--error", "-1"},
+                   "--error"},
+        ParserCase{"ReconstructOutputMissing", {"reconstruct", "@"}, "--output"},
+        ParserCase{"InfoLevelNotANumber", {"info", "@", "--levels", "0.1,abc"}, "--levels"},
+        ParserCase{"MeshMissingModel", {"mesh", "nothere.qsm", "-o", "out.off"}, "nothere.qsm"},
+        ParserCase{"RenderUnknownTracer",
+                   {"render", "@", "-o", "out.png", "--tracer", "optix"},
+                   "--tracer"},
+        ParserCase{"RenderMissingFrameFile",
+                   {"render", "@", "-o", "out.png", "--frame", "nothere.off"},
+                   "nothere.off"},
+        ParserCase{
+            "CompareNegativeThreshold", {"compare", "@", "@", "--max-holes", "-1"}, "--max-holes"},
+        ParserCase{"DistanceMissingMesh", {"distance", "nothere.off", "@"}, "nothere.off"}),
+    [](const auto& info) { return info.param.name; });
+
+}  // namespace

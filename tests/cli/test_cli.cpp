@@ -415,6 +415,9 @@ struct HelpCase {
   std::vector<std::string> options;
 };
 
+// gtest prints parameters in failure messages; the name beats a dump of the struct's bytes.
+void PrintTo(const HelpCase& c, std::ostream* os) { *os << c.sub; }
+
 class Help : public Cli, public ::testing::WithParamInterface<HelpCase> {};
 
 TEST_P(Help, ExitsZeroAndListsEveryOption) {
@@ -994,6 +997,8 @@ struct ParserCase {
   std::vector<std::string> args;  // "@" stands for an existing file
   std::string what;
 };
+
+void PrintTo(const ParserCase& c, std::ostream* os) { *os << c.name; }
 
 class OptionParser : public Cli, public ::testing::WithParamInterface<ParserCase> {
  protected:

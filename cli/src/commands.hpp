@@ -27,7 +27,11 @@ inline int run(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are "errors" with exit code 0: CLI11 prints them. Real parse errors
+    // take the one format and status of every other failure.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "quadrics: error: " << e.what() << "\nRun with --help for more information.\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "quadrics: error: " << e.what() << "\n";
     return 1;

@@ -1020,15 +1020,15 @@ TEST_P(OptionParser, RejectedNamingTheOptionOrFile) {
     EXPECT_FALSE(exists(out)) << out;
 }
 
-// BUG: these refusals take CLI11's own error path (main.cpp returns app.exit(e)): exit status
-// 104-114 instead of 1 and messages without "quadrics: error: ", e.g.
+// These refusals come from CLI11's parser; they used to keep its own exit status (104-114) and
+// messages without "quadrics: error: " (fixed in cli/src/commands.hpp), e.g.
 //   quadrics normals c.ply -o n.ply -k 2   -> 105, "--k: Value 2 not in range 3 to 1024"
 //   quadrics info nothere.qsm              -> 105, "model: File does not exist: nothere.qsm"
 //   quadrics distance a.off b.off --samples 0 -> 105, "--samples: Value 0 not in range
 //       0.000000 to 179769313486231570814527423731704356798070567525844996598917476803157..."
 //       (PositiveNumber: self-contradictory, and a 300-digit bound)
 // README: `quadrics: error: <file or option>: <problem>`, exit status 1.
-TEST_P(OptionParser, DISABLED_ExitsOneWithErrorPrefix) {
+TEST_P(OptionParser, ExitsOneWithErrorPrefix) {
   EXPECT_TRUE(FailedNaming(run(args()), GetParam().what));
 }
 
@@ -1055,7 +1055,7 @@ INSTANTIATE_TEST_SUITE_P(
 // the same CLI11 path as above).
 class OptionParserMore : public OptionParser {};
 
-TEST_P(OptionParserMore, DISABLED_ExitsOneWithErrorPrefix) {
+TEST_P(OptionParserMore, ExitsOneWithErrorPrefix) {
   EXPECT_TRUE(FailedNaming(run(args()), GetParam().what));
 }
 

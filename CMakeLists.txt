@@ -50,6 +50,8 @@ find_package(tinyobjloader REQUIRED)
 
 add_subdirectory(util)
 add_subdirectory(quadric_core)
+add_subdirectory(io)
+add_subdirectory(mesh)
 add_subdirectory(reconstruct)
 add_subdirectory(embree_quadrics)
 add_subdirectory(renderer)

@@ -5,7 +5,7 @@ set(CLI_IMAGE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/render_main.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/render_command.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/compare_command.cpp)
 list(REMOVE_ITEM CLI_SOURCES ${CLI_IMAGE_SOURCES})
 add_executable(quadrics ${CLI_SOURCES})
-target_link_libraries(quadrics PRIVATE quadrics_reconstruct quadrics_renderer embree_quadrics
+target_link_libraries(quadrics PRIVATE quadrics_reconstruct quadrics_mesh quadrics_renderer embree_quadrics
   quadric_core CLI11::CLI11 TBB::tbb)
 add_executable(quadrics-render ${CLI_IMAGE_SOURCES})
 target_link_libraries(quadrics-render PRIVATE quadrics_image_io quadrics_renderer embree_quadrics quadric_core CLI11::CLI11

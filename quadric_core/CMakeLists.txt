@@ -5,7 +5,7 @@ add_library(quadrics::core ALIAS quadric_core)
 target_include_directories(quadric_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(quadric_core PUBLIC Eigen3::Eigen quadrics_util PRIVATE tinyobjloader::tinyobjloader)
+target_link_libraries(quadric_core PUBLIC Eigen3::Eigen quadrics_util)
 # The packet kernel, one object per instruction set (intersect_packet.cpp checks the CPU for
 # exactly these flags). -fno-math-errno lets the compiler emit vector square roots (no errno to
 # set; no result changes). -Wno-psabi: its vectors are passed only between always-inlined

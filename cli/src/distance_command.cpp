@@ -2,9 +2,9 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "quadric_core/triangle_mesh.hpp"
-#include "reconstruct/sampler.hpp"
-#include "renderer/mesh_distance.hpp"
+#include "io/triangle_mesh.hpp"
+#include "mesh/sampler.hpp"
+#include "mesh/mesh_distance.hpp"
 
 namespace quadrics::cli {
 namespace {

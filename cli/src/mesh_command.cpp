@@ -8,8 +8,8 @@
 
 #include "commands.hpp"
 #include "quadric_core/model.hpp"
-#include "quadric_core/polygonize.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "mesh/polygonize.hpp"
+#include "io/triangle_mesh.hpp"
 
 namespace quadrics::cli {
 namespace {

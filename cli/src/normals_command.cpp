@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 #include "reconstruct/normals.hpp"
 
 namespace quadrics::cli {

@@ -10,7 +10,7 @@
 
 #include "commands.hpp"
 #include "quadric_core/model.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 #include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
 

@@ -7,9 +7,9 @@
 #include <string>
 
 #include "commands.hpp"
-#include "quadric_core/triangle_mesh.hpp"
-#include "reconstruct/cloud_io.hpp"
-#include "reconstruct/sampler.hpp"
+#include "io/triangle_mesh.hpp"
+#include "io/cloud_io.hpp"
+#include "mesh/sampler.hpp"
 #include "util/text.hpp"
 
 namespace quadrics::cli {

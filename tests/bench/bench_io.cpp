@@ -11,9 +11,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "quadric_core/triangle_mesh.hpp"
-#include "reconstruct/cloud_io.hpp"
-#include "reconstruct/sampler.hpp"
+#include "io/triangle_mesh.hpp"
+#include "io/cloud_io.hpp"
+#include "mesh/sampler.hpp"
 
 namespace quadrics {
 namespace {

@@ -13,9 +13,9 @@
 
 #include "util/progress.hpp"
 #include "util/memory.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 #include "reconstruct/normals.hpp"
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 #include "reconstruct/spatial_index.hpp"
 
 namespace quadrics {

@@ -13,9 +13,9 @@
 #include <map>
 #include <stdexcept>
 
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 #include "reconstruct/reconstruct.hpp"
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 
 namespace quadrics {
 namespace {

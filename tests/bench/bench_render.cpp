@@ -27,10 +27,10 @@
 #include "embree_quadrics/embree_quadrics.hpp"
 #include "quadric_core/intersect_packet.hpp"
 #include "quadric_core/model.hpp"
-#include "quadric_core/polygonize.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "mesh/polygonize.hpp"
+#include "io/triangle_mesh.hpp"
 #include "reconstruct/reconstruct.hpp"
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 #include "quadric_core/kdtree_tracer.hpp"
 
 namespace {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "quadric_core/polygonize.hpp"
+#include "mesh/polygonize.hpp"
 
 namespace quadrics {
 namespace {

@@ -6,6 +6,6 @@ function(add_quadrics_fuzzer name source)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endfunction()
 
-add_quadrics_fuzzer(fuzz_ply fuzz_ply.cpp quadrics_reconstruct)
-add_quadrics_fuzzer(fuzz_xyz fuzz_xyz.cpp quadrics_reconstruct)
+add_quadrics_fuzzer(fuzz_ply fuzz_ply.cpp quadrics_io)
+add_quadrics_fuzzer(fuzz_xyz fuzz_xyz.cpp quadrics_io)
 add_quadrics_fuzzer(fuzz_model fuzz_model.cpp quadric_core)

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -14,7 +14,7 @@
 #include <string>
 #include <unistd.h>
 
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 
 namespace quadrics::test {
 

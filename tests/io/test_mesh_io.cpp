@@ -2,7 +2,7 @@
 #include <filesystem>
 
 #include "io_test_util.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 
 namespace quadrics {
 namespace {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "io_test_util.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 
 namespace quadrics {
 namespace {

@@ -9,8 +9,8 @@
 #include <limits>
 
 #include "io_test_util.hpp"
-#include "quadric_core/triangle_mesh.hpp"
-#include "reconstruct/sampler.hpp"
+#include "io/triangle_mesh.hpp"
+#include "mesh/sampler.hpp"
 
 namespace quadrics {
 namespace {

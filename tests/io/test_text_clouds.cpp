@@ -2,7 +2,7 @@
 #include <cmath>
 
 #include "io_test_util.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 
 namespace quadrics {
 namespace {

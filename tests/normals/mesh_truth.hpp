@@ -8,7 +8,7 @@
 
 #include <Eigen/Dense>
 #include <tbb/parallel_for.h>
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 #include "reconstruct/spatial_index.hpp"
 namespace quadrics {
 // Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5), as barycentrics.

@@ -9,10 +9,10 @@
 #include <numbers>
 #include <string>
 
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 #include "reconstruct/normals.hpp"
 #include "mesh_truth.hpp"
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 
 namespace quadrics {
 namespace {

@@ -28,7 +28,7 @@ set_tests_properties(plugin_example_against_installed_package PROPERTIES
 
 # The reconstructed bunny (reconstruction + 2 x 512^2 rays through both tracers): slow.
 add_executable(test_plugin_bunny bunny/test_bunny.cpp)
-target_link_libraries(test_plugin_bunny PRIVATE embree_quadrics quadrics_reconstruct quadric_core
+target_link_libraries(test_plugin_bunny PRIVATE embree_quadrics quadrics_mesh quadrics_reconstruct quadric_core
   GTest::gtest_main)
 target_compile_definitions(test_plugin_bunny PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")
 gtest_discover_tests(test_plugin_bunny DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow TIMEOUT 600)

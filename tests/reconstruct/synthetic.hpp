@@ -8,7 +8,7 @@
 
 #include "quadric_core/model.hpp"
 #include "reconstruct/fit.hpp"
-#include "reconstruct/point_cloud.hpp"
+#include "io/point_cloud.hpp"
 
 namespace quadrics::test {
 

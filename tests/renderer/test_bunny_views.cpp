@@ -7,7 +7,7 @@
 
 #include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 #include "renderer/compare.hpp"
 #include "renderer/embree_tracer.hpp"
 #include "renderer/render.hpp"

@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "reconstruct/point_cloud.hpp"
+#include "io/point_cloud.hpp"
 #include "reconstruct/spatial_index.hpp"
 
 namespace quadrics {

@@ -2,7 +2,7 @@
 #include <cstddef>
 
 #include "quadric_core/model.hpp"
-#include "reconstruct/point_cloud.hpp"
+#include "io/point_cloud.hpp"
 
 namespace quadrics {
 

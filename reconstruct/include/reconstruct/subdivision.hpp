@@ -6,7 +6,7 @@
 
 #include "quadric_core/vecmath.hpp"
 #include "quadric_core/model.hpp"
-#include "reconstruct/point_cloud.hpp"
+#include "io/point_cloud.hpp"
 
 namespace quadrics {
 

@@ -4,7 +4,7 @@
 #include <memory>
 #include <vector>
 
-#include "reconstruct/point_cloud.hpp"
+#include "io/point_cloud.hpp"
 #include "reconstruct/spatial_index.hpp"
 
 namespace quadrics {

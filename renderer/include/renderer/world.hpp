@@ -9,7 +9,7 @@
 #include "quadric_core/blended_normal.hpp"
 #include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 #include "renderer/camera.hpp"
 #include "renderer/scene_desc.hpp"
 

@@ -6,9 +6,9 @@
 #include <string>
 
 #include "../compare.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 #include "reconstruct/reconstruct.hpp"
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 
 namespace {
 

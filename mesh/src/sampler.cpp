@@ -1,4 +1,4 @@
-#include "reconstruct/sampler.hpp"
+#include "mesh/sampler.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 
 namespace quadrics {
 namespace {

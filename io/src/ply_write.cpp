@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 
 namespace quadrics::ply {
 namespace {

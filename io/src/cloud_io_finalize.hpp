@@ -2,7 +2,7 @@
 // Shared by the cloud readers: the checks every cloud passes before it is returned.
 #include <string>
 
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 
 namespace quadrics::detail {
 

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <type_traits>
 
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 #include "util/text.hpp"
 #include "util/error.hpp"
 

@@ -3,8 +3,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "quadric_core/triangle_mesh.hpp"
-#include "reconstruct/point_cloud.hpp"
+#include "io/triangle_mesh.hpp"
+#include "io/point_cloud.hpp"
 
 namespace quadrics {
 

@@ -6,7 +6,7 @@
 
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 
 namespace quadrics {
 

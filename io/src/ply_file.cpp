@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 #include "util/error.hpp"
 
 namespace quadrics {

@@ -1,8 +1,8 @@
 #include <stdexcept>
 
 #include "cloud_io_finalize.hpp"
-#include "quadric_core/ply.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/ply.hpp"
+#include "io/cloud_io.hpp"
 
 namespace quadrics {
 

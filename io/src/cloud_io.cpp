@@ -1,4 +1,4 @@
-#include "reconstruct/cloud_io.hpp"
+#include "io/cloud_io.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "cloud_io_finalize.hpp"
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 

@@ -7,8 +7,8 @@
 #include <stdexcept>
 
 #include "cloud_io_finalize.hpp"
-#include "quadric_core/ply.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/ply.hpp"
+#include "io/cloud_io.hpp"
 #include "util/text.hpp"
 
 namespace quadrics {

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <span>
 
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/triangle_mesh.hpp"
 
 namespace quadrics {
 

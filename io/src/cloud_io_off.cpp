@@ -2,8 +2,8 @@
 #include <cmath>
 
 #include "cloud_io_finalize.hpp"
-#include "quadric_core/triangle_mesh.hpp"
-#include "reconstruct/cloud_io.hpp"
+#include "io/triangle_mesh.hpp"
+#include "io/cloud_io.hpp"
 
 namespace quadrics {
 namespace {

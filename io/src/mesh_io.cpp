@@ -15,8 +15,8 @@
 #include <optional>
 #include <stdexcept>
 
-#include "quadric_core/ply.hpp"
-#include "quadric_core/triangle_mesh.hpp"
+#include "io/ply.hpp"
+#include "io/triangle_mesh.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 

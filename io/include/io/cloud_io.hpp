@@ -3,7 +3,7 @@
 #include <string>
 #include <string_view>
 
-#include "reconstruct/point_cloud.hpp"
+#include "io/point_cloud.hpp"
 
 namespace quadrics {
 

@@ -1,5 +1,5 @@
 // Marching tetrahedra of clipped quadrics (mesh export).
-#include "quadric_core/polygonize.hpp"
+#include "mesh/polygonize.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -1,4 +1,4 @@
-#include "renderer/mesh_distance.hpp"
+#include "mesh/mesh_distance.hpp"
 
 #include <tbb/parallel_for.h>
 

@@ -1,7 +1,7 @@
 #include <charconv>
 #include <stdexcept>
 
-#include "quadric_core/ply.hpp"
+#include "io/ply.hpp"
 #include "util/error.hpp"
 
 namespace quadrics::ply {

@@ -18,9 +18,9 @@ struct CompareArgs {
 };
 
 void run(const CompareArgs& args) {
-  const ImageFile a = read_image(args.a);
-  const ImageFile b = read_image(args.b);
-  const CompareResult r = compare_images(a, b);
+  const renderer::ImageFile a = image_io::read_image(args.a);
+  const renderer::ImageFile b = image_io::read_image(args.b);
+  const renderer::CompareResult r = compare_images(a, b);
   std::printf("pixels: %zu (%dx%d)\n", r.pixels, a.fb.width, a.fb.height);
   if (r.has_coverage) {
     std::printf("covered: A %zu, B %zu\n", r.covered_a, r.covered_b);

@@ -15,25 +15,25 @@ struct DistanceArgs {
   std::uint64_t seed = 1;
 };
 
-double diagonal_of(const TriangleMesh& mesh) {
+double diagonal_of(const io::TriangleMesh& mesh) {
   std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   for (const auto& v : mesh.vertices)
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
   return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
 }
 
-DistanceSummary one_way(const TriangleMesh& from, const MeshDistance& to, const DistanceArgs& args) {
-  const PointCloud samples = sample_mesh(from, {args.samples, 0.0, args.seed});
+mesh::DistanceSummary one_way(const io::TriangleMesh& from, const mesh::MeshDistance& to, const DistanceArgs& args) {
+  const io::PointCloud samples = mesh::sample_mesh(from, {args.samples, 0.0, args.seed});
   return summarize_distances(to, samples.x, samples.y, samples.z);
 }
 
 void run(const DistanceArgs& args) {
-  const TriangleMesh mesh = read_mesh(args.mesh);
-  const TriangleMesh reference = read_mesh(args.reference);
-  const MeshDistance to_mesh(mesh), to_reference(reference);
+  const io::TriangleMesh mesh = io::read_mesh(args.mesh);
+  const io::TriangleMesh reference = io::read_mesh(args.reference);
+  const mesh::MeshDistance to_mesh(mesh), to_reference(reference);
   const double diagonal = diagonal_of(reference);
-  const DistanceSummary forward = one_way(mesh, to_reference, args);
-  const DistanceSummary backward = one_way(reference, to_mesh, args);
+  const mesh::DistanceSummary forward = one_way(mesh, to_reference, args);
+  const mesh::DistanceSummary backward = one_way(reference, to_mesh, args);
   std::printf("samples per mesh:      %zu\n", args.samples);
   std::printf("reference diagonal:    %.6g\n", diagonal);
   std::printf("mesh -> reference:     mean %.3e  max %.3e  (of the diagonal)\n",

@@ -25,18 +25,18 @@ struct InfoArgs {
   std::vector<double> levels;
 };
 
-const char* kernel_name(WeightKernel k) {
+const char* kernel_name(core::WeightKernel k) {
   switch (k) {
-    case WeightKernel::BSpline: return "bspline";
-    case WeightKernel::Gaussian: return "gaussian";
-    case WeightKernel::Linear: return "linear";
+    case core::WeightKernel::BSpline: return "bspline";
+    case core::WeightKernel::Gaussian: return "gaussian";
+    case core::WeightKernel::Linear: return "linear";
   }
   return "unknown";
 }
-const char* split_name(SplitRule s) {
+const char* split_name(core::SplitRule s) {
   switch (s) {
-    case SplitRule::Median: return "median";
-    case SplitRule::PointMedian: return "point-median";
+    case core::SplitRule::Median: return "median";
+    case core::SplitRule::PointMedian: return "point-median";
   }
   return "unknown";
 }
@@ -46,10 +46,10 @@ struct TreeSummary {
   double max_leaf_error = 0;  // fraction of the diagonal
 };
 
-TreeSummary summarize(const Model& m) {
+TreeSummary summarize(const core::Model& m) {
   TreeSummary s;
   const double eps = m.options.error * m.diagonal;
-  for (const TreeNode& n : m.nodes) {
+  for (const core::TreeNode& n : m.nodes) {
     s.depth = std::max<std::size_t>(s.depth, n.depth);
     if (!n.is_leaf()) continue;
     ++s.leaves;
@@ -63,7 +63,7 @@ TreeSummary summarize(const Model& m) {
   return s;
 }
 
-std::vector<double> levels_for(const InfoArgs& args, const Model& m) {
+std::vector<double> levels_for(const InfoArgs& args, const core::Model& m) {
   std::vector<double> levels = args.levels;
   if (levels.empty()) {
     levels.assign(std::begin(kThesisLevels), std::end(kThesisLevels));
@@ -79,12 +79,12 @@ std::vector<double> levels_for(const InfoArgs& args, const Model& m) {
 }
 
 void run_info(const InfoArgs& args) {
-  const Model m = load_model(args.model);
+  const core::Model m = core::load_model(args.model);
   const auto bytes = std::filesystem::file_size(args.model);
   const TreeSummary s = summarize(m);
-  const CutCounts full = m.counts();
-  const ReconstructOptions& o = m.options;
-  std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(), qsm_format::kVersion,
+  const core::CutCounts full = m.counts();
+  const core::ReconstructOptions& o = m.options;
+  std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(), core::qsm_format::kVersion,
               std::uintmax_t(bytes));
   std::printf("points      %ju\n", std::uintmax_t(m.point_count));
   std::printf("nodes       %zu (depth reached %zu, %zu leaves of which %zu empty)\n",
@@ -107,7 +107,7 @@ void run_info(const InfoArgs& args) {
   std::printf("| error | general | bivariate | total functions |\n|---|---|---|---|\n");
   bool finer = false;
   for (double level : levels_for(args, m)) {
-    const CutCounts c = m.counts(level);
+    const core::CutCounts c = m.counts(level);
     const bool own = level == o.error;
     finer |= level < o.error;
     std::printf("| %g%s | %zu | %zu | %zu |\n", level, own ? " (model)" : "", c.general,
@@ -128,7 +128,7 @@ void add_info_command(CLI::App& app) {
       "Print a model's header (points, nodes, options, transform) and, by cutting its stored "
       "hierarchy, the number of general, bivariate and total functions per error level (the "
       "thesis's tables 5.2-5.5).");
-  sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
+  sub->add_option("model", args->model, "core::Model file (.qsm)")->required()->check(CLI::ExistingFile);
   sub->add_option("--levels", args->levels,
                   "Comma-separated error levels, fractions of the bounding-box diagonal "
                   "(default: 0.3,0.2,0.1,0.05,0.025,0.013,0.005,0.003,0.001 and the model's "

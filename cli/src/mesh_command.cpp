@@ -18,24 +18,24 @@ struct MeshArgs {
   std::string model;
   std::string output;
   std::optional<double> error;
-  PolygonizeOptions options;
+  mesh::PolygonizeOptions options;
   bool stats = false;
 };
 
 void run_mesh(const MeshArgs& args) {
   const auto start = std::chrono::steady_clock::now();
-  const Model model = load_model(args.model);
+  const core::Model model = core::load_model(args.model);
   const double level = args.error.value_or(model.options.error);
-  const TriangleMesh mesh = polygonize_model(model, level, args.options);
+  const io::TriangleMesh mesh = polygonize_model(model, level, args.options);
   write_mesh(args.output, mesh);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const CutCounts cut = model.counts(level);
+  const core::CutCounts cut = model.counts(level);
   std::printf("mesh: %zu functions at error %g -> %zu vertices, %zu triangles, %.2f s -> %s\n",
               cut.total(), level, mesh.vertices.size(), mesh.triangles.size(), seconds,
               args.output.c_str());
   if (args.stats) {
-    const MeshTopology t = mesh_topology(mesh);
+    const mesh::MeshTopology t = mesh::mesh_topology(mesh);
     std::printf("boundary edges %zu, non-manifold edges %zu, inconsistently oriented edges %zu: "
                 "%s\n",
                 t.boundary_edges, t.non_manifold_edges, t.inconsistent_edges,
@@ -54,7 +54,7 @@ void add_mesh_command(CLI::App& app) {
       "Polygonize a model (.qsm): marching tetrahedra of each leaf's quadric inside its box, "
       "vertices exactly on the quadric, normals from its gradient, faces wound outward. Writes "
       "PLY (binary), OFF or OBJ by extension, in the input cloud's coordinates.");
-  sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
+  sub->add_option("model", args->model, "core::Model file (.qsm)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output mesh (.ply, .off, .obj)")->required();
   sub->add_option("--resolution", args->options.resolution,
                   "Grid cells along the model's longest axis (each leaf gets that spacing, at "

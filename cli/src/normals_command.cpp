@@ -23,7 +23,7 @@ struct NormalsArgs {
   bool stats = false;
 };
 
-void print_stats(const NormalReport& r, double read_seconds, double write_seconds) {
+void print_stats(const reconstruction::NormalReport& r, double read_seconds, double write_seconds) {
   std::printf(
       "normals stats: read %.2f s, index + k-NN graph %.2f s, PCA %.2f s, orientation %.2f s, "
       "quality %.2f s, write %.2f s; peak memory %.1f MB\n",
@@ -41,12 +41,12 @@ void run_normals(const NormalsArgs& args) {
   std::optional<tbb::global_control> limit;
   if (args.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, args.threads);
   const auto start = Clock::now();
-  PointCloud cloud = read_cloud(args.cloud);
+  io::PointCloud cloud = io::read_cloud(args.cloud);
   const auto read = Clock::now();
-  NormalOptions options;
+  reconstruction::NormalOptions options;
   options.k = args.k;
   if (!args.sensor.empty()) options.orient_toward = {args.sensor[0], args.sensor[1], args.sensor[2]};
-  NormalReport report;
+  reconstruction::NormalReport report;
   try {
     estimate_normals(cloud, options, &report);
   } catch (const std::runtime_error& e) {

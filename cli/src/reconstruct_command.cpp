@@ -20,14 +20,14 @@ namespace {
 struct ReconstructArgs {
   std::string cloud;
   std::string output;
-  ReconstructOptions options;
+  core::ReconstructOptions options;
   std::size_t threads = 0;
   bool stats = false;
   bool progress = true;
   bool estimate_normals = false;
 };
 
-void print_stats(const ReconstructArgs& args, const ReconstructStats& s, double total_seconds) {
+void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructStats& s, double total_seconds) {
   std::printf("| error | general | bivariate | total functions | reconstruct s |\n");
   std::printf("|---|---|---|---|---|\n");
   std::printf("| %g | %zu | %zu | %zu | %.2f |\n", args.options.error, s.general, s.bivariate,
@@ -43,23 +43,23 @@ void print_stats(const ReconstructArgs& args, const ReconstructStats& s, double 
 
 void run_reconstruct(const ReconstructArgs& args) {
   const auto start = std::chrono::steady_clock::now();
-  validate(args.options);
+  reconstruction::validate(args.options);
   std::optional<tbb::global_control> limit;
   if (args.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, args.threads);
-  CloudReadReport read_report;
-  PointCloud cloud = read_cloud(args.cloud, &read_report);
+  io::CloudReadReport read_report;
+  io::PointCloud cloud = read_cloud(args.cloud, &read_report);
   if (read_report.dropped_zero_normals > 0)
     std::fprintf(stderr, "reconstruct: warning: %s: dropped %zu points with zero-length normals\n",
                  args.cloud.c_str(), read_report.dropped_zero_normals);
   if (args.estimate_normals || !cloud.has_normals()) {
-    NormalReport normals;
-    estimate_normals(cloud, NormalOptions{}, &normals);
+    reconstruction::NormalReport normals;
+    estimate_normals(cloud, reconstruction::NormalOptions{}, &normals);
     std::fprintf(stderr, "reconstruct: estimated normals (k %zu, %zu degenerate neighbourhoods, "
                  "%zu points disagreeing with their neighbours)\n",
                  normals.k, normals.degenerate, normals.disagreeing);
   }
-  ReconstructStats stats;
-  Model model;
+  reconstruction::ReconstructStats stats;
+  core::Model model;
   try {
     model = reconstruct(std::move(cloud), args.options, &stats, args.progress);
   } catch (const std::runtime_error& e) {
@@ -105,15 +105,15 @@ void add_reconstruct_command(CLI::App& app) {
                   "Support radius as a multiple of the cell diagonal")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  const std::map<std::string, WeightKernel> kernels{{"bspline", WeightKernel::BSpline},
-                                                    {"gaussian", WeightKernel::Gaussian},
-                                                    {"linear", WeightKernel::Linear}};
+  const std::map<std::string, core::WeightKernel> kernels{{"bspline", core::WeightKernel::BSpline},
+                                                    {"gaussian", core::WeightKernel::Gaussian},
+                                                    {"linear", core::WeightKernel::Linear}};
   sub->add_option("--kernel", args->options.kernel,
                   "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear")
       ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case))
       ->default_str("bspline");
-  const std::map<std::string, SplitRule> splits{{"median", SplitRule::Median},
-                                                {"point-median", SplitRule::PointMedian}};
+  const std::map<std::string, core::SplitRule> splits{{"median", core::SplitRule::Median},
+                                                {"point-median", core::SplitRule::PointMedian}};
   sub->add_option("--split", args->options.split,
                   "Split rule: median (spatial median of the longest axis, the thesis) or "
                   "point-median (median of the points along the longest axis)")

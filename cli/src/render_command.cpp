@@ -38,14 +38,14 @@ std::filesystem::path frame_path(const std::filesystem::path& out, int frame, in
   return out.parent_path() / (out.stem().string() + num + out.extension().string());
 }
 
-std::unique_ptr<Tracer> make_tracer(const RenderArgs& a, const World& world) {
-  if (a.tracer == "embree") return std::make_unique<EmbreeTracer>(world, a.packet, a.threads);
-  if (a.tracer == "kdtree") return std::make_unique<KdTreeSceneTracer>(world);
+std::unique_ptr<renderer::Tracer> make_tracer(const RenderArgs& a, const renderer::World& world) {
+  if (a.tracer == "embree") return std::make_unique<renderer::EmbreeTracer>(world, a.packet, a.threads);
+  if (a.tracer == "kdtree") return std::make_unique<renderer::KdTreeSceneTracer>(world);
   throw std::runtime_error("--tracer: expected embree or kdtree, got '" + a.tracer + "'");
 }
 
-void print_stats(const RenderArgs& a, const RenderOptions& opt, const Tracer& tracer, const World& world,
-                 const RenderStats& s, double load_seconds) {
+void print_stats(const RenderArgs& a, const renderer::RenderOptions& opt, const renderer::Tracer& tracer, const renderer::World& world,
+                 const renderer::RenderStats& s, double load_seconds) {
   const int threads = a.threads > 0 ? a.threads : tbb::info::default_concurrency();
   std::printf("render: %dx%d, %d spp, %s, %d threads\n", opt.width, opt.height, opt.spp, tracer.name().c_str(),
               threads);
@@ -58,13 +58,13 @@ void print_stats(const RenderArgs& a, const RenderOptions& opt, const Tracer& tr
               "plugin cells %.2f MB, scene cells/meshes %.2f MB); peak RSS %.1f MB\n",
               load_seconds, tracer.build_seconds(), double(total) * mb, double(tracer.accel_bytes()) * mb,
               double(tracer.geometry_bytes()) * mb, double(world.geometry_bytes) * mb,
-              double(peak_memory_bytes()) * mb);
+              double(util::peak_memory_bytes()) * mb);
 }
 
 void run(const RenderArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  check_image_path(a.output);
-  SceneDesc scene = scene_for_input(a.input);
+  renderer::check_image_path(a.output);
+  renderer::SceneDesc scene = renderer::scene_for_input(a.input);
   if (a.width) scene.image.width = *a.width;
   if (a.height) scene.image.height = *a.height;
   if (a.spp) scene.image.spp = *a.spp;
@@ -76,32 +76,32 @@ void run(const RenderArgs& a) {
   if (a.fov) scene.camera.fov = *a.fov;
   if (a.orbit < 0) throw std::runtime_error("--orbit: expected a frame count >= 1");
   if (!(scene.camera.up.norm() > 0)) throw std::runtime_error("--up: expected a non-zero vector");
-  WorldOptions wo;
+  renderer::WorldOptions wo;
   wo.default_error = a.error;
   wo.ground = a.ground;
   wo.up = scene.camera.up;
-  const World world = load_world(scene, wo);
-  const Box3 framing = a.frame.empty() ? world.bounds : file_bounds(a.frame, a.error);
+  const renderer::World world = load_world(scene, wo);
+  const Box3 framing = a.frame.empty() ? world.bounds : renderer::file_bounds(a.frame, a.error);
   const double aspect = double(scene.image.width) / scene.image.height;
-  const CameraDesc base = frame_bounds(scene.camera, framing, aspect);
-  const std::unique_ptr<Tracer> tracer = make_tracer(a, world);
+  const renderer::CameraDesc base = frame_bounds(scene.camera, framing, aspect);
+  const std::unique_ptr<renderer::Tracer> tracer = make_tracer(a, world);
   const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  RenderOptions opt;
+  renderer::RenderOptions opt;
   opt.width = scene.image.width, opt.height = scene.image.height, opt.spp = scene.image.spp;
-  opt.aov = parse_aov(a.aov);
+  opt.aov = renderer::parse_aov(a.aov);
   opt.threads = a.threads;
   opt.progress = !a.quiet;
   opt.seed = a.seed;
-  RenderStats stats;
+  renderer::RenderStats stats;
   const int frames = std::max(a.orbit, 1);
   for (int f = 0; f < frames; ++f) {
-    const CameraDesc desc = a.orbit > 0 ? orbit(base, 360.0 * f / frames) : base;
-    const Camera camera(desc, opt.width, opt.height);
-    const Lighting lighting = make_lighting(scene, camera, world.bounds);
-    const Framebuffer fb = render(world, *tracer, camera, lighting, opt, stats);
+    const renderer::CameraDesc desc = a.orbit > 0 ? orbit(base, 360.0 * f / frames) : base;
+    const renderer::Camera camera(desc, opt.width, opt.height);
+    const renderer::Lighting lighting = make_lighting(scene, camera, world.bounds);
+    const renderer::Framebuffer fb = render(world, *tracer, camera, lighting, opt, stats);
     const auto path = frame_path(a.output, f, frames);
-    write_image(path, fb, scene.image.background);
+    image_io::write_image(path, fb, scene.image.background);
     if (!a.quiet) std::cerr << "render: wrote " << path.string() << "\n";
   }
   if (a.stats) print_stats(a, opt, *tracer, world, stats, load_seconds);
@@ -126,9 +126,9 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::IsMember({"color", "normal", "depth", "kind", "cells"}));
   cmd->add_option("--error", args->error, "Error level for quadrics objects that set none (fraction of the diagonal)")
       ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--eye", args->eye, "Camera position x,y,z")->expected(3)->delimiter(',');
-  cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")->expected(3)->delimiter(',');
-  cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")->expected(3)->delimiter(',');
+  cmd->add_option("--eye", args->eye, "renderer::Camera position x,y,z")->expected(3)->delimiter(',');
+  cmd->add_option("--look-at", args->look_at, "renderer::Camera target x,y,z")->expected(3)->delimiter(',');
+  cmd->add_option("--up", args->up, "renderer::Camera up vector x,y,z (default 0,1,0)")->expected(3)->delimiter(',');
   cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")->check(CLI::Range(0.01, 179.0));
   cmd->add_option("--frame", args->frame, "Frame the default camera on this file's bounds (e.g. the ground-truth mesh)")
       ->check(CLI::ExistingFile);

@@ -28,7 +28,7 @@ void check_args(const SampleArgs& args) {
   if (args.count == 0) throw std::runtime_error("sample: -n/--count must be positive");
   if (!(args.noise >= 0) || !std::isfinite(args.noise))
     throw std::runtime_error("sample: --noise must be a finite value >= 0");
-  const std::string ext = lower_extension(args.output);
+  const std::string ext = util::lower_extension(args.output);
   if (ext != ".ply" && ext != ".xyz" && ext != ".txt")
     throw std::runtime_error(args.output + ": unknown point-cloud output format (expected .ply, .xyz or .txt)");
 }
@@ -36,13 +36,13 @@ void check_args(const SampleArgs& args) {
 void run_sample(const SampleArgs& args) {
   check_args(args);
   const auto start = std::chrono::steady_clock::now();
-  const TriangleMesh mesh = read_mesh(args.mesh);
-  SampleOptions options;
+  const io::TriangleMesh mesh = io::read_mesh(args.mesh);
+  mesh::SampleOptions options;
   options.count = args.count;
   options.noise = args.noise;
   options.seed = args.seed;
-  SampleStats stats;
-  PointCloud cloud;
+  mesh::SampleStats stats;
+  io::PointCloud cloud;
   try {
     cloud = sample_mesh(mesh, options, &stats);
   } catch (const std::runtime_error& e) {

@@ -1,5 +1,5 @@
 // The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. The lanes of a
-// packet run the vector kernel eight at a time (quadrics::intersect_packet8, with the
+// packet run the vector kernel eight at a time (quadrics::core::intersect_packet8, with the
 // cell's padded box precomputed in GeometryData), single rays the scalar form of the same
 // kernel; both compute the same IEEE operations per lane on the same float inputs, so single
 // rays, packets and streams give bit-identical hits whatever the packet width Embree chooses.
@@ -69,25 +69,25 @@ void for_each_lane(unsigned mask, Fn fn) {
 struct Lanes {
   static constexpr unsigned kPackets = kMaxPacket / 8;
   static_assert(kMaxPacket % 8 == 0);
-  quadrics::RayPacket8 ray[kPackets];
-  quadrics::HitPacket8 hit[kPackets];
+  quadrics::core::RayPacket8 ray[kPackets];
+  quadrics::core::HitPacket8 hit[kPackets];
   unsigned pending = 0;  // bit i: lane i still looks for a hit
   unsigned packets = 0;  // packets in use: ceil(N / 8)
-  quadrics::PacketKernelFn kernel = nullptr;
+  quadrics::core::PacketKernelFn kernel = nullptr;
   int offered[kMaxPacket];  // filter valid mask: -1 offered (and accepted), 0 not
   float saved_tfar[kMaxPacket];
   HitBuffer candidates;
 
-  double& at(double (quadrics::RayPacket8::*field)[8], unsigned i) {
+  double& at(double (quadrics::core::RayPacket8::*field)[8], unsigned i) {
     return (ray[i / 8].*field)[i % 8];
   }
-  double hit_at(double (quadrics::HitPacket8::*field)[8], unsigned i) const {
+  double hit_at(double (quadrics::core::HitPacket8::*field)[8], unsigned i) const {
     return (hit[i / 8].*field)[i % 8];
   }
 
   void load(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
-    using P = quadrics::RayPacket8;
-    const quadrics::ModelTransform& t = g.cell_set->transform();
+    using P = quadrics::core::RayPacket8;
+    const quadrics::core::ModelTransform& t = g.cell_set->transform();
     pending = 0;
     packets = (N + 7) / 8;
     kernel = g.packet_kernel;
@@ -111,16 +111,16 @@ struct Lanes {
 
   // Lane 0 alone through the scalar form of the kernel: the same arithmetic without the
   // vector set-up, for rtcIntersect1 / rtcOccluded1.
-  bool intersect_single(const quadrics::Box3& box, const quadrics::ClippedQuadric& cell) {
-    const quadrics::RayPacket8& r = ray[0];
-    quadrics::LaneHit<double> h;
-    if (!quadrics::intersect_lanes(
+  bool intersect_single(const quadrics::Box3& box, const quadrics::core::ClippedQuadric& cell) {
+    const quadrics::core::RayPacket8& r = ray[0];
+    quadrics::core::LaneHit<double> h;
+    if (!quadrics::core::intersect_lanes(
             box, cell,
-            quadrics::LaneRay<double>{r.ox[0], r.oy[0], r.oz[0], r.dx[0], r.dy[0], r.dz[0],
+            quadrics::core::LaneRay<double>{r.ox[0], r.oy[0], r.oz[0], r.dx[0], r.dy[0], r.dz[0],
                                       r.tnear[0], r.tfar[0]},
             h))
       return false;
-    quadrics::HitPacket8& out = hit[0];
+    quadrics::core::HitPacket8& out = hit[0];
     out.t[0] = h.t, out.gx[0] = h.gx, out.gy[0] = h.gy, out.gz[0] = h.gz;
     out.u[0] = h.u, out.v[0] = h.v;
     return true;
@@ -129,9 +129,9 @@ struct Lanes {
   // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
   // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
   // while the filters look at it (Embree's convention).
-  bool offer(const quadrics::Box3& box, const quadrics::ClippedQuadric& cell, RTCRayN* rays,
+  bool offer(const quadrics::Box3& box, const quadrics::core::ClippedQuadric& cell, RTCRayN* rays,
              unsigned N, unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
-    using H = quadrics::HitPacket8;
+    using H = quadrics::core::HitPacket8;
     if (N == 1) {
       pending = pending != 0 && intersect_single(box, cell) ? 1u : 0u;
     } else {
@@ -159,13 +159,13 @@ struct Lanes {
   // A rejected lane gets its tfar back and looks past the rejected root next round. The gap
   // (1e-7 of the cell's diagonal along the ray) is far above the kernel's rounding, so the
   // same root is never offered twice; two roots closer than that are one grazing contact.
-  void reject(const quadrics::ClippedQuadric& cell, RTCRayN* rays, unsigned N, unsigned i) {
-    using P = quadrics::RayPacket8;
+  void reject(const quadrics::core::ClippedQuadric& cell, RTCRayN* rays, unsigned N, unsigned i) {
+    using P = quadrics::core::RayPacket8;
     RTCRayN_tfar(rays, N, i) = saved_tfar[i];
     const double dx = at(&P::dx, i), dy = at(&P::dy, i), dz = at(&P::dz, i);
     const double speed = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double gap = 1e-7 * cell.box.diagonal() / speed;
-    const double t = hit_at(&quadrics::HitPacket8::t, i);
+    const double t = hit_at(&quadrics::core::HitPacket8::t, i);
     at(&P::tnear, i) = std::max(t + gap, std::nextafter(t, std::numeric_limits<double>::infinity()));
   }
 };
@@ -174,7 +174,7 @@ struct Lanes {
 bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, RTCHitN* hits,
                      unsigned N, const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::ClippedQuadric& cell = g.cells[args->primID].surface;
+  const quadrics::core::ClippedQuadric& cell = g.cells[args->primID].surface;
   const quadrics::Box3& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
@@ -199,7 +199,7 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
 void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, unsigned N,
                     const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::ClippedQuadric& cell = g.cells[args->primID].surface;
+  const quadrics::core::ClippedQuadric& cell = g.cells[args->primID].surface;
   const quadrics::Box3& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
@@ -235,7 +235,7 @@ float round_up(double x) {
 void bounds(const RTCBoundsFunctionArguments* args) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::Box3& box = g.surface_boxes[args->primID];
-  const quadrics::ModelTransform& t = g.cell_set->transform();
+  const quadrics::core::ModelTransform& t = g.cell_set->transform();
   // Pad by a small fraction of the cell (far above the roots' rounding) so Embree's float
   // culling never drops a hit the kernel would report.
   const double pad = 1e-6 * g.cells[args->primID].surface.box.diagonal() * t.scale();

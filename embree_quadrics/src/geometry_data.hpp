@@ -14,8 +14,8 @@ namespace embree_quadrics {
 // The geometry's user data. The cells are the application's (shared, never copied); the
 // callbacks read them through the raw pointers below, taken once from the CellSet.
 struct GeometryData {
-  std::shared_ptr<const quadrics::CellSet> cell_set;
-  const quadrics::LeafCell* cells = nullptr;  // cell_set's cells, primID order, normalized frame
+  std::shared_ptr<const quadrics::core::CellSet> cell_set;
+  const quadrics::core::LeafCell* cells = nullptr;  // cell_set's cells, primID order, normalized frame
   // cell_set's padded boxes: the kernel's first (and, for most calls, only) test.
   const quadrics::Box3* padded_boxes = nullptr;
   // Per cell, a box (normalized frame) holding every hit the kernel can return: where the
@@ -23,7 +23,7 @@ struct GeometryData {
   std::vector<quadrics::Box3> surface_boxes;
   unsigned mask = 0xFFFFFFFFu;  // geometry mask, tested by the callbacks
   // The packet kernel for this CPU's widest vectors, chosen once when the geometry is made.
-  quadrics::PacketKernelFn packet_kernel = quadrics::best_packet_kernel().intersect;
+  quadrics::core::PacketKernelFn packet_kernel = quadrics::core::best_packet_kernel().intersect;
 };
 
 namespace callbacks {

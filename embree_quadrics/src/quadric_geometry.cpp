@@ -16,7 +16,7 @@ namespace {
 // widened for rounding (in the box's size and in F's terms).
 class SurfaceBounder {
  public:
-  explicit SurfaceBounder(const quadrics::ClippedQuadric& cell) : cell_(cell) {
+  explicit SurfaceBounder(const quadrics::core::ClippedQuadric& cell) : cell_(cell) {
     const auto& c = cell.quadric.c;
     const double m[3][3] = {{c[0], c[1], c[2]}, {c[1], c[4], c[5]}, {c[2], c[5], c[7]}};
     for (int a = 0; a < 3; ++a)
@@ -29,7 +29,7 @@ class SurfaceBounder {
     constexpr double inf = std::numeric_limits<double>::infinity();
     out_.lo = {inf, inf, inf};
     out_.hi = {-inf, -inf, -inf};
-    const quadrics::Box3 pb = quadrics::padded_box(cell_.box);
+    const quadrics::Box3 pb = quadrics::core::padded_box(cell_.box);
     refine(pb.lo, pb.hi, depth);
     if (out_.lo[0] > out_.hi[0])  // no hit is possible; any valid box will do
       for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = cell_.box.center(a);
@@ -40,7 +40,7 @@ class SurfaceBounder {
   using Vec = quadrics::Vec3;
 
   bool may_vanish(const Vec& lo, const Vec& hi) const {
-    const quadrics::Quadric& q = cell_.quadric;
+    const quadrics::core::Quadric& q = cell_.quadric;
     Vec p, h;
     for (int a = 0; a < 3; ++a) {
       p[a] = 0.5 * (lo[a] + hi[a]);
@@ -88,7 +88,7 @@ class SurfaceBounder {
     }
   }
 
-  const quadrics::ClippedQuadric& cell_;
+  const quadrics::core::ClippedQuadric& cell_;
   double abs_m_[3][3];
   quadrics::Box3 out_;
 };
@@ -98,7 +98,7 @@ class SurfaceBounder {
 // the cell: Embree then culls most rays that cross the cell but not its surface.
 constexpr int kSurfaceBoxDepth = 6;
 
-quadrics::Box3 surface_box(const quadrics::ClippedQuadric& cell) {
+quadrics::Box3 surface_box(const quadrics::core::ClippedQuadric& cell) {
   return SurfaceBounder(cell).surface_box(kSurfaceBoxDepth);
 }
 
@@ -111,34 +111,34 @@ void throw_if_embree_failed(RTCDevice device, const char* what) {
 
 }  // namespace
 
-QuadricGeometry::QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::CellSet> cells)
+QuadricGeometry::QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::core::CellSet> cells)
     : data_(std::make_unique<GeometryData>()) {
   if (!cells) throw std::runtime_error("embree_quadrics: null cell set");
   if (cells->size() > std::numeric_limits<unsigned>::max())
     throw std::runtime_error("embree_quadrics: too many cells for one Embree geometry");
   data_->cell_set = std::move(cells);
-  const quadrics::CellSet& set = *data_->cell_set;
+  const quadrics::core::CellSet& set = *data_->cell_set;
   data_->cells = set.cells().data();
   data_->padded_boxes = set.padded_boxes().data();
   data_->surface_boxes.reserve(set.size());
-  for (const quadrics::LeafCell& c : set.cells())
+  for (const quadrics::core::LeafCell& c : set.cells())
     data_->surface_boxes.push_back(surface_box(c.surface));
   create(device);
 }
 
-QuadricGeometry::QuadricGeometry(RTCDevice device, std::span<const quadrics::LeafCell> cells,
-                                 const quadrics::ModelTransform& transform)
-    : QuadricGeometry(device, std::make_shared<const quadrics::CellSet>(
-                                  std::vector<quadrics::LeafCell>(cells.begin(), cells.end()),
+QuadricGeometry::QuadricGeometry(RTCDevice device, std::span<const quadrics::core::LeafCell> cells,
+                                 const quadrics::core::ModelTransform& transform)
+    : QuadricGeometry(device, std::make_shared<const quadrics::core::CellSet>(
+                                  std::vector<quadrics::core::LeafCell>(cells.begin(), cells.end()),
                                   transform)) {}
 
-QuadricGeometry::QuadricGeometry(RTCDevice device, const quadrics::Model& model,
+QuadricGeometry::QuadricGeometry(RTCDevice device, const quadrics::core::Model& model,
                                  std::optional<double> error_level)
-    : QuadricGeometry(device, quadrics::CellSet::cut(model, error_level)) {}
+    : QuadricGeometry(device, quadrics::core::CellSet::cut(model, error_level)) {}
 
 QuadricGeometry::QuadricGeometry(RTCDevice device, const std::filesystem::path& qsm_path,
                                  std::optional<double> error_level)
-    : QuadricGeometry(device, quadrics::load_model(qsm_path), error_level) {}
+    : QuadricGeometry(device, quadrics::core::load_model(qsm_path), error_level) {}
 
 void QuadricGeometry::create(RTCDevice device) {
   if (!device) throw std::runtime_error("embree_quadrics: null RTCDevice");
@@ -193,15 +193,15 @@ void QuadricGeometry::set_mask(unsigned mask) {
 
 unsigned QuadricGeometry::mask() const { return data_->mask; }
 
-std::span<const quadrics::LeafCell> QuadricGeometry::cells() const {
+std::span<const quadrics::core::LeafCell> QuadricGeometry::cells() const {
   return data_->cell_set->cells();
 }
 
-const std::shared_ptr<const quadrics::CellSet>& QuadricGeometry::cell_set() const {
+const std::shared_ptr<const quadrics::core::CellSet>& QuadricGeometry::cell_set() const {
   return data_->cell_set;
 }
 
-const quadrics::ModelTransform& QuadricGeometry::transform() const {
+const quadrics::core::ModelTransform& QuadricGeometry::transform() const {
   return data_->cell_set->transform();
 }
 

@@ -9,10 +9,10 @@
 #include "util/error.hpp"
 #include "util/text.hpp"
 
-namespace quadrics {
+namespace quadrics::image_io {
 namespace {
 
-void write_exr(const std::filesystem::path& path, const Framebuffer& fb) {
+void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& fb) {
   constexpr int kChannels = 10;
   OIIO::ImageSpec spec(fb.width, fb.height, kChannels, OIIO::TypeDesc::FLOAT);
   spec.channelnames = {"R", "G", "B", "A", "N.x", "N.y", "N.z", "Z", "cell", "kind"};
@@ -32,7 +32,7 @@ void write_exr(const std::filesystem::path& path, const Framebuffer& fb) {
     throw std::runtime_error(path.string() + ": " + out->geterror());
 }
 
-void write_8bit(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background, bool jpeg) {
+void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background, bool jpeg) {
   OIIO::ImageSpec spec(fb.width, fb.height, 3, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");
   if (jpeg) spec.attribute("CompressionQuality", 95);
@@ -40,7 +40,7 @@ void write_8bit(const std::filesystem::path& path, const Framebuffer& fb, const 
   for (std::size_t i = 0; i < fb.pixels(); ++i)
     for (int c = 0; c < 3; ++c) {
       const float over = fb.rgb[3 * i + std::size_t(c)] + (1 - fb.alpha[i]) * float(background[c]);
-      data[3 * i + std::size_t(c)] = static_cast<unsigned char>(std::lround(255 * srgb_encode(over)));
+      data[3 * i + std::size_t(c)] = static_cast<unsigned char>(std::lround(255 * renderer::srgb_encode(over)));
     }
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) throw std::runtime_error(path.string() + ": cannot write image: " + OIIO::geterror());
@@ -50,16 +50,16 @@ void write_8bit(const std::filesystem::path& path, const Framebuffer& fb, const 
 
 }  // namespace
 
-void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background) {
-  check_image_path(path);
-  const std::string ext = lower_extension(path);
+void write_image(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background) {
+  renderer::check_image_path(path);
+  const std::string ext = util::lower_extension(path);
   if (ext == ".exr") return write_exr(path, fb);
   if (ext == ".png") return write_8bit(path, fb, background, false);
   if (ext == ".jpg" || ext == ".jpeg") return write_8bit(path, fb, background, true);
   throw std::runtime_error(path.string() + ": unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
 }
 
-ImageFile read_image(const std::filesystem::path& path) {
+renderer::ImageFile read_image(const std::filesystem::path& path) {
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) throw std::runtime_error(path.string() + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec spec = in->spec();
@@ -73,8 +73,8 @@ ImageFile read_image(const std::filesystem::path& path) {
       if (spec.channelnames[std::size_t(c)] == name) return c;
     return -1;
   };
-  ImageFile f;
-  f.fb = Framebuffer(spec.width, spec.height);
+  renderer::ImageFile f;
+  f.fb = renderer::Framebuffer(spec.width, spec.height);
   const int r = channel("R"), g = channel("G"), b = channel("B"), a = channel("A");
   const int nx = channel("N.x"), ny = channel("N.y"), nz = channel("N.z");
   const int z = channel("Z"), cell = channel("cell"), kind = channel("kind");
@@ -92,4 +92,4 @@ ImageFile read_image(const std::filesystem::path& path) {
   return f;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::image_io

@@ -14,7 +14,7 @@
 #include "util/error.hpp"
 #include "util/text.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 namespace {
 
 // Normals shorter than this are "zero-length": no direction can be trusted.
@@ -80,7 +80,7 @@ PointCloud read_cloud(const std::filesystem::path& path, CloudReadReport* report
   const FileBytes file = read_file_bytes(path);
   const std::string name = path.string();
   const std::string_view bytes = file.view();
-  const std::string ext = lower_extension(path);
+  const std::string ext = util::lower_extension(path);
   if (ext == ".ply") return parse_ply_cloud(bytes, name, report);
   if (ext == ".xyz" || ext == ".txt") return parse_xyz_cloud(bytes, name, report);
   if (ext == ".off") return parse_off_cloud(bytes, name, report);
@@ -131,10 +131,10 @@ void write_xyz_cloud(const std::filesystem::path& path, const PointCloud& cloud)
 }
 
 void write_cloud(const std::filesystem::path& path, const PointCloud& cloud) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = util::lower_extension(path);
   if (ext == ".ply") return write_ply_cloud(path, cloud);
   if (ext == ".xyz" || ext == ".txt") return write_xyz_cloud(path, cloud);
   fail(path.string(), "unknown point-cloud output format (expected .ply, .xyz or .txt)");
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -4,11 +4,11 @@
 
 #include "io/cloud_io.hpp"
 
-namespace quadrics::detail {
+namespace quadrics::io::detail {
 
 // Refuses empty clouds, non-finite coordinates or normals, all-zero normals and clouds whose
 // points are all identical; drops zero-length normals (counted in `report`) and normalizes
 // the others. Throws std::runtime_error "NAME: ...".
 void finalize_cloud(PointCloud& cloud, const std::string& name, CloudReadReport* report);
 
-}  // namespace quadrics::detail
+}  // namespace quadrics::io::detail

@@ -5,7 +5,7 @@
 #include "io/triangle_mesh.hpp"
 #include "io/cloud_io.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 namespace {
 
 // Sum over the incident triangles of their cross products: normals weighted by area.
@@ -58,4 +58,4 @@ PointCloud parse_off_cloud(std::string_view text, const std::string& name,
   return cloud;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::io

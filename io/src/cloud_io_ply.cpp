@@ -4,7 +4,7 @@
 #include "io/ply.hpp"
 #include "io/cloud_io.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 
 // The vertex element's x y z and, when all three are there, nx ny nz (or normal_x ...).
 // Faces and any other element or property are skipped.
@@ -37,4 +37,4 @@ PointCloud parse_ply_cloud(std::string_view bytes, const std::string& name,
   return cloud;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -11,7 +11,7 @@
 #include "io/cloud_io.hpp"
 #include "util/text.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 namespace {
 
 inline bool is_separator(char c) {
@@ -86,17 +86,17 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(values[k]) || std::abs(values[k]) > FLT_MAX)
         throw std::runtime_error(where() + "non-finite coordinate");
-    cloud.x.push_back(narrow_to_float(values[0]));
-    cloud.y.push_back(narrow_to_float(values[1]));
-    cloud.z.push_back(narrow_to_float(values[2]));
+    cloud.x.push_back(util::narrow_to_float(values[0]));
+    cloud.y.push_back(util::narrow_to_float(values[1]));
+    cloud.z.push_back(util::narrow_to_float(values[2]));
     if (columns == 6) {
-      cloud.nx.push_back(narrow_to_float(values[3]));
-      cloud.ny.push_back(narrow_to_float(values[4]));
-      cloud.nz.push_back(narrow_to_float(values[5]));
+      cloud.nx.push_back(util::narrow_to_float(values[3]));
+      cloud.ny.push_back(util::narrow_to_float(values[4]));
+      cloud.nz.push_back(util::narrow_to_float(values[5]));
     }
   }
   detail::finalize_cloud(cloud, name, report);
   return cloud;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::io

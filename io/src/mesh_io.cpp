@@ -20,7 +20,7 @@
 #include "util/error.hpp"
 #include "util/text.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 namespace {
 
 // Appends the fan triangulation of one polygon after checking its indices.
@@ -160,8 +160,8 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
     for (std::size_t k = 0; k < values; ++k)
       if (!parse_number(words[k], v[k]))
         at("vertex " + std::to_string(i) + ": bad number '" + std::string(words[k].substr(0, 40)) + "'");
-    mesh.vertices.push_back({narrow_to_float(v[0]), narrow_to_float(v[1]), narrow_to_float(v[2])});
-    if (keyword.normals) mesh.normals.push_back({narrow_to_float(v[3]), narrow_to_float(v[4]), narrow_to_float(v[5])});
+    mesh.vertices.push_back({util::narrow_to_float(v[0]), util::narrow_to_float(v[1]), util::narrow_to_float(v[2])});
+    if (keyword.normals) mesh.normals.push_back({util::narrow_to_float(v[3]), util::narrow_to_float(v[4]), util::narrow_to_float(v[5])});
   }
   mesh.triangles.reserve(std::min<std::uint64_t>(nf, text.size() / 8 + 1));
   std::vector<std::int64_t> indices;
@@ -240,7 +240,7 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
   const std::size_t nv = attrib.vertices.size() / 3;
   mesh.vertices.resize(nv);
   for (std::size_t i = 0; i < nv; ++i)
-    for (int a = 0; a < 3; ++a) mesh.vertices[i][a] = narrow_to_float(attrib.vertices[3 * i + a]);
+    for (int a = 0; a < 3; ++a) mesh.vertices[i][a] = util::narrow_to_float(attrib.vertices[3 * i + a]);
   // OBJ indexes normals per corner; a vertex takes the normal of its first corner that has one.
   const std::size_t nn = attrib.normals.size() / 3;
   std::vector<std::array<float, 3>> normals(nn > 0 ? nv : 0, {0, 0, 0});
@@ -261,8 +261,8 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
             !has_normal[static_cast<std::size_t>(c.vertex_index)]) {
           const std::size_t v = static_cast<std::size_t>(c.vertex_index);
           const std::size_t m = static_cast<std::size_t>(c.normal_index);
-          normals[v] = {narrow_to_float(attrib.normals[3 * m]), narrow_to_float(attrib.normals[3 * m + 1]),
-                        narrow_to_float(attrib.normals[3 * m + 2])};
+          normals[v] = {util::narrow_to_float(attrib.normals[3 * m]), util::narrow_to_float(attrib.normals[3 * m + 1]),
+                        util::narrow_to_float(attrib.normals[3 * m + 2])};
           has_normal[v] = true;
         }
       }
@@ -370,7 +370,7 @@ TriangleMesh parse_mesh(std::string_view bytes, MeshFormat format, const std::st
 
 TriangleMesh read_mesh(const std::filesystem::path& path) {
   const FileBytes bytes = read_file_bytes(path);
-  const std::string ext = lower_extension(path);
+  const std::string ext = util::lower_extension(path);
   std::optional<MeshFormat> format;
   if (ext == ".off") format = MeshFormat::off;
   else if (ext == ".ply") format = MeshFormat::ply;
@@ -385,11 +385,11 @@ void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
     throw std::runtime_error(path.string() + ": mesh has " + std::to_string(mesh.normals.size()) +
                              " normals for " + std::to_string(mesh.vertices.size()) + " vertices");
-  const std::string ext = lower_extension(path);
+  const std::string ext = util::lower_extension(path);
   if (ext == ".off") return write_off(path, mesh);
   if (ext == ".ply") return write_ply_mesh(path, mesh);
   if (ext == ".obj") return write_obj(path, mesh);
   throw std::runtime_error(path.string() + ": unknown mesh format (expected .off, .ply or .obj)");
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -12,7 +12,7 @@
 #include "io/ply.hpp"
 #include "util/error.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 namespace {
 
 constexpr std::size_t kHugePage = std::size_t{2} << 20;
@@ -88,4 +88,4 @@ FileBytes read_file_bytes(const std::filesystem::path& path) {
   return bytes;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::io

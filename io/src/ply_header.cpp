@@ -4,7 +4,7 @@
 #include "io/ply.hpp"
 #include "util/error.hpp"
 
-namespace quadrics::ply {
+namespace quadrics::io::ply {
 namespace {
 
 struct TypeName {
@@ -196,4 +196,4 @@ Header parse_ply_header(std::string_view bytes, const std::string& name) {
   return HeaderParser(bytes, name).parse();
 }
 
-}  // namespace quadrics::ply
+}  // namespace quadrics::io::ply

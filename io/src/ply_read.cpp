@@ -12,7 +12,7 @@
 #include "util/text.hpp"
 #include "util/error.hpp"
 
-namespace quadrics::ply {
+namespace quadrics::io::ply {
 namespace {
 
 // ---- binary values --------------------------------------------------------------------------
@@ -47,7 +47,7 @@ T load(const char* p) {
 template <class T>
 float to_float(T v) {
   if constexpr (std::is_same_v<T, float>) return v;
-  else if constexpr (std::is_same_v<T, double>) return narrow_to_float(v);
+  else if constexpr (std::is_same_v<T, double>) return util::narrow_to_float(v);
   else return static_cast<float>(v);
 }
 
@@ -270,7 +270,7 @@ class BodyReader {
           if (targets[k].kind == Target::scalar) {
             double value = 0;
             if (!parse_number(token, value)) bad_value(element, i, token);
-            out->scalars[targets[k].slot].push_back(narrow_to_float(value));
+            out->scalars[targets[k].slot].push_back(util::narrow_to_float(value));
           }
           continue;
         }
@@ -414,4 +414,4 @@ std::vector<ElementData> read_ply(std::string_view bytes, const Header& header,
   return results;
 }
 
-}  // namespace quadrics::ply
+}  // namespace quadrics::io::ply

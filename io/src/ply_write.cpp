@@ -10,7 +10,7 @@
 
 #include "io/ply.hpp"
 
-namespace quadrics::ply {
+namespace quadrics::io::ply {
 namespace {
 
 static_assert(std::endian::native == std::endian::little,
@@ -75,4 +75,4 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
     throw std::runtime_error(path.string() + ": write failed: " + std::strerror(errno));
 }
 
-}  // namespace quadrics::ply
+}  // namespace quadrics::io::ply

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace quadrics {
+namespace quadrics::mesh {
 namespace {
 
 using V3 = std::array<double, 3>;
@@ -21,13 +21,13 @@ double distance2(const V3& a, const V3& b) {
   const V3 d = sub(a, b);
   return dot(d, d);
 }
-V3 vertex(const TriangleMesh& mesh, std::uint32_t i) {
+V3 vertex(const io::TriangleMesh& mesh, std::uint32_t i) {
   const auto& v = mesh.vertices[i];
   return {v[0], v[1], v[2]};
 }
 
 struct QueryState {
-  const TriangleMesh* mesh;
+  const io::TriangleMesh* mesh;
   V3 point;
   double best2;
 };
@@ -68,7 +68,7 @@ V3 closest_point_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c)
   return axpy(axpy(a, vb * denom, ab), vc * denom, ac);
 }
 
-MeshDistance::MeshDistance(const TriangleMesh& mesh) : mesh_(mesh) {
+MeshDistance::MeshDistance(const io::TriangleMesh& mesh) : mesh_(mesh) {
   if (mesh.triangles.empty()) throw std::runtime_error("mesh distance: the mesh has no triangles");
   device_ = rtcNewDevice(nullptr);
   if (!device_) throw std::runtime_error("mesh distance: cannot create an Embree device");
@@ -130,4 +130,4 @@ DistanceSummary summarize_distances(const MeshDistance& to_mesh, std::span<const
   return total;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::mesh

@@ -11,7 +11,7 @@
 
 #include "quadric_core/intersect.hpp"
 
-namespace quadrics {
+namespace quadrics::mesh {
 namespace {
 
 // Kuhn triangulation of the unit cube: for each permutation (a, b, c) of the axes the
@@ -29,7 +29,7 @@ struct PositionHash {
 
 class MeshBuilder {
  public:
-  explicit MeshBuilder(TriangleMesh& mesh) : mesh_(mesh) {}
+  explicit MeshBuilder(io::TriangleMesh& mesh) : mesh_(mesh) {}
 
   std::uint32_t vertex(const Vec3& p, const Vec3& normal) {
     const Vec3 key{p[0] + 0.0, p[1] + 0.0, p[2] + 0.0};
@@ -51,7 +51,7 @@ class MeshBuilder {
     mesh_.triangles.push_back({a, b, c});
   }
 
-  void finish(const ModelTransform& transform) {
+  void finish(const core::ModelTransform& transform) {
     mesh_.vertices.reserve(positions_.size());
     mesh_.normals.reserve(normals_.size());
     for (std::size_t i = 0; i < positions_.size(); ++i) {
@@ -63,14 +63,14 @@ class MeshBuilder {
   }
 
  private:
-  TriangleMesh& mesh_;
+  io::TriangleMesh& mesh_;
   std::unordered_map<Vec3, std::uint32_t, PositionHash> index_;
   std::vector<Vec3> positions_, normals_;
 };
 
 class CellPolygonizer {
  public:
-  CellPolygonizer(const ClippedQuadric& cell, double step, const PolygonizeOptions& o,
+  CellPolygonizer(const core::ClippedQuadric& cell, double step, const PolygonizeOptions& o,
                   MeshBuilder& out)
       : cell_(cell), out_(out) {
     for (int a = 0; a < 3; ++a) {
@@ -117,7 +117,7 @@ class CellPolygonizer {
     const Vec3 pa = position(a), pb = position(b);
     const Ray ray{pa, {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]}};
     Vec3 p;
-    if (const auto hit = intersect_ray(cell_, ray, 0, 1)) {
+    if (const auto hit = core::intersect_ray(cell_, ray, 0, 1)) {
       for (int i = 0; i < 3; ++i) p[i] = pa[i] + hit->t * ray.direction[i];
     } else {  // rounding disagreed with the sampled signs: interpolate linearly
       const double fa = values_[a], fb = values_[b];
@@ -180,24 +180,24 @@ class CellPolygonizer {
            u[2] * (v[0] * w[1] - v[1] * w[0]);
   }
 
-  const ClippedQuadric& cell_;
+  const core::ClippedQuadric& cell_;
   MeshBuilder& out_;
   int n_[3];
   std::vector<double> values_;
   std::unordered_map<std::uint64_t, std::uint32_t> edges_;
 };
 
-TriangleMesh polygonize_mapped(std::span<const LeafCell> cells, const Box3& root,
-                               const PolygonizeOptions& options, const ModelTransform& transform) {
+io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const Box3& root,
+                               const PolygonizeOptions& options, const core::ModelTransform& transform) {
   if (options.resolution < 1 || options.min_cells_per_leaf < 1 ||
       options.max_cells_per_leaf < options.min_cells_per_leaf)
     throw std::runtime_error("polygonize: resolution and cells per leaf must be >= 1");
   const double longest = root.extent(root.longest_axis());
   const double step = longest > 0 ? longest / options.resolution : 1.0;
-  TriangleMesh mesh;
+  io::TriangleMesh mesh;
   MeshBuilder builder(mesh);
-  for (const LeafCell& cell : cells) {
-    if (cell.surface.kind == CellKind::Empty) continue;
+  for (const core::LeafCell& cell : cells) {
+    if (cell.surface.kind == core::CellKind::Empty) continue;
     CellPolygonizer(cell.surface, step, options, builder).run();
   }
   builder.finish(transform);
@@ -206,19 +206,19 @@ TriangleMesh polygonize_mapped(std::span<const LeafCell> cells, const Box3& root
 
 }  // namespace
 
-TriangleMesh polygonize(std::span<const LeafCell> cells, const Box3& root,
+io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& root,
                         const PolygonizeOptions& options) {
-  return polygonize_mapped(cells, root, options, ModelTransform());
+  return polygonize_mapped(cells, root, options, core::ModelTransform());
 }
 
-TriangleMesh polygonize_model(const Model& model, std::optional<double> error_fraction,
+io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double> error_fraction,
                               const PolygonizeOptions& options) {
   if (model.nodes.empty()) throw std::runtime_error("polygonize: the model has no tree");
   return polygonize_mapped(model.cells(error_fraction), model.root_box(), options,
                            model.transform);
 }
 
-MeshTopology mesh_topology(const TriangleMesh& mesh) {
+MeshTopology mesh_topology(const io::TriangleMesh& mesh) {
   MeshTopology t;
   t.vertices = mesh.vertices.size();
   t.triangles = mesh.triangles.size();
@@ -242,4 +242,4 @@ MeshTopology mesh_topology(const TriangleMesh& mesh) {
   return t;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::mesh

@@ -14,7 +14,7 @@
 
 #include "io/ply.hpp"
 
-namespace quadrics {
+namespace quadrics::mesh {
 namespace {
 
 // SplitMix64's output function: a counter-based generator, value k of stream `key` is
@@ -74,7 +74,7 @@ void build_guide(SamplingTable& table) {
   }
 }
 
-SamplingTable build_table(const TriangleMesh& mesh) {
+SamplingTable build_table(const io::TriangleMesh& mesh) {
   SamplingTable table;
   const std::size_t n = mesh.triangles.size();
   table.faces.resize(n);
@@ -136,7 +136,7 @@ std::size_t pick_face(const SamplingTable& table, double u) {
 
 }  // namespace
 
-PointCloud sample_mesh(const TriangleMesh& mesh, const SampleOptions& options, SampleStats* stats) {
+io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options, SampleStats* stats) {
   if (options.count == 0) throw std::runtime_error("sample: the sample count must be positive");
   if (!std::isfinite(options.noise) || options.noise < 0)
     throw std::runtime_error("sample: the noise must be a finite value >= 0");
@@ -145,10 +145,10 @@ PointCloud sample_mesh(const TriangleMesh& mesh, const SampleOptions& options, S
   const double sigma = options.noise * table.stats.diagonal;
   const std::uint64_t key = mix64(options.seed ^ 0x5A3D1E5EEDull);
 
-  PointCloud cloud;
+  io::PointCloud cloud;
   const std::size_t n = options.count;
   for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz}) {
-    reserve_huge(*v, n);
+    io::reserve_huge(*v, n);
     v->resize(n);
   }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
@@ -175,4 +175,4 @@ PointCloud sample_mesh(const TriangleMesh& mesh, const SampleOptions& options, S
   return cloud;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::mesh

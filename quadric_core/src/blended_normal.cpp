@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numeric>
 
-namespace quadrics {
+namespace quadrics::core {
 namespace {
 
 // 0 at x <= 0, 1 at x >= 1, C1 in between.
@@ -108,4 +108,4 @@ Vec3 NormalBlender::normal(std::uint32_t cell, const Vec3& p) const {
   return n;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

@@ -5,7 +5,7 @@
 #include "quadric_core/intersect.hpp"
 #include "quadric_core/model.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 CellSet::CellSet(std::vector<LeafCell> cells, const ModelTransform& transform)
     : cells_(std::move(cells)), transform_(transform) {
@@ -31,4 +31,4 @@ std::size_t CellSet::memory_bytes() const {
          padded_boxes_.capacity() * sizeof(Box3);
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

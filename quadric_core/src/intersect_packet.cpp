@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace quadrics {
+namespace quadrics::core {
 
 // One declaration per intersect_packet_<isa>.cpp.
 namespace packet_isa {
@@ -38,4 +38,4 @@ PacketKernel packet_kernel(const std::string& name) {
   throw std::runtime_error("packet kernel '" + name + "' is not available on this CPU");
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

@@ -9,7 +9,7 @@
 
 #include "quadric_core/intersect_packet.hpp"
 
-namespace quadrics::packet_isa::QUADRICS_PACKET_ISA {
+namespace quadrics::core::packet_isa::QUADRICS_PACKET_ISA {
 
 // The widest vector of doubles the instruction set has registers for.
 using Lane = QUADRICS_PACKET_LANE;
@@ -56,4 +56,4 @@ unsigned intersect_packet8(const Box3& box, const ClippedQuadric& cell,
   return found;
 }
 
-}  // namespace quadrics::packet_isa::QUADRICS_PACKET_ISA
+}  // namespace quadrics::core::packet_isa::QUADRICS_PACKET_ISA

@@ -9,7 +9,7 @@
 
 #include "quadric_core/intersect.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 namespace {
 
 constexpr int kMaxDepth = 255;  // TreeNode::depth is 8 bits: deeper trees are malformed
@@ -163,4 +163,4 @@ std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
   return out;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

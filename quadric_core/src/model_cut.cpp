@@ -7,7 +7,7 @@
 
 #include "quadric_core/model.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 namespace {
 
 // Visits, depth first and children in order, the nodes of the cut: the first node on each
@@ -61,4 +61,4 @@ CutCounts Model::counts(std::optional<double> error_fraction) const {
   return counts;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

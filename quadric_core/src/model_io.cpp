@@ -11,7 +11,7 @@
 #include "quadric_core/model.hpp"
 #include "util/error.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 namespace {
 
 // ---- CRC-32 (IEEE 802.3, the zlib / PNG polynomial), table built at compile time.
@@ -405,4 +405,4 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
   return m;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

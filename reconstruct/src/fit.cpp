@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 using Eigen::Vector3d;
@@ -46,8 +46,8 @@ double sample_extent(const FitSample& sample, const Vec3& center) {
 }
 
 // The coefficients of x^T M x + L . x + k in the Quadric layout.
-Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k) {
-  Quadric q;
+core::Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k) {
+  core::Quadric q;
   q.c = {M(0, 0), M(0, 1), M(0, 2), 0.5 * L.x(), M(1, 1),
          M(1, 2), 0.5 * L.y(), M(2, 2), 0.5 * L.z(), k};
   return q;
@@ -55,7 +55,7 @@ Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k
 
 // Flips F so that grad F points along the sample normals on (weighted) average: the renderer
 // and the inside/outside convention rely on grad F pointing outward.
-void orient_outward(QuadricFit& fit, const FitSample& sample) {
+void orient_outward(reconstruction::QuadricFit& fit, const FitSample& sample) {
   double alignment = 0;
   for (std::size_t i = 0; i < sample.size(); ++i) {
     const Vec3 g = fit.gradient(sample.points[i]);
@@ -68,7 +68,7 @@ void orient_outward(QuadricFit& fit, const FitSample& sample) {
     for (double& c : fit.quadric.c) c = -c;
 }
 
-bool all_finite(const Quadric& q) {
+bool all_finite(const core::Quadric& q) {
   return std::all_of(q.c.begin(), q.c.end(), [](double c) { return std::isfinite(c); });
 }
 
@@ -162,7 +162,7 @@ HeightField fit_height_field(const FitSample& sample, const Vec3& center, const 
   return field;
 }
 
-QuadricFit bivariate_quadric(const HeightField& field) {
+reconstruction::QuadricFit bivariate_quadric(const HeightField& field) {
   const Vector3d u = field.axis_u, v = field.axis_v,
                  w = field.axis_w;
   const auto& k = field.coef;
@@ -175,11 +175,11 @@ QuadricFit bivariate_quadric(const HeightField& field) {
   fit.frame.center = field.origin;
   fit.frame.inv_scale = 1.0 / field.scale;
   fit.quadric = quadric_from_parts(M, L, -k[5]);
-  fit.kind = CellKind::Bivariate;
+  fit.kind = core::CellKind::Bivariate;
   return fit;
 }
 
-QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal) {
+reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal) {
   QuadricFit fit = bivariate_quadric(fit_height_field(sample, center, normal));
   orient_outward(fit, sample);
   return fit;
@@ -203,7 +203,7 @@ std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neig
   return AuxPoint{q, sum / count};
 }
 
-std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
+std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
                                       std::span<const AuxPoint> aux) {
   if (aux.empty()) return std::nullopt;
   const double scale = sample_extent(sample, center);
@@ -280,15 +280,15 @@ std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& cente
   // distances disagree) flips F so grad F points outward, along the normals.
   const double mean_derivative = normal_derivative.dot(x);
   if (std::abs(mean_derivative) > 0 && std::isfinite(mean_derivative)) x /= mean_derivative;
-  QuadricFit fit;
+  reconstruction::QuadricFit fit;
   fit.frame.center = center;
   fit.frame.inv_scale = inv_scale;
   for (int k = 0; k < 10; ++k) fit.quadric.c[std::size_t(k)] = x[k];
-  fit.kind = CellKind::General;
+  fit.kind = core::CellKind::General;
   if (!all_finite(fit.quadric) ||
       std::all_of(fit.quadric.c.begin(), fit.quadric.c.end(), [](double c) { return c == 0; }))
     return std::nullopt;
   return fit;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -8,7 +8,7 @@
 #include "util/memory.hpp"
 #include "reconstruct/normals.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 class Stopwatch {
@@ -24,7 +24,7 @@ class Stopwatch {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
-void validate(const PointCloud& cloud, const NormalOptions& options) {
+void validate(const io::PointCloud& cloud, const NormalOptions& options) {
   if (cloud.empty()) throw std::runtime_error("normals: the cloud has no points");
   if (options.k < 3)
     throw std::runtime_error("normals: k = " + std::to_string(options.k) +
@@ -41,8 +41,8 @@ void validate(const PointCloud& cloud, const NormalOptions& options) {
 // The cloud's points renumbered along a Morton curve: neighbours then sit close in memory,
 // which makes the graph passes (edges, propagation, quality) about twice as fast on a cloud
 // stored in scan or random order.
-PointCloud renumbered(const PointCloud& cloud, const std::vector<std::uint32_t>& order) {
-  PointCloud out;
+io::PointCloud renumbered(const io::PointCloud& cloud, const std::vector<std::uint32_t>& order) {
+  io::PointCloud out;
   out.x.resize(order.size()), out.y.resize(order.size()), out.z.resize(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) {
     out.x[j] = cloud.x[order[j]], out.y[j] = cloud.y[order[j]], out.z[j] = cloud.z[order[j]];
@@ -50,8 +50,8 @@ PointCloud renumbered(const PointCloud& cloud, const std::vector<std::uint32_t>&
   return out;
 }
 
-void copy_normals_back(const PointCloud& local, const std::vector<std::uint32_t>& order,
-                       PointCloud& cloud) {
+void copy_normals_back(const io::PointCloud& local, const std::vector<std::uint32_t>& order,
+                       io::PointCloud& cloud) {
   cloud.nx.resize(order.size()), cloud.ny.resize(order.size()), cloud.nz.resize(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) {
     cloud.nx[order[j]] = local.nx[j], cloud.ny[order[j]] = local.ny[j],
@@ -61,7 +61,7 @@ void copy_normals_back(const PointCloud& local, const std::vector<std::uint32_t>
 
 }  // namespace
 
-void estimate_normals(PointCloud& cloud, const NormalOptions& options, NormalReport* report) {
+void estimate_normals(io::PointCloud& cloud, const NormalOptions& options, NormalReport* report) {
   validate(cloud, options);
   NormalReport unused;
   NormalReport& r = report ? *report : unused;
@@ -69,7 +69,7 @@ void estimate_normals(PointCloud& cloud, const NormalOptions& options, NormalRep
   r.points = cloud.size();
   Stopwatch clock;
   const std::vector<std::uint32_t> order = morton_order(cloud);
-  PointCloud local = renumbered(cloud, order);
+  io::PointCloud local = renumbered(cloud, order);
   NeighbourGraph graph;
   {
     const PointIndex index(local);
@@ -89,7 +89,7 @@ void estimate_normals(PointCloud& cloud, const NormalOptions& options, NormalRep
   r.disagreeing = count_disagreeing(local, graph);
   copy_normals_back(local, order, cloud);
   r.seconds_quality = clock.lap();
-  r.peak_memory_bytes = peak_memory_bytes();
+  r.peak_memory_bytes = util::peak_memory_bytes();
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

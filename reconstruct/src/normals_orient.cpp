@@ -10,7 +10,7 @@
 
 #include "reconstruct/normals.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 constexpr std::size_t kGrain = 4096;
@@ -26,11 +26,11 @@ struct Edge {
   }
 };
 
-double dot_normals(const PointCloud& c, std::size_t i, std::size_t j) {
+double dot_normals(const io::PointCloud& c, std::size_t i, std::size_t j) {
   return double(c.nx[i]) * c.nx[j] + double(c.ny[i]) * c.ny[j] + double(c.nz[i]) * c.nz[j];
 }
 
-void flip(PointCloud& c, std::size_t i) { c.nx[i] = -c.nx[i], c.ny[i] = -c.ny[i], c.nz[i] = -c.nz[i]; }
+void flip(io::PointCloud& c, std::size_t i) { c.nx[i] = -c.nx[i], c.ny[i] = -c.ny[i], c.nz[i] = -c.nz[i]; }
 
 bool lists(const NeighbourGraph& graph, std::uint32_t i, std::uint32_t j) {
   const std::uint32_t* row = graph.of(i);
@@ -45,7 +45,7 @@ bool emits(const NeighbourGraph& graph, std::uint32_t i, std::uint32_t j) {
 
 // The symmetrised k-NN graph's edges weighted by 1 - |n_i . n_j|, sorted (weight, a, b):
 // a total order, so the forest does not depend on thread count.
-std::vector<Edge> weighted_edges(const PointCloud& cloud, const NeighbourGraph& graph) {
+std::vector<Edge> weighted_edges(const io::PointCloud& cloud, const NeighbourGraph& graph) {
   const std::size_t n = graph.size();
   std::vector<std::size_t> offset(n + 1, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
@@ -115,7 +115,7 @@ Forest spanning_forest(std::size_t n, const std::vector<Edge>& edges) {
 }
 
 // Tree roots: per connected part, the highest point (largest z, then smallest index).
-std::vector<std::uint32_t> seeds(const PointCloud& cloud, const Forest& forest) {
+std::vector<std::uint32_t> seeds(const io::PointCloud& cloud, const Forest& forest) {
   const std::size_t n = cloud.size();
   std::vector<std::uint32_t> part(n, UINT32_MAX), seed_of_part;
   std::vector<std::uint32_t> stack;
@@ -141,7 +141,7 @@ std::vector<std::uint32_t> seeds(const PointCloud& cloud, const Forest& forest) 
 }
 
 // Turns the seed up, then walks its tree flipping each child to agree with its parent.
-void propagate(PointCloud& cloud, const Forest& forest, std::uint32_t seed,
+void propagate(io::PointCloud& cloud, const Forest& forest, std::uint32_t seed,
                std::vector<std::uint8_t>& visited) {
   if (cloud.nz[seed] < 0.0f) flip(cloud, seed);
   std::vector<std::uint32_t> stack{seed};
@@ -161,7 +161,7 @@ void propagate(PointCloud& cloud, const Forest& forest, std::uint32_t seed,
 
 }  // namespace
 
-std::size_t orient_by_propagation(PointCloud& cloud, const NeighbourGraph& graph) {
+std::size_t orient_by_propagation(io::PointCloud& cloud, const NeighbourGraph& graph) {
   const Forest forest = spanning_forest(cloud.size(), weighted_edges(cloud, graph));
   std::vector<std::uint8_t> visited(cloud.size(), 0);
   const std::vector<std::uint32_t> roots = seeds(cloud, forest);
@@ -169,7 +169,7 @@ std::size_t orient_by_propagation(PointCloud& cloud, const NeighbourGraph& graph
   return roots.size();
 }
 
-void orient_toward(PointCloud& cloud, const Vec3& sensor) {
+void orient_toward(io::PointCloud& cloud, const Vec3& sensor) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), kGrain), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       const double facing = (sensor[0] - cloud.x[i]) * cloud.nx[i] +
@@ -180,7 +180,7 @@ void orient_toward(PointCloud& cloud, const Vec3& sensor) {
   });
 }
 
-std::size_t count_disagreeing(const PointCloud& cloud, const NeighbourGraph& graph) {
+std::size_t count_disagreeing(const io::PointCloud& cloud, const NeighbourGraph& graph) {
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, graph.size(), kGrain), std::size_t{0},
       [&](const auto& r, std::size_t count) {
@@ -199,4 +199,4 @@ std::size_t count_disagreeing(const PointCloud& cloud, const NeighbourGraph& gra
       std::plus<>());
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

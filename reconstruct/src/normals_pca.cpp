@@ -9,7 +9,7 @@
 
 #include "reconstruct/normals.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 // Below this ratio of the middle to the largest eigenvalue (a spread 1e-4 times narrower
@@ -38,7 +38,7 @@ Eigen::Vector3d perpendicular(const Eigen::Vector3d& direction) {
 }
 
 template <class Indices>
-PlaneFit fit_plane(const PointCloud& cloud, const Indices& ids, std::size_t count) {
+PlaneFit fit_plane(const io::PointCloud& cloud, const Indices& ids, std::size_t count) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (std::size_t n = 0; n < count; ++n) {
     const auto i = ids[n];
@@ -70,7 +70,7 @@ PlaneFit fit_plane(const PointCloud& cloud, const Indices& ids, std::size_t coun
 }
 
 // The degenerate point's plane from more and more neighbours; the last fit if none has one.
-PlaneFit widen(const PointCloud& cloud, const PointIndex& index, std::size_t i, std::size_t k,
+PlaneFit widen(const io::PointCloud& cloud, const PointIndex& index, std::size_t i, std::size_t k,
                PlaneFit fit, bool& widened) {
   std::vector<std::uint32_t> ids;
   std::vector<float> d2;
@@ -89,7 +89,7 @@ PlaneFit widen(const PointCloud& cloud, const PointIndex& index, std::size_t i, 
 
 }  // namespace
 
-NeighbourGraph build_neighbour_graph(const PointCloud& cloud, const PointIndex& index,
+NeighbourGraph build_neighbour_graph(const io::PointCloud& cloud, const PointIndex& index,
                                      std::size_t k) {
   NeighbourGraph graph;
   graph.k = std::min(k, cloud.size());
@@ -115,7 +115,7 @@ NeighbourGraph build_neighbour_graph(const PointCloud& cloud, const PointIndex& 
   return graph;
 }
 
-void estimate_unoriented_normals(PointCloud& cloud, const PointIndex& index,
+void estimate_unoriented_normals(io::PointCloud& cloud, const PointIndex& index,
                                  const NeighbourGraph& graph, NormalReport* report) {
   const std::size_t n = cloud.size();
   cloud.nx.resize(n), cloud.ny.resize(n), cloud.nz.resize(n);
@@ -139,4 +139,4 @@ void estimate_unoriented_normals(PointCloud& cloud, const PointIndex& index,
   }
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -24,7 +24,7 @@
 #include "reconstruct/weights.hpp"
 #include "util/error.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 // A fit uses about this many support points (between kFitTarget/2 and 2 kFitTarget):
@@ -41,7 +41,7 @@ constexpr double kCoverAllRadius = 2.0;
 
 // Normalizes the cloud into the unit cube in place (uniform scale, centered) and unit-normalizes
 // its normals; fills the transform and the bounding-box diagonal in normalized units.
-void normalize_cloud(PointCloud& cloud, Model& model) {
+void normalize_cloud(io::PointCloud& cloud, core::Model& model) {
   using Bounds = std::array<double, 6>;  // min xyz, max xyz
   const Bounds empty{1e300, 1e300, 1e300, -1e300, -1e300, -1e300};
   const Bounds bounds = tbb::parallel_reduce(
@@ -76,9 +76,9 @@ void normalize_cloud(PointCloud& cloud, Model& model) {
     const double extent = (bounds[a + 3] - bounds[a]) / scale;
     diagonal2 += extent * extent;
   }
-  model.transform = ModelTransform(scale, offset);
+  model.transform = core::ModelTransform(scale, offset);
   model.diagonal = std::sqrt(diagonal2);
-  const ModelTransform& transform = model.transform;
+  const core::ModelTransform& transform = model.transform;
   tbb::parallel_for(std::size_t(0), cloud.size(), [&](std::size_t i) {
     auto to_unit = [&](float v, int a) {
       return float(std::clamp(transform.to_normalized(double(v), a), 0.0, 1.0));
@@ -100,7 +100,7 @@ void normalize_cloud(PointCloud& cloud, Model& model) {
 // so every node's points become a contiguous run of memory: the per-level error and partition
 // passes stream instead of missing the cache on every point, and support queries (ascending
 // by index) read nearby memory. Ties keep the input order, so the order is deterministic.
-void sort_spatially(PointCloud& cloud) {
+void sort_spatially(io::PointCloud& cloud) {
   const std::size_t n = cloud.size();
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keys(n);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
@@ -124,7 +124,7 @@ void sort_spatially(PointCloud& cloud) {
 
 // The tree as built by parallel tasks; flattened into Model::nodes afterwards.
 struct BuildNode {
-  TreeNode node;
+  core::TreeNode node;
   std::unique_ptr<BuildNode> low, high;
 };
 
@@ -155,21 +155,21 @@ class Frontier {
 
 class TreeBuilder {
  public:
-  TreeBuilder(const PointCloud& cloud, const SupportPyramid& pyramid,
-              const ReconstructOptions& options, double eps, ProgressBar& progress)
+  TreeBuilder(const io::PointCloud& cloud, const SupportPyramid& pyramid,
+              const core::ReconstructOptions& options, double eps, util::ProgressBar& progress)
       : cloud_(cloud), pyramid_(pyramid), options_(options), eps_(eps), progress_(progress) {}
 
   // `expected_support`: the parent's full-support size, a guess for this cell's. With a
   // frontier (phase 1), nodes whose support needs level 0 of the pyramid are deferred to it.
   void build(BuildNode& out, const Box3& box, std::span<std::uint32_t> points, int depth,
              double expected_support, Frontier* frontier) const {
-    TreeNode& node = out.node;
+    core::TreeNode& node = out.node;
     node.surface.box = box;
     node.depth = std::uint8_t(depth);
     node.point_count = std::uint32_t(points.size());
     if (points.empty()) return;  // Empty: no surface, no fit
     const double parent_support = expected_support;
-    const std::optional<QuadricFit> fit =
+    const std::optional<reconstruction::QuadricFit> fit =
         fit_cell(box, points.size(), expected_support, frontier == nullptr);
     if (!fit) {
       frontier->add({&out, box, points, depth, parent_support});
@@ -241,7 +241,7 @@ class TreeBuilder {
     }
     expected = double(ids.size()) * std::pow(4.0, level);
     support = ids.size();
-    const PointCloud& source = pyramid_.cloud(level);
+    const io::PointCloud& source = pyramid_.cloud(level);
     sample.clear();
     sample.points.reserve(ids.size()), sample.normals.reserve(ids.size());
     sample.weights.reserve(ids.size());
@@ -259,7 +259,7 @@ class TreeBuilder {
   // points agree on which side they are. Neighbours come from the support's pyramid level (the
   // full cloud for fine cells; coarse cells' corners are far from the surface anyway).
   std::vector<AuxPoint> aux_points(const Box3& box, int level) const {
-    const PointCloud& source = pyramid_.cloud(level);
+    const io::PointCloud& source = pyramid_.cloud(level);
     std::vector<AuxPoint> aux;
     std::vector<Vec3> candidates;
     for (int corner = 0; corner < 8; ++corner)
@@ -280,7 +280,7 @@ class TreeBuilder {
     return aux;
   }
 
-  std::optional<QuadricFit> fit_cell(const Box3& box, std::size_t cell_points,
+  std::optional<reconstruction::QuadricFit> fit_cell(const Box3& box, std::size_t cell_points,
                                      double& expected_support, bool allow_base) const {
     FitSample sample;
     std::size_t support = 0;
@@ -296,7 +296,7 @@ class TreeBuilder {
     return fit_bivariate(sample, moments.center, moments.normal);
   }
 
-  double max_error(const QuadricFit& fit, std::span<const std::uint32_t> points) const {
+  double max_error(const reconstruction::QuadricFit& fit, std::span<const std::uint32_t> points) const {
     auto range_max = [&](std::size_t begin, std::size_t end, double m) {
       for (std::size_t k = begin; k < end; ++k)
         m = std::max(m, fit.taubin_distance(cloud_.point(points[k])));
@@ -312,16 +312,16 @@ class TreeBuilder {
         [](double a, double b) { return std::max(a, b); });
   }
 
-  const PointCloud& cloud_;
+  const io::PointCloud& cloud_;
   const SupportPyramid& pyramid_;
-  const ReconstructOptions& options_;
+  const core::ReconstructOptions& options_;
   double eps_;
-  ProgressBar& progress_;
+  util::ProgressBar& progress_;
 };
 
 // Depth-first layout: a node's two children are adjacent (first_child, first_child + 1) and
 // each child's subtree follows in order.
-void flatten(BuildNode& build, std::uint32_t self, Model& model) {
+void flatten(BuildNode& build, std::uint32_t self, core::Model& model) {
   model.nodes[self] = build.node;
   if (!build.low) return;
   const auto first_child = std::uint32_t(model.nodes.size());
@@ -333,10 +333,10 @@ void flatten(BuildNode& build, std::uint32_t self, Model& model) {
   build.high.reset();
 }
 
-void fill_stats(const Model& model, double eps, ReconstructStats& stats) {
+void fill_stats(const core::Model& model, double eps, ReconstructStats& stats) {
   stats.points = model.point_count;
   stats.nodes = model.nodes.size();
-  for (const TreeNode& node : model.nodes) {
+  for (const core::TreeNode& node : model.nodes) {
     stats.depth_reached = std::max<std::size_t>(stats.depth_reached, node.depth);
     if (!node.is_leaf()) continue;
     if (!node.has_fit()) {
@@ -344,7 +344,7 @@ void fill_stats(const Model& model, double eps, ReconstructStats& stats) {
       continue;
     }
     ++stats.leaves;
-    ++(node.surface.kind == CellKind::General ? stats.general : stats.bivariate);
+    ++(node.surface.kind == core::CellKind::General ? stats.general : stats.bivariate);
     if (model.diagonal > 0)
       stats.max_leaf_error = std::max(stats.max_leaf_error, node.error / model.diagonal);
     if (!(node.error > eps)) continue;
@@ -357,7 +357,7 @@ void fill_stats(const Model& model, double eps, ReconstructStats& stats) {
 
 }  // namespace
 
-void validate(const ReconstructOptions& options) {
+void validate(const core::ReconstructOptions& options) {
   auto fail = [](const std::string& what) { quadrics::fail("reconstruct: invalid option", what); };
   if (!(options.error >= 0) || !std::isfinite(options.error))
     fail("--error must be a finite fraction >= 0 of the bounding-box diagonal");
@@ -368,7 +368,7 @@ void validate(const ReconstructOptions& options) {
   if (std::uint32_t(options.split) > 1) fail("unknown split rule");
 }
 
-Model reconstruct(PointCloud cloud, const ReconstructOptions& options, ReconstructStats* stats,
+core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options, ReconstructStats* stats,
                   bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
   validate(options);
@@ -379,7 +379,7 @@ Model reconstruct(PointCloud cloud, const ReconstructOptions& options, Reconstru
   if (cloud.size() >= std::size_t(std::numeric_limits<std::uint32_t>::max()))
     throw std::runtime_error("reconstruct: more than 2^32 - 1 points");
 
-  Model model;
+  core::Model model;
   model.options = options;
   model.point_count = cloud.size();
   normalize_cloud(cloud, model);
@@ -389,7 +389,7 @@ Model reconstruct(PointCloud cloud, const ReconstructOptions& options, Reconstru
   SupportPyramid pyramid(cloud, kFitTarget);
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
-  ProgressBar progress("reconstruct", cloud.size(), show_progress);
+  util::ProgressBar progress("reconstruct", cloud.size(), show_progress);
   BuildNode root;
   const Box3 unit_cube{{0, 0, 0}, {1, 1, 1}};
   const TreeBuilder builder(cloud, pyramid, options, eps, progress);
@@ -413,9 +413,9 @@ Model reconstruct(PointCloud cloud, const ReconstructOptions& options, Reconstru
     fill_stats(model, eps, *stats);
     stats->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    stats->peak_memory_bytes = peak_memory_bytes();
+    stats->peak_memory_bytes = util::peak_memory_bytes();
   }
   return model;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -12,7 +12,7 @@
 
 #include "reconstruct/morton.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 // nanoflann's view of the points: an interleaved copy, so a distance test touches one cache
@@ -168,7 +168,7 @@ std::array<float, 3> to_float(const Vec3& p) {
 // Cloud indices sorted along a Morton curve of their bounding box. Building the tree from
 // points already in a space-filling-curve order keeps its partition passes in cache: measured
 // about 2x faster on 5M points than building from the input order.
-std::vector<std::uint32_t> curve_order(const PointCloud& cloud) {
+std::vector<std::uint32_t> curve_order(const io::PointCloud& cloud) {
   const std::size_t n = cloud.size();
   if (n == 0) return {};
   std::array<float, 3> lo{}, scale{};
@@ -196,7 +196,7 @@ std::vector<std::uint32_t> curve_order(const PointCloud& cloud) {
   return order;
 }
 
-TreePoints points_in_morton_order(const PointCloud& cloud) {
+TreePoints points_in_morton_order(const io::PointCloud& cloud) {
   TreePoints points;
   points.original = curve_order(cloud);
   points.xyz.resize(3 * cloud.size());
@@ -213,7 +213,7 @@ struct PointIndex::Impl {
   TreePoints points;
   KdTree tree;
 
-  explicit Impl(const PointCloud& cloud)
+  explicit Impl(const io::PointCloud& cloud)
       : points(points_in_morton_order(cloud)),
         // Leaves of 16 points: measured faster to build and query for k = 16 than the default 10.
         tree(3, points, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
@@ -233,7 +233,7 @@ struct PointIndex::Impl {
   }
 };
 
-PointIndex::PointIndex(const PointCloud& cloud) {
+PointIndex::PointIndex(const io::PointCloud& cloud) {
   if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
     throw std::runtime_error("point index: " + std::to_string(cloud.size()) +
                              " points exceed the 2^32 - 1 an index can address");
@@ -243,7 +243,7 @@ PointIndex::~PointIndex() = default;
 PointIndex::PointIndex(PointIndex&&) noexcept = default;
 PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
 
-std::vector<std::uint32_t> morton_order(const PointCloud& cloud) { return curve_order(cloud); }
+std::vector<std::uint32_t> morton_order(const io::PointCloud& cloud) { return curve_order(cloud); }
 
 std::size_t PointIndex::size() const { return impl_->points.original.size(); }
 
@@ -282,4 +282,4 @@ void PointIndex::nearest(const Vec3& center, std::size_t k,
   squared_distances.resize(result.size());
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

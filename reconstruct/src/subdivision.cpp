@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <vector>
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
-const std::vector<float>& coordinate(const PointCloud& cloud, int axis) {
+const std::vector<float>& coordinate(const io::PointCloud& cloud, int axis) {
   return axis == 0 ? cloud.x : axis == 1 ? cloud.y : cloud.z;
 }
 
@@ -15,7 +15,7 @@ SplitPlane spatial_median(const Box3& box) {
   return {axis, box.center(axis)};
 }
 
-SplitPlane point_median(const Box3& box, const PointCloud& cloud,
+SplitPlane point_median(const Box3& box, const io::PointCloud& cloud,
                         std::span<const std::uint32_t> points) {
   const SplitPlane fallback = spatial_median(box);
   if (points.size() < 2) return fallback;
@@ -33,11 +33,11 @@ SplitPlane point_median(const Box3& box, const PointCloud& cloud,
 
 }  // namespace
 
-SplitPlane choose_split(SplitRule rule, const Box3& box, const PointCloud& cloud,
+SplitPlane choose_split(core::SplitRule rule, const Box3& box, const io::PointCloud& cloud,
                         std::span<const std::uint32_t> points) {
   switch (rule) {
-    case SplitRule::PointMedian: return point_median(box, cloud, points);
-    case SplitRule::Median: break;
+    case core::SplitRule::PointMedian: return point_median(box, cloud, points);
+    case core::SplitRule::Median: break;
   }
   return spatial_median(box);
 }
@@ -49,7 +49,7 @@ std::pair<Box3, Box3> split_box(const Box3& box, const SplitPlane& plane) {
   return {low, high};
 }
 
-std::size_t partition_points(const PointCloud& cloud, std::span<std::uint32_t> points,
+std::size_t partition_points(const io::PointCloud& cloud, std::span<std::uint32_t> points,
                              const SplitPlane& plane) {
   const std::vector<float>& coord = coordinate(cloud, plane.axis);
   const double position = plane.position;
@@ -62,4 +62,4 @@ std::size_t partition_points(const PointCloud& cloud, std::span<std::uint32_t> p
   return std::size_t(middle - points.begin());
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -2,7 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 namespace {
 
 // splitmix64 finalizer: a well-mixed, platform-independent hash of a point index.
@@ -23,7 +23,7 @@ int level_of(std::size_t i) {
 
 }  // namespace
 
-SupportPyramid::SupportPyramid(const PointCloud& cloud, std::size_t min_level_size)
+SupportPyramid::SupportPyramid(const io::PointCloud& cloud, std::size_t min_level_size)
     : base_(cloud) {
   std::vector<std::uint8_t> level(cloud.size());
   tbb::parallel_for(std::size_t(0), cloud.size(),
@@ -36,7 +36,7 @@ SupportPyramid::SupportPyramid(const PointCloud& cloud, std::size_t min_level_si
   clouds_.resize(count);
   indices_.resize(count);
   tbb::parallel_for(std::size_t(1), count, std::size_t(1), [&](std::size_t L) {
-    auto sub = std::make_unique<PointCloud>();
+    auto sub = std::make_unique<io::PointCloud>();
     sub->reserve(sizes[L], true);
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       if (level[i] < L) continue;
@@ -52,4 +52,4 @@ void SupportPyramid::build_base_index() {
   if (!indices_[0]) indices_[0] = std::make_unique<PointIndex>(base_);
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 namespace {
 // A unit vector perpendicular to `up`, the "front" of a scene seen with that up vector.
@@ -61,4 +61,4 @@ Eigen::Vector3d Camera::direction(double x, double y) const {
   return (forward_ + sx * right_ + sy * up_).normalized();
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

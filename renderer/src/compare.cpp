@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   if (a.fb.width != b.fb.width || a.fb.height != b.fb.height)
@@ -50,4 +50,4 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   return r;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

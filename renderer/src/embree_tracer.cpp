@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 namespace {
 
@@ -239,4 +239,4 @@ void EmbreeTracer::occluded(const RayPacket& p, std::array<bool, kLanes>& blocke
   }
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

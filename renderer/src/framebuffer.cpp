@@ -7,7 +7,7 @@
 #include "util/error.hpp"
 #include "util/text.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 Framebuffer::Framebuffer(int w, int h)
     : width(w), height(h), rgb(pixels() * 3, 0.f), alpha(pixels(), 0.f), normal(pixels() * 3, 0.f),
@@ -19,9 +19,9 @@ float srgb_encode(float x) {
 }
 
 void check_image_path(const std::filesystem::path& path) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = util::lower_extension(path);
   if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
     fail(path.string(), "unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -6,7 +6,7 @@
 
 #include "quadric_core/kdtree_tracer.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 struct KdTreeSceneTracer::Placed {
   std::uint32_t surface = 0;
@@ -14,7 +14,7 @@ struct KdTreeSceneTracer::Placed {
   Affine to_object = Affine::Identity();
   Eigen::Matrix3d normal_to_world = Eigen::Matrix3d::Identity();
   double half_size = 0;  // plane: the square [-h, h]^2 of y = 0 in object space
-  std::shared_ptr<const KdTreeTracer> kdtree;  // quadrics (shared by a prototype's surfaces)
+  std::shared_ptr<const core::KdTreeTracer> kdtree;  // quadrics (shared by a prototype's surfaces)
 };
 
 struct KdTreeSceneTracer::Nearest {
@@ -25,7 +25,7 @@ struct KdTreeSceneTracer::Nearest {
 };
 
 KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
-  std::map<std::uint32_t, std::shared_ptr<const KdTreeTracer>> tracers;
+  std::map<std::uint32_t, std::shared_ptr<const core::KdTreeTracer>> tracers;
   for (std::uint32_t si = 0; si < world.surfaces.size(); ++si) {
     const Surface& s = world.surfaces[si];
     const Prototype& p = world.prototypes[s.prototype];
@@ -37,7 +37,7 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
     pl->type = p.type;
     if (p.type == ShapeType::Quadrics) {
       auto& tracer = tracers[s.prototype];
-      if (!tracer) tracer = std::make_shared<const KdTreeTracer>(*p.model, p.cells);
+      if (!tracer) tracer = std::make_shared<const core::KdTreeTracer>(*p.model, p.cells);
       pl->kdtree = tracer;
       pl->to_object = s.to_world.inverse();
       pl->normal_to_world = s.normal_to_world;
@@ -131,4 +131,4 @@ void KdTreeSceneTracer::occluded(const RayPacket& r, std::array<bool, kLanes>& b
   }
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -14,7 +14,7 @@
 #include "util/memory.hpp"
 #include "renderer/sampling.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 Aov parse_aov(const std::string& name) {
   if (name == "color") return Aov::Color;
@@ -31,11 +31,11 @@ Vec3 cell_color(std::uint32_t index) {
   return {0.15 + 0.8 * uniform01(h), 0.15 + 0.8 * uniform01(mix64(h)), 0.15 + 0.8 * uniform01(mix64(h + 1))};
 }
 
-Vec3 kind_color(CellKind kind) {
+Vec3 kind_color(core::CellKind kind) {
   switch (kind) {
-    case CellKind::Bivariate: return {0.20, 0.45, 0.85};  // blue, as height fields
-    case CellKind::General: return {0.85, 0.30, 0.20};    // red, as general quadrics
-    case CellKind::Empty: break;
+    case core::CellKind::Bivariate: return {0.20, 0.45, 0.85};  // blue, as height fields
+    case core::CellKind::General: return {0.85, 0.30, 0.20};    // red, as general quadrics
+    case core::CellKind::Empty: break;
   }
   return {0.5, 0.5, 0.5};
 }
@@ -218,7 +218,7 @@ class Integrator {
     }
     if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells->size()) {
       if (p.blender) sp.ns = blended_normal(p, s, h.prim[l], sp.p, sp.ng);
-      const CellKind k = (*p.cells)[h.prim[l]].surface.kind;
+      const core::CellKind k = (*p.cells)[h.prim[l]].surface.kind;
       sp.cell = float(h.prim[l]);
       sp.kind = float(static_cast<std::uint32_t>(k));
       if (opt_.aov == Aov::Kind) sp.albedo = kind_color(k).cast<float>();
@@ -361,7 +361,7 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
   const int tiles_x = (opt.width + kTile - 1) / kTile, tiles_y = (opt.height + kTile - 1) / kTile;
   const int tiles = tiles_x * tiles_y;
   std::atomic<std::uint64_t> primary{0}, shadow{0}, ao{0};
-  ProgressBar bar("render", std::size_t(tiles), opt.progress);
+  util::ProgressBar bar("render", std::size_t(tiles), opt.progress);
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
   arena.execute([&] {
@@ -381,4 +381,4 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
   return fb;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -11,7 +11,7 @@
 #include "util/error.hpp"
 #include "util/text.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 const char* to_string(ShapeType t) {
   switch (t) {
@@ -399,7 +399,7 @@ SceneDesc load_scene(const std::filesystem::path& file) {
 }
 
 SceneDesc scene_for_input(const std::filesystem::path& file) {
-  const std::string ext = lower_extension(file);
+  const std::string ext = util::lower_extension(file);
   if (ext == ".json") return load_scene(file);
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) throw std::runtime_error(file.string() + ": no such file");
@@ -417,4 +417,4 @@ SceneDesc scene_for_input(const std::filesystem::path& file) {
   return s;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

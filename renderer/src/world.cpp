@@ -5,7 +5,7 @@
 #include <map>
 #include <stdexcept>
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 namespace {
 
@@ -16,14 +16,14 @@ Box3 transformed(const Box3& b, const Affine& a) {
   return out;
 }
 
-Box3 mesh_bounds(const TriangleMesh& m) {
+Box3 mesh_bounds(const io::TriangleMesh& m) {
   Box3 b;
   for (const auto& v : m.vertices) b.extend(Vec3(v[0], v[1], v[2]));
   return b;
 }
 
 // Area-weighted vertex normals (the cross products' lengths are twice the areas).
-void compute_vertex_normals(TriangleMesh& m) {
+void compute_vertex_normals(io::TriangleMesh& m) {
   std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
   auto vert = [&](std::uint32_t i) { return Vec3(m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]); };
   for (const auto& t : m.triangles) {
@@ -37,7 +37,7 @@ void compute_vertex_normals(TriangleMesh& m) {
   }
 }
 
-void bake(TriangleMesh& m, const Affine& a) {
+void bake(io::TriangleMesh& m, const Affine& a) {
   const Eigen::Matrix3d nm = a.linear().inverse().transpose();
   for (auto& v : m.vertices) {
     const Vec3 p = a * Vec3(v[0], v[1], v[2]);
@@ -52,9 +52,9 @@ void bake(TriangleMesh& m, const Affine& a) {
 }
 
 // The square [-size/2, size/2]^2 of the plane y = 0, normal +y.
-TriangleMesh plane_mesh(double size) {
+io::TriangleMesh plane_mesh(double size) {
   const float h = float(0.5 * size);
-  TriangleMesh m;
+  io::TriangleMesh m;
   m.vertices = {{-h, 0, -h}, {h, 0, -h}, {h, 0, h}, {-h, 0, h}};
   m.triangles = {{0, 2, 1}, {0, 3, 2}};  // counter-clockwise seen from +y
   return m;
@@ -78,14 +78,14 @@ class Loader {
  public:
   explicit Loader(const WorldOptions& options) : options_(options) {}
 
-  std::shared_ptr<const Model> model(const std::filesystem::path& file) {
+  std::shared_ptr<const core::Model> model(const std::filesystem::path& file) {
     auto& m = models_[file.string()];
-    if (!m) m = std::make_shared<const Model>(load_model(file));
+    if (!m) m = std::make_shared<const core::Model>(core::load_model(file));
     return m;
   }
-  std::shared_ptr<const TriangleMesh> mesh(const std::filesystem::path& file) {
+  std::shared_ptr<const io::TriangleMesh> mesh(const std::filesystem::path& file) {
     auto& m = meshes_[file.string()];
-    if (!m) m = std::make_shared<const TriangleMesh>(read_mesh(file));
+    if (!m) m = std::make_shared<const io::TriangleMesh>(io::read_mesh(file));
     return m;
   }
 
@@ -98,11 +98,11 @@ class Loader {
       case ShapeType::Quadrics: {
         p.model = model(o.shape.file);
         p.error = o.shape.error ? o.shape.error : options_.default_error;
-        p.cells = CellSet::cut(*p.model, p.error);
+        p.cells = core::CellSet::cut(*p.model, p.error);
         p.bounds = p.cells->input_bounds();
         w.geometry_bytes += p.cells->memory_bytes();
         if (o.shape.smooth) {
-          p.blender = std::make_shared<const NormalBlender>(p.cells);
+          p.blender = std::make_shared<const core::NormalBlender>(p.cells);
           w.geometry_bytes += p.blender->memory_bytes();
         }
         break;
@@ -156,8 +156,8 @@ class Loader {
 
  private:
   const WorldOptions& options_;
-  std::map<std::string, std::shared_ptr<const Model>> models_;
-  std::map<std::string, std::shared_ptr<const TriangleMesh>> meshes_;
+  std::map<std::string, std::shared_ptr<const core::Model>> models_;
+  std::map<std::string, std::shared_ptr<const io::TriangleMesh>> meshes_;
 };
 
 }  // namespace
@@ -184,8 +184,8 @@ World load_world(const SceneDesc& scene, const WorldOptions& options) {
 }
 
 Box3 file_bounds(const std::filesystem::path& file, std::optional<double> error) {
-  if (lower_extension(file) == ".qsm") return CellSet::cut(load_model(file), error)->input_bounds();
-  return mesh_bounds(read_mesh(file));
+  if (util::lower_extension(file) == ".qsm") return core::CellSet::cut(core::load_model(file), error)->input_bounds();
+  return mesh_bounds(io::read_mesh(file));
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -20,7 +20,7 @@ namespace {
 
 const std::filesystem::path kBunny = std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
 
-void write_ascii_ply(const std::filesystem::path& path, const PointCloud& c) {
+void write_ascii_ply(const std::filesystem::path& path, const io::PointCloud& c) {
   std::string text = "ply\nformat ascii 1.0\nelement vertex " + std::to_string(c.size()) + "\n";
   for (const char* n : {"x", "y", "z", "nx", "ny", "nz"}) text += std::string("property float ") + n + "\n";
   text += "end_header\n";
@@ -38,21 +38,21 @@ void write_ascii_ply(const std::filesystem::path& path, const PointCloud& c) {
 // The inputs, made on first use and removed at exit.
 struct BenchFiles {
   std::filesystem::path dir, binary_5m, ascii_1m, xyz_1m;
-  TriangleMesh bunny;
+  io::TriangleMesh bunny;
 
   BenchFiles() {
     if (!std::filesystem::exists(kBunny))
       throw std::runtime_error(kBunny.string() + " missing: run scenes/fetch-data.sh");
     dir = std::filesystem::temp_directory_path() / ("quadrics_bench_io_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
-    bunny = read_mesh(kBunny);
+    bunny = io::read_mesh(kBunny);
     binary_5m = dir / "bunny_5m.ply";
-    write_ply_cloud(binary_5m, sample_mesh(bunny, {.count = 5'000'000, .noise = 0, .seed = 1}));
-    const PointCloud small = sample_mesh(bunny, {.count = 1'000'000, .noise = 0, .seed = 2});
+    io::write_ply_cloud(binary_5m, mesh::sample_mesh(bunny, {.count = 5'000'000, .noise = 0, .seed = 1}));
+    const io::PointCloud small = mesh::sample_mesh(bunny, {.count = 1'000'000, .noise = 0, .seed = 2});
     ascii_1m = dir / "bunny_1m_ascii.ply";
     write_ascii_ply(ascii_1m, small);
     xyz_1m = dir / "bunny_1m.xyz";
-    write_xyz_cloud(xyz_1m, small);
+    io::write_xyz_cloud(xyz_1m, small);
   }
   ~BenchFiles() {
     std::error_code ec;
@@ -67,7 +67,7 @@ struct BenchFiles {
 void read_benchmark(benchmark::State& state, const std::filesystem::path& path) {
   std::size_t points = 0;
   for (auto _ : state) {
-    const PointCloud c = read_cloud(path);
+    const io::PointCloud c = io::read_cloud(path);
     points = c.size();
     benchmark::DoNotOptimize(c.x.data());
   }
@@ -81,22 +81,22 @@ void BM_ReadAsciiPly1M(benchmark::State& state) { read_benchmark(state, BenchFil
 void BM_ReadXyz1M(benchmark::State& state) { read_benchmark(state, BenchFiles::get().xyz_1m); }
 
 void BM_WriteBinaryPly5M(benchmark::State& state) {
-  const PointCloud cloud = read_cloud(BenchFiles::get().binary_5m);
+  const io::PointCloud cloud = io::read_cloud(BenchFiles::get().binary_5m);
   const auto out = BenchFiles::get().dir / "written.ply";
-  for (auto _ : state) write_ply_cloud(out, cloud);
+  for (auto _ : state) io::write_ply_cloud(out, cloud);
 }
 
 void BM_SampleBunny5M(benchmark::State& state) {
-  const TriangleMesh& bunny = BenchFiles::get().bunny;
+  const io::TriangleMesh& bunny = BenchFiles::get().bunny;
   for (auto _ : state) {
-    const PointCloud c = sample_mesh(bunny, {.count = 5'000'000, .noise = 0.001, .seed = 3});
+    const io::PointCloud c = mesh::sample_mesh(bunny, {.count = 5'000'000, .noise = 0.001, .seed = 3});
     benchmark::DoNotOptimize(c.x.data());
   }
 }
 
 void BM_ReadBunnyOff(benchmark::State& state) {
   for (auto _ : state) {
-    const TriangleMesh m = read_mesh(kBunny);
+    const io::TriangleMesh m = io::read_mesh(kBunny);
     benchmark::DoNotOptimize(m.vertices.data());
   }
 }

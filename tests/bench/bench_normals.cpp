@@ -28,10 +28,10 @@ std::optional<tbb::global_control> thread_limit() {
   return limit;
 }
 
-PointCloud sphere(std::size_t n) {
+io::PointCloud sphere(std::size_t n) {
   std::mt19937 rng(1);
   std::normal_distribution<float> g;
-  PointCloud c;
+  io::PointCloud c;
   c.reserve(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const float a = g(rng), b = g(rng), d = g(rng), l = std::sqrt(a * a + b * b + d * d);
@@ -40,21 +40,21 @@ PointCloud sphere(std::size_t n) {
   return c;
 }
 
-PointCloud bunny(std::size_t n) {
-  SampleOptions options;
+io::PointCloud bunny(std::size_t n) {
+  mesh::SampleOptions options;
   options.count = n;
   options.seed = 3;
-  PointCloud c = sample_mesh(
-      read_mesh(std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off"), options);
+  io::PointCloud c = sample_mesh(
+      io::read_mesh(std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off"), options);
   c.nx.clear(), c.ny.clear(), c.nz.clear();
   return c;
 }
 
 void BM_PointIndexBuild(benchmark::State& state) {
   const auto limit = thread_limit();
-  const PointCloud cloud = sphere(static_cast<std::size_t>(state.range(0)));
+  const io::PointCloud cloud = sphere(static_cast<std::size_t>(state.range(0)));
   for (auto _ : state) {
-    PointIndex index(cloud);
+    reconstruction::PointIndex index(cloud);
     benchmark::DoNotOptimize(index.size());
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
@@ -63,8 +63,8 @@ BENCHMARK(BM_PointIndexBuild)->Arg(1'000'000)->Arg(5'000'000)->Unit(benchmark::k
 
 void BM_Nearest16InLeafOrder(benchmark::State& state) {
   const auto limit = thread_limit();
-  const PointCloud cloud = sphere(1'000'000);
-  const PointIndex index(cloud);
+  const io::PointCloud cloud = sphere(1'000'000);
+  const reconstruction::PointIndex index(cloud);
   for (auto _ : state) {
     const auto& order = index.locality_order();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1024), [&](const auto& r) {
@@ -79,14 +79,14 @@ BENCHMARK(BM_Nearest16InLeafOrder)->Unit(benchmark::kMillisecond)->UseRealTime()
 
 void BM_EstimateNormalsBunny(benchmark::State& state) {
   const auto limit = thread_limit();
-  const PointCloud cloud = bunny(static_cast<std::size_t>(state.range(0)));
-  NormalReport report;
+  const io::PointCloud cloud = bunny(static_cast<std::size_t>(state.range(0)));
+  reconstruction::NormalReport report;
   for (auto _ : state) {
-    PointCloud copy = cloud;
-    estimate_normals(copy, {}, &report);
+    io::PointCloud copy = cloud;
+    reconstruction::estimate_normals(copy, {}, &report);
   }
   state.counters["disagreeing_pct"] = 100.0 * report.disagreement_fraction();
-  state.counters["peak_MB"] = double(peak_memory_bytes()) / (1024.0 * 1024.0);
+  state.counters["peak_MB"] = double(util::peak_memory_bytes()) / (1024.0 * 1024.0);
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_EstimateNormalsBunny)->Arg(1'000'000)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -20,21 +20,21 @@
 namespace quadrics {
 namespace {
 
-const PointCloud& bunny_cloud(std::size_t count) {
-  static std::map<std::size_t, PointCloud> clouds;
+const io::PointCloud& bunny_cloud(std::size_t count) {
+  static std::map<std::size_t, io::PointCloud> clouds;
   auto it = clouds.find(count);
   if (it != clouds.end()) return it->second;
   const std::filesystem::path mesh_path =
       std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
   if (!std::filesystem::exists(mesh_path))
     throw std::runtime_error(mesh_path.string() + ": missing (run scenes/fetch-data.sh)");
-  SampleOptions options;
+  mesh::SampleOptions options;
   options.count = count;
   options.seed = 1;
-  return clouds.emplace(count, sample_mesh(read_mesh(mesh_path), options)).first->second;
+  return clouds.emplace(count, mesh::sample_mesh(io::read_mesh(mesh_path), options)).first->second;
 }
 
-void report(benchmark::State& state, const ReconstructStats& s) {
+void report(benchmark::State& state, const reconstruction::ReconstructStats& s) {
   state.counters["general"] = double(s.general);
   state.counters["bivariate"] = double(s.bivariate);
   state.counters["functions"] = double(s.leaves);
@@ -45,20 +45,20 @@ void report(benchmark::State& state, const ReconstructStats& s) {
   state.counters["seconds"] = s.seconds;
 }
 
-ReconstructStats run(const PointCloud& cloud, double error, int threads) {
+reconstruction::ReconstructStats run(const io::PointCloud& cloud, double error, int threads) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-  ReconstructOptions options;
+  core::ReconstructOptions options;
   options.error = error;
-  ReconstructStats stats;
-  Model model = reconstruct(cloud, options, &stats);
+  reconstruction::ReconstructStats stats;
+  core::Model model = reconstruct(cloud, options, &stats);
   benchmark::DoNotOptimize(model.nodes.data());
   return stats;
 }
 
 void BM_Bunny1M(benchmark::State& state) {
-  const PointCloud& cloud = bunny_cloud(1'000'000);
+  const io::PointCloud& cloud = bunny_cloud(1'000'000);
   const double error = double(state.range(0)) * 1e-4;
-  ReconstructStats stats;
+  reconstruction::ReconstructStats stats;
   for (auto _ : state) stats = run(cloud, error, int(state.range(1)));
   report(state, stats);
 }
@@ -70,7 +70,7 @@ BENCHMARK(BM_Bunny1M)
     ->UseRealTime();
 
 void BM_ThreadSpeedup(benchmark::State& state) {
-  const PointCloud& cloud = bunny_cloud(1'000'000);
+  const io::PointCloud& cloud = bunny_cloud(1'000'000);
   double one = 0, two = 0;
   for (auto _ : state) {
     one = run(cloud, 0.001, 1).seconds;
@@ -83,9 +83,9 @@ void BM_ThreadSpeedup(benchmark::State& state) {
 BENCHMARK(BM_ThreadSpeedup)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 void BM_ThesisTable(benchmark::State& state) {
-  const PointCloud& cloud = bunny_cloud(100'000);
+  const io::PointCloud& cloud = bunny_cloud(100'000);
   const double error = double(state.range(0)) * 1e-3;
-  ReconstructStats stats;
+  reconstruction::ReconstructStats stats;
   for (auto _ : state) stats = run(cloud, error, 2);
   report(state, stats);
 }

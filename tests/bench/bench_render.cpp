@@ -1,7 +1,7 @@
 // Render throughput, 1024x1024, 2 threads (TBB over 16x16 tiles), on a reconstructed model:
 //  - primary rays: Embree quadrics with single rays and 8/16-wide packets, the kD-tree reference
 //    tracer, and the same view as Embree triangles on the ground-truth mesh and on the mesh
-//    exported from the model (quadrics::polygonize_model at the CLI's default resolution);
+//    exported from the model (quadrics::mesh::polygonize_model at the CLI's default resolution);
 //  - shadow rays toward a directional light from every primary hit (each geometry its own), with
 //    rtcOccluded16 / rtcOccluded1 and the kD-tree tracer's any-hit query;
 //  - the memory each render geometry takes (application buffers plus Embree's BVH).
@@ -81,11 +81,11 @@ struct Target {
 struct Setup {
   EmbreeBytes embree_bytes;
   embree_quadrics::Device device{"threads=2"};
-  quadrics::Model model;
-  quadrics::TriangleMesh truth_mesh, export_mesh;
+  quadrics::core::Model model;
+  quadrics::io::TriangleMesh truth_mesh, export_mesh;
   std::unique_ptr<embree_quadrics::QuadricGeometry> geometry;
   Target quadrics, truth, exported;
-  std::unique_ptr<quadrics::KdTreeTracer> tracer;
+  std::unique_ptr<quadrics::core::KdTreeTracer> tracer;
   std::unique_ptr<Camera> camera;
   float light[3] = {0.4f, 0.8f, 0.45f};  // toward the directional light, unit length
   float shadow_tnear = 0;                // 1e-4 of the diagonal: past the surface itself
@@ -94,7 +94,7 @@ struct Setup {
 Setup& setup();
 
 // Builds a scene of one triangle mesh (shared vertex buffer: `mesh` outlives the scene).
-void attach_mesh(Setup& s, Target& target, const quadrics::TriangleMesh& mesh) {
+void attach_mesh(Setup& s, Target& target, const quadrics::io::TriangleMesh& mesh) {
   const long long before = s.embree_bytes.current;
   target.scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
   RTCGeometry g = rtcNewGeometry(s.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -119,15 +119,15 @@ Setup& setup() {
     rtcSetDeviceMemoryMonitorFunction(s.device.get(), &EmbreeBytes::monitor, &s.embree_bytes);
     const std::string data = QUADRICS_DATA_DIR;
     const char* mesh_path = std::getenv("QUADRICS_BENCH_MESH");
-    s.truth_mesh = quadrics::read_mesh(mesh_path ? mesh_path : data + "/meshes/bunny00.off");
+    s.truth_mesh = quadrics::io::read_mesh(mesh_path ? mesh_path : data + "/meshes/bunny00.off");
     if (const char* path = std::getenv("QUADRICS_BENCH_MODEL")) {
-      s.model = quadrics::load_model(path);
+      s.model = quadrics::core::load_model(path);
     } else {
-      quadrics::SampleOptions so;
+      quadrics::mesh::SampleOptions so;
       so.count = 1'000'000;
-      quadrics::ReconstructOptions ro;
+      quadrics::core::ReconstructOptions ro;
       ro.error = 0.001;
-      s.model = quadrics::reconstruct(quadrics::sample_mesh(s.truth_mesh, so), ro);
+      s.model = quadrics::reconstruction::reconstruct(quadrics::mesh::sample_mesh(s.truth_mesh, so), ro);
     }
     const long long before = s.embree_bytes.current;
     s.geometry = std::make_unique<embree_quadrics::QuadricGeometry>(s.device.get(), s.model,
@@ -138,9 +138,9 @@ Setup& setup() {
     s.quadrics.bvh_bytes = double(s.embree_bytes.current - before);
     s.quadrics.app_bytes =
         double(s.geometry->memory_bytes() + s.geometry->cell_set()->memory_bytes());
-    s.tracer = std::make_unique<quadrics::KdTreeTracer>(s.model, s.model.options.error);
+    s.tracer = std::make_unique<quadrics::core::KdTreeTracer>(s.model, s.model.options.error);
 
-    s.export_mesh = quadrics::polygonize_model(s.model, s.model.options.error);
+    s.export_mesh = quadrics::mesh::polygonize_model(s.model, s.model.options.error);
     attach_mesh(s, s.truth, s.truth_mesh);
     attach_mesh(s, s.exported, s.export_mesh);
     s.device.check();
@@ -148,7 +148,7 @@ Setup& setup() {
     s.shadow_tnear = float(1e-4 * s.geometry->bounds().diagonal());
     std::fprintf(stderr, "bench_render: %zu quadric cells (packet kernel %s), %zu ground-truth "
                  "triangles, %zu exported triangles\n", s.geometry->cells().size(),
-                 quadrics::best_packet_kernel().name, s.truth_mesh.triangles.size(),
+                 quadrics::core::best_packet_kernel().name, s.truth_mesh.triangles.size(),
                  s.export_mesh.triangles.size());
     return owned;
   }();
@@ -277,7 +277,7 @@ long long trace_p16(RTCScene scene, const Target* shadow_of) {
 }
 
 long long trace_kdtree(const Target* shadow_of) {
-  const quadrics::KdTreeTracer& tracer = *setup().tracer;
+  const quadrics::core::KdTreeTracer& tracer = *setup().tracer;
   return over_tiles([&](int x0, int y0, int x1, int y1) {
     long long h = 0;
     for (int y = y0; y < y1; ++y)

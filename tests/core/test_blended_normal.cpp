@@ -21,46 +21,46 @@ double angle_deg(const Vec3& a, const Vec3& b) {
   return std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), d) * 180 / M_PI;
 }
 
-LeafCell cell(Vec3 lo, Vec3 hi) {
-  LeafCell c;
-  ClippedQuadric& s = c.surface;
+core::LeafCell cell(Vec3 lo, Vec3 hi) {
+  core::LeafCell c;
+  core::ClippedQuadric& s = c.surface;
   s.box.lo = lo, s.box.hi = hi;
   for (int a = 0; a < 3; ++a) s.frame.center[a] = s.box.center(a);
   s.frame.inv_scale = 1 / s.box.diagonal();
-  s.kind = CellKind::General;
+  s.kind = core::CellKind::General;
   return c;
 }
 
 // The blender shares its cells through a CellSet (identity transform: the normalized frame).
-std::shared_ptr<const CellSet> cell_set(std::vector<LeafCell> cells) {
-  return std::make_shared<const CellSet>(std::move(cells), ModelTransform());
+std::shared_ptr<const core::CellSet> cell_set(std::vector<core::LeafCell> cells) {
+  return std::make_shared<const core::CellSet>(std::move(cells), core::ModelTransform());
 }
 
 // |p - center|^2 - r^2 in the cell's local frame (p = x / s + frame center).
-Quadric sphere_in(const LocalFrame& f, Vec3 center, double r) {
+core::Quadric sphere_in(const core::LocalFrame& f, Vec3 center, double r) {
   const double s = f.inv_scale;
   const Vec3 o{f.center[0] - center[0], f.center[1] - center[1], f.center[2] - center[2]};
-  return Quadric{{1 / (s * s), 0, 0, o[0] / s, 1 / (s * s), 0, o[1] / s, 1 / (s * s), o[2] / s,
+  return core::Quadric{{1 / (s * s), 0, 0, o[0] / s, 1 / (s * s), 0, o[1] / s, 1 / (s * s), o[2] / s,
                   o[0] * o[0] + o[1] * o[1] + o[2] * o[2] - r * r}};
 }
 
 // The plane z = k x (F = z - k x), in the cell's local frame.
-Quadric plane_in(const LocalFrame& f, double k) {
+core::Quadric plane_in(const core::LocalFrame& f, double k) {
   const double s = f.inv_scale;
   // F = (x_l / s + cx) * -k + (z_l / s + cz)
-  return Quadric{{0, 0, 0, -k / (2 * s), 0, 0, 0, 0, 1 / (2 * s), f.center[2] - k * f.center[0]}};
+  return core::Quadric{{0, 0, 0, -k / (2 * s), 0, 0, 0, 0, 1 / (2 * s), f.center[2] - k * f.center[0]}};
 }
 
 TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
-  std::vector<LeafCell> cells;
+  std::vector<core::LeafCell> cells;
   const Vec3 c{0.5, 0.5, 0.5};
   for (int i = 0; i < 8; ++i) {
     const Vec3 lo{0.5 * (i & 1), 0.5 * ((i >> 1) & 1), 0.5 * ((i >> 2) & 1)};
-    LeafCell l = cell(lo, {lo[0] + 0.5, lo[1] + 0.5, lo[2] + 0.5});
+    core::LeafCell l = cell(lo, {lo[0] + 0.5, lo[1] + 0.5, lo[2] + 0.5});
     l.surface.quadric = sphere_in(l.surface.frame, c, 0.3);
     cells.push_back(l);
   }
-  const NormalBlender blender(cell_set(cells));
+  const core::NormalBlender blender(cell_set(cells));
   EXPECT_EQ(blender.neighbors(0).size(), 7u);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> g;
@@ -76,12 +76,12 @@ TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
 
 TEST(NormalBlender, KinkIsSmoothedAcrossTheFaceAndUntouchedInside) {
   // Two cells meeting at x = 0: z = 0 on the left, z = 0.2 x on the right (11.3 degrees apart).
-  std::vector<LeafCell> cells{cell({-1, -1, -1}, {0, 1, 1}), cell({0, -1, -1}, {1, 1, 1}),
+  std::vector<core::LeafCell> cells{cell({-1, -1, -1}, {0, 1, 1}), cell({0, -1, -1}, {1, 1, 1}),
                               cell({5, 5, 5}, {6, 6, 6})};
   cells[0].surface.quadric = plane_in(cells[0].surface.frame, 0.0);
   cells[1].surface.quadric = plane_in(cells[1].surface.frame, 0.2);
   cells[2].surface.quadric = plane_in(cells[2].surface.frame, 0.0);
-  const NormalBlender blender(cell_set(cells));
+  const core::NormalBlender blender(cell_set(cells));
   ASSERT_EQ(blender.neighbors(0).size(), 1u);
   EXPECT_EQ(blender.neighbors(0)[0], 1u);
   EXPECT_TRUE(blender.neighbors(2).empty());

@@ -22,20 +22,20 @@ using LD = long double;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // F(x) = (x - a)^T H (x - a) + g.(x - a) + k, expanded into the 10 coefficients.
-Quadric expand(const Mat3& H, const Vec3& g, double k, const Vec3& a) {
+core::Quadric expand(const Mat3& H, const Vec3& g, double k, const Vec3& a) {
   const Vec3 b = -H * a + 0.5 * g;
   const double j = a.dot(H * a) - g.dot(a) + k;
-  return Quadric{{H(0, 0), H(0, 1), H(0, 2), b[0], H(1, 1), H(1, 2), b[1], H(2, 2), b[2], j}};
+  return core::Quadric{{H(0, 0), H(0, 1), H(0, 2), b[0], H(1, 1), H(1, 2), b[1], H(2, 2), b[2], j}};
 }
 
-LD eval_ld(const Quadric& q, LD x, LD y, LD z) {
+LD eval_ld(const core::Quadric& q, LD x, LD y, LD z) {
   const auto& c = q.c;
   return x * (c[0] * x + 2 * (c[1] * y + c[2] * z + c[3])) +
          y * (c[4] * y + 2 * (c[5] * z + c[6])) + z * (c[7] * z + 2 * c[8]) + c[9];
 }
 
 // Sum of the absolute values of F's terms: the scale against which |F| ~ 0 is judged.
-LD eval_abs(const Quadric& q, LD x, LD y, LD z) {
+LD eval_abs(const core::Quadric& q, LD x, LD y, LD z) {
   const auto& c = q.c;
   x = std::fabs(x), y = std::fabs(y), z = std::fabs(z);
   return std::fabs(c[0]) * x * x + 2 * std::fabs(c[1]) * x * y + 2 * std::fabs(c[2]) * x * z +
@@ -52,7 +52,7 @@ struct Brute {
 
 class BruteForce {
  public:
-  BruteForce(const ClippedQuadric& cell, const Ray& ray) : cell_(cell), ray_(ray) {}
+  BruteForce(const core::ClippedQuadric& cell, const Ray& ray) : cell_(cell), ray_(ray) {}
 
   // First root of F in [tnear, tfar] with the point inside the box grown by `grow` (model
   // units, negative shrinks); the t interval is grown by `tgrow`.
@@ -146,7 +146,7 @@ class BruteForce {
     return hidden_roots(t0, t1);
   }
 
-  const ClippedQuadric& cell_;
+  const core::ClippedQuadric& cell_;
   const Ray& ray_;
 };
 
@@ -162,7 +162,7 @@ constexpr Shape kShapes[] = {Shape::General,   Shape::Plane,       Shape::Parall
 enum class RayKind { Toward, Inside, Grazing, AlongFace, Clipped };
 
 struct Case {
-  ClippedQuadric cell;
+  core::ClippedQuadric cell;
   Ray ray;
   double tnear = 0, tfar = kInf;
   Vec3 anchor;  // a point of the surface inside the box (model coordinates)
@@ -184,8 +184,8 @@ class CaseGenerator {
   Mat3 rotation() { return Eigen::Quaterniond::UnitRandom().toRotationMatrix(); }
 
   // A cell of size `size` centered within `reach` of the origin.
-  ClippedQuadric cell(double size, double reach) {
-    ClippedQuadric c;
+  core::ClippedQuadric cell(double size, double reach) {
+    core::ClippedQuadric c;
     Vec3 center(uniform(-reach, reach), uniform(-reach, reach), uniform(-reach, reach));
     for (int i = 0; i < 3; ++i) {
       const double e = size * uniform(0.3, 1.0);
@@ -195,7 +195,7 @@ class CaseGenerator {
     for (int i = 0; i < 3; ++i)
       c.frame.center[i] = c.box.center(i) + 0.2 * c.box.extent(i) * uniform(-1, 1);
     c.frame.inv_scale = uniform(0.7, 1.4) / (0.75 * c.box.diagonal());
-    c.kind = CellKind::General;
+    c.kind = core::CellKind::General;
     return c;
   }
 
@@ -207,7 +207,7 @@ class CaseGenerator {
   }
 
   // A quadric of the given shape (in the cell's local frame) through the local point a.
-  Quadric quadric(Shape shape, const Vec3& a) {
+  core::Quadric quadric(Shape shape, const Vec3& a) {
     const Mat3 R = rotation();
     Mat3 H = Mat3::Zero();
     Vec3 g = Vec3::Zero();
@@ -397,10 +397,10 @@ void check(const Case& cs, Tally& tally) {
   const double speed = Vec3(cs.ray.direction[0], cs.ray.direction[1], cs.ray.direction[2]).norm();
   const double L = cs.cell.box.diagonal() / speed;  // t-length of the cell
   const double tol = 1e-6 * L;
-  const double pad = 2 * box_face_tolerance(cs.cell.box);
+  const double pad = 2 * core::box_face_tolerance(cs.cell.box);
   const double dt = 1e-9 * L;
 
-  const auto k = intersect_ray(cs.cell, cs.ray, cs.tnear, cs.tfar);
+  const auto k = core::intersect_ray(cs.cell, cs.ray, cs.tnear, cs.tfar);
   const bool khit = k.has_value();
   const double kt = khit ? k->t : 0;
   const Brute exact = brute.run(cs.tnear, cs.tfar, 0, 0);
@@ -518,24 +518,24 @@ TEST(KernelVsBruteForce, TinyCellsFarFromOrigin) {
 // ---------------------------------------------------------------------------------------------
 // Exact answers.
 
-ClippedQuadric unit_cell(const Quadric& q) {
-  ClippedQuadric c;
+core::ClippedQuadric unit_cell(const core::Quadric& q) {
+  core::ClippedQuadric c;
   c.box.lo = {-1, -1, -1};
   c.box.hi = {1, 1, 1};
   c.quadric = q;
-  c.kind = CellKind::General;
+  c.kind = core::CellKind::General;
   return c;
 }
 
 TEST(Kernel, SphereNearRootAndGradient) {
   // x^2 + y^2 + z^2 - 0.25, in a frame centered at 0.5 with scale 2 in a box [0,1]^3.
-  ClippedQuadric c;
+  core::ClippedQuadric c;
   c.box.lo = {0, 0, 0};
   c.box.hi = {1, 1, 1};
   c.frame.center = {0.5, 0.5, 0.5};
   c.frame.inv_scale = 2;  // local radius 0.5 -> model radius 0.25
   c.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25};
-  const auto h = intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
+  const auto h = core::intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, (2.25) / 2);  // z = 0.25
   EXPECT_NEAR(h->gradient[0], 0, 1e-15);
@@ -560,12 +560,12 @@ TEST(Kernel, SphereNearRootAndGradient) {
 
 TEST(ClippedQuadric, EvalGradientAndTaubinDistanceInModelCoordinates) {
   // The sphere above: F = (2 (p - 0.5))^2 - 0.25 with p in model coordinates.
-  ClippedQuadric c;
+  core::ClippedQuadric c;
   c.box = Box3{{0, 0, 0}, {1, 1, 1}};
   c.frame.center = {0.5, 0.5, 0.5};
   c.frame.inv_scale = 2;
   c.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25};
-  c.kind = CellKind::General;
+  c.kind = core::CellKind::General;
   const Vec3 p{0.5, 0.5, 1};  // local (0, 0, 1)
   EXPECT_EQ(c.eval(p), 0.75);
   EXPECT_EQ(c.gradient(p), Vec3(0, 0, 4));  // local gradient (0, 0, 2) times inv_scale
@@ -574,11 +574,11 @@ TEST(ClippedQuadric, EvalGradientAndTaubinDistanceInModelCoordinates) {
   EXPECT_EQ(c.taubin_distance(Vec3{0.5, 0.75, 0.5}), 0);
   EXPECT_EQ(c.taubin_distance(Vec3{0.5, 0.5, 0.5}), 1e30);  // grad F = 0, F != 0
   // The kernel's gradient is this gradient at the hit.
-  const auto h = intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
+  const auto h = core::intersect_ray(c, Ray{{0.5, 0.5, -2}, {0, 0, 2}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_LT((h->gradient - c.gradient(Vec3{0.5, 0.5, 0.25})).norm(), 1e-14);
   // Bitwise equality of every field.
-  ClippedQuadric d = c;
+  core::ClippedQuadric d = c;
   EXPECT_TRUE(d.same_bits(c));
   d.quadric.c[9] = std::nextafter(-0.25, 0.0);
   EXPECT_FALSE(d.same_bits(c));
@@ -586,7 +586,7 @@ TEST(ClippedQuadric, EvalGradientAndTaubinDistanceInModelCoordinates) {
   d.box.hi[1] = 0.75;
   EXPECT_FALSE(d.same_bits(c));
   d = c;
-  d.kind = CellKind::Bivariate;
+  d.kind = core::CellKind::Bivariate;
   EXPECT_FALSE(d.same_bits(c));
   d = c;
   d.quadric.c[1] = -0.0;  // equal as a number, not as bits
@@ -597,9 +597,9 @@ TEST(ClippedQuadric, EvalGradientAndTaubinDistanceInModelCoordinates) {
 TEST(Kernel, NearRootOutsideBoxTakesFarRoot) {
   // Sphere of radius 0.5 at the origin, box only the upper half z in [0, 1]: a ray up the
   // z axis enters the sphere at z = -0.5 (outside the box) and leaves at z = 0.5 (inside).
-  ClippedQuadric c = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25}});
+  core::ClippedQuadric c = unit_cell(core::Quadric{{1, 0, 0, 0, 1, 0, 0, 1, 0, -0.25}});
   c.box.lo[2] = 0;
-  const auto h = intersect_ray(c, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf);
+  const auto h = core::intersect_ray(c, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, 3.5);
   EXPECT_GT(h->gradient[2], 0);
@@ -611,8 +611,8 @@ TEST(Kernel, NearRootOutsideBoxTakesFarRoot) {
 
 TEST(Kernel, LinearCaseAndDegenerateRays) {
   // Plane z = 0.25 (F = 2 * 0.5 z - 0.25): A == 0 exactly.
-  const ClippedQuadric plane = unit_cell(Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});
-  const auto h = intersect_ray(plane, Ray{{0.1, 0.2, -1}, {0, 0, 4}}, 0, kInf);
+  const core::ClippedQuadric plane = unit_cell(core::Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});
+  const auto h = core::intersect_ray(plane, Ray{{0.1, 0.2, -1}, {0, 0, 4}}, 0, kInf);
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, 1.25 / 4);
   EXPECT_DOUBLE_EQ(h->gradient[2], 1.0);
@@ -622,10 +622,10 @@ TEST(Kernel, LinearCaseAndDegenerateRays) {
   // Zero direction: miss, no NaN trouble.
   EXPECT_FALSE(intersect_ray(plane, Ray{{0, 0, 0.25}, {0, 0, 0}}, 0, kInf));
   // Cylinder x^2 + y^2 = 0.25 along z, ray along its axis: A = 0, B = 0, C < 0: miss.
-  const ClippedQuadric cyl = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, 0, 0, -0.25}});
+  const core::ClippedQuadric cyl = unit_cell(core::Quadric{{1, 0, 0, 0, 1, 0, 0, 0, 0, -0.25}});
   EXPECT_FALSE(intersect_ray(cyl, Ray{{0, 0, -3}, {0, 0, 1}}, 0, kInf));
   // A cone x^2 + y^2 - z^2 through its apex: a double root at the apex.
-  const ClippedQuadric cone = unit_cell(Quadric{{1, 0, 0, 0, 1, 0, 0, -1, 0, 0}});
+  const core::ClippedQuadric cone = unit_cell(core::Quadric{{1, 0, 0, 0, 1, 0, 0, -1, 0, 0}});
   const auto apex = intersect_ray(cone, Ray{{-2, 0, 0}, {1, 0, 0}}, 0, kInf);
   ASSERT_TRUE(apex);
   EXPECT_DOUBLE_EQ(apex->t, 2.0);
@@ -635,9 +635,9 @@ TEST(Kernel, NearlyPlanarIsAccurate) {
   // F = eps x^2 + z, a ray along x at height z0: roots of eps t^2 ... the physically relevant
   // root is where z + eps x^2 = 0. With eps = 1e-12 the naive formula loses ~12 digits.
   const double eps = 1e-12;
-  const ClippedQuadric c = unit_cell(Quadric{{eps, 0, 0, 0, 0, 0, 0, 0, 0.5, 0}});
+  const core::ClippedQuadric c = unit_cell(core::Quadric{{eps, 0, 0, 0, 0, 0, 0, 0, 0.5, 0}});
   // Ray from (-0.5, 0, 1) downward-slanted: o + t d, d = (1, 0, -1).
-  const auto h = intersect_ray(c, Ray{{-0.5, 0, 1}, {1, 0, -1}}, 0, kInf);
+  const auto h = core::intersect_ray(c, Ray{{-0.5, 0, 1}, {1, 0, -1}}, 0, kInf);
   ASSERT_TRUE(h);
   // eps (t - 0.5)^2 + 1 - t = 0 -> t = 1 + eps (t-0.5)^2 ~ 1 + eps/4.
   const double expect = 1 + eps * 0.25;
@@ -656,13 +656,13 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
     const Vec3 p(0.5, U(rng), U(rng));
     Vec3 n(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
     n.normalize();
-    ClippedQuadric a, b;
+    core::ClippedQuadric a, b;
     a.box = left, b.box = right;
     a.frame.center = {0.31 + 0.1 * U(rng), 0.47, 0.52};
     a.frame.inv_scale = 1.7 + U(rng);
     b.frame.center = {0.77, 0.4 + 0.1 * U(rng), 0.58};
     b.frame.inv_scale = 1.3 + U(rng);
-    for (ClippedQuadric* c : {&a, &b}) {
+    for (core::ClippedQuadric* c : {&a, &b}) {
       // Model F = n.(x - p) = n.(local / s + center - p): g = n / s, k = n.(center - p).
       const Vec3 ctr(c->frame.center[0], c->frame.center[1], c->frame.center[2]);
       const double s = c->frame.inv_scale;
@@ -672,7 +672,7 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
     const Vec3 eye(U(rng) * 3 - 1, U(rng) * 3 - 1, -2 - U(rng));
     Ray r;
     for (int k = 0; k < 3; ++k) r.origin[k] = eye[k], r.direction[k] = p[k] - eye[k];
-    const bool ha = intersect_ray(a, r, 0, kInf).has_value();
+    const bool ha = core::intersect_ray(a, r, 0, kInf).has_value();
     const bool hb = intersect_ray(b, r, 0, kInf).has_value();
     hits += ha || hb;
     cracks += !(ha || hb);
@@ -681,18 +681,18 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
   EXPECT_EQ(cracks, 0);
   EXPECT_GT(hits, 19000);
   // And the tolerance is tiny: a surface point 1e-7 of the cell outside the box is rejected.
-  ClippedQuadric c = unit_cell(Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});  // z = 0.25
+  core::ClippedQuadric c = unit_cell(core::Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});  // z = 0.25
   c.box.hi[0] = 0.1;
-  EXPECT_TRUE(intersect_ray(c, Ray{{0.1, 0, -1}, {0, 0, 1}}, 0, kInf));
-  EXPECT_TRUE(intersect_ray(c, Ray{{0.1 + 1e-10, 0, -1}, {0, 0, 1}}, 0, kInf));
-  EXPECT_FALSE(intersect_ray(c, Ray{{0.1 + 2e-7, 0, -1}, {0, 0, 1}}, 0, kInf));
-  EXPECT_LT(box_face_tolerance(c.box), 1e-8);
+  EXPECT_TRUE(core::intersect_ray(c, Ray{{0.1, 0, -1}, {0, 0, 1}}, 0, kInf));
+  EXPECT_TRUE(core::intersect_ray(c, Ray{{0.1 + 1e-10, 0, -1}, {0, 0, 1}}, 0, kInf));
+  EXPECT_FALSE(core::intersect_ray(c, Ray{{0.1 + 2e-7, 0, -1}, {0, 0, 1}}, 0, kInf));
+  EXPECT_LT(core::box_face_tolerance(c.box), 1e-8);
 }
 
 // Every packet kernel this CPU runs (baseline, AVX2, AVX-512) against the scalar kernel, lane
 // by lane: bit-identical hit/miss, t, gradient and u, v, on every shape and ray kind, with
 // random active masks and the lanes' rays differing within a packet as they do in Embree's.
-void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
+void check_packet_kernel(const core::PacketKernel& kernel, std::uint64_t seed) {
   constexpr RayKind kKinds[] = {RayKind::Toward, RayKind::Inside, RayKind::Grazing,
                                 RayKind::AlongFace, RayKind::Clipped};
   CaseGenerator gen(seed);
@@ -701,8 +701,8 @@ void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
     const Shape shape = kShapes[rep % 9];
     const double size = gen.log_uniform(1e-4, 1);
     const Case base = gen.make(shape, RayKind::Toward, size, 1);
-    const Box3 box = padded_box(base.cell.box);
-    RayPacket8 rays;
+    const Box3 box = core::padded_box(base.cell.box);
+    core::RayPacket8 rays;
     for (int i = 0; i < 8; ++i) {
       // Rays of every kind at the packet's one cell, as Embree sends them.
       Case c = base;
@@ -713,15 +713,15 @@ void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
       rays.tnear[i] = c.tnear, rays.tfar[i] = c.tfar;
     }
     const unsigned active = rep % 3 == 0 ? 0xFFu : unsigned(gen.pick(256));
-    HitPacket8 out;
+    core::HitPacket8 out;
     const unsigned found = kernel.intersect(box, base.cell, rays, active, out);
     ASSERT_EQ(found & ~active, 0u) << kernel.name;
     for (int i = 0; i < 8; ++i) {
       if (!((active >> i) & 1u)) continue;
       ++lanes_checked;
       const Ray ray{{rays.ox[i], rays.oy[i], rays.oz[i]}, {rays.dx[i], rays.dy[i], rays.dz[i]}};
-      const std::optional<QuadricHit> h =
-          intersect_ray(box, base.cell, ray, rays.tnear[i], rays.tfar[i]);
+      const std::optional<core::QuadricHit> h =
+          core::intersect_ray(box, base.cell, ray, rays.tnear[i], rays.tfar[i]);
       ASSERT_EQ(h.has_value(), bool((found >> i) & 1u))
           << kernel.name << " rep " << rep << " lane " << i;
       if (!h) continue;
@@ -740,20 +740,20 @@ void check_packet_kernel(const PacketKernel& kernel, std::uint64_t seed) {
 }
 
 TEST(PacketKernel, EveryInstructionSetMatchesSingleRaysBitwise) {
-  const std::vector<PacketKernel> kernels = packet_kernels();
+  const std::vector<core::PacketKernel> kernels = core::packet_kernels();
   ASSERT_FALSE(kernels.empty());
   EXPECT_STREQ(kernels.front().name, "baseline");
   std::uint64_t seed = 21;
-  for (const PacketKernel& k : kernels) {
+  for (const core::PacketKernel& k : kernels) {
     SCOPED_TRACE(k.name);
     check_packet_kernel(k, seed++);
   }
 }
 
 TEST(PacketKernel, ChoosesTheWidestAndRefusesUnknownNames) {
-  EXPECT_STREQ(best_packet_kernel().name, packet_kernels().back().name);
-  EXPECT_EQ(packet_kernel("baseline").intersect, packet_kernels().front().intersect);
-  EXPECT_THROW(packet_kernel("avx1024"), std::runtime_error);
+  EXPECT_STREQ(core::best_packet_kernel().name, core::packet_kernels().back().name);
+  EXPECT_EQ(core::packet_kernel("baseline").intersect, core::packet_kernels().front().intersect);
+  EXPECT_THROW(core::packet_kernel("avx1024"), std::runtime_error);
 }
 
 }  // namespace

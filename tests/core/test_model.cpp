@@ -20,14 +20,14 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-TreeNode make_node(Box3 box, CellKind kind, double error, std::uint8_t depth) {
-  TreeNode n;
+core::TreeNode make_node(Box3 box, core::CellKind kind, double error, std::uint8_t depth) {
+  core::TreeNode n;
   n.surface.box = box;
   n.surface.kind = kind;
   n.error = error;
   n.depth = depth;
-  n.point_count = kind == CellKind::Empty ? 0 : 100u >> depth;
-  if (kind != CellKind::Empty) {
+  n.point_count = kind == core::CellKind::Empty ? 0 : 100u >> depth;
+  if (kind != core::CellKind::Empty) {
     for (int i = 0; i < 3; ++i) n.surface.frame.center[i] = box.center(i);
     n.surface.frame.inv_scale = 1 / (0.75 * box.diagonal());
     for (int k = 0; k < 10; ++k) n.surface.quadric.c[k] = 0.1 * (k + 1) * (depth + 1);
@@ -35,8 +35,8 @@ TreeNode make_node(Box3 box, CellKind kind, double error, std::uint8_t depth) {
   return n;
 }
 
-void split(Model& m, std::uint32_t parent, int axis) {
-  TreeNode& p = m.nodes[parent];
+void split(core::Model& m, std::uint32_t parent, int axis) {
+  core::TreeNode& p = m.nodes[parent];
   p.first_child = std::uint32_t(m.nodes.size());
   p.split_axis = std::uint8_t(axis);
   p.split = p.box().center(axis);
@@ -44,34 +44,34 @@ void split(Model& m, std::uint32_t parent, int axis) {
   lo.hi[axis] = p.split;
   hi.lo[axis] = p.split;
   const auto depth = std::uint8_t(p.depth + 1);
-  m.nodes.push_back(make_node(lo, CellKind::General, 0, depth));
-  m.nodes.push_back(make_node(hi, CellKind::General, 0, depth));
+  m.nodes.push_back(make_node(lo, core::CellKind::General, 0, depth));
+  m.nodes.push_back(make_node(hi, core::CellKind::General, 0, depth));
 }
 
 // root (G, 0.5)
 //   1 (G, 0.2)                      2 (B, 0.05)
 //     3 (B, 0.01)  4 (G, 0.08)        5 (B, 0.004)  6 (empty)
 //                    7 (B, .002) 8 (B, .003)
-Model hand_built() {
-  Model m;
-  m.transform = ModelTransform(2.5, {-1, 0.5, 3});
+core::Model hand_built() {
+  core::Model m;
+  m.transform = core::ModelTransform(2.5, {-1, 0.5, 3});
   m.diagonal = 1.0;
   m.point_count = 1234;
   m.options.error = 0.01;
   m.options.max_depth = 3;
-  m.options.kernel = WeightKernel::Gaussian;
-  m.options.split = SplitRule::PointMedian;
-  m.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, CellKind::General, 0.5, 0));
+  m.options.kernel = core::WeightKernel::Gaussian;
+  m.options.split = core::SplitRule::PointMedian;
+  m.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, core::CellKind::General, 0.5, 0));
   split(m, 0, 0);
   split(m, 1, 1);
   split(m, 2, 2);
   split(m, 4, 0);
-  const CellKind kinds[] = {CellKind::General,   CellKind::General,   CellKind::Bivariate,
-                            CellKind::Bivariate, CellKind::General,   CellKind::Bivariate,
-                            CellKind::Empty,     CellKind::Bivariate, CellKind::Bivariate};
+  const core::CellKind kinds[] = {core::CellKind::General,   core::CellKind::General,   core::CellKind::Bivariate,
+                            core::CellKind::Bivariate, core::CellKind::General,   core::CellKind::Bivariate,
+                            core::CellKind::Empty,     core::CellKind::Bivariate, core::CellKind::Bivariate};
   const double errors[] = {0.5, 0.2, 0.05, 0.01, 0.08, 0.004, 0, 0.002, 0.003};
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
-    const TreeNode fresh = make_node(m.nodes[i].box(), kinds[i], errors[i], m.nodes[i].depth);
+    const core::TreeNode fresh = make_node(m.nodes[i].box(), kinds[i], errors[i], m.nodes[i].depth);
     m.nodes[i].surface.kind = fresh.surface.kind;
     m.nodes[i].error = fresh.error;
     m.nodes[i].surface.frame = fresh.surface.frame;
@@ -82,14 +82,14 @@ Model hand_built() {
   return m;
 }
 
-std::vector<std::uint32_t> cut_nodes(const Model& m, std::optional<double> level) {
+std::vector<std::uint32_t> cut_nodes(const core::Model& m, std::optional<double> level) {
   std::vector<std::uint32_t> out;
-  for (const LeafCell& c : m.cells(level)) out.push_back(c.node);
+  for (const core::LeafCell& c : m.cells(level)) out.push_back(c.node);
   return out;
 }
 
 TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
-  const Model m = hand_built();
+  const core::Model m = hand_built();
   using V = std::vector<std::uint32_t>;
   EXPECT_EQ(cut_nodes(m, 1.0), V{0});
   EXPECT_EQ(cut_nodes(m, 0.5), V{0});  // <= is inclusive
@@ -100,11 +100,11 @@ TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
   EXPECT_EQ(cut_nodes(m, 0.0), (V{3, 7, 8, 5}));   // leaves stop the descent
   EXPECT_EQ(cut_nodes(m, std::nullopt), (V{3, 7, 8, 5}));  // no level: the finest cut
   // The diagonal scales the level: errors are absolute, levels are fractions of it.
-  Model scaled = m;
+  core::Model scaled = m;
   scaled.diagonal = 2.0;
   EXPECT_EQ(cut_nodes(scaled, 0.15), (V{1, 2}));
 
-  const CutCounts c = m.counts(0.1);
+  const core::CutCounts c = m.counts(0.1);
   EXPECT_EQ(c.general, 1u);  // node 4
   EXPECT_EQ(c.bivariate, 2u);  // nodes 3, 2
   EXPECT_EQ(c.total(), 3u);
@@ -113,7 +113,7 @@ TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
   EXPECT_EQ(m.counts().bivariate, 4u);
   EXPECT_EQ(m.counts().general, 0u);
   // Each cell is its node's clipped quadric.
-  for (const LeafCell& cell : m.cells(0.1))
+  for (const core::LeafCell& cell : m.cells(0.1))
     EXPECT_TRUE(cell.surface.same_bits(m.nodes[cell.node].surface)) << "node " << cell.node;
 }
 
@@ -129,7 +129,7 @@ std::string thrown_message(F&& f) {
 }
 
 TEST(Cut, InvalidLevelsAreRefused) {
-  const Model m = hand_built();
+  const core::Model m = hand_built();
   for (double level : {-0.1, -1e-300, kNaN}) {
     EXPECT_THROW(m.cells(level), std::runtime_error) << level;
     EXPECT_THROW(m.counts(level), std::runtime_error) << level;
@@ -141,11 +141,11 @@ TEST(Cut, InvalidLevelsAreRefused) {
 }
 
 TEST(Cut, InnerNodeWithoutFitIsReplacedByItsChildren) {
-  Model m = hand_built();
-  m.nodes[1].surface.kind = CellKind::Empty;  // e.g. a failed fit
+  core::Model m = hand_built();
+  m.nodes[1].surface.kind = core::CellKind::Empty;  // e.g. a failed fit
   EXPECT_EQ(cut_nodes(m, 0.3), (std::vector<std::uint32_t>{3, 4, 2}));
   m.nodes[1].first_child = 0xFFFF;  // a hand-built malformed tree is refused, not followed
-  m.nodes[1].surface.kind = CellKind::General;
+  m.nodes[1].surface.kind = core::CellKind::General;
   EXPECT_THROW(m.cells(0.0), std::runtime_error);
   EXPECT_THROW(m.cells(), std::runtime_error);
   EXPECT_THROW(m.counts(0.0), std::runtime_error);
@@ -158,7 +158,7 @@ bool same_bits(double a, double b) {
 }
 
 // Box, frame, coefficients and kind bit for bit: the part TreeNode and LeafCell share.
-void expect_same_clipped_quadric(const ClippedQuadric& x, const ClippedQuadric& y) {
+void expect_same_clipped_quadric(const core::ClippedQuadric& x, const core::ClippedQuadric& y) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_TRUE(same_bits(x.box.lo[k], y.box.lo[k]));
     EXPECT_TRUE(same_bits(x.box.hi[k], y.box.hi[k]));
@@ -169,7 +169,7 @@ void expect_same_clipped_quadric(const ClippedQuadric& x, const ClippedQuadric& 
   EXPECT_EQ(x.kind, y.kind);
 }
 
-void expect_identical(const Model& a, const Model& b) {
+void expect_identical(const core::Model& a, const core::Model& b) {
   EXPECT_TRUE(same_bits(a.transform.scale(), b.transform.scale()));
   EXPECT_TRUE(same_bits(a.transform.inv_scale(), b.transform.inv_scale()));
   for (int i = 0; i < 3; ++i)
@@ -184,7 +184,7 @@ void expect_identical(const Model& a, const Model& b) {
   EXPECT_EQ(a.options.split, b.options.split);
   ASSERT_EQ(a.nodes.size(), b.nodes.size());
   for (std::size_t i = 0; i < a.nodes.size(); ++i) {
-    const TreeNode &x = a.nodes[i], &y = b.nodes[i];
+    const core::TreeNode &x = a.nodes[i], &y = b.nodes[i];
     expect_same_clipped_quadric(x.surface, y.surface);
     EXPECT_TRUE(same_bits(x.error, y.error));
     EXPECT_EQ(x.point_count, y.point_count);
@@ -194,28 +194,28 @@ void expect_identical(const Model& a, const Model& b) {
     EXPECT_EQ(x.reserved, y.reserved);
     EXPECT_TRUE(same_bits(x.split, y.split));
   }
-  const std::vector<LeafCell> la = a.cells(), lb = b.cells();
+  const std::vector<core::LeafCell> la = a.cells(), lb = b.cells();
   ASSERT_EQ(la.size(), lb.size());
   for (std::size_t i = 0; i < la.size(); ++i) {
-    const LeafCell &x = la[i], &y = lb[i];
+    const core::LeafCell &x = la[i], &y = lb[i];
     expect_same_clipped_quadric(x.surface, y.surface);
     EXPECT_EQ(x.node, y.node);
   }
 }
 
 TEST(ModelFile, RoundTripIsBitExact) {
-  Model m = hand_built();
+  core::Model m = hand_built();
   m.nodes[3].surface.quadric.c[2] = -0.0;  // signed zero and subnormals survive
   m.nodes[3].surface.quadric.c[4] = 4.9e-324;
-  const auto bytes = serialize_model(m, "mem.qsm");
+  const auto bytes = core::serialize_model(m, "mem.qsm");
   EXPECT_EQ(bytes.size(), 120u + 9 * 192 + 4 * 168 + 4);
-  expect_identical(m, parse_model(bytes, "mem.qsm"));
+  expect_identical(m, core::parse_model(bytes, "mem.qsm"));
 
   const auto path = std::filesystem::temp_directory_path() / "quadrics_test_roundtrip.qsm";
-  save_model(path, m);
+  core::save_model(path, m);
   EXPECT_EQ(std::filesystem::file_size(path), bytes.size());
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp"));
-  expect_identical(m, load_model(path));
+  expect_identical(m, core::load_model(path));
   std::filesystem::remove(path);
 }
 
@@ -241,8 +241,8 @@ std::uint32_t crc32_bitwise(const std::vector<std::byte>& b, std::size_t n) {
 }
 
 TEST(ModelFile, LayoutMatchesTheSpec) {
-  const Model m = hand_built();
-  const auto b = serialize_model(m, "mem.qsm");
+  const core::Model m = hand_built();
+  const auto b = core::serialize_model(m, "mem.qsm");
   EXPECT_EQ(std::memcmp(b.data(), "QSM\0", 4), 0);
   EXPECT_EQ(le32(b, 4), 1u);    // version
   EXPECT_EQ(le32(b, 8), 120u);  // header size
@@ -280,12 +280,12 @@ std::uint64_t le64(const std::vector<std::byte>& b, std::size_t at) {
 }
 
 // The leaf records of a file image, decoded straight from the bytes (layout in model.hpp).
-std::vector<LeafCell> leaf_records(const std::vector<std::byte>& b) {
+std::vector<core::LeafCell> leaf_records(const std::vector<std::byte>& b) {
   const std::uint64_t nodes = le64(b, 20), leaves = le64(b, 28);
-  std::vector<LeafCell> out(leaves);
+  std::vector<core::LeafCell> out(leaves);
   for (std::size_t i = 0; i < leaves; ++i) {
     const std::size_t at = 120 + nodes * 192 + i * 168;
-    ClippedQuadric& s = out[i].surface;
+    core::ClippedQuadric& s = out[i].surface;
     for (int k = 0; k < 3; ++k) {
       s.box.lo[k] = le_f64(b, at + 8 * k);
       s.box.hi[k] = le_f64(b, at + 24 + 8 * k);
@@ -293,7 +293,7 @@ std::vector<LeafCell> leaf_records(const std::vector<std::byte>& b) {
     }
     s.frame.inv_scale = le_f64(b, at + 72);
     for (int k = 0; k < 10; ++k) s.quadric.c[k] = le_f64(b, at + 80 + 8 * k);
-    s.kind = CellKind(le32(b, at + 160));
+    s.kind = core::CellKind(le32(b, at + 160));
     out[i].node = le32(b, at + 164);
   }
   return out;
@@ -302,10 +302,10 @@ std::vector<LeafCell> leaf_records(const std::vector<std::byte>& b) {
 // The file's leaf records are the cut at the model's error (here: the finest cut), each
 // repeating its node's clipped quadric bit for bit.
 TEST(Cut, AtTheModelErrorGivesTheStoredLeaves) {
-  const Model m = hand_built();
+  const core::Model m = hand_built();
   const auto cells = m.cells(m.options.error);
   const auto finest = m.cells();
-  const auto stored = leaf_records(serialize_model(m, "mem.qsm"));
+  const auto stored = leaf_records(core::serialize_model(m, "mem.qsm"));
   ASSERT_EQ(cells.size(), 4u);
   ASSERT_EQ(cells.size(), stored.size());
   ASSERT_EQ(cells.size(), finest.size());
@@ -323,7 +323,7 @@ TEST(Cut, AtTheModelErrorGivesTheStoredLeaves) {
 
 std::string error_of(const std::vector<std::byte>& bytes) {
   try {
-    parse_model(bytes, "model.qsm");
+    core::parse_model(bytes, "model.qsm");
   } catch (const std::runtime_error& e) {
     return e.what();
   }
@@ -345,7 +345,7 @@ void put_f64(std::vector<std::byte>& b, std::size_t at, double v) {
 }
 
 TEST(ModelFile, EveryTruncationIsRefused) {
-  const auto good = serialize_model(hand_built(), "mem.qsm");
+  const auto good = core::serialize_model(hand_built(), "mem.qsm");
   for (std::size_t n = 0; n < good.size(); ++n) {
     const std::vector<std::byte> cut(good.begin(), good.begin() + std::ptrdiff_t(n));
     const std::string e = error_of(cut);
@@ -366,8 +366,8 @@ struct Corruption {
 };
 
 TEST(ModelFile, EveryCorruptionClassIsRefused) {
-  const Model m = hand_built();
-  const auto good = serialize_model(m, "mem.qsm");
+  const core::Model m = hand_built();
+  const auto good = core::serialize_model(m, "mem.qsm");
   const std::size_t N = 120, L = 120 + 9 * 192;
   auto node = [&](std::size_t i, std::size_t field) { return N + i * 192 + field; };
   auto leaf = [&](std::size_t i, std::size_t field) { return L + i * 168 + field; };
@@ -474,11 +474,11 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
 }
 
 TEST(ModelFile, SaveRefusesModelsThatWouldNotLoad) {
-  Model m = hand_built();
+  core::Model m = hand_built();
   m.nodes[7].surface.quadric.c[3] = kNaN;  // leaf 1 of the file (leaves are the nodes' cells)
   const auto path = std::filesystem::temp_directory_path() / "quadrics_test_refused.qsm";
   try {
-    save_model(path, m);
+    core::save_model(path, m);
     FAIL() << "saved a NaN coefficient";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("cannot save: node 7 quadric coefficient"),
@@ -493,14 +493,14 @@ void write_file(const std::filesystem::path& p, const std::vector<std::byte>& b)
 // Leaf records only repeat their nodes: a file whose leaf record was edited (and re-checksummed)
 // is refused rather than silently rendering a surface the tree does not hold.
 TEST(ModelFile, LeafDisagreeingWithItsNodeIsRefused) {
-  auto bytes = serialize_model(hand_built(), "mem.qsm");
+  auto bytes = core::serialize_model(hand_built(), "mem.qsm");
   const std::size_t leaf0 = 120 + 9 * 192;
   put_f64(bytes, leaf0 + 80 + 8 * 9, le_f64(bytes, leaf0 + 80 + 8 * 9) + 0.5);  // coefficient j
   fix_crc(bytes);
   const auto path = std::filesystem::temp_directory_path() / "quadrics_test_disagree.qsm";
   write_file(path, bytes);
   try {
-    load_model(path);
+    core::load_model(path);
     FAIL() << "loaded a leaf record that disagrees with its node";
   } catch (const std::runtime_error& e) {
     const std::string what = e.what();
@@ -511,10 +511,10 @@ TEST(ModelFile, LeafDisagreeingWithItsNodeIsRefused) {
 }
 
 TEST(ModelTransform, MapsBothWaysAndRefusesBadScales) {
-  const ModelTransform identity;
+  const core::ModelTransform identity;
   EXPECT_EQ(identity.scale(), 1.0);
   EXPECT_EQ(identity.offset(), Vec3::Zero());
-  const ModelTransform t(2.5, {-1, 0.5, 3});
+  const core::ModelTransform t(2.5, {-1, 0.5, 3});
   EXPECT_EQ(t.inv_scale(), 1 / 2.5);
   const Vec3 p{0.25, 0.5, 1};
   EXPECT_EQ(t.to_input(p), Vec3(-0.375, 1.75, 5.5));
@@ -526,14 +526,14 @@ TEST(ModelTransform, MapsBothWaysAndRefusesBadScales) {
   EXPECT_EQ(b.lo, Vec3(-1, 0.5, 3));
   EXPECT_EQ(b.hi, Vec3(1.5, 3, 5.5));
   for (double bad : {0.0, -1.0, kNaN, double(INFINITY)})
-    EXPECT_THROW(ModelTransform(bad, Vec3::Zero()), std::runtime_error) << bad;
-  EXPECT_THROW(ModelTransform(1, Vec3(0, kNaN, 0)), std::runtime_error);
-  EXPECT_THROW(ModelTransform(1, Vec3(INFINITY, 0, 0)), std::runtime_error);
+    EXPECT_THROW(core::ModelTransform(bad, Vec3::Zero()), std::runtime_error) << bad;
+  EXPECT_THROW(core::ModelTransform(1, Vec3(0, kNaN, 0)), std::runtime_error);
+  EXPECT_THROW(core::ModelTransform(1, Vec3(INFINITY, 0, 0)), std::runtime_error);
 }
 
 TEST(ModelFile, MissingFileIsAClearError) {
   try {
-    load_model("/nonexistent/dir/x.qsm");
+    core::load_model("/nonexistent/dir/x.qsm");
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/dir/x.qsm: cannot open", 0), 0u);
@@ -546,9 +546,9 @@ TEST(ModelFile, MissingFileIsAClearError) {
 TEST(ModelFile, FuzzCorpusSeedsLoad) {
   const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
   ASSERT_TRUE(std::filesystem::exists(dir / "tree.qsm"));
-  EXPECT_EQ(load_model(dir / "tree.qsm").nodes.size(), 9u);
-  EXPECT_EQ(load_model(dir / "root.qsm").cells().size(), 1u);
-  EXPECT_THROW(load_model(dir / "tree_truncated.qsm"), std::runtime_error);
+  EXPECT_EQ(core::load_model(dir / "tree.qsm").nodes.size(), 9u);
+  EXPECT_EQ(core::load_model(dir / "root.qsm").cells().size(), 1u);
+  EXPECT_THROW(core::load_model(dir / "tree_truncated.qsm"), std::runtime_error);
 }
 
 void write_file(const std::filesystem::path& p, const std::vector<std::byte>& b) {
@@ -559,11 +559,11 @@ void write_file(const std::filesystem::path& p, const std::vector<std::byte>& b)
 TEST(ModelFile, DISABLED_WriteFuzzCorpus) {
   const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
   std::filesystem::create_directories(dir);
-  const auto tree = serialize_model(hand_built(), "tree.qsm");
+  const auto tree = core::serialize_model(hand_built(), "tree.qsm");
   write_file(dir / "tree.qsm", tree);
   write_file(dir / "tree_truncated.qsm", {tree.begin(), tree.begin() + 700});
-  Model root;
-  root.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, CellKind::General, 0.001, 0));
+  core::Model root;
+  root.nodes.push_back(make_node(Box3{{0, 0, 0}, {1, 1, 1}}, core::CellKind::General, 0.001, 0));
   const auto one = serialize_model(root, "root.qsm");
   write_file(dir / "root.qsm", one);
   write_file(dir / "root_header_only.qsm", {one.begin(), one.begin() + 120});

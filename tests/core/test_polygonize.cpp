@@ -12,16 +12,16 @@ constexpr double kPi = 3.14159265358979323846;
 
 // A sphere of radius r at c (model coordinates) expressed in `frame`'s local coordinates:
 // |local / s + center - c|^2 - r^2, divided by 1/s^2 to keep the coefficients O(1).
-Quadric sphere_in(const LocalFrame& f, const Vec3& c, double r) {
+core::Quadric sphere_in(const core::LocalFrame& f, const Vec3& c, double r) {
   const double s = f.inv_scale;
   Vec3 d;  // center - c, in local units
   for (int i = 0; i < 3; ++i) d[i] = (f.center[i] - c[i]) * s;
   // |x + d|^2 - (r s)^2
-  return Quadric{{1, 0, 0, d[0], 1, 0, d[1], 1, d[2],
+  return core::Quadric{{1, 0, 0, d[0], 1, 0, d[1], 1, d[2],
                   d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - r * s * r * s}};
 }
 
-double signed_volume(const TriangleMesh& m) {
+double signed_volume(const io::TriangleMesh& m) {
   double v = 0;
   for (const auto& t : m.triangles) {
     const auto &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
@@ -33,7 +33,7 @@ double signed_volume(const TriangleMesh& m) {
   return v;
 }
 
-void expect_sphere(const TriangleMesh& m, const Vec3& c, double r) {
+void expect_sphere(const io::TriangleMesh& m, const Vec3& c, double r) {
   ASSERT_GT(m.triangles.size(), 100u);
   ASSERT_EQ(m.normals.size(), m.vertices.size());
   for (std::size_t i = 0; i < m.vertices.size(); ++i) {
@@ -53,17 +53,17 @@ void expect_sphere(const TriangleMesh& m, const Vec3& c, double r) {
 }
 
 TEST(Polygonize, SphereInOneLeafIsWatertight) {
-  LeafCell cell;
+  core::LeafCell cell;
   cell.surface.box = Box3{{0, 0, 0}, {1, 1, 1}};
   cell.surface.frame.center = {0.45, 0.5, 0.55};
   cell.surface.frame.inv_scale = 1.6;
-  cell.surface.kind = CellKind::General;
+  cell.surface.kind = core::CellKind::General;
   cell.surface.quadric = sphere_in(cell.surface.frame, {0.5, 0.5, 0.5}, 0.3);
-  PolygonizeOptions o;
+  mesh::PolygonizeOptions o;
   o.resolution = 40;
-  const TriangleMesh m = polygonize(std::span(&cell, 1), cell.surface.box, o);
+  const io::TriangleMesh m = polygonize(std::span(&cell, 1), cell.surface.box, o);
   expect_sphere(m, {0.5, 0.5, 0.5}, 0.3);
-  const MeshTopology t = mesh_topology(m);
+  const mesh::MeshTopology t = mesh::mesh_topology(m);
   EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
                               << t.inconsistent_edges;
   EXPECT_EQ(t.vertices - t.triangles / 2, 2u);  // Euler characteristic of a sphere: V - E + F
@@ -72,11 +72,11 @@ TEST(Polygonize, SphereInOneLeafIsWatertight) {
 TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
   // The root split in 8 octants, one shared frame: neighbouring leaves compute identical roots
   // on shared faces, so the merged mesh is closed; each leaf only meshes inside its box.
-  Model model;
-  model.transform = ModelTransform(2.0, {10, 0, -5});
-  TreeNode root;
+  core::Model model;
+  model.transform = core::ModelTransform(2.0, {10, 0, -5});
+  core::TreeNode root;
   root.surface.box = Box3{{0, 0, 0}, {1, 1, 1}};
-  root.surface.kind = CellKind::General;
+  root.surface.kind = core::CellKind::General;
   root.error = 1;  // coarse level: never chosen below
   root.surface.frame.center = {0.5, 0.5, 0.5};
   root.surface.frame.inv_scale = 1.3;
@@ -87,11 +87,11 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
   for (int axis = 0; axis < 3; ++axis) {
     std::vector<std::uint32_t> next;
     for (std::uint32_t p : level) {
-      TreeNode& parent = model.nodes[p];
+      core::TreeNode& parent = model.nodes[p];
       parent.first_child = std::uint32_t(model.nodes.size());
       parent.split_axis = std::uint8_t(axis);
       parent.split = 0.5;
-      TreeNode lo = parent, hi = parent;
+      core::TreeNode lo = parent, hi = parent;
       lo.first_child = hi.first_child = 0;
       lo.surface.box.hi[axis] = 0.5;
       hi.surface.box.lo[axis] = 0.5;
@@ -103,19 +103,19 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
     }
     level = next;
   }
-  PolygonizeOptions o;
+  mesh::PolygonizeOptions o;
   o.resolution = 32;
-  const TriangleMesh m = polygonize_model(model, 0.001, o);
+  const io::TriangleMesh m = polygonize_model(model, 0.001, o);
   expect_sphere(m, {11, 1, -4}, 0.7);  // input coordinates: 0.5 * 2 + offset, radius 0.35 * 2
-  const MeshTopology t = mesh_topology(m);
+  const mesh::MeshTopology t = mesh::mesh_topology(m);
   EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
                               << t.inconsistent_edges;
 
   // One octant alone is an open patch: the boundary is reported.
   const auto cells = model.cells(0.001);
   ASSERT_EQ(cells.size(), 8u);
-  const TriangleMesh part = polygonize(std::span(cells.data(), 1), model.root_box(), o);
-  EXPECT_GT(mesh_topology(part).boundary_edges, 10u);
+  const io::TriangleMesh part = polygonize(std::span(cells.data(), 1), model.root_box(), o);
+  EXPECT_GT(mesh::mesh_topology(part).boundary_edges, 10u);
   for (const auto& v : part.vertices)
     for (int k = 0; k < 3; ++k) {
       EXPECT_GE(v[k], cells[0].surface.box.lo[k] - 1e-7);
@@ -124,14 +124,14 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
 }
 
 TEST(Polygonize, TopologyCountsDefects) {
-  TriangleMesh m;
+  io::TriangleMesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   m.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};  // a closed, outward tetrahedron
-  EXPECT_TRUE(mesh_topology(m).watertight());
+  EXPECT_TRUE(mesh::mesh_topology(m).watertight());
   m.triangles[3] = {0, 2, 3};  // flipped face
-  EXPECT_EQ(mesh_topology(m).inconsistent_edges, 3u);
+  EXPECT_EQ(mesh::mesh_topology(m).inconsistent_edges, 3u);
   m.triangles.pop_back();  // open
-  EXPECT_EQ(mesh_topology(m).boundary_edges, 3u);
+  EXPECT_EQ(mesh::mesh_topology(m).boundary_edges, 3u);
 }
 
 }  // namespace

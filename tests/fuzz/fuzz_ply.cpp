@@ -12,12 +12,12 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
   try {
-    quadrics::CloudReadReport report;
-    (void)quadrics::parse_ply_cloud(bytes, "fuzz.ply", &report);
+    quadrics::io::CloudReadReport report;
+    (void)quadrics::io::parse_ply_cloud(bytes, "fuzz.ply", &report);
   } catch (const std::runtime_error&) {
   }
   try {
-    (void)quadrics::parse_mesh(bytes, quadrics::MeshFormat::ply, "fuzz.ply");
+    (void)quadrics::io::parse_mesh(bytes, quadrics::io::MeshFormat::ply, "fuzz.ply");
   } catch (const std::runtime_error&) {
   }
   return 0;

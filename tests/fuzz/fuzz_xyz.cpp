@@ -10,12 +10,12 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
-    quadrics::CloudReadReport report;
-    (void)quadrics::parse_xyz_cloud(text, "fuzz.xyz", &report);
+    quadrics::io::CloudReadReport report;
+    (void)quadrics::io::parse_xyz_cloud(text, "fuzz.xyz", &report);
   } catch (const std::runtime_error&) {
   }
   try {
-    (void)quadrics::parse_off_cloud(text, "fuzz.off");
+    (void)quadrics::io::parse_off_cloud(text, "fuzz.off");
   } catch (const std::runtime_error&) {
   }
   return 0;

@@ -21,11 +21,11 @@ namespace quadrics::test {
 // Appends PLY body values: binary (host LE, swapped for BE) or ascii tokens.
 class PlyBody {
  public:
-  explicit PlyBody(ply::Encoding encoding) : encoding_(encoding) {}
+  explicit PlyBody(io::ply::Encoding encoding) : encoding_(encoding) {}
 
   // `type` is a PLY type name ("uchar", "float64", ...).
   void put(const std::string& type, double value) {
-    if (encoding_ == ply::Encoding::ascii) {
+    if (encoding_ == io::ply::Encoding::ascii) {
       std::ostringstream s;
       s.precision(17);
       s << value;
@@ -43,7 +43,7 @@ class PlyBody {
     else throw std::logic_error("PlyBody: unknown type " + type);
   }
   void end_record() {
-    if (encoding_ == ply::Encoding::ascii) bytes += "\n";
+    if (encoding_ == io::ply::Encoding::ascii) bytes += "\n";
   }
 
   std::string bytes;
@@ -53,27 +53,27 @@ class PlyBody {
   void put_binary(T value) {
     char raw[sizeof(T)];
     std::memcpy(raw, &value, sizeof(T));
-    if (encoding_ == ply::Encoding::binary_big_endian)
+    if (encoding_ == io::ply::Encoding::binary_big_endian)
       for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(raw[i], raw[sizeof(T) - 1 - i]);
     bytes.append(raw, sizeof(T));
   }
-  ply::Encoding encoding_;
+  io::ply::Encoding encoding_;
 };
 
-inline std::string format_line(ply::Encoding encoding) {
+inline std::string format_line(io::ply::Encoding encoding) {
   switch (encoding) {
-    case ply::Encoding::ascii: return "format ascii 1.0\n";
-    case ply::Encoding::binary_little_endian: return "format binary_little_endian 1.0\n";
-    case ply::Encoding::binary_big_endian: return "format binary_big_endian 1.0\n";
+    case io::ply::Encoding::ascii: return "format ascii 1.0\n";
+    case io::ply::Encoding::binary_little_endian: return "format binary_little_endian 1.0\n";
+    case io::ply::Encoding::binary_big_endian: return "format binary_big_endian 1.0\n";
   }
   return {};
 }
 
-inline const char* encoding_name(ply::Encoding encoding) {
+inline const char* encoding_name(io::ply::Encoding encoding) {
   switch (encoding) {
-    case ply::Encoding::ascii: return "ascii";
-    case ply::Encoding::binary_little_endian: return "le";
-    case ply::Encoding::binary_big_endian: return "be";
+    case io::ply::Encoding::ascii: return "ascii";
+    case io::ply::Encoding::binary_little_endian: return "le";
+    case io::ply::Encoding::binary_big_endian: return "be";
   }
   return "?";
 }

@@ -42,8 +42,8 @@ Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3
 
 // An irregular closed-ish mesh: an octahedron with uneven radii, plus a degenerate triangle
 // (collinear points) far away that must never receive a sample.
-TriangleMesh test_mesh() {
-  TriangleMesh m;
+io::TriangleMesh test_mesh() {
+  io::TriangleMesh m;
   m.vertices = {{2, 0, 0}, {-1, 0, 0}, {0, 1.5f, 0}, {0, -0.5f, 0}, {0, 0, 3}, {0, 0, -1},
                 {10, 10, 10}, {11, 11, 11}, {12, 12, 12}};
   m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5},
@@ -51,7 +51,7 @@ TriangleMesh test_mesh() {
   return m;
 }
 
-Vector3d face_normal(const TriangleMesh& m, std::size_t t) {
+Vector3d face_normal(const io::TriangleMesh& m, std::size_t t) {
   const auto& tri = m.triangles[t];
   const Vector3d n = (vec(m.vertices[tri[1]]) - vec(m.vertices[tri[0]]))
                          .cross(vec(m.vertices[tri[2]]) - vec(m.vertices[tri[0]]));
@@ -59,9 +59,9 @@ Vector3d face_normal(const TriangleMesh& m, std::size_t t) {
 }
 
 TEST(Sampler, PointsLieOnTheirFacesWithExactNormals) {
-  const TriangleMesh mesh = test_mesh();
-  SampleStats stats;
-  const PointCloud cloud = sample_mesh(mesh, {.count = 20000, .noise = 0, .seed = 7}, &stats);
+  const io::TriangleMesh mesh = test_mesh();
+  mesh::SampleStats stats;
+  const io::PointCloud cloud = sample_mesh(mesh, {.count = 20000, .noise = 0, .seed = 7}, &stats);
   ASSERT_EQ(cloud.size(), 20000u);
   ASSERT_TRUE(cloud.has_normals());
   EXPECT_EQ(stats.degenerate_triangles, 2u);
@@ -83,11 +83,11 @@ TEST(Sampler, PointsLieOnTheirFacesWithExactNormals) {
 
 TEST(Sampler, AreaUniform) {
   // Two triangles with areas 1 and 3: a quarter of the samples on the first.
-  TriangleMesh m;
+  io::TriangleMesh m;
   m.vertices = {{0, 0, 0}, {2, 0, 0}, {0, 1, 0}, {0, 0, 5}, {6, 0, 5}, {0, 1, 5}};
   m.triangles = {{0, 1, 2}, {3, 4, 5}};
   const std::size_t n = 40000;
-  const PointCloud c = sample_mesh(m, {.count = n, .noise = 0, .seed = 3});
+  const io::PointCloud c = mesh::sample_mesh(m, {.count = n, .noise = 0, .seed = 3});
   std::size_t first = 0, left_half = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (c.z[i] < 2.5f) {
@@ -102,32 +102,32 @@ TEST(Sampler, AreaUniform) {
 }
 
 TEST(Sampler, DeterministicPerSeedWhateverTheThreadCount) {
-  const TriangleMesh mesh = test_mesh();
-  const SampleOptions options{.count = 50000, .noise = 0.01, .seed = 42};
-  const PointCloud a = sample_mesh(mesh, options);
-  PointCloud b;
+  const io::TriangleMesh mesh = test_mesh();
+  const mesh::SampleOptions options{.count = 50000, .noise = 0.01, .seed = 42};
+  const io::PointCloud a = sample_mesh(mesh, options);
+  io::PointCloud b;
   {
     tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
-    b = sample_mesh(mesh, options);
+    b = mesh::sample_mesh(mesh, options);
   }
   EXPECT_EQ(a.x, b.x);
   EXPECT_EQ(a.y, b.y);
   EXPECT_EQ(a.z, b.z);
   EXPECT_EQ(a.nx, b.nx);
-  SampleOptions other = options;
+  mesh::SampleOptions other = options;
   other.seed = 43;
-  const PointCloud c = sample_mesh(mesh, other);
+  const io::PointCloud c = sample_mesh(mesh, other);
   std::size_t same = 0;
   for (std::size_t i = 0; i < a.size(); ++i) same += a.x[i] == c.x[i];
   EXPECT_LT(same, a.size() / 100);
 }
 
 TEST(Sampler, NoiseMovesAlongTheNormalWithTheRequestedSigma) {
-  const TriangleMesh mesh = test_mesh();
-  SampleStats stats;
+  const io::TriangleMesh mesh = test_mesh();
+  mesh::SampleStats stats;
   const std::size_t n = 40000;
-  const PointCloud clean = sample_mesh(mesh, {.count = n, .noise = 0, .seed = 5}, &stats);
-  const PointCloud noisy = sample_mesh(mesh, {.count = n, .noise = 0.002, .seed = 5});
+  const io::PointCloud clean = sample_mesh(mesh, {.count = n, .noise = 0, .seed = 5}, &stats);
+  const io::PointCloud noisy = mesh::sample_mesh(mesh, {.count = n, .noise = 0.002, .seed = 5});
   const double sigma = 0.002 * stats.diagonal;
   EXPECT_NEAR(stats.diagonal, Vector3d(13, 12.5, 13).norm(), 1e-9);  // box (-1,-0.5,-1)..(12,12,12)
   double sum = 0, sum2 = 0, tangential = 0;
@@ -148,9 +148,9 @@ TEST(Sampler, NoiseMovesAlongTheNormalWithTheRequestedSigma) {
 
 TEST(Sampler, SamplesTheBunny) {
   const auto path = std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
-  const TriangleMesh mesh = read_mesh(path);
-  SampleStats stats;
-  const PointCloud c = sample_mesh(mesh, {.count = 10000, .noise = 0, .seed = 1}, &stats);
+  const io::TriangleMesh mesh = io::read_mesh(path);
+  mesh::SampleStats stats;
+  const io::PointCloud c = sample_mesh(mesh, {.count = 10000, .noise = 0, .seed = 1}, &stats);
   EXPECT_EQ(c.size(), 10000u);
   EXPECT_GT(stats.area, 0);
   std::array<float, 3> lo, hi;
@@ -165,19 +165,19 @@ TEST(Sampler, SamplesTheBunny) {
 }
 
 TEST(SamplerErrors, BadMeshesAndOptions) {
-  const TriangleMesh mesh = test_mesh();
-  EXPECT_ERROR_CONTAINS(sample_mesh(mesh, {.count = 0}), "sample count must be positive");
-  EXPECT_ERROR_CONTAINS(sample_mesh(mesh, {.count = 1, .noise = -1}), "noise");
-  EXPECT_ERROR_CONTAINS(sample_mesh(mesh, {.count = 1, .noise = std::nan("")}), "noise");
-  TriangleMesh empty;
+  const io::TriangleMesh mesh = test_mesh();
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(mesh, {.count = 0}), "sample count must be positive");
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(mesh, {.count = 1, .noise = -1}), "noise");
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(mesh, {.count = 1, .noise = std::nan("")}), "noise");
+  io::TriangleMesh empty;
   empty.vertices = {{0, 0, 0}};
-  EXPECT_ERROR_CONTAINS(sample_mesh(empty, {.count = 10}), "no triangles");
-  TriangleMesh flat;
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(empty, {.count = 10}), "no triangles");
+  io::TriangleMesh flat;
   flat.vertices = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}};
   flat.triangles = {{0, 1, 2}, {0, 0, 1}};
-  EXPECT_ERROR_CONTAINS(sample_mesh(flat, {.count = 10}), "no area (2 triangles, all degenerate)");
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(flat, {.count = 10}), "no area (2 triangles, all degenerate)");
   flat.triangles = {{0, 1, 3}};
-  EXPECT_ERROR_CONTAINS(sample_mesh(flat, {.count = 10}), "out-of-range vertex index");
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(flat, {.count = 10}), "out-of-range vertex index");
 }
 
 }  // namespace

@@ -8,13 +8,13 @@ namespace quadrics {
 namespace {
 
 TEST(XyzCloud, ThreeAndSixColumnsWithComments) {
-  const PointCloud three = parse_xyz_cloud("# a comment\n\n1 2 3\n  4\t5 6  # trailing\r\n+7,8,-9e-1\n", "t.xyz");
+  const io::PointCloud three = io::parse_xyz_cloud("# a comment\n\n1 2 3\n  4\t5 6  # trailing\r\n+7,8,-9e-1\n", "t.xyz");
   ASSERT_EQ(three.size(), 3u);
   EXPECT_FALSE(three.has_normals());
   EXPECT_EQ(three.x[1], 4.0f);
   EXPECT_EQ(three.x[2], 7.0f);
   EXPECT_EQ(three.z[2], -0.9f);
-  const PointCloud six = parse_xyz_cloud("0 0 0 0 0 2\n1 1 1 0 -3 0\n", "t.xyz");
+  const io::PointCloud six = io::parse_xyz_cloud("0 0 0 0 0 2\n1 1 1 0 -3 0\n", "t.xyz");
   ASSERT_TRUE(six.has_normals());
   EXPECT_EQ(six.nz[0], 1.0f);
   EXPECT_EQ(six.ny[1], -1.0f);
@@ -22,41 +22,41 @@ TEST(XyzCloud, ThreeAndSixColumnsWithComments) {
 
 TEST(XyzCloud, WriteReadRoundTripIsExact) {
   test::TempDir dir;
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 500; ++i) {
     cloud.x.push_back(std::sin(0.37f * i) * 1e-7f);
     cloud.y.push_back(std::cos(0.11f * i) * 3e5f);
     cloud.z.push_back(1.0f / (i + 1));
     cloud.nx.push_back(0), cloud.ny.push_back(std::cos(0.2f * i)), cloud.nz.push_back(std::sin(0.2f * i));
   }
-  write_cloud(dir.file("c.xyz"), cloud);
-  const PointCloud back = read_cloud(dir.file("c.xyz"));
+  io::write_cloud(dir.file("c.xyz"), cloud);
+  const io::PointCloud back = io::read_cloud(dir.file("c.xyz"));
   EXPECT_EQ(back.x, cloud.x);
   EXPECT_EQ(back.y, cloud.y);
   EXPECT_EQ(back.z, cloud.z);
   ASSERT_EQ(back.ny.size(), cloud.ny.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) EXPECT_NEAR(back.ny[i], cloud.ny[i], 1e-6);
   cloud.nx.clear(), cloud.ny.clear(), cloud.nz.clear();
-  write_xyz_cloud(dir.file("d.txt"), cloud);
-  EXPECT_EQ(read_cloud(dir.file("d.txt")).x, cloud.x);
+  io::write_xyz_cloud(dir.file("d.txt"), cloud);
+  EXPECT_EQ(io::read_cloud(dir.file("d.txt")).x, cloud.x);
 }
 
 TEST(XyzCloudErrors, ColumnsNumbersAndValues) {
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3 0 0 1\n# c\n4 5 6\n", "x.xyz"),
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3 0 0 1\n# c\n4 5 6\n", "x.xyz"),
                         "x.xyz:3: expected 6 columns like line 1, found 3");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3\n4 5 6 7 8 9 10 11\n", "x.xyz"),
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n4 5 6 7 8 9 10 11\n", "x.xyz"),
                         "x.xyz:2: expected 3 columns like line 1, found more than 7");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3 4\n", "x.xyz"), "x.xyz:1: expected 3 (x y z) or 6");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3\n1 2 x3\n", "x.xyz"), "x.xyz:2: bad number 'x3'");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3\n1 inf 3\n", "x.xyz"), "x.xyz:2: non-finite coordinate");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3\nnan 2 3\n", "x.xyz"), "x.xyz:2: non-finite coordinate");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3\n1e39 2 3\n", "x.xyz"), "x.xyz:2: non-finite coordinate");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 2 3 nan 0 0\n", "x.xyz"), "x.xyz: point 0 has a non-finite normal");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("# only comments\n\n", "x.xyz"), "x.xyz: empty cloud");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("", "x.xyz"), "x.xyz: empty cloud");
-  EXPECT_ERROR_CONTAINS(parse_xyz_cloud("1 1 1\n1 1 1\n", "x.xyz"), "x.xyz: all 2 points are identical");
-  CloudReadReport report;
-  const PointCloud c = parse_xyz_cloud("0 0 0 0 0 0\n1 0 0 1 0 0\n0 1 0 0 1 0\n", "x.xyz", &report);
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3 4\n", "x.xyz"), "x.xyz:1: expected 3 (x y z) or 6");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n1 2 x3\n", "x.xyz"), "x.xyz:2: bad number 'x3'");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n1 inf 3\n", "x.xyz"), "x.xyz:2: non-finite coordinate");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\nnan 2 3\n", "x.xyz"), "x.xyz:2: non-finite coordinate");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n1e39 2 3\n", "x.xyz"), "x.xyz:2: non-finite coordinate");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3 nan 0 0\n", "x.xyz"), "x.xyz: point 0 has a non-finite normal");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("# only comments\n\n", "x.xyz"), "x.xyz: empty cloud");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("", "x.xyz"), "x.xyz: empty cloud");
+  EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 1 1\n1 1 1\n", "x.xyz"), "x.xyz: all 2 points are identical");
+  io::CloudReadReport report;
+  const io::PointCloud c = parse_xyz_cloud("0 0 0 0 0 0\n1 0 0 1 0 0\n0 1 0 0 1 0\n", "x.xyz", &report);
   EXPECT_EQ(report.dropped_zero_normals, 1u);
   EXPECT_EQ(c.size(), 2u);
 }
@@ -69,7 +69,7 @@ const char* kOctahedron =
     "3 0 2 4\n3 2 1 4\n3 1 3 4\n3 3 0 4\n3 2 0 5\n3 1 2 5\n3 3 1 5\n3 0 3 5\n";
 
 TEST(OffCloud, FacesGiveAreaWeightedVertexNormals) {
-  const PointCloud c = parse_off_cloud(kOctahedron, "o.off");
+  const io::PointCloud c = io::parse_off_cloud(kOctahedron, "o.off");
   ASSERT_EQ(c.size(), 6u);
   ASSERT_TRUE(c.has_normals());
   for (std::size_t i = 0; i < 6; ++i) {
@@ -81,7 +81,7 @@ TEST(OffCloud, FacesGiveAreaWeightedVertexNormals) {
 
 TEST(OffCloud, AreaWeightingFavoursTheLargerFace) {
   // Vertex 0 is shared by a big triangle in z=0 (normal +z) and a small one in x=0 (normal +x).
-  const PointCloud c = parse_off_cloud(
+  const io::PointCloud c = io::parse_off_cloud(
       "OFF\n5 2 0\n0 0 0\n4 0 0\n0 4 0\n0 0 1\n0 -1 0\n3 0 1 2\n3 0 3 4\n", "w.off");
   // Areas 8 and 0.5: normal direction (0.5, 0, 8) normalized.
   const double len = std::sqrt(0.25 + 64.0);
@@ -90,34 +90,34 @@ TEST(OffCloud, AreaWeightingFavoursTheLargerFace) {
 }
 
 TEST(OffCloud, VerticesOnlyAndNoff) {
-  const PointCloud plain = parse_off_cloud("OFF 3 0 0\n0 0 0\n1 0 0\n0 1 0\n", "p.off");
+  const io::PointCloud plain = io::parse_off_cloud("OFF 3 0 0\n0 0 0\n1 0 0\n0 1 0\n", "p.off");
   EXPECT_EQ(plain.size(), 3u);
   EXPECT_FALSE(plain.has_normals());
-  const PointCloud noff = parse_off_cloud("NOFF\n2 0 0\n0 0 0 0 0 2\n1 0 0 0 1 0\n", "n.off");
+  const io::PointCloud noff = io::parse_off_cloud("NOFF\n2 0 0\n0 0 0 0 0 2\n1 0 0 0 1 0\n", "n.off");
   ASSERT_TRUE(noff.has_normals());
   EXPECT_EQ(noff.nz[0], 1.0f);
   test::TempDir dir;
-  EXPECT_EQ(read_cloud(dir.write("o.off", kOctahedron)).size(), 6u);
+  EXPECT_EQ(io::read_cloud(dir.write("o.off", kOctahedron)).size(), 6u);
   // Unreferenced vertices have no normal: dropped and counted.
-  CloudReadReport report;
-  const PointCloud partial =
+  io::CloudReadReport report;
+  const io::PointCloud partial =
       parse_off_cloud("OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n5 5 5\n3 0 1 2\n", "u.off", &report);
   EXPECT_EQ(partial.size(), 3u);
   EXPECT_EQ(report.dropped_zero_normals, 1u);
 }
 
 TEST(OffCloudErrors, BadInput) {
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n3 0 0\n0 0 0\n1 0 0\n", "x.off"), "x.off: truncated: vertex 2 of 3");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n", "x.off"), "x.off: truncated: face 0 of 1");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n2 0 0\n0 0 0\n1 0 0\n0 1 0\n", "x.off"),
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 0 0\n0 0 0\n1 0 0\n", "x.off"), "x.off: truncated: vertex 2 of 3");
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n", "x.off"), "x.off: truncated: face 0 of 1");
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n2 0 0\n0 0 0\n1 0 0\n0 1 0\n", "x.off"),
                         "unexpected data after the last face");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "x.off"),
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "x.off"),
                         "face 0: vertex index 3 out of range (3 vertices)");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n3 0 0\n0 0 0\n1 nan 0\n0 1 0\n", "x.off"),
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 0 0\n0 0 0\n1 nan 0\n0 1 0\n", "x.off"),
                         "vertex 1 has a non-finite coordinate");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n0 0 0\n", "x.off"), "x.off: mesh has no vertices");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("PFF\n", "x.off"), "x.off: not an OFF file");
-  EXPECT_ERROR_CONTAINS(parse_off_cloud("OFF\n3 0 0\n1 1 1\n1 1 1\n1 1 1\n", "x.off"), "all 3 points are identical");
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n0 0 0\n", "x.off"), "x.off: mesh has no vertices");
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("PFF\n", "x.off"), "x.off: not an OFF file");
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 0 0\n1 1 1\n1 1 1\n1 1 1\n", "x.off"), "all 3 points are identical");
 }
 
 }  // namespace

@@ -37,10 +37,10 @@ inline Eigen::Vector3d closest_barycentric(const Eigen::Vector3d& p, const Eigen
   return {1 - v - w, v, w};
 }
 
-inline std::vector<Eigen::Vector3d> smooth_normals(const TriangleMesh& mesh, const PointCloud& samples) {
+inline std::vector<Eigen::Vector3d> smooth_normals(const io::TriangleMesh& mesh, const io::PointCloud& samples) {
   auto vtx = [&](std::uint32_t i) { return Eigen::Vector3d(mesh.vertices[i][0], mesh.vertices[i][1], mesh.vertices[i][2]); };
   std::vector<Eigen::Vector3d> vn(mesh.vertices.size(), Eigen::Vector3d::Zero());
-  PointCloud centroids;
+  io::PointCloud centroids;
   for (const auto& t : mesh.triangles) {
     const Eigen::Vector3d a = vtx(t[0]), b = vtx(t[1]), c = vtx(t[2]);
     const Eigen::Vector3d n = (b - a).cross(c - a);  // area-weighted
@@ -49,7 +49,7 @@ inline std::vector<Eigen::Vector3d> smooth_normals(const TriangleMesh& mesh, con
     centroids.x.push_back(float(m.x())), centroids.y.push_back(float(m.y())), centroids.z.push_back(float(m.z()));
   }
   for (auto& n : vn) n.normalize();
-  const PointIndex index(centroids);
+  const reconstruction::PointIndex index(centroids);
   std::vector<Eigen::Vector3d> out(samples.size());
   tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t i) {
     std::vector<std::uint32_t> ids; std::vector<float> d2;

@@ -13,7 +13,7 @@ namespace {
 
 using Vec = Vec3;
 
-void add(PointCloud& c, const Vec& p) {
+void add(io::PointCloud& c, const Vec& p) {
   c.x.push_back(static_cast<float>(p[0]));
   c.y.push_back(static_cast<float>(p[1]));
   c.z.push_back(static_cast<float>(p[2]));
@@ -27,7 +27,7 @@ Vec unit_gaussian(std::mt19937& rng) {
 }
 
 // Points on a sphere, with their outward normals.
-void sample_sphere(PointCloud& c, std::vector<Vec>& truth, std::size_t n, const Vec& center,
+void sample_sphere(io::PointCloud& c, std::vector<Vec>& truth, std::size_t n, const Vec& center,
                    double radius, unsigned seed) {
   std::mt19937 rng(seed);
   for (std::size_t i = 0; i < n; ++i) {
@@ -38,7 +38,7 @@ void sample_sphere(PointCloud& c, std::vector<Vec>& truth, std::size_t n, const 
 }
 
 // Area-uniform points on a torus around z (rejection on the tube angle), outward normals.
-void sample_torus(PointCloud& c, std::vector<Vec>& truth, std::size_t n, double major,
+void sample_torus(io::PointCloud& c, std::vector<Vec>& truth, std::size_t n, double major,
                   double minor, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> angle(0.0, 2.0 * std::numbers::pi), u(0.0, 1.0);
@@ -53,7 +53,7 @@ void sample_torus(PointCloud& c, std::vector<Vec>& truth, std::size_t n, double 
   }
 }
 
-double dot(const PointCloud& c, std::size_t i, const Vec& v) {
+double dot(const io::PointCloud& c, std::size_t i, const Vec& v) {
   return c.nx[i] * v[0] + c.ny[i] * v[1] + c.nz[i] * v[2];
 }
 
@@ -62,7 +62,7 @@ struct Agreement {
   double mean_degrees = 0;  // unoriented angle to the truth
 };
 
-Agreement compare(const PointCloud& c, const std::vector<Vec>& truth) {
+Agreement compare(const io::PointCloud& c, const std::vector<Vec>& truth) {
   Agreement a;
   for (std::size_t i = 0; i < c.size(); ++i) {
     const double d = dot(c, i, truth[i]);
@@ -73,7 +73,7 @@ Agreement compare(const PointCloud& c, const std::vector<Vec>& truth) {
   return a;
 }
 
-void expect_unit_and_finite(const PointCloud& c) {
+void expect_unit_and_finite(const io::PointCloud& c) {
   ASSERT_TRUE(c.has_normals());
   ASSERT_EQ(c.nx.size(), c.size());
   for (std::size_t i = 0; i < c.size(); ++i) {
@@ -85,11 +85,11 @@ void expect_unit_and_finite(const PointCloud& c) {
 }
 
 TEST(Normals, SphereAllOutward) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_sphere(cloud, truth, 20000, {0.3, -0.2, 0.1}, 2.0, 1);
-  NormalReport report;
-  estimate_normals(cloud, {}, &report);
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
   expect_unit_and_finite(cloud);
   const Agreement a = compare(cloud, truth);
   EXPECT_EQ(a.flipped, 0u);
@@ -102,11 +102,11 @@ TEST(Normals, SphereAllOutward) {
 }
 
 TEST(Normals, TorusAllOutward) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_torus(cloud, truth, 30000, 1.0, 0.3, 2);
-  NormalReport report;
-  estimate_normals(cloud, {}, &report);
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
   expect_unit_and_finite(cloud);
   const Agreement a = compare(cloud, truth);
   EXPECT_EQ(a.flipped, 0u);
@@ -116,30 +116,30 @@ TEST(Normals, TorusAllOutward) {
 }
 
 TEST(Normals, SeparateSpheresAreSeededEach) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_sphere(cloud, truth, 5000, {0, 0, 0}, 1.0, 3);
   sample_sphere(cloud, truth, 5000, {10, 0, -4}, 0.5, 4);
-  NormalReport report;
-  estimate_normals(cloud, {}, &report);
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
   EXPECT_EQ(report.components, 2u);
   EXPECT_EQ(compare(cloud, truth).flipped, 0u);
 }
 
 TEST(Normals, SameResultForAnyThreadCount) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_torus(cloud, truth, 20000, 1.0, 0.4, 5);
-  PointCloud one = cloud, two = cloud;
+  io::PointCloud one = cloud, two = cloud;
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    estimate_normals(one, {});
+    reconstruction::estimate_normals(one, {});
   }
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-    estimate_normals(two, {});
+    reconstruction::estimate_normals(two, {});
   }
-  estimate_normals(cloud, {});
+  reconstruction::estimate_normals(cloud, {});
   EXPECT_EQ(one.nx, two.nx);
   EXPECT_EQ(one.ny, two.ny);
   EXPECT_EQ(one.nz, two.nz);
@@ -147,8 +147,8 @@ TEST(Normals, SameResultForAnyThreadCount) {
 }
 
 // A wavy height field seen from above and from below.
-PointCloud height_field(std::size_t side) {
-  PointCloud c;
+io::PointCloud height_field(std::size_t side) {
+  io::PointCloud c;
   for (std::size_t i = 0; i < side; ++i)
     for (std::size_t j = 0; j < side; ++j) {
       const double x = double(i) / double(side), y = double(j) / double(side);
@@ -159,11 +159,11 @@ PointCloud height_field(std::size_t side) {
 
 TEST(Normals, OrientTowardSensor) {
   for (double side : {1.0, -1.0}) {
-    PointCloud cloud = height_field(100);
-    NormalOptions options;
+    io::PointCloud cloud = height_field(100);
+    reconstruction::NormalOptions options;
     options.orient_toward = Vec{0.5, 0.5, 3.0 * side};
-    NormalReport report;
-    estimate_normals(cloud, options, &report);
+    reconstruction::NormalReport report;
+    reconstruction::estimate_normals(cloud, options, &report);
     for (std::size_t i = 0; i < cloud.size(); ++i) ASSERT_GT(cloud.nz[i] * side, 0.5f) << i;
     EXPECT_EQ(report.disagreeing, 0u);
     EXPECT_EQ(report.components, 0u);
@@ -171,37 +171,37 @@ TEST(Normals, OrientTowardSensor) {
 }
 
 TEST(Normals, DisagreementCountsFlippedPoints) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_sphere(cloud, truth, 20000, {0, 0, 0}, 1.0, 6);
-  const PointIndex index(cloud);
-  const NeighbourGraph graph = build_neighbour_graph(cloud, index, 16);
-  estimate_unoriented_normals(cloud, index, graph);
-  orient_by_propagation(cloud, graph);
-  EXPECT_EQ(count_disagreeing(cloud, graph), 0u);
+  const reconstruction::PointIndex index(cloud);
+  const reconstruction::NeighbourGraph graph = build_neighbour_graph(cloud, index, 16);
+  reconstruction::estimate_unoriented_normals(cloud, index, graph);
+  reconstruction::orient_by_propagation(cloud, graph);
+  EXPECT_EQ(reconstruction::count_disagreeing(cloud, graph), 0u);
   std::size_t flipped = 0;
   for (std::size_t i = 0; i < cloud.size(); i += 20, ++flipped)  // 5%, isolated
     cloud.nx[i] = -cloud.nx[i], cloud.ny[i] = -cloud.ny[i], cloud.nz[i] = -cloud.nz[i];
-  const std::size_t disagreeing = count_disagreeing(cloud, graph);
+  const std::size_t disagreeing = reconstruction::count_disagreeing(cloud, graph);
   EXPECT_GE(disagreeing, flipped * 9 / 10);
   EXPECT_LE(disagreeing, flipped * 11 / 10);
 }
 
 TEST(Normals, NeighbourGraphListsSelfFirstEvenAmongManyCopies) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 40; ++i) add(cloud, {1, 1, 1});  // 40 copies, more than k
   for (int i = 0; i < 40; ++i) add(cloud, {double(i), 0, 0});
-  const PointIndex index(cloud);
-  const NeighbourGraph graph = build_neighbour_graph(cloud, index, 8);
+  const reconstruction::PointIndex index(cloud);
+  const reconstruction::NeighbourGraph graph = build_neighbour_graph(cloud, index, 8);
   ASSERT_EQ(graph.size(), cloud.size());
   for (std::uint32_t i = 0; i < cloud.size(); ++i) EXPECT_EQ(graph.of(i)[0], i);
 }
 
 TEST(Normals, CollinearPointsGetAPerpendicularNormal) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 200; ++i) add(cloud, {0.01 * i, 0.02 * i, -0.005 * i});
-  NormalReport report;
-  estimate_normals(cloud, {}, &report);
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
   expect_unit_and_finite(cloud);
   EXPECT_EQ(report.degenerate, cloud.size());
   const double l = std::sqrt(1.0 + 4.0 + 0.25);
@@ -210,20 +210,20 @@ TEST(Normals, CollinearPointsGetAPerpendicularNormal) {
 }
 
 TEST(Normals, CoincidentPointsGetADefinedNormal) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 30; ++i) add(cloud, {2, 3, 4});
-  NormalReport report;
-  estimate_normals(cloud, {}, &report);
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
   expect_unit_and_finite(cloud);
   EXPECT_EQ(report.degenerate, cloud.size());
 }
 
 TEST(Normals, TinyCloudsWork) {
   for (std::size_t n : {1, 2, 3, 5}) {
-    PointCloud cloud;
+    io::PointCloud cloud;
     for (std::size_t i = 0; i < n; ++i) add(cloud, {double(i), double(i * i), 0.0});
-    NormalReport report;
-    estimate_normals(cloud, {}, &report);
+    reconstruction::NormalReport report;
+    reconstruction::estimate_normals(cloud, {}, &report);
     expect_unit_and_finite(cloud);
     EXPECT_EQ(report.k, n);
   }
@@ -231,12 +231,12 @@ TEST(Normals, TinyCloudsWork) {
 
 TEST(Normals, DuplicatedSurfacePointsWidenTheirNeighbourhood) {
   // Every point of a plane patch 20 times: its 16 nearest are all copies of itself.
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 30; ++i)
     for (int j = 0; j < 30; ++j)
       for (int copy = 0; copy < 20; ++copy) add(cloud, {0.1 * i, 0.1 * j, 0.02 * i});
-  NormalReport report;
-  estimate_normals(cloud, {}, &report);
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
   expect_unit_and_finite(cloud);
   EXPECT_EQ(report.degenerate, 0u);
   EXPECT_EQ(report.widened, cloud.size());
@@ -246,14 +246,14 @@ TEST(Normals, DuplicatedSurfacePointsWidenTheirNeighbourhood) {
 }
 
 TEST(Normals, RejectsBadInput) {
-  PointCloud empty;
-  EXPECT_THROW(estimate_normals(empty, {}), std::runtime_error);
-  PointCloud cloud = height_field(10);
-  NormalOptions small;
+  io::PointCloud empty;
+  EXPECT_THROW(reconstruction::estimate_normals(empty, {}), std::runtime_error);
+  io::PointCloud cloud = height_field(10);
+  reconstruction::NormalOptions small;
   small.k = 2;
-  EXPECT_THROW(estimate_normals(cloud, small), std::runtime_error);
+  EXPECT_THROW(reconstruction::estimate_normals(cloud, small), std::runtime_error);
   cloud.y[7] = std::nanf("");
-  EXPECT_THROW(estimate_normals(cloud, {}), std::runtime_error);
+  EXPECT_THROW(reconstruction::estimate_normals(cloud, {}), std::runtime_error);
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ struct Outcome {
   double face_mean_degrees = 0;  // unoriented angle to the sample's face normal
   double flipped = 0;            // fraction facing against the smooth normal
   double face_flipped = 0;       // fraction facing against the face normal
-  NormalReport report;
+  reconstruction::NormalReport report;
 };
 
 double degrees(double cosine) {
@@ -40,17 +40,17 @@ Outcome run(const Case& c) {
   const std::filesystem::path path = std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / c.mesh;
   if (!std::filesystem::exists(path))
     throw std::runtime_error(path.string() + ": missing (run scenes/fetch-data.sh)");
-  SampleOptions options;
+  mesh::SampleOptions options;
   options.count = 100000;
   options.noise = c.noise;
   options.seed = 7;
-  const TriangleMesh mesh = read_mesh(path);
-  const PointCloud truth = sample_mesh(mesh, options);
+  const io::TriangleMesh mesh = io::read_mesh(path);
+  const io::PointCloud truth = sample_mesh(mesh, options);
   const std::vector<Eigen::Vector3d> smooth = smooth_normals(mesh, truth);
-  PointCloud cloud = truth;
+  io::PointCloud cloud = truth;
   cloud.nx.clear(), cloud.ny.clear(), cloud.nz.clear();
   Outcome out;
-  estimate_normals(cloud, {}, &out.report);
+  reconstruction::estimate_normals(cloud, {}, &out.report);
   std::size_t flipped = 0, face_flipped = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3d n(cloud.nx[i], cloud.ny[i], cloud.nz[i]);

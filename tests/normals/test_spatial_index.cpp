@@ -11,14 +11,14 @@ namespace quadrics {
 namespace {
 
 // The same float arithmetic the index documents: float query, ((dx² + dy²) + dz²).
-float squared_distance(const PointCloud& c, std::size_t i, const Vec3& q) {
+float squared_distance(const io::PointCloud& c, std::size_t i, const Vec3& q) {
   const float dx = static_cast<float>(q[0]) - c.x[i];
   const float dy = static_cast<float>(q[1]) - c.y[i];
   const float dz = static_cast<float>(q[2]) - c.z[i];
   return dx * dx + dy * dy + dz * dz;
 }
 
-std::vector<std::uint32_t> brute_radius(const PointCloud& c, const Vec3& q,
+std::vector<std::uint32_t> brute_radius(const io::PointCloud& c, const Vec3& q,
                                         double r) {
   std::vector<std::uint32_t> out;
   const float bound = static_cast<float>(r * r);
@@ -28,7 +28,7 @@ std::vector<std::uint32_t> brute_radius(const PointCloud& c, const Vec3& q,
 }
 
 // All points by (squared distance, index): the k nearest are its first k entries.
-std::vector<std::pair<float, std::uint32_t>> brute_ranking(const PointCloud& c,
+std::vector<std::pair<float, std::uint32_t>> brute_ranking(const io::PointCloud& c,
                                                            const Vec3& q) {
   std::vector<std::pair<float, std::uint32_t>> all;
   for (std::size_t i = 0; i < c.size(); ++i)
@@ -39,11 +39,11 @@ std::vector<std::pair<float, std::uint32_t>> brute_ranking(const PointCloud& c,
 
 // Random points, with every fifth one an exact copy of an earlier point, and some on a coarse
 // grid so that equal distances occur.
-PointCloud random_cloud(std::size_t n, unsigned seed) {
+io::PointCloud random_cloud(std::size_t n, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   std::uniform_int_distribution<int> grid(-3, 3);
-  PointCloud c;
+  io::PointCloud c;
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0 && i % 5 == 0) {
       const std::size_t j = std::uniform_int_distribution<std::size_t>(0, i - 1)(rng);
@@ -58,7 +58,7 @@ PointCloud random_cloud(std::size_t n, unsigned seed) {
   return c;
 }
 
-std::vector<Vec3> queries(const PointCloud& c, unsigned seed) {
+std::vector<Vec3> queries(const io::PointCloud& c, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.2, 1.2);
   std::vector<Vec3> q;
@@ -73,8 +73,8 @@ std::vector<Vec3> queries(const PointCloud& c, unsigned seed) {
 class PointIndexVsBruteForce : public ::testing::TestWithParam<std::size_t> {};
 
 TEST_P(PointIndexVsBruteForce, NearestMatchesIncludingTiesAndKAboveN) {
-  const PointCloud cloud = random_cloud(GetParam(), 7u + static_cast<unsigned>(GetParam()));
-  const PointIndex index(cloud);
+  const io::PointCloud cloud = random_cloud(GetParam(), 7u + static_cast<unsigned>(GetParam()));
+  const reconstruction::PointIndex index(cloud);
   ASSERT_EQ(index.size(), cloud.size());
   std::vector<std::uint32_t> ids;
   std::vector<float> d2;
@@ -94,8 +94,8 @@ TEST_P(PointIndexVsBruteForce, NearestMatchesIncludingTiesAndKAboveN) {
 }
 
 TEST_P(PointIndexVsBruteForce, WithinRadiusMatchesAscending) {
-  const PointCloud cloud = random_cloud(GetParam(), 11u + static_cast<unsigned>(GetParam()));
-  const PointIndex index(cloud);
+  const io::PointCloud cloud = random_cloud(GetParam(), 11u + static_cast<unsigned>(GetParam()));
+  const reconstruction::PointIndex index(cloud);
   std::vector<std::uint32_t> ids;
   for (const auto& q : queries(cloud, 5)) {
     for (double r : {0.0, 0.05, 0.25, 0.5, 3.0}) {  // 0.25: points exactly on the sphere
@@ -110,8 +110,8 @@ INSTANTIATE_TEST_SUITE_P(Sizes, PointIndexVsBruteForce,
                                            std::size_t{1000}, std::size_t{8000}));
 
 TEST(PointIndex, EmptyCloudAnswersNothing) {
-  const PointCloud cloud;
-  const PointIndex index(cloud);
+  const io::PointCloud cloud;
+  const reconstruction::PointIndex index(cloud);
   std::vector<std::uint32_t> ids{1, 2};
   std::vector<float> d2{1.0f};
   index.nearest({0, 0, 0}, 4, ids, d2);
@@ -122,9 +122,9 @@ TEST(PointIndex, EmptyCloudAnswersNothing) {
 }
 
 TEST(PointIndex, AllPointsIdenticalBreaksTiesByIndex) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 100; ++i) cloud.x.push_back(1), cloud.y.push_back(2), cloud.z.push_back(3);
-  const PointIndex index(cloud);
+  const reconstruction::PointIndex index(cloud);
   std::vector<std::uint32_t> ids;
   std::vector<float> d2;
   index.nearest({1, 2, 3}, 10, ids, d2);
@@ -137,16 +137,16 @@ TEST(PointIndex, AllPointsIdenticalBreaksTiesByIndex) {
 }
 
 TEST(PointIndex, NegativeRadiusIsEmpty) {
-  const PointCloud cloud = random_cloud(50, 1);
-  const PointIndex index(cloud);
+  const io::PointCloud cloud = random_cloud(50, 1);
+  const reconstruction::PointIndex index(cloud);
   std::vector<std::uint32_t> ids;
   index.within_radius(cloud.point(0), -1.0, ids);
   EXPECT_TRUE(ids.empty());
 }
 
 TEST(PointIndex, ConcurrentQueriesAgreeWithSerial) {
-  const PointCloud cloud = random_cloud(50000, 2);
-  const PointIndex index(cloud);
+  const io::PointCloud cloud = random_cloud(50000, 2);
+  const reconstruction::PointIndex index(cloud);
   const std::size_t n = cloud.size(), k = 12;
   std::vector<std::uint32_t> serial(n * k), parallel(n * k);
   std::vector<std::uint32_t> ids;
@@ -165,9 +165,9 @@ TEST(PointIndex, ConcurrentQueriesAgreeWithSerial) {
 }
 
 TEST(PointIndex, MovedIndexStillAnswers) {
-  const PointCloud cloud = random_cloud(300, 4);
-  PointIndex a(cloud);
-  PointIndex b = std::move(a);
+  const io::PointCloud cloud = random_cloud(300, 4);
+  reconstruction::PointIndex a(cloud);
+  reconstruction::PointIndex b = std::move(a);
   std::vector<std::uint32_t> ids;
   std::vector<float> d2;
   b.nearest(cloud.point(10), 3, ids, d2);

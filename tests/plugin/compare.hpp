@@ -18,7 +18,7 @@ struct Agreement {
 
 // Shadow rays from the reference hit points toward a point light above the camera.
 inline std::vector<TestRay> shadow_rays(const std::vector<TestRay>& primary,
-                                        const std::vector<std::optional<quadrics::TracerHit>>& hits,
+                                        const std::vector<std::optional<quadrics::core::TracerHit>>& hits,
                                         const quadrics::Box3& box) {
   const double diag = box.diagonal();
   const std::array<double, 3> light{box.hi[0] + diag, box.hi[1] + 2 * diag, box.hi[2] + diag};
@@ -43,7 +43,7 @@ inline std::vector<TestRay> shadow_rays(const std::vector<TestRay>& primary,
   return out;
 }
 
-inline Agreement compare_with_reference(const quadrics::Model& model, std::optional<double> level,
+inline Agreement compare_with_reference(const quadrics::core::Model& model, std::optional<double> level,
                                         int width) {
   embree_quadrics::Device device("threads=1");
   embree_quadrics::QuadricGeometry geometry(device.get(), model, level);
@@ -51,7 +51,7 @@ inline Agreement compare_with_reference(const quadrics::Model& model, std::optio
   const unsigned geom_id = geometry.attach(scene.get());
   scene.commit();
   device.check();
-  const quadrics::KdTreeTracer tracer(model, level);
+  const quadrics::core::KdTreeTracer tracer(model, level);
   EXPECT_EQ(tracer.cells().size(), geometry.cells().size());
 
   const quadrics::Box3 box = geometry.bounds();

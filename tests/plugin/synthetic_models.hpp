@@ -43,7 +43,7 @@ inline AnalyticQuadric ellipsoid(quadrics::Vec3 c, quadrics::Vec3 r) {
 
 // The same function in a LocalFrame (x = center + l / inv_scale), divided by h^2 (h =
 // 1 / inv_scale) so the coefficients stay O(1) in small cells.
-inline quadrics::Quadric in_frame(const AnalyticQuadric& f, const quadrics::LocalFrame& frame) {
+inline quadrics::core::Quadric in_frame(const AnalyticQuadric& f, const quadrics::core::LocalFrame& frame) {
   const double h = 1 / frame.inv_scale;
   const auto& c = frame.center;
   quadrics::Vec3 lin;  // Q c + q
@@ -51,7 +51,7 @@ inline quadrics::Quadric in_frame(const AnalyticQuadric& f, const quadrics::Loca
     lin[i] = f.q[i];
     for (int j = 0; j < 3; ++j) lin[i] += f.Q[i][j] * c[j];
   }
-  quadrics::Quadric out;
+  quadrics::core::Quadric out;
   out.c = {f.Q[0][0], f.Q[0][1], f.Q[0][2], lin[0] / h, f.Q[1][1], f.Q[1][2], lin[1] / h,
            f.Q[2][2], lin[2] / h, f.eval(c) / (h * h)};
   return out;
@@ -75,10 +75,10 @@ inline bool crosses(const AnalyticQuadric& f, const quadrics::Box3& b) {
 // A complete tree to `depth` levels over the unit cube, median splits on the longest axis.
 // `surface_of(box)` picks the analytic surface of a cell (lets a model mix several surfaces).
 // Inner nodes get error 1 (never meet a level), leaves error 0.
-inline quadrics::Model build_model(int depth,
+inline quadrics::core::Model build_model(int depth,
                                    const std::function<AnalyticQuadric(const quadrics::Box3&)>& surface_of,
-                                   quadrics::ModelTransform transform = {}) {
-  quadrics::Model model;
+                                   quadrics::core::ModelTransform transform = {}) {
+  quadrics::core::Model model;
   model.transform = transform;
   model.diagonal = std::sqrt(3.0);
   model.nodes.push_back({});
@@ -87,24 +87,24 @@ inline quadrics::Model build_model(int depth,
   // Breadth-first so children are allocated in pairs after their parents.
   for (std::size_t next = 0; next < todo.size(); ++next) {
     const auto [index, level] = todo[next];
-    quadrics::TreeNode node = model.nodes[index];
-    quadrics::ClippedQuadric& cell = node.surface;
+    quadrics::core::TreeNode node = model.nodes[index];
+    quadrics::core::ClippedQuadric& cell = node.surface;
     const AnalyticQuadric f = surface_of(cell.box);
     cell.frame.center = cell.box.center();
     cell.frame.inv_scale = 1 / cell.box.diagonal();
     cell.quadric = in_frame(f, cell.frame);
     // Inner nodes are never empty (their children decide); leaves hold surface if it crosses.
-    cell.kind = level < depth || crosses(f, cell.box) ? quadrics::CellKind::General
-                                                      : quadrics::CellKind::Empty;
+    cell.kind = level < depth || crosses(f, cell.box) ? quadrics::core::CellKind::General
+                                                      : quadrics::core::CellKind::Empty;
     node.depth = std::uint8_t(level);
-    node.point_count = cell.kind == quadrics::CellKind::Empty ? 0 : 100;
+    node.point_count = cell.kind == quadrics::core::CellKind::Empty ? 0 : 100;
     node.error = level < depth ? 1.0 : 0.0;
     if (level < depth) {
       const int axis = cell.box.longest_axis();
       node.split_axis = std::uint8_t(axis);
       node.split = cell.box.center(axis);
       node.first_child = std::uint32_t(model.nodes.size());
-      quadrics::TreeNode lo, hi;
+      quadrics::core::TreeNode lo, hi;
       lo.surface.box = hi.surface.box = cell.box;
       lo.surface.box.hi[axis] = hi.surface.box.lo[axis] = node.split;
       model.nodes.push_back(lo);
@@ -118,14 +118,14 @@ inline quadrics::Model build_model(int depth,
 }
 
 // A sphere of radius 0.35 in the unit cube, 2^depth cells.
-inline quadrics::Model sphere_model(int depth = 9, quadrics::ModelTransform t = {}) {
+inline quadrics::core::Model sphere_model(int depth = 9, quadrics::core::ModelTransform t = {}) {
   const AnalyticQuadric s = ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35});
   return build_model(depth, [s](const quadrics::Box3&) { return s; }, t);
 }
 
 // Two different surfaces clipped to halves of the cube (x < 0.5: a sphere, else an
 // ellipsoid), so cells hold different functions and the surface has a seam at x = 0.5.
-inline quadrics::Model two_surface_model(int depth = 10, quadrics::ModelTransform t = {}) {
+inline quadrics::core::Model two_surface_model(int depth = 10, quadrics::core::ModelTransform t = {}) {
   const AnalyticQuadric a = ellipsoid({0.45, 0.5, 0.5}, {0.3, 0.3, 0.3});
   const AnalyticQuadric b = ellipsoid({0.55, 0.5, 0.5}, {0.4, 0.25, 0.3});
   return build_model(depth, [a, b](const quadrics::Box3& box) {

@@ -10,12 +10,12 @@ namespace {
 
 TEST(ExampleModel, WriteSphere) {
   const char* path = std::getenv("QUADRICS_EXAMPLE_MODEL");
-  const quadrics::Model model = plugin_test::sphere_model(8, {2.0, {-1, 0.5, -1}});
+  const quadrics::core::Model model = plugin_test::sphere_model(8, {2.0, {-1, 0.5, -1}});
   const std::filesystem::path out =
       path ? std::filesystem::path(path)
            : std::filesystem::temp_directory_path() / "plugin_example_sphere.qsm";
-  quadrics::save_model(out, model);
-  const quadrics::Model back = quadrics::load_model(out);
+  quadrics::core::save_model(out, model);
+  const quadrics::core::Model back = quadrics::core::load_model(out);
   EXPECT_EQ(back.cells().size(), model.cells().size());
   if (!path) std::filesystem::remove(out);
 }

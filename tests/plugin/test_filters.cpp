@@ -15,7 +15,7 @@ using plugin_test::TestRay;
 
 struct SphereScene {
   embree_quadrics::Device device{"threads=1"};
-  quadrics::Model model;
+  quadrics::core::Model model;
   embree_quadrics::QuadricGeometry geometry;
   embree_quadrics::Scene scene{device.get()};
   unsigned geom_id;
@@ -209,15 +209,15 @@ TEST(Device, EmbreeErrorsBecomeExceptions) {
 
 TEST(Geometry, BadInputIsRejectedWithAMessage) {
   embree_quadrics::Device device;
-  const quadrics::Model model = plugin_test::sphere_model(3);
-  EXPECT_THROW(quadrics::ModelTransform(0.0, {0, 0, 0}), std::runtime_error);
+  const quadrics::core::Model model = plugin_test::sphere_model(3);
+  EXPECT_THROW(quadrics::core::ModelTransform(0.0, {0, 0, 0}), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), nullptr), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), model, -1.0), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), std::filesystem::path("/nonexistent.qsm")),
                std::runtime_error);
   // Empty cells are dropped; primIDs index the non-empty ones.
-  std::vector<quadrics::LeafCell> cells = model.cells();
-  cells.insert(cells.begin(), quadrics::LeafCell{});
+  std::vector<quadrics::core::LeafCell> cells = model.cells();
+  cells.insert(cells.begin(), quadrics::core::LeafCell{});
   embree_quadrics::QuadricGeometry g(device.get(), cells, model.transform);
   EXPECT_EQ(g.cells().size(), model.cells().size());
   // Moves keep the geometry usable.

@@ -14,7 +14,7 @@ TEST(EmbreeVsKdTree, SphereFinestLeaves) {
 }
 
 TEST(EmbreeVsKdTree, TwoSurfacesWithTransform) {
-  const quadrics::ModelTransform t(2.5, {-1.0, 3.0, 0.25});
+  const quadrics::core::ModelTransform t(2.5, {-1.0, 3.0, 0.25});
   const plugin_test::Agreement a =
       plugin_test::compare_with_reference(plugin_test::two_surface_model(11, t), 0.0, 256);
   plugin_test::expect_agreement(a);
@@ -22,8 +22,8 @@ TEST(EmbreeVsKdTree, TwoSurfacesWithTransform) {
 
 TEST(EmbreeVsKdTree, CoarseCutIsOneCell) {
   // Inner nodes of the synthetic models have error 1 (x diagonal): level 1 cuts at the root.
-  const quadrics::Model model = plugin_test::sphere_model(6);
-  const quadrics::KdTreeTracer tracer(model, 1.0);
+  const quadrics::core::Model model = plugin_test::sphere_model(6);
+  const quadrics::core::KdTreeTracer tracer(model, 1.0);
   ASSERT_EQ(tracer.cells().size(), 1u);
   const plugin_test::Agreement a = plugin_test::compare_with_reference(model, 1.0, 128);
   plugin_test::expect_agreement(a);

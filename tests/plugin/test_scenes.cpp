@@ -32,7 +32,7 @@ Affine rotate_scale_translate(double angle, double scale, std::array<double, 3> 
 TEST(Instancing, TwoInstancesHitWithWorldNormals) {
   embree_quadrics::Device device("threads=1");
   // Sphere of radius 0.35 about (0.5,0.5,0.5) in the model's input frame (identity transform).
-  const quadrics::Model model = plugin_test::sphere_model(8);
+  const quadrics::core::Model model = plugin_test::sphere_model(8);
   embree_quadrics::QuadricGeometry geometry(device.get(), model);
   embree_quadrics::Scene object(device.get());
   geometry.attach(object.get());
@@ -165,13 +165,13 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
 // one padded box per cell), which the geometry reads in place.
 TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
   embree_quadrics::Device device;
-  const auto cells = quadrics::CellSet::cut(plugin_test::sphere_model(7));
+  const auto cells = quadrics::core::CellSet::cut(plugin_test::sphere_model(7));
   embree_quadrics::QuadricGeometry geometry(device.get(), cells);
   const std::size_t n = geometry.cells().size();
   ASSERT_GT(n, 50u);
   EXPECT_GE(geometry.memory_bytes(), n * sizeof(quadrics::Box3));
   EXPECT_LT(geometry.memory_bytes(), 2 * n * sizeof(quadrics::Box3));
-  const std::size_t per_cell = sizeof(quadrics::LeafCell) + sizeof(quadrics::Box3);
+  const std::size_t per_cell = sizeof(quadrics::core::LeafCell) + sizeof(quadrics::Box3);
   EXPECT_GE(cells->memory_bytes(), n * per_cell);
   EXPECT_LT(cells->memory_bytes(), 2 * n * per_cell);
 }
@@ -179,7 +179,7 @@ TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
 // The geometry shares the application's cells: no copy, the same array.
 TEST(QuadricGeometryMemory, SharesTheApplicationsCells) {
   embree_quadrics::Device device;
-  const auto cells = quadrics::CellSet::cut(plugin_test::sphere_model(5));
+  const auto cells = quadrics::core::CellSet::cut(plugin_test::sphere_model(5));
   embree_quadrics::QuadricGeometry geometry(device.get(), cells);
   EXPECT_EQ(geometry.cells().data(), cells->cells().data());
   EXPECT_EQ(geometry.cell_set().get(), cells.get());

@@ -201,9 +201,9 @@ inline std::vector<bool> occluded_embree(RTCScene scene, const std::vector<TestR
   return out;
 }
 
-inline std::vector<std::optional<quadrics::TracerHit>> trace_kdtree(
-    const quadrics::KdTreeTracer& tracer, const std::vector<TestRay>& rays) {
-  std::vector<std::optional<quadrics::TracerHit>> out(rays.size());
+inline std::vector<std::optional<quadrics::core::TracerHit>> trace_kdtree(
+    const quadrics::core::KdTreeTracer& tracer, const std::vector<TestRay>& rays) {
+  std::vector<std::optional<quadrics::core::TracerHit>> out(rays.size());
   for (std::size_t i = 0; i < rays.size(); ++i) {
     const TestRay& r = rays[i];
     quadrics::Ray ray{{r.org[0], r.org[1], r.org[2]}, {r.dir[0], r.dir[1], r.dir[2]}};

@@ -12,7 +12,7 @@
 
 namespace quadrics::test {
 
-inline void add_point(PointCloud& cloud, const Vec3& p, const Vec3& n) {
+inline void add_point(io::PointCloud& cloud, const Vec3& p, const Vec3& n) {
   const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   cloud.x.push_back(float(p[0])), cloud.y.push_back(float(p[1])), cloud.z.push_back(float(p[2]));
   cloud.nx.push_back(float(n[0] / len)), cloud.ny.push_back(float(n[1] / len));
@@ -39,9 +39,9 @@ struct Ellipsoid {
   Vec3 normal(const Vec3& d) const { return {d[0] / axes[0], d[1] / axes[1], d[2] / axes[2]}; }
 };
 
-inline PointCloud sample_ellipsoid(const Ellipsoid& e, std::size_t n, std::uint64_t seed) {
+inline io::PointCloud sample_ellipsoid(const Ellipsoid& e, std::size_t n, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 d = random_direction(rng);
     add_point(cloud, e.point(d), e.normal(d));
@@ -50,10 +50,10 @@ inline PointCloud sample_ellipsoid(const Ellipsoid& e, std::size_t n, std::uint6
 }
 
 // Lateral surface of the cylinder x^2 + y^2 = r^2, |z| <= half_height.
-inline PointCloud sample_cylinder(double r, double half_height, std::size_t n, std::uint64_t seed) {
+inline io::PointCloud sample_cylinder(double r, double half_height, std::size_t n, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi), z(-half_height, half_height);
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (std::size_t i = 0; i < n; ++i) {
     const double a = angle(rng);
     add_point(cloud, {r * std::cos(a), r * std::sin(a), z(rng)}, {std::cos(a), std::sin(a), 0});
@@ -63,10 +63,10 @@ inline PointCloud sample_cylinder(double r, double half_height, std::size_t n, s
 
 // Torus around the z axis with tube center radius R and tube radius r (uniform in angles; the
 // density varies, which the reconstruction must cope with).
-inline PointCloud sample_torus(double R, double r, std::size_t n, std::uint64_t seed) {
+inline io::PointCloud sample_torus(double R, double r, std::size_t n, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi);
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (std::size_t i = 0; i < n; ++i) {
     const double u = angle(rng), v = angle(rng);
     const Vec3 n3{std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v)};
@@ -88,11 +88,11 @@ struct HeightPatch {
   }
 };
 
-inline PointCloud sample_patch(const HeightPatch& patch, double h, std::size_t n,
+inline io::PointCloud sample_patch(const HeightPatch& patch, double h, std::size_t n,
                                std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-h, h);
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (std::size_t i = 0; i < n; ++i) {
     const double x = u(rng), y = u(rng);
     add_point(cloud, {x, y, patch.z(x, y)}, patch.normal(x, y));
@@ -101,14 +101,14 @@ inline PointCloud sample_patch(const HeightPatch& patch, double h, std::size_t n
 }
 
 // Input coordinates to the model's normalized frame (the model's own mapping).
-inline Vec3 to_normalized(const Model& model, const Vec3& p) {
+inline Vec3 to_normalized(const core::Model& model, const Vec3& p) {
   return model.transform.to_normalized(p);
 }
 
 // Distance from p along the unit direction n to the zero set of the fit's F (p, n in the model's
 // normalized frame, the fit's box ignored): the smallest |t| with F(p + t n) = 0, an upper bound
 // of the Euclidean distance. Infinity if the line misses the zero set.
-inline double distance_along(const QuadricFit& fit, const Vec3& p, const Vec3& n) {
+inline double distance_along(const reconstruction::QuadricFit& fit, const Vec3& p, const Vec3& n) {
   auto f = [&](double t) {
     return fit.eval(Vec3{p[0] + t * n[0], p[1] + t * n[1], p[2] + t * n[2]});
   };

@@ -16,7 +16,7 @@ using test::distance_along;
 
 // F of a fit as a polynomial in model coordinates, {x^2, xy, xz, x, y^2, yz, y, z^2, z, 1},
 // recovered by least squares from evaluations (exact for a quadric).
-Eigen::Matrix<double, 10, 1> model_polynomial(const QuadricFit& fit) {
+Eigen::Matrix<double, 10, 1> model_polynomial(const reconstruction::QuadricFit& fit) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1, 1);
   Eigen::Matrix<double, 40, 10> A;
@@ -29,24 +29,24 @@ Eigen::Matrix<double, 10, 1> model_polynomial(const QuadricFit& fit) {
   return A.colPivHouseholderQr().solve(b);
 }
 
-FitSample weighted_sample(const PointCloud& cloud, const Vec3& center, double R) {
-  FitSample s;
+reconstruction::FitSample weighted_sample(const io::PointCloud& cloud, const Vec3& center, double R) {
+  reconstruction::FitSample s;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Vec3 p = cloud.point(i);
     const double r = std::hypot(p[0] - center[0], p[1] - center[1], p[2] - center[2]);
-    s.add(p, cloud.normal(i), bspline_weight(r, R));
+    s.add(p, cloud.normal(i), reconstruction::bspline_weight(r, R));
   }
   return s;
 }
 
 void expect_recovers_height_field(const test::HeightPatch& patch) {
-  const PointCloud cloud = test::sample_patch(patch, 0.3, 400, 3);
-  const FitSample sample = weighted_sample(cloud, {0, 0, patch.z(0, 0)}, 1.0);
+  const io::PointCloud cloud = test::sample_patch(patch, 0.3, 400, 3);
+  const reconstruction::FitSample sample = weighted_sample(cloud, {0, 0, patch.z(0, 0)}, 1.0);
   // The height field's own frame (w = z): a patch tilted in the fit's frame is not a height
   // field of the same form there, except a plane.
-  const WeightedMoments m = weighted_moments(sample);
-  const QuadricFit fit = fit_bivariate(sample, m.center, {0, 0, 1});
-  EXPECT_EQ(fit.kind, CellKind::Bivariate);
+  const reconstruction::WeightedMoments m = weighted_moments(sample);
+  const reconstruction::QuadricFit fit = fit_bivariate(sample, m.center, {0, 0, 1});
+  EXPECT_EQ(fit.kind, core::CellKind::Bivariate);
   EXPECT_TRUE(fit.box.is_empty()) << "a fit has no cell until it is placed in one";
   Eigen::Matrix<double, 10, 1> poly = model_polynomial(fit);
   // F = lambda (z - h(x, y)): normalize by the z coefficient, then compare with -h.
@@ -60,10 +60,10 @@ void expect_recovers_height_field(const test::HeightPatch& patch) {
 
 TEST(BivariateFit, RecoversATiltedPlaneInTheWeightedNormalFrame) {
   const test::HeightPatch plane{{0, 0, 0, 0.7, -0.4, 0.2}};
-  const PointCloud cloud = test::sample_patch(plane, 0.3, 300, 8);
-  const FitSample sample = weighted_sample(cloud, {0, 0, 0.2}, 1.0);
-  const WeightedMoments m = weighted_moments(sample);
-  const QuadricFit fit = fit_bivariate(sample, m.center, m.normal);
+  const io::PointCloud cloud = test::sample_patch(plane, 0.3, 300, 8);
+  const reconstruction::FitSample sample = weighted_sample(cloud, {0, 0, 0.2}, 1.0);
+  const reconstruction::WeightedMoments m = weighted_moments(sample);
+  const reconstruction::QuadricFit fit = fit_bivariate(sample, m.center, m.normal);
   Eigen::Matrix<double, 10, 1> poly = model_polynomial(fit);
   poly /= poly[8];
   const double expected[10] = {0, 0, 0, -0.7, 0, 0, 0.4, 0, 1, -0.2};
@@ -81,13 +81,13 @@ TEST(BivariateFit, RecoversAHyperbolicParaboloidPatch) {
 }
 
 TEST(BivariateFit, DegenerateSamplesGiveFiniteCoefficients) {
-  FitSample line, single, duplicates;
+  reconstruction::FitSample line, single, duplicates;
   for (int i = 0; i < 20; ++i) line.add({0.1 * i, 0.2, 0.3}, {0, 0, 1}, 1.0);
   single.add({0.5, 0.5, 0.5}, {0, 1, 0}, 1.0);
   for (int i = 0; i < 20; ++i) duplicates.add({0.2, 0.2, 0.2}, {1, 0, 0}, 0.5);
-  for (const FitSample* s : {&line, &single, &duplicates}) {
-    const WeightedMoments m = weighted_moments(*s);
-    const QuadricFit fit = fit_bivariate(*s, m.center, m.normal);
+  for (const reconstruction::FitSample* s : {&line, &single, &duplicates}) {
+    const reconstruction::WeightedMoments m = weighted_moments(*s);
+    const reconstruction::QuadricFit fit = fit_bivariate(*s, m.center, m.normal);
     for (double c : fit.quadric.c) EXPECT_TRUE(std::isfinite(c));
     EXPECT_TRUE(std::isfinite(fit.frame.inv_scale));
     for (const Vec3& p : s->points) EXPECT_NEAR(fit.taubin_distance(p), 0, 1e-12);
@@ -95,12 +95,12 @@ TEST(BivariateFit, DegenerateSamplesGiveFiniteCoefficients) {
 }
 
 TEST(Moments, CancellingNormalsFallBackToThePointsPlaneAndReportAFold) {
-  FitSample s;
+  reconstruction::FitSample s;
   for (int i = 0; i < 10; ++i) {
     s.add({0.1 * i, 0.05 * (i % 3), 0.5}, {0, 0, 1}, 1.0);
     s.add({0.1 * i, 0.05 * (i % 3) + 0.01, 0.5}, {0, 0, -1}, 1.0);
   }
-  const WeightedMoments m = weighted_moments(s);
+  const reconstruction::WeightedMoments m = weighted_moments(s);
   EXPECT_NEAR(std::abs(m.normal[2]), 1.0, 1e-12);
   EXPECT_EQ(m.min_normal_cos, -1);
 }
@@ -108,30 +108,30 @@ TEST(Moments, CancellingNormalsFallBackToThePointsPlaneAndReportAFold) {
 TEST(AuxPoints, KeepOnlyConsistentSigns) {
   const std::vector<Vec3> points{{0, 0, 0}, {0.1, 0, 0}, {0, 0.1, 0}};
   const std::vector<Vec3> normals{{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
-  const auto above = make_aux_point({0, 0, 0.5}, points, normals);
+  const auto above = reconstruction::make_aux_point({0, 0, 0.5}, points, normals);
   ASSERT_TRUE(above);
   EXPECT_DOUBLE_EQ(above->distance, 0.5);
-  const auto below = make_aux_point({0, 0, -0.25}, points, normals);
+  const auto below = reconstruction::make_aux_point({0, 0, -0.25}, points, normals);
   ASSERT_TRUE(below);
   EXPECT_DOUBLE_EQ(below->distance, -0.25);
   const std::vector<Vec3> mixed{{0, 0, 1}, {0, 0, -1}, {0, 0, 1}};
-  EXPECT_FALSE(make_aux_point({0, 0, 0.5}, points, mixed));
+  EXPECT_FALSE(reconstruction::make_aux_point({0, 0, 0.5}, points, mixed));
 }
 
 TEST(GeneralFit, NeedsAuxiliaryPoints) {
-  FitSample s;
+  reconstruction::FitSample s;
   s.add({0, 0, 0}, {0, 0, 1}, 1);
-  EXPECT_FALSE(fit_general(s, {0, 0, 0}, {}));
+  EXPECT_FALSE(reconstruction::fit_general(s, {0, 0, 0}, {}));
 }
 
 // One reconstruction with a huge error threshold: the root's single general quadric.
-QuadricFit root_fit(const PointCloud& cloud, Model* out = nullptr) {
-  ReconstructOptions options;
+reconstruction::QuadricFit root_fit(const io::PointCloud& cloud, core::Model* out = nullptr) {
+  core::ReconstructOptions options;
   options.error = 10;
-  Model model = reconstruct(cloud, options);
+  core::Model model = reconstruction::reconstruct(cloud, options);
   EXPECT_EQ(model.nodes.size(), 1u);
   EXPECT_EQ(model.cells().size(), 1u);
-  QuadricFit fit = model.nodes[0].surface;
+  reconstruction::QuadricFit fit = model.nodes[0].surface;
   if (out) *out = std::move(model);
   return fit;
 }
@@ -139,7 +139,7 @@ QuadricFit root_fit(const PointCloud& cloud, Model* out = nullptr) {
 // Max distance of fresh surface samples (input coordinates) to the fit's zero set, measured
 // along the exact normal, as a fraction of `radius` (input units).
 template <class Surface>
-double max_fresh_distance(const Model& model, const QuadricFit& fit, Surface&& surface,
+double max_fresh_distance(const core::Model& model, const reconstruction::QuadricFit& fit, Surface&& surface,
                           double radius) {
   std::mt19937_64 rng(99);
   double worst = 0;
@@ -153,7 +153,7 @@ double max_fresh_distance(const Model& model, const QuadricFit& fit, Surface&& s
   return worst;
 }
 
-void expect_outward(const Model& model, const QuadricFit& fit, const PointCloud& cloud) {
+void expect_outward(const core::Model& model, const reconstruction::QuadricFit& fit, const io::PointCloud& cloud) {
   for (std::size_t i = 0; i < cloud.size(); i += 97) {
     const Vec3 g = fit.gradient(test::to_normalized(model, cloud.point(i)));
     const Vec3 n = cloud.normal(i);
@@ -163,10 +163,10 @@ void expect_outward(const Model& model, const QuadricFit& fit, const PointCloud&
 
 TEST(GeneralFit, OneQuadricRecoversASphere) {
   const test::Ellipsoid sphere{{0.2, -0.1, 0.3}, {0.7, 0.7, 0.7}};
-  const PointCloud cloud = test::sample_ellipsoid(sphere, 5000, 1);
-  Model model;
-  const QuadricFit fit = root_fit(cloud, &model);
-  EXPECT_EQ(fit.kind, CellKind::General);
+  const io::PointCloud cloud = test::sample_ellipsoid(sphere, 5000, 1);
+  core::Model model;
+  const reconstruction::QuadricFit fit = root_fit(cloud, &model);
+  EXPECT_EQ(fit.kind, core::CellKind::General);
   auto surface = [&](std::mt19937_64& rng) {
     const Vec3 d = test::random_direction(rng);
     return std::pair{sphere.point(d), sphere.normal(d)};
@@ -177,10 +177,10 @@ TEST(GeneralFit, OneQuadricRecoversASphere) {
 
 TEST(GeneralFit, OneQuadricRecoversAnEllipsoid) {
   const test::Ellipsoid ellipsoid{{1, 2, 3}, {0.5, 0.3, 0.2}};
-  const PointCloud cloud = test::sample_ellipsoid(ellipsoid, 5000, 2);
-  Model model;
-  const QuadricFit fit = root_fit(cloud, &model);
-  EXPECT_EQ(fit.kind, CellKind::General);
+  const io::PointCloud cloud = test::sample_ellipsoid(ellipsoid, 5000, 2);
+  core::Model model;
+  const reconstruction::QuadricFit fit = root_fit(cloud, &model);
+  EXPECT_EQ(fit.kind, core::CellKind::General);
   auto surface = [&](std::mt19937_64& rng) {
     const Vec3 d = test::random_direction(rng);
     return std::pair{ellipsoid.point(d), ellipsoid.normal(d)};
@@ -191,10 +191,10 @@ TEST(GeneralFit, OneQuadricRecoversAnEllipsoid) {
 
 TEST(GeneralFit, OneQuadricRecoversACylinder) {
   const double r = 0.3, half = 1.0;
-  const PointCloud cloud = test::sample_cylinder(r, half, 5000, 3);
-  Model model;
-  const QuadricFit fit = root_fit(cloud, &model);
-  EXPECT_EQ(fit.kind, CellKind::General);
+  const io::PointCloud cloud = test::sample_cylinder(r, half, 5000, 3);
+  core::Model model;
+  const reconstruction::QuadricFit fit = root_fit(cloud, &model);
+  EXPECT_EQ(fit.kind, core::CellKind::General);
   auto surface = [&](std::mt19937_64& rng) {
     std::uniform_real_distribution<double> a(0, 6.283185307179586), z(-half, half);
     const double t = a(rng);
@@ -207,15 +207,15 @@ TEST(GeneralFit, OneQuadricRecoversACylinder) {
 
 TEST(GeneralFit, NoiseOfOneThousandthKeepsTheErrorOnCleanSamplesBelowHalfAPercent) {
   const test::Ellipsoid ellipsoid{{0, 0, 0}, {0.5, 0.4, 0.3}};
-  PointCloud cloud = test::sample_ellipsoid(ellipsoid, 20000, 4);
+  io::PointCloud cloud = test::sample_ellipsoid(ellipsoid, 20000, 4);
   const double diagonal = 2 * std::sqrt(0.25 + 0.16 + 0.09);
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0.0, 0.001 * diagonal);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)), cloud.z[i] += float(noise(rng));
   }
-  Model model;
-  const QuadricFit fit = root_fit(cloud, &model);
+  core::Model model;
+  const reconstruction::QuadricFit fit = root_fit(cloud, &model);
   auto surface = [&](std::mt19937_64& g) {
     const Vec3 d = test::random_direction(g);
     return std::pair{ellipsoid.point(d), ellipsoid.normal(d)};

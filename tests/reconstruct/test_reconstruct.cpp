@@ -16,33 +16,33 @@
 namespace quadrics {
 namespace {
 
-bool finite(const Quadric& q) {
+bool finite(const core::Quadric& q) {
   for (double c : q.c)
     if (!std::isfinite(c)) return false;
   return true;
 }
 
 // Structural invariants every model must satisfy.
-void expect_well_formed(const Model& model) {
+void expect_well_formed(const core::Model& model) {
   ASSERT_FALSE(model.nodes.empty());
   EXPECT_EQ(model.nodes[0].point_count, model.point_count);
   std::size_t non_empty_leaves = 0;
   for (std::size_t i = 0; i < model.nodes.size(); ++i) {
-    const TreeNode& n = model.nodes[i];
+    const core::TreeNode& n = model.nodes[i];
     EXPECT_TRUE(finite(n.surface.quadric)) << "node " << i;
     EXPECT_TRUE(std::isfinite(n.error) && n.error >= 0) << "node " << i;
     EXPECT_TRUE(std::isfinite(n.surface.frame.inv_scale) && n.surface.frame.inv_scale > 0)
         << "node " << i;
-    EXPECT_EQ(n.surface.kind == CellKind::Empty, n.point_count == 0) << "node " << i;
-    EXPECT_EQ(n.has_fit(), n.surface.kind != CellKind::Empty) << "node " << i;
+    EXPECT_EQ(n.surface.kind == core::CellKind::Empty, n.point_count == 0) << "node " << i;
+    EXPECT_EQ(n.has_fit(), n.surface.kind != core::CellKind::Empty) << "node " << i;
     if (n.is_leaf()) {
-      non_empty_leaves += n.surface.kind != CellKind::Empty;
+      non_empty_leaves += n.surface.kind != core::CellKind::Empty;
       continue;
     }
     ASSERT_GT(n.first_child, i);
     ASSERT_LT(n.first_child + 1, model.nodes.size());
-    const TreeNode& a = model.nodes[n.first_child];
-    const TreeNode& b = model.nodes[n.first_child + 1];
+    const core::TreeNode& a = model.nodes[n.first_child];
+    const core::TreeNode& b = model.nodes[n.first_child + 1];
     EXPECT_EQ(a.point_count + b.point_count, n.point_count);
     EXPECT_EQ(a.depth, n.depth + 1);
     EXPECT_DOUBLE_EQ(a.box().hi[n.split_axis], n.split);
@@ -50,50 +50,50 @@ void expect_well_formed(const Model& model) {
     EXPECT_TRUE(n.box().contains(a.box()) && n.box().contains(b.box()));
   }
   // The finest cut is every non-empty leaf, each its node's clipped quadric.
-  const std::vector<LeafCell> leaves = model.cells();
+  const std::vector<core::LeafCell> leaves = model.cells();
   EXPECT_EQ(leaves.size(), non_empty_leaves);
-  for (const LeafCell& leaf : leaves) {
+  for (const core::LeafCell& leaf : leaves) {
     ASSERT_LT(leaf.node, model.nodes.size());
-    const TreeNode& n = model.nodes[leaf.node];
+    const core::TreeNode& n = model.nodes[leaf.node];
     EXPECT_TRUE(n.is_leaf());
     EXPECT_EQ(leaf.surface.kind, n.surface.kind);
-    EXPECT_NE(leaf.surface.kind, CellKind::Empty);
-    EXPECT_EQ(std::memcmp(&leaf.surface.quadric, &n.surface.quadric, sizeof(Quadric)), 0);
+    EXPECT_NE(leaf.surface.kind, core::CellKind::Empty);
+    EXPECT_EQ(std::memcmp(&leaf.surface.quadric, &n.surface.quadric, sizeof(core::Quadric)), 0);
     EXPECT_TRUE(leaf.surface.same_bits(n.surface));
   }
   // And the model passes the file validation (tree shape, boxes, leaf records vs nodes). A cloud
   // without extent (a single point, or coincident ones) has diagonal 0, which the format refuses.
   if (model.diagonal > 0) {
-    EXPECT_NO_THROW(parse_model(serialize_model(model, "reconstructed.qsm"), "reconstructed.qsm"));
+    EXPECT_NO_THROW(core::parse_model(core::serialize_model(model, "reconstructed.qsm"), "reconstructed.qsm"));
   }
 }
 
 // The leaf holding normalized point p (descending by the split planes, as the tree was built).
-const TreeNode& leaf_at(const Model& model, const Vec3& p) {
-  const TreeNode* n = &model.nodes[0];
+const core::TreeNode& leaf_at(const core::Model& model, const Vec3& p) {
+  const core::TreeNode* n = &model.nodes[0];
   while (!n->is_leaf())
     n = &model.nodes[n->first_child + (p[n->split_axis] < n->split ? 0 : 1)];
   return *n;
 }
 
-PointCloud torus_cloud() { return test::sample_torus(0.35, 0.12, 60000, 11); }
+io::PointCloud torus_cloud() { return test::sample_torus(0.35, 0.12, 60000, 11); }
 
 TEST(Reconstruct, TorusSplitsUntilEveryLeafMeetsTheErrorOrTheDepthLimit) {
-  ReconstructOptions options;
+  core::ReconstructOptions options;
   options.error = 0.0005;
   options.max_depth = 14;
-  ReconstructStats stats;
-  const Model model = reconstruct(torus_cloud(), options, &stats);
+  reconstruction::ReconstructStats stats;
+  const core::Model model = reconstruct(torus_cloud(), options, &stats);
   expect_well_formed(model);
   EXPECT_GT(model.cells().size(), 20u);
   const double eps = options.error * model.diagonal;
-  for (const TreeNode& n : model.nodes) {
-    if (!n.is_leaf() || n.surface.kind == CellKind::Empty) continue;
+  for (const core::TreeNode& n : model.nodes) {
+    if (!n.is_leaf() || n.surface.kind == core::CellKind::Empty) continue;
     EXPECT_TRUE(n.error <= eps || n.depth == options.max_depth || n.point_count < 2)
         << "leaf error " << n.error << " at depth " << int(n.depth);
   }
   // Inner nodes really exceeded the threshold (otherwise they would be leaves).
-  for (const TreeNode& n : model.nodes)
+  for (const core::TreeNode& n : model.nodes)
     if (!n.is_leaf()) {
       EXPECT_GT(n.error, eps);
     }
@@ -104,36 +104,36 @@ TEST(Reconstruct, TorusSplitsUntilEveryLeafMeetsTheErrorOrTheDepthLimit) {
 }
 
 TEST(Reconstruct, NoisyTorusStaysWithinHalfAPercentOfCleanSamples) {
-  PointCloud cloud = torus_cloud();
+  io::PointCloud cloud = torus_cloud();
   const double diagonal = std::sqrt(2 * 0.94 * 0.94 + 0.24 * 0.24);
   std::mt19937_64 rng(12);
   std::normal_distribution<double> noise(0.0, 0.001 * diagonal);
   for (std::size_t i = 0; i < cloud.size(); ++i)
     cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)), cloud.z[i] += float(noise(rng));
-  ReconstructOptions options;
+  core::ReconstructOptions options;
   options.error = 0.003;
-  const Model model = reconstruct(cloud, options);
+  const core::Model model = reconstruction::reconstruct(cloud, options);
   expect_well_formed(model);
-  const PointCloud clean = test::sample_torus(0.35, 0.12, 5000, 13);
+  const io::PointCloud clean = test::sample_torus(0.35, 0.12, 5000, 13);
   double worst = 0;
   for (std::size_t i = 0; i < clean.size(); ++i) {
     const Vec3 p = test::to_normalized(model, clean.point(i));
-    const TreeNode& leaf = leaf_at(model, p);
-    ASSERT_NE(leaf.surface.kind, CellKind::Empty);
+    const core::TreeNode& leaf = leaf_at(model, p);
+    ASSERT_NE(leaf.surface.kind, core::CellKind::Empty);
     worst = std::max(worst, leaf.surface.taubin_distance(p) / model.diagonal);
   }
   EXPECT_LT(worst, 0.005);
 }
 
 TEST(Reconstruct, GradientPointsOutwardInEveryLeaf) {
-  ReconstructOptions options;
+  core::ReconstructOptions options;
   options.error = 0.002;
-  const PointCloud cloud = torus_cloud();
-  const Model model = reconstruct(cloud, options);
+  const io::PointCloud cloud = torus_cloud();
+  const core::Model model = reconstruction::reconstruct(cloud, options);
   std::size_t wrong = 0, checked = 0;
   for (std::size_t i = 0; i < cloud.size(); i += 7) {
     const Vec3 p = test::to_normalized(model, cloud.point(i));
-    const TreeNode& leaf = leaf_at(model, p);
+    const core::TreeNode& leaf = leaf_at(model, p);
     const Vec3 g = leaf.surface.gradient(p);
     const Vec3 n = cloud.normal(i);
     wrong += g[0] * n[0] + g[1] * n[1] + g[2] * n[2] <= 0;
@@ -147,35 +147,35 @@ template <class T>
 bool same_bits(const T& a, const T& b) {
   return std::memcmp(&a, &b, sizeof(T)) == 0;
 }
-bool same_surface(const ClippedQuadric& a, const ClippedQuadric& b) {
+bool same_surface(const core::ClippedQuadric& a, const core::ClippedQuadric& b) {
   return same_bits(a.box.lo, b.box.lo) && same_bits(a.box.hi, b.box.hi) &&
          same_bits(a.frame.center, b.frame.center) &&
          same_bits(a.frame.inv_scale, b.frame.inv_scale) && same_bits(a.quadric, b.quadric) &&
          a.kind == b.kind;
 }
-bool same_node(const TreeNode& a, const TreeNode& b) {
+bool same_node(const core::TreeNode& a, const core::TreeNode& b) {
   return same_surface(a.surface, b.surface) && same_bits(a.error, b.error) &&
          a.point_count == b.point_count && a.first_child == b.first_child &&
          a.split_axis == b.split_axis && a.depth == b.depth && same_bits(a.split, b.split);
 }
 
-Model reconstruct_with_threads(int threads, const PointCloud& cloud,
-                               const ReconstructOptions& options) {
+core::Model reconstruct_with_threads(int threads, const io::PointCloud& cloud,
+                               const core::ReconstructOptions& options) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-  return reconstruct(cloud, options);
+  return reconstruction::reconstruct(cloud, options);
 }
 
 TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
-  const PointCloud cloud = test::sample_torus(0.35, 0.12, 15000, 17);
-  for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
-    ReconstructOptions options;
+  const io::PointCloud cloud = test::sample_torus(0.35, 0.12, 15000, 17);
+  for (core::SplitRule split : {core::SplitRule::Median, core::SplitRule::PointMedian}) {
+    core::ReconstructOptions options;
     options.error = 0.001;
     options.split = split;
-    const Model one = reconstruct_with_threads(1, cloud, options);
-    const Model two = reconstruct_with_threads(2, cloud, options);
+    const core::Model one = reconstruct_with_threads(1, cloud, options);
+    const core::Model two = reconstruct_with_threads(2, cloud, options);
     expect_well_formed(two);
     ASSERT_EQ(one.nodes.size(), two.nodes.size());
-    const std::vector<LeafCell> one_leaves = one.cells(), two_leaves = two.cells();
+    const std::vector<core::LeafCell> one_leaves = one.cells(), two_leaves = two.cells();
     ASSERT_EQ(one_leaves.size(), two_leaves.size());
     for (std::size_t i = 0; i < one.nodes.size(); ++i)
       ASSERT_TRUE(same_node(one.nodes[i], two.nodes[i])) << "node " << i;
@@ -187,22 +187,22 @@ TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
     EXPECT_TRUE(same_bits(one.transform.inv_scale(), two.transform.inv_scale()));
     EXPECT_TRUE(same_bits(one.transform.offset(), two.transform.offset()));
     // The saved file images, byte for byte.
-    EXPECT_EQ(serialize_model(one, "one"), serialize_model(two, "two"));
+    EXPECT_EQ(core::serialize_model(one, "one"), serialize_model(two, "two"));
   }
 }
 
 TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
-  const PointCloud cloud = test::sample_torus(0.35, 0.12, 8000, 21);
-  for (WeightKernel kernel : {WeightKernel::BSpline, WeightKernel::Gaussian, WeightKernel::Linear})
-    for (SplitRule split : {SplitRule::Median, SplitRule::PointMedian}) {
-      ReconstructOptions options;
+  const io::PointCloud cloud = test::sample_torus(0.35, 0.12, 8000, 21);
+  for (core::WeightKernel kernel : {core::WeightKernel::BSpline, core::WeightKernel::Gaussian, core::WeightKernel::Linear})
+    for (core::SplitRule split : {core::SplitRule::Median, core::SplitRule::PointMedian}) {
+      core::ReconstructOptions options;
       options.error = 0.002;
       options.kernel = kernel;
       options.split = split;
-      const Model model = reconstruct(cloud, options);
+      const core::Model model = reconstruction::reconstruct(cloud, options);
       expect_well_formed(model);
-      for (const TreeNode& n : model.nodes) {
-        if (!n.is_leaf() || n.surface.kind == CellKind::Empty) continue;
+      for (const core::TreeNode& n : model.nodes) {
+        if (!n.is_leaf() || n.surface.kind == core::CellKind::Empty) continue;
         EXPECT_TRUE(n.error <= options.error * model.diagonal || n.depth == options.max_depth ||
                     n.point_count < 2);
       }
@@ -210,10 +210,10 @@ TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
 }
 
 TEST(Reconstruct, NormalizesIntoTheUnitCube) {
-  PointCloud cloud = test::sample_ellipsoid({{10, -20, 30}, {4, 2, 1}}, 3000, 5);
-  ReconstructOptions options;
+  io::PointCloud cloud = test::sample_ellipsoid({{10, -20, 30}, {4, 2, 1}}, 3000, 5);
+  core::ReconstructOptions options;
   options.error = 0.01;
-  const Model model = reconstruct(cloud, options);
+  const core::Model model = reconstruction::reconstruct(cloud, options);
   // 3000 random samples nearly reach the ellipsoid's extremes.
   EXPECT_NEAR(model.transform.scale(), 8, 0.02);
   EXPECT_NEAR(model.diagonal, std::sqrt(1 + 0.25 + 0.0625), 0.01);
@@ -227,11 +227,11 @@ TEST(Reconstruct, NormalizesIntoTheUnitCube) {
   }
 }
 
-void expect_finite_model(const PointCloud& cloud) {
-  ReconstructOptions options;
+void expect_finite_model(const io::PointCloud& cloud) {
+  core::ReconstructOptions options;
   options.error = 0.0001;
   options.max_depth = 12;
-  const Model model = reconstruct(cloud, options);
+  const core::Model model = reconstruction::reconstruct(cloud, options);
   expect_well_formed(model);
   EXPECT_FALSE(model.cells().empty());
   EXPECT_TRUE(std::isfinite(model.diagonal));
@@ -239,19 +239,19 @@ void expect_finite_model(const PointCloud& cloud) {
 }
 
 TEST(Degenerate, CollinearPoints) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 200; ++i) test::add_point(cloud, {0.01 * i, 0, 0}, {0, 0, 1});
   expect_finite_model(cloud);
 }
 
 TEST(Degenerate, SinglePoint) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   test::add_point(cloud, {1, 2, 3}, {0, 1, 0});
   expect_finite_model(cloud);
 }
 
 TEST(Degenerate, DuplicatePoints) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 100; ++i) test::add_point(cloud, {1, 2, 3}, {0, 0, 1});
   for (int i = 0; i < 100; ++i) test::add_point(cloud, {2, 2, 3}, {1, 0, 0});
   expect_finite_model(cloud);
@@ -259,13 +259,13 @@ TEST(Degenerate, DuplicatePoints) {
 
 TEST(Degenerate, TinyClouds) {
   for (int n = 2; n <= 16; n += 7) {
-    const PointCloud cloud = test::sample_ellipsoid({{0, 0, 0}, {1, 1, 1}}, std::size_t(n), 7);
+    const io::PointCloud cloud = test::sample_ellipsoid({{0, 0, 0}, {1, 1, 1}}, std::size_t(n), 7);
     expect_finite_model(cloud);
   }
 }
 
 TEST(Degenerate, OpposingNormalsOnOnePlane) {
-  PointCloud cloud;
+  io::PointCloud cloud;
   for (int i = 0; i < 50; ++i) {
     test::add_point(cloud, {0.02 * i, 0.01 * (i % 5), 0}, {0, 0, 1});
     test::add_point(cloud, {0.02 * i, 0.01 * (i % 5), 0}, {0, 0, -1});
@@ -274,27 +274,27 @@ TEST(Degenerate, OpposingNormalsOnOnePlane) {
 }
 
 TEST(Degenerate, ClearErrors) {
-  ReconstructOptions options;
-  EXPECT_THROW(reconstruct(PointCloud{}, options), std::runtime_error);
-  PointCloud no_normals;
+  core::ReconstructOptions options;
+  EXPECT_THROW(reconstruction::reconstruct(io::PointCloud{}, options), std::runtime_error);
+  io::PointCloud no_normals;
   no_normals.x = {0, 1}, no_normals.y = {0, 1}, no_normals.z = {0, 1};
-  EXPECT_THROW(reconstruct(no_normals, options), std::runtime_error);
-  PointCloud nan;
+  EXPECT_THROW(reconstruction::reconstruct(no_normals, options), std::runtime_error);
+  io::PointCloud nan;
   test::add_point(nan, {0, 0, 0}, {0, 0, 1});
   test::add_point(nan, {1, 1, 1}, {0, 0, 1});
   nan.y[1] = std::nanf("");
-  EXPECT_THROW(reconstruct(nan, options), std::runtime_error);
-  PointCloud ok;
+  EXPECT_THROW(reconstruction::reconstruct(nan, options), std::runtime_error);
+  io::PointCloud ok;
   test::add_point(ok, {0, 0, 0}, {0, 0, 1});
-  ReconstructOptions bad = options;
+  core::ReconstructOptions bad = options;
   bad.error = -1;
-  EXPECT_THROW(reconstruct(ok, bad), std::runtime_error);
+  EXPECT_THROW(reconstruction::reconstruct(ok, bad), std::runtime_error);
   bad = options;
   bad.alpha = 0;
-  EXPECT_THROW(reconstruct(ok, bad), std::runtime_error);
+  EXPECT_THROW(reconstruction::reconstruct(ok, bad), std::runtime_error);
   bad = options;
   bad.min_points = 0;
-  EXPECT_THROW(reconstruct(ok, bad), std::runtime_error);
+  EXPECT_THROW(reconstruction::reconstruct(ok, bad), std::runtime_error);
 }
 
 }  // namespace

@@ -21,43 +21,43 @@ constexpr int kSize = 384;
 
 const std::filesystem::path kMesh = std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
 
-ImageFile draw(const World& world, const CameraDesc& desc) {
-  const EmbreeTracer tracer(world, 16, 0);
-  const Camera camera(desc, kSize, kSize);
-  const Lighting lighting = make_lighting(SceneDesc{}, camera, world.bounds);
-  RenderOptions o;
+renderer::ImageFile draw(const renderer::World& world, const renderer::CameraDesc& desc) {
+  const renderer::EmbreeTracer tracer(world, 16, 0);
+  const renderer::Camera camera(desc, kSize, kSize);
+  const renderer::Lighting lighting = make_lighting(renderer::SceneDesc{}, camera, world.bounds);
+  renderer::RenderOptions o;
   o.width = o.height = kSize;
   o.spp = 1;
   o.progress = false;
-  RenderStats stats;
-  ImageFile f;
-  f.fb = render(world, tracer, camera, lighting, o, stats);
+  renderer::RenderStats stats;
+  renderer::ImageFile f;
+  f.fb = renderer::render(world, tracer, camera, lighting, o, stats);
   f.has_alpha = f.has_normal = f.has_aovs = true;
   return f;
 }
 
-World world_of(const Model& model, const std::string& tag) {
+renderer::World world_of(const core::Model& model, const std::string& tag) {
   const auto qsm = std::filesystem::temp_directory_path() /
                    ("quadrics_bunny_views_" + tag + std::to_string(::getpid()) + ".qsm");
-  save_model(qsm, model);
-  World world = load_world(scene_for_input(qsm), {});
+  core::save_model(qsm, model);
+  renderer::World world = renderer::load_world(renderer::scene_for_input(qsm), {});
   std::filesystem::remove(qsm);
   return world;
 }
 
 // Axis view v (0..5: +x -x +y -y +z -z) of the bounds, framed so the bounding sphere fits.
-CameraDesc axis_view(const Box3& b, int v) {
+renderer::CameraDesc axis_view(const Box3& b, int v) {
   const double distance = 1.05 * 0.5 * b.size().norm() / std::sin(20 * M_PI / 180);
   const Vec3 dirs[6] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitZ()};
-  CameraDesc c;
+  renderer::CameraDesc c;
   c.look_at = b.center();
   c.eye = b.center() + distance * dirs[v];
   c.up = std::abs(dirs[v].y()) > 0.5 ? Vec3::UnitZ() : Vec3::UnitY();
   return c;
 }
 
-double disagreement(const World& a, const World& truth, const CameraDesc& c) {
-  const CompareResult r = compare_images(draw(a, c), draw(truth, c));
+double disagreement(const renderer::World& a, const renderer::World& truth, const renderer::CameraDesc& c) {
+  const renderer::CompareResult r = renderer::compare_images(draw(a, c), draw(truth, c));
   return r.hole_fraction + r.extra_fraction;
 }
 
@@ -65,21 +65,21 @@ double disagreement(const World& a, const World& truth, const CameraDesc& c) {
 // percentage point of the coverage disagreement of the same cloud with exact normals.
 TEST(BunnyViews, EstimatedNormalsCoverAsWellAsExactNormals) {
   ASSERT_TRUE(std::filesystem::exists(kMesh)) << kMesh << " missing: run scenes/fetch-data.sh";
-  const TriangleMesh mesh = read_mesh(kMesh);
-  SampleOptions so;
+  const io::TriangleMesh mesh = io::read_mesh(kMesh);
+  mesh::SampleOptions so;
   so.count = 100000;
   so.seed = 3;
-  const PointCloud exact = sample_mesh(mesh, so);
-  PointCloud bare = exact;
+  const io::PointCloud exact = sample_mesh(mesh, so);
+  io::PointCloud bare = exact;
   bare.nx.clear(), bare.ny.clear(), bare.nz.clear();
-  estimate_normals(bare, NormalOptions{});
-  ReconstructOptions ro;
+  reconstruction::estimate_normals(bare, reconstruction::NormalOptions{});
+  core::ReconstructOptions ro;
   ro.error = kError;
-  const World from_exact = world_of(reconstruct(exact, ro), "exact");
-  const World from_estimated = world_of(reconstruct(std::move(bare), ro), "estimated");
-  const World truth = load_world(scene_for_input(kMesh), {});
+  const renderer::World from_exact = world_of(reconstruction::reconstruct(exact, ro), "exact");
+  const renderer::World from_estimated = world_of(reconstruction::reconstruct(std::move(bare), ro), "estimated");
+  const renderer::World truth = renderer::load_world(renderer::scene_for_input(kMesh), {});
   for (int v = 0; v < 6; ++v) {
-    const CameraDesc c = axis_view(truth.bounds, v);
+    const renderer::CameraDesc c = axis_view(truth.bounds, v);
     const double with_exact = disagreement(from_exact, truth, c);
     const double with_estimated = disagreement(from_estimated, truth, c);
     std::printf("view %d: disagreement exact normals %.4f%%, estimated normals %.4f%%\n", v,
@@ -90,22 +90,22 @@ TEST(BunnyViews, EstimatedNormalsCoverAsWellAsExactNormals) {
 
 TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
   ASSERT_TRUE(std::filesystem::exists(kMesh)) << kMesh << " missing: run scenes/fetch-data.sh";
-  const TriangleMesh mesh = read_mesh(kMesh);
-  SampleOptions so;
+  const io::TriangleMesh mesh = io::read_mesh(kMesh);
+  mesh::SampleOptions so;
   so.count = kPoints;
   so.seed = 1;
-  ReconstructOptions ro;
+  core::ReconstructOptions ro;
   ro.error = kError;
-  const World quadrics = world_of(reconstruct(sample_mesh(mesh, so), ro), "");
-  const World truth = load_world(scene_for_input(kMesh), {});
-  World flat = quadrics;  // shaded with each cell's own gradient, no blending across faces
-  for (Prototype& p : flat.prototypes) p.blender.reset();
+  const renderer::World quadrics = world_of(reconstruction::reconstruct(sample_mesh(mesh, so), ro), "");
+  const renderer::World truth = renderer::load_world(renderer::scene_for_input(kMesh), {});
+  renderer::World flat = quadrics;  // shaded with each cell's own gradient, no blending across faces
+  for (renderer::Prototype& p : flat.prototypes) p.blender.reset();
   const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
   for (int v = 0; v < 6; ++v) {
-    const CameraDesc c = axis_view(truth.bounds, v);
-    const ImageFile reference = draw(truth, c);
-    const CompareResult r = compare_images(draw(quadrics, c), reference);
-    const CompareResult r_flat = compare_images(draw(flat, c), reference);
+    const renderer::CameraDesc c = axis_view(truth.bounds, v);
+    const renderer::ImageFile reference = draw(truth, c);
+    const renderer::CompareResult r = compare_images(draw(quadrics, c), reference);
+    const renderer::CompareResult r_flat = compare_images(draw(flat, c), reference);
     std::printf("view %s: mean normal angle to the mesh %.2f deg blended, %.2f deg unblended\n",
                 names[v], r.mean_normal_angle, r_flat.mean_normal_angle);
     EXPECT_LT(r.mean_normal_angle, r_flat.mean_normal_angle) << names[v];

@@ -7,9 +7,9 @@
 namespace quadrics {
 namespace {
 
-ImageFile disc(int size, double radius, double cx) {
-  ImageFile f;
-  f.fb = Framebuffer(size, size);
+renderer::ImageFile disc(int size, double radius, double cx) {
+  renderer::ImageFile f;
+  f.fb = renderer::Framebuffer(size, size);
   f.has_alpha = f.has_normal = true;
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
@@ -23,8 +23,8 @@ ImageFile disc(int size, double radius, double cx) {
 }
 
 TEST(Compare, IdenticalImagesAgreeExactly) {
-  const ImageFile a = disc(64, 20, 32);
-  const CompareResult r = compare_images(a, a);
+  const renderer::ImageFile a = disc(64, 20, 32);
+  const renderer::CompareResult r = compare_images(a, a);
   EXPECT_EQ(r.holes, 0u);
   EXPECT_EQ(r.extras, 0u);
   EXPECT_GT(r.covered_b, 1000u);
@@ -33,8 +33,8 @@ TEST(Compare, IdenticalImagesAgreeExactly) {
 }
 
 TEST(Compare, ShiftedDiscGivesHolesAndExtras) {
-  const ImageFile a = disc(64, 20, 34), b = disc(64, 20, 32);
-  const CompareResult r = compare_images(a, b);
+  const renderer::ImageFile a = disc(64, 20, 34), b = disc(64, 20, 32);
+  const renderer::CompareResult r = compare_images(a, b);
   EXPECT_GT(r.holes, 0u);
   EXPECT_EQ(r.holes, r.extras);  // a shift loses on one side what it gains on the other
   EXPECT_NEAR(r.hole_fraction, double(r.holes) / double(r.covered_b), 1e-12);
@@ -42,18 +42,18 @@ TEST(Compare, ShiftedDiscGivesHolesAndExtras) {
 }
 
 TEST(Compare, NormalAnglesOnCommonPixels) {
-  ImageFile a = disc(32, 10, 16);
-  const ImageFile b = a;
+  renderer::ImageFile a = disc(32, 10, 16);
+  const renderer::ImageFile b = a;
   for (std::size_t i = 0; i < a.fb.pixels(); ++i)
     if (a.fb.alpha[i] > 0) a.fb.normal[3 * i] = 1, a.fb.normal[3 * i + 2] = 1;  // 45 degrees, unnormalized
-  const CompareResult r = compare_images(a, b);
+  const renderer::CompareResult r = compare_images(a, b);
   EXPECT_NEAR(r.mean_normal_angle, 45, 1e-4);
   EXPECT_NEAR(r.max_normal_angle, 45, 1e-4);
   EXPECT_EQ(r.normal_pixels, r.covered_b);
 }
 
 TEST(Compare, SizeMismatchIsAnError) {
-  EXPECT_THROW(compare_images(disc(8, 2, 4), disc(9, 2, 4)), std::runtime_error);
+  EXPECT_THROW(renderer::compare_images(disc(8, 2, 4), disc(9, 2, 4)), std::runtime_error);
 }
 
 }  // namespace

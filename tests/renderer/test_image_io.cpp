@@ -14,9 +14,9 @@ std::filesystem::path temp_file(const std::string& name) {
   return std::filesystem::temp_directory_path() / ("quadrics_io_" + std::to_string(::getpid()) + "_" + name);
 }
 
-Framebuffer random_framebuffer(int w, int h) {
-  Framebuffer fb(w, h);
-  SampleRng rng(7, 0, 0);
+renderer::Framebuffer random_framebuffer(int w, int h) {
+  renderer::Framebuffer fb(w, h);
+  renderer::SampleRng rng(7, 0, 0);
   for (std::size_t i = 0; i < fb.pixels(); ++i) {
     for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = 2 * rng.next();
     fb.alpha[i] = rng.next();
@@ -30,10 +30,10 @@ Framebuffer random_framebuffer(int w, int h) {
 }
 
 TEST(ImageIo, ExrRoundTripKeepsEveryAovChannelExactly) {
-  const Framebuffer fb = random_framebuffer(37, 23);
+  const renderer::Framebuffer fb = random_framebuffer(37, 23);
   const auto path = temp_file("aov.exr");
-  write_image(path, fb, Vec3(1, 1, 1));
-  const ImageFile back = read_image(path);
+  image_io::write_image(path, fb, Vec3(1, 1, 1));
+  const renderer::ImageFile back = image_io::read_image(path);
   std::filesystem::remove(path);
   ASSERT_TRUE(back.has_alpha);
   ASSERT_TRUE(back.has_normal);
@@ -49,7 +49,7 @@ TEST(ImageIo, ExrRoundTripKeepsEveryAovChannelExactly) {
 }
 
 TEST(ImageIo, PngIsCompositedOverTheBackgroundInSrgb) {
-  Framebuffer fb(4, 1);
+  renderer::Framebuffer fb(4, 1);
   // Pixel 0: empty (background), 1: opaque 18% gray, 2: half coverage of white, 3: black.
   for (int c = 0; c < 3; ++c) {
     fb.rgb[3 + std::size_t(c)] = 0.18f;
@@ -57,34 +57,34 @@ TEST(ImageIo, PngIsCompositedOverTheBackgroundInSrgb) {
   }
   fb.alpha = {0.f, 1.f, 0.5f, 1.f};
   const auto path = temp_file("c.png");
-  write_image(path, fb, Vec3(1, 0, 0));
-  const ImageFile back = read_image(path);
+  image_io::write_image(path, fb, Vec3(1, 0, 0));
+  const renderer::ImageFile back = image_io::read_image(path);
   std::filesystem::remove(path);
   EXPECT_FALSE(back.has_alpha);
   EXPECT_FALSE(back.has_normal);
   EXPECT_NEAR(back.fb.rgb[0], 1.f, 1e-6);  // red background
   EXPECT_NEAR(back.fb.rgb[1], 0.f, 1e-6);
-  EXPECT_NEAR(back.fb.rgb[3], srgb_encode(0.18f), 0.5 / 255);  // ~0.46, not 0.18
+  EXPECT_NEAR(back.fb.rgb[3], renderer::srgb_encode(0.18f), 0.5 / 255);  // ~0.46, not 0.18
   EXPECT_NEAR(back.fb.rgb[6], 1.f, 0.5 / 255);                 // 0.5 + 0.5 * red
-  EXPECT_NEAR(back.fb.rgb[7], srgb_encode(0.5f), 0.5 / 255);
+  EXPECT_NEAR(back.fb.rgb[7], renderer::srgb_encode(0.5f), 0.5 / 255);
   EXPECT_NEAR(back.fb.rgb[9], 0.f, 1e-6);
 }
 
 TEST(ImageIo, SrgbCurve) {
-  EXPECT_FLOAT_EQ(srgb_encode(0), 0);
-  EXPECT_FLOAT_EQ(srgb_encode(1), 1);
-  EXPECT_NEAR(srgb_encode(0.18f), 0.4614f, 1e-3);
-  EXPECT_NEAR(srgb_encode(0.002f), 0.02584f, 1e-5);  // the linear segment
+  EXPECT_FLOAT_EQ(renderer::srgb_encode(0), 0);
+  EXPECT_FLOAT_EQ(renderer::srgb_encode(1), 1);
+  EXPECT_NEAR(renderer::srgb_encode(0.18f), 0.4614f, 1e-3);
+  EXPECT_NEAR(renderer::srgb_encode(0.002f), 0.02584f, 1e-5);  // the linear segment
 }
 
 TEST(ImageIo, ErrorsNameTheFile) {
   try {
-    write_image("/tmp/x.bmpx", Framebuffer(1, 1), Vec3(0, 0, 0));
+    image_io::write_image("/tmp/x.bmpx", renderer::Framebuffer(1, 1), Vec3(0, 0, 0));
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/tmp/x.bmpx: unknown image format"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(read_image("/nonexistent/dir/a.exr"), std::runtime_error);
+  EXPECT_THROW(image_io::read_image("/nonexistent/dir/a.exr"), std::runtime_error);
 }
 
 }  // namespace

@@ -12,12 +12,12 @@
 namespace quadrics {
 namespace {
 
-std::shared_ptr<const Model> sphere_model() {
-  auto m = std::make_shared<Model>();
-  TreeNode root;
+std::shared_ptr<const core::Model> sphere_model() {
+  auto m = std::make_shared<core::Model>();
+  core::TreeNode root;
   root.surface.box = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
   root.surface.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -1};  // x^2 + y^2 + z^2 - 1
-  root.surface.kind = CellKind::General;
+  root.surface.kind = core::CellKind::General;
   root.point_count = 100;
   m->nodes = {root};
   m->diagonal = root.box().diagonal();
@@ -25,18 +25,18 @@ std::shared_ptr<const Model> sphere_model() {
 }
 
 // The sphere placed by `placements` (instanced when not the identity), optionally on a plane.
-World sphere_world(std::vector<Affine> placements = {Affine::Identity()}, bool plane = false) {
-  World w;
+renderer::World sphere_world(std::vector<renderer::Affine> placements = {renderer::Affine::Identity()}, bool plane = false) {
+  renderer::World w;
   w.name = "test";
-  Prototype p;
-  p.type = ShapeType::Quadrics;
+  renderer::Prototype p;
+  p.type = renderer::ShapeType::Quadrics;
   p.path = "sphere";
   p.model = sphere_model();
-  p.cells = CellSet::cut(*p.model);
+  p.cells = core::CellSet::cut(*p.model);
   p.bounds = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
   w.prototypes.push_back(p);
-  for (const Affine& a : placements) {
-    Surface s;
+  for (const renderer::Affine& a : placements) {
+    renderer::Surface s;
     s.to_world = a;
     s.normal_to_world = a.linear().inverse().transpose();
     s.instanced = !a.matrix().isIdentity(0);
@@ -45,15 +45,15 @@ World sphere_world(std::vector<Affine> placements = {Affine::Identity()}, bool p
     for (int i = 0; i < 8; ++i) w.bounds.extend(a * p.bounds.corner(i));
   }
   if (plane) {
-    Prototype g;
-    g.type = ShapeType::Plane;
+    renderer::Prototype g;
+    g.type = renderer::ShapeType::Plane;
     g.path = "plane";
     const float h = 10;
     g.mesh.vertices = {{-h, -1, -h}, {h, -1, -h}, {h, -1, h}, {-h, -1, h}};
     g.mesh.triangles = {{0, 2, 1}, {0, 3, 2}};
     g.baked = true;
     w.prototypes.push_back(g);
-    Surface s;
+    renderer::Surface s;
     s.prototype = 1;
     s.path = "plane";
     w.surfaces.push_back(s);
@@ -64,26 +64,26 @@ World sphere_world(std::vector<Affine> placements = {Affine::Identity()}, bool p
 constexpr int kSize = 256;
 constexpr double kDistance = 4, kFov = 40;
 
-Camera test_camera() {
-  CameraDesc d;
+renderer::Camera test_camera() {
+  renderer::CameraDesc d;
   d.eye = Vec3(0, 0, kDistance);
   d.look_at = Vec3(0, 0, 0);
   d.fov = kFov;
-  return Camera(d, kSize, kSize);
+  return renderer::Camera(d, kSize, kSize);
 }
 
-Framebuffer draw(const World& w, const Tracer& t, int spp, int threads = 0, Aov aov = Aov::Color) {
-  const Camera cam = test_camera();
-  SceneDesc scene;
-  const Lighting lighting = make_lighting(scene, cam, w.bounds);
-  RenderOptions o;
+renderer::Framebuffer draw(const renderer::World& w, const renderer::Tracer& t, int spp, int threads = 0, renderer::Aov aov = renderer::Aov::Color) {
+  const renderer::Camera cam = test_camera();
+  renderer::SceneDesc scene;
+  const renderer::Lighting lighting = make_lighting(scene, cam, w.bounds);
+  renderer::RenderOptions o;
   o.width = o.height = kSize;
   o.spp = spp;
   o.threads = threads;
   o.progress = false;
   o.aov = aov;
-  RenderStats stats;
-  return render(w, t, cam, lighting, o, stats);
+  renderer::RenderStats stats;
+  return renderer::render(w, t, cam, lighting, o, stats);
 }
 
 // Projected area of the unit sphere seen from kDistance, in pixels: its silhouette is a
@@ -94,37 +94,37 @@ double analytic_disc_pixels() {
   return M_PI * r * r * pixels_per_unit * pixels_per_unit;
 }
 
-double coverage(const Framebuffer& fb) { return std::accumulate(fb.alpha.begin(), fb.alpha.end(), 0.0); }
+double coverage(const renderer::Framebuffer& fb) { return std::accumulate(fb.alpha.begin(), fb.alpha.end(), 0.0); }
 
-ImageFile as_file(const Framebuffer& fb) {
-  ImageFile f;
+renderer::ImageFile as_file(const renderer::Framebuffer& fb) {
+  renderer::ImageFile f;
   f.fb = fb;
   f.has_alpha = f.has_normal = f.has_aovs = true;
   return f;
 }
 
 TEST(RenderSphere, EmbreeCoverageMatchesTheAnalyticDisc) {
-  const World w = sphere_world();
-  const EmbreeTracer tracer(w, 16, 0);
+  const renderer::World w = sphere_world();
+  const renderer::EmbreeTracer tracer(w, 16, 0);
   const double expected = analytic_disc_pixels();
   const double got = coverage(draw(w, tracer, 16));
   EXPECT_LT(std::abs(got - expected) / expected, 0.005) << "coverage " << got << " px, disc " << expected << " px";
 }
 
 TEST(RenderSphere, KdTreeCoverageMatchesTheAnalyticDisc) {
-  const World w = sphere_world();
-  const KdTreeSceneTracer tracer(w);
+  const renderer::World w = sphere_world();
+  const renderer::KdTreeSceneTracer tracer(w);
   const double expected = analytic_disc_pixels();
   const double got = coverage(draw(w, tracer, 16));
   EXPECT_LT(std::abs(got - expected) / expected, 0.005) << "coverage " << got << " px, disc " << expected << " px";
 }
 
 TEST(RenderSphere, KdTreeAndEmbreeTracersGiveTheSameImage) {
-  const World w = sphere_world({Affine::Identity()}, true);  // with a ground plane and shadows
-  const EmbreeTracer embree(w, 16, 0);
-  const KdTreeSceneTracer kdtree(w);
-  const Framebuffer a = draw(w, kdtree, 4), b = draw(w, embree, 4);
-  const CompareResult r = compare_images(as_file(a), as_file(b));
+  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);  // with a ground plane and shadows
+  const renderer::EmbreeTracer embree(w, 16, 0);
+  const renderer::KdTreeSceneTracer kdtree(w);
+  const renderer::Framebuffer a = draw(w, kdtree, 4), b = draw(w, embree, 4);
+  const renderer::CompareResult r = renderer::compare_images(as_file(a), as_file(b));
   EXPECT_EQ(r.holes, 0u);
   EXPECT_EQ(r.extras, 0u);
   EXPECT_EQ(a.alpha, b.alpha);
@@ -134,28 +134,28 @@ TEST(RenderSphere, KdTreeAndEmbreeTracersGiveTheSameImage) {
 }
 
 TEST(RenderSphere, PacketWidthsAndThreadCountsGiveIdenticalImages) {
-  const World w = sphere_world({Affine::Identity()}, true);
-  const EmbreeTracer t16(w, 16, 0);
-  const Framebuffer reference = draw(w, t16, 4, 2);
+  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);
+  const renderer::EmbreeTracer t16(w, 16, 0);
+  const renderer::Framebuffer reference = draw(w, t16, 4, 2);
   for (int width : {1, 4, 8}) {
-    const EmbreeTracer t(w, width, 0);
-    const Framebuffer fb = draw(w, t, 4, 2);
+    const renderer::EmbreeTracer t(w, width, 0);
+    const renderer::Framebuffer fb = draw(w, t, 4, 2);
     EXPECT_EQ(fb.rgb, reference.rgb) << "packet " << width;
     EXPECT_EQ(fb.depth, reference.depth) << "packet " << width;
   }
-  const Framebuffer one_thread = draw(w, t16, 4, 1);
+  const renderer::Framebuffer one_thread = draw(w, t16, 4, 1);
   EXPECT_EQ(one_thread.rgb, reference.rgb);
   EXPECT_EQ(one_thread.normal, reference.normal);
 }
 
 TEST(RenderSphere, AovsAtTheCenterPixel) {
-  const World w = sphere_world();
-  const EmbreeTracer t(w, 16, 0);
-  const Framebuffer fb = draw(w, t, 1, 0, Aov::Cells);
+  const renderer::World w = sphere_world();
+  const renderer::EmbreeTracer t(w, 16, 0);
+  const renderer::Framebuffer fb = draw(w, t, 1, 0, renderer::Aov::Cells);
   const std::size_t c = std::size_t(kSize / 2) * kSize + kSize / 2;
   EXPECT_EQ(fb.alpha[c], 1.f);
   EXPECT_EQ(fb.cell[c], 0.f);
-  EXPECT_EQ(fb.kind[c], float(CellKind::General));
+  EXPECT_EQ(fb.kind[c], float(core::CellKind::General));
   EXPECT_NEAR(fb.depth[c], kDistance - 1, 1e-3);  // the pixel center is ~0.003 px off axis
   EXPECT_NEAR(fb.normal[3 * c + 2], 1, 1e-4);
   EXPECT_EQ(fb.alpha[0], 0.f);
@@ -166,13 +166,13 @@ TEST(RenderSphere, AovsAtTheCenterPixel) {
 TEST(RenderSphere, InstancesLandWhereTheirTransformsPutThem) {
   // Two half-size spheres, left and right: their coverage is twice a quarter-size disc (at
   // those distances) and the world normal at each center faces the camera.
-  Affine left = Affine::Identity(), right = Affine::Identity();
+  renderer::Affine left = renderer::Affine::Identity(), right = renderer::Affine::Identity();
   left.translate(Vec3(-1, 0, 0)).scale(0.5);
   right.translate(Vec3(1, 0, 0)).scale(0.5);
-  const World w = sphere_world({left, right});
-  const EmbreeTracer embree(w, 8, 0);
-  const KdTreeSceneTracer kdtree(w);
-  const Framebuffer a = draw(w, embree, 1), b = draw(w, kdtree, 1);
+  const renderer::World w = sphere_world({left, right});
+  const renderer::EmbreeTracer embree(w, 8, 0);
+  const renderer::KdTreeSceneTracer kdtree(w);
+  const renderer::Framebuffer a = draw(w, embree, 1), b = draw(w, kdtree, 1);
   EXPECT_EQ(a.alpha, b.alpha);
   const std::size_t center = std::size_t(kSize / 2) * kSize + kSize / 2;
   EXPECT_EQ(a.alpha[center], 0.f);  // between the two
@@ -187,30 +187,30 @@ TEST(RenderSphere, InstancesLandWhereTheirTransformsPutThem) {
 TEST(RenderSphere, MixedTopLevelAndInstancedQuadricsWithShadows) {
   // A top-level model beside an instanced one, shadows on a plane, 16-wide packets: once hung
   // inside Embree's coherent rtcOccluded16; must finish and agree with the reference tracer.
-  Affine small = Affine::Identity();
+  renderer::Affine small = renderer::Affine::Identity();
   small.translate(Vec3(1.4, -0.5, 0.5)).scale(0.5);
-  const World w = sphere_world({Affine::Identity(), small}, true);
-  const EmbreeTracer embree(w, 16, 0);
-  const KdTreeSceneTracer kdtree(w);
-  const Framebuffer a = draw(w, embree, 1), b = draw(w, kdtree, 1);
+  const renderer::World w = sphere_world({renderer::Affine::Identity(), small}, true);
+  const renderer::EmbreeTracer embree(w, 16, 0);
+  const renderer::KdTreeSceneTracer kdtree(w);
+  const renderer::Framebuffer a = draw(w, embree, 1), b = draw(w, kdtree, 1);
   EXPECT_EQ(a.alpha, b.alpha);
-  const CompareResult r = compare_images(as_file(a), as_file(b));
+  const renderer::CompareResult r = renderer::compare_images(as_file(a), as_file(b));
   EXPECT_GT(r.psnr, 60);
 }
 
 TEST(RenderSphere, KdTreeRejectsMeshes) {
-  World w = sphere_world();
-  Prototype m;
-  m.type = ShapeType::Mesh;
+  renderer::World w = sphere_world();
+  renderer::Prototype m;
+  m.type = renderer::ShapeType::Mesh;
   m.mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   m.mesh.triangles = {{0, 1, 2}};
   w.prototypes.push_back(m);
-  Surface s;
+  renderer::Surface s;
   s.prototype = 1;
   s.path = "objects[1]";
   w.surfaces.push_back(s);
   try {
-    KdTreeSceneTracer t(w);
+    renderer::KdTreeSceneTracer t(w);
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()),

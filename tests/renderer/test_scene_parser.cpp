@@ -22,7 +22,7 @@ class SceneParser : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  SceneDesc parse(const std::string& text) { return parse_scene(text, "x.json", dir_); }
+  renderer::SceneDesc parse(const std::string& text) { return renderer::parse_scene(text, "x.json", dir_); }
 
   // The parser must throw, with exactly this message.
   void expect_error(const std::string& text, const std::string& message) {
@@ -49,7 +49,7 @@ class SceneParser : public ::testing::Test {
 const std::string kMesh = R"({"type": "mesh", "file": "tri.off"})";
 
 TEST_F(SceneParser, AcceptsAFullScene) {
-  const SceneDesc s = parse(R"({
+  const renderer::SceneDesc s = parse(R"({
     "camera": {"eye": [0, 1, 5], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 35},
     "image": {"width": 320, "height": 200, "spp": 9, "background": [1, 1, 1]},
     "lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 2},
@@ -68,11 +68,11 @@ TEST_F(SceneParser, AcceptsAFullScene) {
   EXPECT_EQ(s.image.width, 320);
   EXPECT_EQ(s.image.spp, 9);
   ASSERT_EQ(s.lights.size(), 2u);
-  EXPECT_EQ(s.lights[1].type, LightType::Point);
+  EXPECT_EQ(s.lights[1].type, renderer::LightType::Point);
   EXPECT_FALSE(s.lights[1].shadows);
   EXPECT_EQ(s.ao.samples, 8);
   ASSERT_EQ(s.objects.size(), 5u);
-  EXPECT_EQ(s.objects[0].shape.type, ShapeType::Quadrics);
+  EXPECT_EQ(s.objects[0].shape.type, renderer::ShapeType::Quadrics);
   EXPECT_DOUBLE_EQ(*s.objects[0].shape.error, 0.002);
   EXPECT_DOUBLE_EQ(s.objects[0].material.color.x(), 0.5);
   EXPECT_EQ(s.objects[0].shape.file, dir_ / "m.qsm");
@@ -87,7 +87,7 @@ TEST_F(SceneParser, AcceptsAFullScene) {
 }
 
 TEST_F(SceneParser, RotationOrderIsXThenYThenZ) {
-  const SceneDesc s = parse(R"({"objects": [{"type": "mesh", "file": "tri.off",
+  const renderer::SceneDesc s = parse(R"({"objects": [{"type": "mesh", "file": "tri.off",
       "transform": {"rotate": [90, 90, 0]}}]})");
   // x-rotation by 90 maps y to z; then y-rotation by 90 maps z to x.
   const Vec3 p = s.objects[0].transforms[0] * Vec3(0, 1, 0);
@@ -95,7 +95,7 @@ TEST_F(SceneParser, RotationOrderIsXThenYThenZ) {
 }
 
 TEST_F(SceneParser, InstancesComposeOuterPlacementAndObjectTransforms) {
-  const SceneDesc s = parse(R"({"objects": [{"type": "instances",
+  const renderer::SceneDesc s = parse(R"({"objects": [{"type": "instances",
       "object": {"type": "mesh", "file": "tri.off", "transform": {"scale": 2}},
       "transforms": [{"translate": [1, 0, 0]}, {"translate": [0, 1, 0]}],
       "transform": {"translate": [0, 0, 5]}}]})");
@@ -167,13 +167,13 @@ TEST_F(SceneParser, CommentsAreAllowedEverywhere) {
 }
 
 TEST_F(SceneParser, ShortcutInputs) {
-  const SceneDesc m = scene_for_input(dir_ / "tri.off");
+  const renderer::SceneDesc m = renderer::scene_for_input(dir_ / "tri.off");
   ASSERT_EQ(m.objects.size(), 1u);
-  EXPECT_EQ(m.objects[0].shape.type, ShapeType::Mesh);
-  EXPECT_EQ(scene_for_input(dir_ / "m.qsm").objects[0].shape.type, ShapeType::Quadrics);
-  EXPECT_THROW(scene_for_input(dir_ / "missing.off"), std::runtime_error);
+  EXPECT_EQ(m.objects[0].shape.type, renderer::ShapeType::Mesh);
+  EXPECT_EQ(renderer::scene_for_input(dir_ / "m.qsm").objects[0].shape.type, renderer::ShapeType::Quadrics);
+  EXPECT_THROW(renderer::scene_for_input(dir_ / "missing.off"), std::runtime_error);
   std::ofstream(dir_ / "a.txt") << "x";
-  EXPECT_THROW(scene_for_input(dir_ / "a.txt"), std::runtime_error);
+  EXPECT_THROW(renderer::scene_for_input(dir_ / "a.txt"), std::runtime_error);
 }
 
 TEST(ShippedScenes, AllParse) {
@@ -183,7 +183,7 @@ TEST(ShippedScenes, AllParse) {
     // Parsing checks the referenced files exist: the models are made by scenes/demo.sh, so a
     // missing .qsm is reported as such rather than as a format error.
     try {
-      load_scene(e.path());
+      renderer::load_scene(e.path());
     } catch (const std::runtime_error& err) {
       const std::string what = err.what();
       EXPECT_NE(what.find("no such file"), std::string::npos) << what;

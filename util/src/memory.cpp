@@ -2,7 +2,7 @@
 
 #include <sys/resource.h>
 
-namespace quadrics {
+namespace quadrics::util {
 
 std::size_t peak_memory_bytes() {
   rusage usage{};
@@ -10,4 +10,4 @@ std::size_t peak_memory_bytes() {
   return std::size_t(usage.ru_maxrss) * 1024;  // Linux reports kilobytes
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::util

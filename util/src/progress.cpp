@@ -4,7 +4,7 @@
 
 #include <cstdio>
 
-namespace quadrics {
+namespace quadrics::util {
 
 ProgressBar::ProgressBar(std::string label, std::size_t total, bool enabled)
     : label_(std::move(label)),
@@ -45,4 +45,4 @@ void ProgressBar::finish() {
   std::fprintf(stderr, "\n");
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::util

@@ -23,7 +23,7 @@
 ///   transformed by instances and not flipped toward the ray). F < 0 is the model's inside when
 ///   the reconstruction oriented its normals, so Ng is then the outward normal;
 /// - `u`, `v`: the hit's position inside the cell's box, each in [0, 1]: the two box
-///   coordinates across the axis of the gradient's largest component (quadrics::QuadricHit);
+///   coordinates across the axis of the gradient's largest component (quadrics::core::QuadricHit);
 /// - `instID[0]`: copied from the intersection context (RTC_INVALID_GEOMETRY_ID outside
 ///   instances), so the geometry works inside `RTC_GEOMETRY_TYPE_INSTANCE` scenes;
 /// - `tfar`: the hit distance, in units of the ray direction (t is the same in input and
@@ -113,9 +113,9 @@ struct GeometryData;
 
 /// A clipped-quadric model as one RTC_GEOMETRY_TYPE_USER geometry: one primitive per
 /// non-empty leaf cell, placed in the model's input coordinates (input = normalized * scale +
-/// offset, quadrics::ModelTransform).
+/// offset, quadrics::core::ModelTransform).
 ///
-/// Lifetimes: the callbacks read the cells of a quadrics::CellSet, which the geometry shares
+/// Lifetimes: the callbacks read the cells of a quadrics::core::CellSet, which the geometry shares
 /// (std::shared_ptr: the application's own cells, never copied, when it passes a CellSet; a
 /// set made by the constructor from a span, Model or file otherwise), and the geometry owns one
 /// reference to its RTCGeometry. Embree keeps the RTCGeometry alive while a scene holds it,
@@ -131,15 +131,15 @@ class QuadricGeometry {
   /// Shares `cells` (primID i is cells[i]; nothing is copied), creates and commits the
   /// geometry on `device`. Throws std::runtime_error on invalid input (an empty set is
   /// allowed: the geometry then has zero primitives) or Embree errors.
-  QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::CellSet> cells);
+  QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::core::CellSet> cells);
   /// Copies the non-empty cells into a new CellSet (primID i is the i-th non-empty cell).
-  QuadricGeometry(RTCDevice device, std::span<const quadrics::LeafCell> cells,
-                  const quadrics::ModelTransform& transform);
+  QuadricGeometry(RTCDevice device, std::span<const quadrics::core::LeafCell> cells,
+                  const quadrics::core::ModelTransform& transform);
   /// The model cut at `error_level` (a fraction of the model's diagonal, see
-  /// quadrics::Model::cells), or its finest leaves when no level is given.
-  QuadricGeometry(RTCDevice device, const quadrics::Model& model,
+  /// quadrics::core::Model::cells), or its finest leaves when no level is given.
+  QuadricGeometry(RTCDevice device, const quadrics::core::Model& model,
                   std::optional<double> error_level = std::nullopt);
-  /// Loads a .qsm file (quadrics::load_model; its errors name the file) and cuts it as above.
+  /// Loads a .qsm file (quadrics::core::load_model; its errors name the file) and cuts it as above.
   QuadricGeometry(RTCDevice device, const std::filesystem::path& qsm_path,
                   std::optional<double> error_level = std::nullopt);
 
@@ -165,9 +165,9 @@ class QuadricGeometry {
   unsigned mask() const;
 
   /// The cells, in primID order, in the model's normalized frame.
-  std::span<const quadrics::LeafCell> cells() const;
-  const std::shared_ptr<const quadrics::CellSet>& cell_set() const;
-  const quadrics::ModelTransform& transform() const;
+  std::span<const quadrics::core::LeafCell> cells() const;
+  const std::shared_ptr<const quadrics::core::CellSet>& cell_set() const;
+  const quadrics::core::ModelTransform& transform() const;
   /// Bounds of all primitives in input coordinates (empty box when there are no cells).
   quadrics::Box3 bounds() const;
   /// Bytes of the geometry's own per-cell array (the surface boxes the bounds callback

@@ -5,11 +5,11 @@
 
 #include "renderer/framebuffer.hpp"
 
-namespace quadrics {
+namespace quadrics::image_io {
 
 // Format from the extension (.exr, .png, .jpg/.jpeg). Throws std::runtime_error naming the file.
-void write_image(const std::filesystem::path& path, const Framebuffer& fb, const Vec3& background);
+void write_image(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background);
 
-ImageFile read_image(const std::filesystem::path& path);
+renderer::ImageFile read_image(const std::filesystem::path& path);
 
-}  // namespace quadrics
+}  // namespace quadrics::image_io

@@ -5,7 +5,7 @@
 
 #include "io/point_cloud.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 
 // Policy for zero-length normals: such points are dropped (their count is reported here, and
 // callers should warn about it); a cloud whose normals are all zero-length is refused.
@@ -34,4 +34,4 @@ void write_xyz_cloud(const std::filesystem::path& path, const PointCloud& cloud)
 // By extension: .ply (binary PLY) or .xyz/.txt.
 void write_cloud(const std::filesystem::path& path, const PointCloud& cloud);
 
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-namespace quadrics {
+namespace quadrics::io {
 
 // The whole contents of a file, read at once into a buffer backed by huge pages where the
 // kernel allows (first-touch page faults dominate reading 100+ MB files otherwise).
@@ -127,4 +127,4 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
                       std::span<const std::array<std::uint32_t, 3>> faces = {});
 
 }  // namespace ply
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -5,7 +5,7 @@
 
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::io {
 
 // Points stored once, structure-of-arrays floats (5M points = 120 MB with normals).
 struct PointCloud {
@@ -23,4 +23,4 @@ struct PointCloud {
   }
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-namespace quadrics {
+namespace quadrics::io {
 
 struct TriangleMesh {
   std::vector<std::array<float, 3>> vertices;
@@ -24,4 +24,4 @@ TriangleMesh parse_mesh(std::string_view bytes, MeshFormat format, const std::st
 // Writes OFF, PLY (binary) or OBJ by extension; vertex normals when present.
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh);
 
-}  // namespace quadrics
+}  // namespace quadrics::io

@@ -8,13 +8,13 @@
 
 #include "io/triangle_mesh.hpp"
 
-namespace quadrics {
+namespace quadrics::mesh {
 
 // Exact (double precision) point-to-triangle distances to a mesh; Embree's point-query BVH
 // only prunes candidates. Holds a reference to the mesh: it must outlive this object.
 class MeshDistance {
  public:
-  explicit MeshDistance(const TriangleMesh& mesh);
+  explicit MeshDistance(const io::TriangleMesh& mesh);
   ~MeshDistance();
   MeshDistance(const MeshDistance&) = delete;
   MeshDistance& operator=(const MeshDistance&) = delete;
@@ -22,7 +22,7 @@ class MeshDistance {
   double distance(const std::array<double, 3>& p) const;
 
  private:
-  const TriangleMesh& mesh_;
+  const io::TriangleMesh& mesh_;
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
 };
@@ -42,4 +42,4 @@ struct DistanceSummary {
 DistanceSummary summarize_distances(const MeshDistance& to_mesh, std::span<const float> x,
                                     std::span<const float> y, std::span<const float> z);
 
-}  // namespace quadrics
+}  // namespace quadrics::mesh

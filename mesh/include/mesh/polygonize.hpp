@@ -8,7 +8,7 @@
 #include "quadric_core/model.hpp"
 #include "io/triangle_mesh.hpp"
 
-namespace quadrics {
+namespace quadrics::mesh {
 
 struct PolygonizeOptions {
   // Grid cells along the root box's longest axis; each leaf gets a grid of that spacing over its
@@ -26,12 +26,12 @@ struct PolygonizeOptions {
 // seen from outside (grad F side). Vertices with bit-identical positions are merged, also
 // across cells, so a model whose neighbouring quadrics agree on shared faces is watertight.
 // Coordinates stay in the cells' (normalized) frame.
-TriangleMesh polygonize(std::span<const LeafCell> cells, const Box3& root,
+io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& root,
                         const PolygonizeOptions& options = {});
 
 // The model's cut at `error_fraction` (Model::cells), polygonized and mapped to input
 // coordinates.
-TriangleMesh polygonize_model(const Model& model, std::optional<double> error_fraction,
+io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double> error_fraction,
                               const PolygonizeOptions& options = {});
 
 struct MeshTopology {
@@ -43,6 +43,6 @@ struct MeshTopology {
     return boundary_edges == 0 && non_manifold_edges == 0 && inconsistent_edges == 0;
   }
 };
-MeshTopology mesh_topology(const TriangleMesh& mesh);
+MeshTopology mesh_topology(const io::TriangleMesh& mesh);
 
-}  // namespace quadrics
+}  // namespace quadrics::mesh

@@ -6,7 +6,7 @@
 #include "io/triangle_mesh.hpp"
 #include "io/point_cloud.hpp"
 
-namespace quadrics {
+namespace quadrics::mesh {
 
 struct SampleOptions {
   std::size_t count = 0;
@@ -28,7 +28,7 @@ struct SampleStats {
 // counter-clockwise = front). Sample i depends only on (seed, i): the result is the same
 // whatever the number of threads. Throws std::runtime_error for a zero count, a negative or
 // non-finite noise, out-of-range indices, or a mesh without area.
-PointCloud sample_mesh(const TriangleMesh& mesh, const SampleOptions& options,
+io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options,
                        SampleStats* stats = nullptr);
 
-}  // namespace quadrics
+}  // namespace quadrics::mesh

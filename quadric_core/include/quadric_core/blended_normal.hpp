@@ -19,7 +19,7 @@
 
 #include "quadric_core/cell_set.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 class NormalBlender {
  public:
@@ -45,4 +45,4 @@ class NormalBlender {
   std::vector<std::uint32_t> ids_;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::core

@@ -8,7 +8,7 @@
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model_transform.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 struct Model;
 
@@ -43,4 +43,4 @@ class CellSet {
   ModelTransform transform_;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::core

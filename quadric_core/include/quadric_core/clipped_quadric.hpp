@@ -7,7 +7,7 @@
 #include "quadric_core/quadric.hpp"
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 // A clipped quadric: the zero set of `quadric` (in `frame`'s local coordinates) restricted to
 // `box` (the model's normalized coordinates), and what kind of fit it is. Tree nodes and leaf
@@ -86,4 +86,4 @@ struct LeafCell {
   std::uint32_t node = 0;  // index of the tree node this cell was cut from
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::core

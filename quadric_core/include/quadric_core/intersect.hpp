@@ -21,7 +21,7 @@
 #include "quadric_core/lane_math.hpp"
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 struct QuadricHit {
   double t = 0;
@@ -225,4 +225,4 @@ inline std::optional<QuadricHit> intersect_ray(const ClippedQuadric& cell, const
   return intersect_ray(padded_box(cell.box), cell, ray, tnear, tfar);
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

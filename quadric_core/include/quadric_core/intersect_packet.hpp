@@ -5,7 +5,7 @@
 
 #include "quadric_core/intersect.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 // Eight rays, structure of arrays, in model normalized coordinates. Every lane holds numbers
 // (inactive lanes too: they are computed and discarded, never reported).
@@ -38,4 +38,4 @@ PacketKernel best_packet_kernel();
 // The kernel of that name; throws std::runtime_error when the CPU cannot run it.
 PacketKernel packet_kernel(const std::string& name);
 
-}  // namespace quadrics
+}  // namespace quadrics::core

@@ -15,7 +15,7 @@
 #include <cmath>
 #include <type_traits>
 
-namespace quadrics::lanes {
+namespace quadrics::core::lanes {
 
 // One register of doubles: SSE2, AVX2, AVX-512.
 using Double2 = double __attribute__((vector_size(16)));
@@ -130,4 +130,4 @@ template <class V>
   return ((M{} + b) & detail::lane_bits<M>()) != 0;
 }
 
-}  // namespace quadrics::lanes
+}  // namespace quadrics::core::lanes

@@ -10,7 +10,7 @@
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model_transform.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 enum class WeightKernel : std::uint32_t { BSpline = 0, Gaussian = 1, Linear = 2 };
 enum class SplitRule : std::uint32_t { Median = 0 /* spatial median of the longest axis */,
@@ -96,4 +96,4 @@ inline constexpr std::uint32_t kLeafRecordSize = 168;
 inline constexpr std::uint32_t kTrailerSize = 4;
 }  // namespace qsm_format
 
-}  // namespace quadrics
+}  // namespace quadrics::core

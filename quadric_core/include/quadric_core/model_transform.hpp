@@ -5,7 +5,7 @@
 
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 // The map between a model's normalized frame (the unit cube holding the cloud, where cells and
 // quadrics live) and the input cloud's coordinates: input = normalized * scale + offset. The
@@ -49,4 +49,4 @@ class ModelTransform {
   double inv_scale_ = 1.0;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::core

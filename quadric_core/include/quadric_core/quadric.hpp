@@ -6,7 +6,7 @@
 
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::core {
 
 // F(x,y,z) = a x^2 + 2b xy + 2c xz + 2d x + e y^2 + 2f yz + 2g y + h z^2 + 2i z + j
 // with coefficients c = {a, b, c, d, e, f, g, h, i, j}: the symmetric 4x4 matrix
@@ -63,4 +63,4 @@ inline const char* to_string(CellKind k) {
   return "unknown";
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::core

@@ -8,7 +8,7 @@
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 // The points a cell's quadric is fitted to (its support, possibly subsampled), in model
 // normalized coordinates, with unit normals and kernel weights theta(|c - p|).
@@ -46,7 +46,7 @@ struct HeightField {
 };
 
 // A fit: frame, quadric and kind; the box is the cell's, set by whoever places the fit in it.
-using QuadricFit = ClippedQuadric;
+using QuadricFit = core::ClippedQuadric;
 
 // Weighted least squares height field in the frame (u, v, w = normal) at `center`. Never fails:
 // rank-deficient systems (collinear or coincident points, a single point) get the minimum-norm
@@ -54,8 +54,8 @@ using QuadricFit = ClippedQuadric;
 HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal);
 // The height field as the implicit F = w - h(u, v), expanded into the 10-coefficient form in a
 // frame centered at the height field's origin (so grad F points along +w, the normals' side).
-QuadricFit bivariate_quadric(const HeightField& field);
-QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal);
+reconstruction::QuadricFit bivariate_quadric(const HeightField& field);
+reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal);
 
 // MPU auxiliary point: a cell corner or center q with its estimated signed distance d.
 struct AuxPoint {
@@ -70,7 +70,7 @@ std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neig
 // General quadric minimizing (1/sum w) sum w F(p)^2 + (1/m) sum (F(q_j) - d_j)^2 in a frame
 // centered at `center` and scaled by the sample's extent. Nothing without auxiliary points (the
 // system would be homogeneous) or when the result is not finite.
-std::optional<QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
+std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
                                       std::span<const AuxPoint> aux);
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

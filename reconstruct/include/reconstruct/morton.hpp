@@ -1,7 +1,7 @@
 #pragma once
 #include <cstdint>
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 // Spreads the low 21 bits of v so that two zero bits separate each: OR-ing three spread
 // coordinates, shifted by 0, 1 and 2, gives their 63-bit Morton code.
@@ -15,4 +15,4 @@ inline std::uint64_t spread_bits(std::uint64_t v) {
   return v;
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -10,7 +10,7 @@
 #include "io/point_cloud.hpp"
 #include "reconstruct/spatial_index.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 struct NormalOptions {
   std::size_t k = 16;  // neighbours per point, the point itself included
@@ -53,24 +53,24 @@ struct NeighbourGraph {
 // Replaces the cloud's normals with estimated, oriented unit normals. Parallel with TBB (the
 // caller limits threads with tbb::global_control); the result is identical for any thread
 // count. Throws std::runtime_error for an empty cloud, k < 3 or non-finite coordinates.
-void estimate_normals(PointCloud& cloud, const NormalOptions& options,
+void estimate_normals(io::PointCloud& cloud, const NormalOptions& options,
                       NormalReport* report = nullptr);
 
 // The steps, for tests and callers that already hold a graph.
-NeighbourGraph build_neighbour_graph(const PointCloud& cloud, const PointIndex& index,
+NeighbourGraph build_neighbour_graph(const io::PointCloud& cloud, const PointIndex& index,
                                      std::size_t k);
 // Unoriented PCA normals (smallest-eigenvalue eigenvector of each neighbourhood covariance);
 // `index` serves the wider neighbourhoods of degenerate points. Fills report->widened and
 // report->degenerate.
-void estimate_unoriented_normals(PointCloud& cloud, const PointIndex& index,
+void estimate_unoriented_normals(io::PointCloud& cloud, const PointIndex& index,
                                  const NeighbourGraph& graph, NormalReport* report = nullptr);
 // Hoppe orientation: minimum spanning forest of the symmetrised graph weighted by
 // 1 - |n_i . n_j|, each tree seeded at its highest point (largest z, then smallest index)
 // with the normal turned up (+z, i.e. outward for a closed surface), then propagated.
 // Returns the number of trees.
-std::size_t orient_by_propagation(PointCloud& cloud, const NeighbourGraph& graph);
-void orient_toward(PointCloud& cloud, const Vec3& sensor);
+std::size_t orient_by_propagation(io::PointCloud& cloud, const NeighbourGraph& graph);
+void orient_toward(io::PointCloud& cloud, const Vec3& sensor);
 // The points whose orientation disagrees with most of their neighbours.
-std::size_t count_disagreeing(const PointCloud& cloud, const NeighbourGraph& graph);
+std::size_t count_disagreeing(const io::PointCloud& cloud, const NeighbourGraph& graph);
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -4,7 +4,7 @@
 #include "quadric_core/model.hpp"
 #include "io/point_cloud.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 // What the thesis's result tables report, plus what a user needs to judge a run.
 struct ReconstructStats {
@@ -39,10 +39,10 @@ struct ReconstructStats {
 //   sign test. Degenerate systems (collinear, coincident points) get the minimum-norm solution.
 // Throws std::runtime_error for an empty cloud, a cloud without normals, non-finite values or
 // invalid options.
-Model reconstruct(PointCloud cloud, const ReconstructOptions& options,
+core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options,
                   ReconstructStats* stats = nullptr, bool show_progress = false);
 
 // Throws std::runtime_error naming the offending option.
-void validate(const ReconstructOptions& options);
+void validate(const core::ReconstructOptions& options);
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

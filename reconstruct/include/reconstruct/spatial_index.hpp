@@ -6,7 +6,7 @@
 
 #include "io/point_cloud.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 // A static kd-tree (nanoflann) over a cloud's points, for radius and k-nearest queries.
 // Keeps its own copy of the coordinates (12 bytes a point, in tree order for cache locality). Queries are const and
@@ -14,11 +14,11 @@ namespace quadrics {
 // squared, computed in float from the float-rounded query point; "within" is inclusive.
 // Every cloud index once, along a Morton (Z-order) curve of the bounding box; ties by index.
 // Renumbering a cloud in this order puts spatial neighbours near each other in memory.
-std::vector<std::uint32_t> morton_order(const PointCloud& cloud);
+std::vector<std::uint32_t> morton_order(const io::PointCloud& cloud);
 
 class PointIndex {
  public:
-  explicit PointIndex(const PointCloud& cloud);
+  explicit PointIndex(const io::PointCloud& cloud);
   ~PointIndex();
   PointIndex(PointIndex&&) noexcept;
   PointIndex& operator=(PointIndex&&) noexcept;
@@ -40,4 +40,4 @@ class PointIndex {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -8,7 +8,7 @@
 #include "quadric_core/model.hpp"
 #include "io/point_cloud.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 // An axis-aligned splitting plane of a kD-tree cell.
 struct SplitPlane {
@@ -21,7 +21,7 @@ struct SplitPlane {
 // - PointMedian: the median of the points' coordinates along the box's longest axis, which
 //   balances the points between the children; it falls back to the spatial median when the
 //   median lies on the box's boundary (all points on one face), so both children shrink.
-SplitPlane choose_split(SplitRule rule, const Box3& box, const PointCloud& cloud,
+SplitPlane choose_split(core::SplitRule rule, const Box3& box, const io::PointCloud& cloud,
                         std::span<const std::uint32_t> points);
 
 // The two child boxes on either side of the plane (low side first).
@@ -29,7 +29,7 @@ std::pair<Box3, Box3> split_box(const Box3& box, const SplitPlane& plane);
 
 // Reorders `points` in place so those with coordinate < plane.position come first; returns
 // how many do. Points on the plane go to the high child. Deterministic for a given input order.
-std::size_t partition_points(const PointCloud& cloud, std::span<std::uint32_t> points,
+std::size_t partition_points(const io::PointCloud& cloud, std::span<std::uint32_t> points,
                              const SplitPlane& plane);
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

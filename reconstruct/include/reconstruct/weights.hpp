@@ -3,7 +3,7 @@
 
 #include "quadric_core/model.hpp"
 
-namespace quadrics {
+namespace quadrics::reconstruction {
 
 // Compactly supported distance-weight kernels theta(r) on r < R (thesis 4.1.3). They weight the
 // support points of a cell's least-squares fit by their distance r to the cell center.
@@ -28,13 +28,13 @@ inline double gaussian_weight(double r, double R) {
   return std::exp(-(r * r) / (h * h));
 }
 
-inline double kernel_weight(WeightKernel kernel, double r, double R) {
+inline double kernel_weight(core::WeightKernel kernel, double r, double R) {
   switch (kernel) {
-    case WeightKernel::Linear: return linear_weight(r, R);
-    case WeightKernel::Gaussian: return gaussian_weight(r, R);
-    case WeightKernel::BSpline: break;
+    case core::WeightKernel::Linear: return linear_weight(r, R);
+    case core::WeightKernel::Gaussian: return gaussian_weight(r, R);
+    case core::WeightKernel::BSpline: break;
   }
   return bspline_weight(r, R);
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::reconstruction

@@ -5,7 +5,7 @@
 
 #include "renderer/scene_desc.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 
 // Fills in a missing eye and/or look_at: look_at = the bounds' center; the eye looks at it
@@ -35,4 +35,4 @@ class Camera {
   int width_ = 1, height_ = 1;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

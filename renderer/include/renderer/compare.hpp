@@ -2,7 +2,7 @@
 // Comparing two renders of the same view (`quadrics compare A B`): B is the reference.
 #include "renderer/framebuffer.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 struct CompareResult {
   std::size_t pixels = 0;
@@ -20,4 +20,4 @@ struct CompareResult {
 // Throws std::runtime_error if the sizes differ.
 CompareResult compare_images(const ImageFile& a, const ImageFile& b);
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

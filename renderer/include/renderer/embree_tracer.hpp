@@ -9,7 +9,7 @@
 #include "renderer/tracer.hpp"
 #include "renderer/world.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 class EmbreeTracer final : public Tracer {
  public:
@@ -51,4 +51,4 @@ class EmbreeTracer final : public Tracer {
   double build_seconds_ = 0;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -10,7 +10,7 @@
 
 #include "renderer/scene_desc.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 struct Framebuffer {
   int width = 0, height = 0;
@@ -38,4 +38,4 @@ struct ImageFile {
 // sRGB transfer function (IEC 61966-2-1), linear -> encoded, both in [0, 1].
 float srgb_encode(float linear);
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -9,7 +9,7 @@
 #include "renderer/tracer.hpp"
 #include "renderer/world.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 class KdTreeSceneTracer final : public Tracer {
  public:
@@ -33,4 +33,4 @@ class KdTreeSceneTracer final : public Tracer {
   std::vector<std::unique_ptr<Placed>> placed_;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -10,7 +10,7 @@
 #include "renderer/tracer.hpp"
 #include "renderer/world.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 // What the color channels show. kind and cells replace the albedo of quadric surfaces (the
 // image stays shaded); normal and depth show the raw AOV.
@@ -49,6 +49,6 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
 
 // Color of a leaf index for the `cells` AOV, and of a cell kind for `kind` (linear RGB).
 Vec3 cell_color(std::uint32_t index);
-Vec3 kind_color(CellKind kind);
+Vec3 kind_color(core::CellKind kind);
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <utility>
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 // SplitMix64 finalizer: a bijective avalanche mix of 64 bits.
 constexpr std::uint64_t mix64(std::uint64_t z) {
@@ -39,4 +39,4 @@ inline std::pair<int, int> strata(int n) {
   return {nx, n / nx};
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

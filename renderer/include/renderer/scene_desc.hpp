@@ -11,7 +11,7 @@
 
 #include "quadric_core/vecmath.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 using Affine = Eigen::Transform<double, 3, Eigen::Affine, Eigen::DontAlign>;
 
 // Unset eye/look_at are filled in by framing the scene's bounds (camera.hpp).
@@ -95,4 +95,4 @@ SceneDesc load_scene(const std::filesystem::path& file);
 // A scene holding one file: `.qsm` as quadrics, `.off/.ply/.obj` as a mesh, `.json` as a scene.
 SceneDesc scene_for_input(const std::filesystem::path& file);
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 constexpr int kLanes = 16;
 
@@ -40,4 +40,4 @@ class Tracer {
   virtual std::size_t geometry_bytes() const { return 0; }
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

@@ -13,7 +13,7 @@
 #include "renderer/camera.hpp"
 #include "renderer/scene_desc.hpp"
 
-namespace quadrics {
+namespace quadrics::renderer {
 
 // A loaded shape in its object space. Meshes and planes that are not instanced are baked into
 // world space at load time (their surface's transform is then the identity).
@@ -23,13 +23,13 @@ struct Prototype {
   // Quadrics: the model (shared between objects naming the same file) and its cut, in primID
   // order, shared with the tracers (one copy of the cells); the cut's leaf boxes, mapped to
   // input coordinates, bound the shape.
-  std::shared_ptr<const Model> model;
+  std::shared_ptr<const core::Model> model;
   std::optional<double> error;
-  std::shared_ptr<const CellSet> cells;
+  std::shared_ptr<const core::CellSet> cells;
   // Quadrics shaded with normals blended across cell faces (null: the quadric's own gradient).
-  std::shared_ptr<const NormalBlender> blender;
+  std::shared_ptr<const core::NormalBlender> blender;
   // Mesh and plane: triangles and unit vertex normals (empty when the mesh is shaded flat).
-  TriangleMesh mesh;
+  io::TriangleMesh mesh;
   // Sphere.
   Vec3 center{0, 0, 0};
   double radius = 1;
@@ -69,4 +69,4 @@ World load_world(const SceneDesc& scene, const WorldOptions& options);
 // its vertices), for framing one input with another's bounds (`render --frame`).
 Box3 file_bounds(const std::filesystem::path& file, std::optional<double> error);
 
-}  // namespace quadrics
+}  // namespace quadrics::renderer

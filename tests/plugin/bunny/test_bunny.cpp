@@ -12,21 +12,21 @@
 
 namespace {
 
-quadrics::Model reconstructed_bunny() {
+quadrics::core::Model reconstructed_bunny() {
   const std::filesystem::path mesh_path = std::string(QUADRICS_DATA_DIR) + "/meshes/bunny00.off";
   if (!std::filesystem::exists(mesh_path))
     throw std::runtime_error("missing " + mesh_path.string() + ": run scenes/fetch-data.sh");
-  quadrics::SampleOptions sampling;
+  quadrics::mesh::SampleOptions sampling;
   sampling.count = 200'000;
   sampling.seed = 7;
-  quadrics::ReconstructOptions options;
+  quadrics::core::ReconstructOptions options;
   options.error = 0.002;
-  return quadrics::reconstruct(quadrics::sample_mesh(quadrics::read_mesh(mesh_path), sampling),
+  return quadrics::reconstruction::reconstruct(quadrics::mesh::sample_mesh(quadrics::io::read_mesh(mesh_path), sampling),
                                options);
 }
 
 TEST(BunnyEmbreeVsKdTree, PrimaryAndShadowRays512) {
-  const quadrics::Model model = reconstructed_bunny();
+  const quadrics::core::Model model = reconstructed_bunny();
   ASSERT_GT(model.cells().size(), 100u);
   // The finest leaves, and a coarser cut of the same tree.
   for (std::optional<double> level : {std::optional<double>(), std::optional<double>(0.01)}) {

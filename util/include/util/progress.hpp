@@ -5,7 +5,7 @@
 #include <mutex>
 #include <string>
 
-namespace quadrics {
+namespace quadrics::util {
 
 // A progress bar on stderr for long runs. Silent unless stderr is a terminal (and not
 // disabled), so logs and CI output stay clean. advance() is thread-safe and cheap: it redraws
@@ -33,4 +33,4 @@ class ProgressBar {
   bool finished_ = false;
 };
 
-}  // namespace quadrics
+}  // namespace quadrics::util

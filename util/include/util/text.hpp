@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-namespace quadrics {
+namespace quadrics::util {
 
 // The file's extension with its dot, lower case ("x.PLY" -> ".ply"), to choose a format.
 inline std::string lower_extension(const std::filesystem::path& path) {
@@ -22,4 +22,4 @@ inline float narrow_to_float(double v) {
   return static_cast<float>(v);
 }
 
-}  // namespace quadrics
+}  // namespace quadrics::util

@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "embree_quadrics/embree_quadrics.hpp"
+#include "util/error.hpp"
 
 namespace embree_quadrics {
 namespace {
@@ -39,8 +40,8 @@ Device::Device(const std::string& config) : errors_(std::make_unique<ErrorLog>()
   device_ = rtcNewDevice(config.empty() ? nullptr : config.c_str());
   if (!device_) {
     const RTCError code = rtcGetDeviceError(nullptr);
-    throw std::runtime_error(std::string("embree_quadrics: cannot create Embree device (config \"") +
-                             config + "\"): " + error_name(code));
+    quadrics::fail("embree_quadrics",
+                   "cannot create Embree device (config \"" + config + "\"): " + error_name(code));
   }
   rtcSetDeviceErrorFunction(device_, &Device::record_error, errors_.get());
 }
@@ -62,7 +63,7 @@ Device& Device::operator=(Device&& other) noexcept {
 }
 
 void Device::check() const {
-  if (!device_) throw std::runtime_error("embree_quadrics: Device::check on a moved-from device");
+  if (!device_) quadrics::fail("embree_quadrics", "Device::check on a moved-from device");
   const RTCError pending = rtcGetDeviceError(device_);
   std::string text;
   {
@@ -72,12 +73,12 @@ void Device::check() const {
   }
   if (text.empty() && pending != RTC_ERROR_NONE)
     text = std::string("Embree error ") + error_name(pending);
-  if (!text.empty()) throw std::runtime_error("embree_quadrics: " + text);
+  if (!text.empty()) quadrics::fail("embree_quadrics", "" + text);
 }
 
 Scene::Scene(RTCDevice device, RTCSceneFlags flags, RTCBuildQuality quality)
     : scene_(rtcNewScene(device)) {
-  if (!scene_) throw std::runtime_error("embree_quadrics: rtcNewScene failed");
+  if (!scene_) quadrics::fail("embree_quadrics", "rtcNewScene failed");
   rtcSetSceneFlags(scene_, flags);
   rtcSetSceneBuildQuality(scene_, quality);
 }

@@ -6,6 +6,7 @@
 
 #include "embree_quadrics/embree_quadrics.hpp"
 #include "geometry_data.hpp"
+#include "util/error.hpp"
 
 namespace embree_quadrics {
 namespace {
@@ -105,7 +106,7 @@ quadrics::Box3 surface_box(const quadrics::core::ClippedQuadric& cell) {
 void throw_if_embree_failed(RTCDevice device, const char* what) {
   const RTCError code = rtcGetDeviceError(device);
   if (code != RTC_ERROR_NONE)
-    throw std::runtime_error(std::string("embree_quadrics: ") + what + " failed (Embree error " +
+    quadrics::fail("embree_quadrics", std::string(what) + " failed (Embree error " +
                              std::to_string(int(code)) + ")");
 }
 
@@ -113,9 +114,9 @@ void throw_if_embree_failed(RTCDevice device, const char* what) {
 
 QuadricGeometry::QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::core::CellSet> cells)
     : data_(std::make_unique<GeometryData>()) {
-  if (!cells) throw std::runtime_error("embree_quadrics: null cell set");
+  if (!cells) quadrics::fail("embree_quadrics", "null cell set");
   if (cells->size() > std::numeric_limits<unsigned>::max())
-    throw std::runtime_error("embree_quadrics: too many cells for one Embree geometry");
+    quadrics::fail("embree_quadrics", "too many cells for one Embree geometry");
   data_->cell_set = std::move(cells);
   const quadrics::core::CellSet& set = *data_->cell_set;
   data_->cells = set.cells().data();
@@ -141,11 +142,11 @@ QuadricGeometry::QuadricGeometry(RTCDevice device, const std::filesystem::path& 
     : QuadricGeometry(device, quadrics::core::load_model(qsm_path), error_level) {}
 
 void QuadricGeometry::create(RTCDevice device) {
-  if (!device) throw std::runtime_error("embree_quadrics: null RTCDevice");
+  if (!device) quadrics::fail("embree_quadrics", "null RTCDevice");
   geometry_ = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
   if (!geometry_) {
     throw_if_embree_failed(device, "rtcNewGeometry(RTC_GEOMETRY_TYPE_USER)");
-    throw std::runtime_error("embree_quadrics: rtcNewGeometry(RTC_GEOMETRY_TYPE_USER) failed");
+    quadrics::fail("embree_quadrics", "rtcNewGeometry(RTC_GEOMETRY_TYPE_USER) failed");
   }
   rtcSetGeometryUserPrimitiveCount(geometry_, unsigned(data_->cell_set->size()));
   rtcSetGeometryUserData(geometry_, data_.get());

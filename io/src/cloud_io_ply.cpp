@@ -3,6 +3,7 @@
 #include "cloud_io_finalize.hpp"
 #include "io/ply.hpp"
 #include "io/cloud_io.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::io {
 
@@ -15,14 +16,14 @@ PointCloud parse_ply_cloud(std::string_view bytes, const std::string& name,
       "vertex", {{"x"}, {"y"}, {"z"}, {"nx", "normal_x"}, {"ny", "normal_y"}, {"nz", "normal_z"}}, {}};
   std::vector<ply::ElementData> data = ply::read_ply(bytes, header, std::span(&request, 1), name);
   ply::ElementData& vertex = data[0];
-  if (!vertex.present) throw std::runtime_error(name + ": no 'vertex' element");
+  if (!vertex.present) quadrics::fail(name, "no 'vertex' element");
   static constexpr const char* kNames[] = {"x", "y", "z", "nx", "ny", "nz"};
   for (int a = 0; a < 3; ++a)
     if (!vertex.has_scalar[a])
-      throw std::runtime_error(name + ": no '" + kNames[a] + "' property in element 'vertex'");
+      quadrics::fail(name, std::string("no '") + kNames[a] + "' property in element 'vertex'");
   const int normal_components = vertex.has_scalar[3] + vertex.has_scalar[4] + vertex.has_scalar[5];
   if (normal_components != 0 && normal_components != 3)
-    throw std::runtime_error(name + ": element 'vertex' has only " +
+    quadrics::fail(name, "element 'vertex' has only " +
                              std::to_string(normal_components) + " of the 3 normal components");
   PointCloud cloud;
   cloud.x = std::move(vertex.scalars[0]);

@@ -9,6 +9,7 @@
 #include "cloud_io_finalize.hpp"
 #include "io/ply.hpp"
 #include "io/cloud_io.hpp"
+#include "util/error.hpp"
 #include "util/text.hpp"
 
 namespace quadrics::io {
@@ -65,13 +66,13 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
       line = line.substr(0, hash);
     std::string_view bad;
     const int n = parse_line(line, values, bad);
-    const auto where = [&] { return name + ":" + std::to_string(line_number) + ": "; };
+    const auto where = [&] { return name + ":" + std::to_string(line_number); };
     if (n < 0)
-      throw std::runtime_error(where() + "bad number '" + std::string(bad.substr(0, 40)) + "'");
+      quadrics::fail(where(), "bad number '" + std::string(bad.substr(0, 40)) + "'");
     if (n == 0) continue;
     if (columns == 0) {
       if (n != 3 && n != 6)
-        throw std::runtime_error(where() + "expected 3 (x y z) or 6 (x y z nx ny nz) columns, found " +
+        quadrics::fail(where(), "expected 3 (x y z) or 6 (x y z nx ny nz) columns, found " +
                                  (n > 7 ? std::string("more than 7") : std::to_string(n)));
       columns = n;
       first_data_line = line_number;
@@ -79,13 +80,13 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
       if (columns == 6)
         for (std::vector<float>* v : {&cloud.nx, &cloud.ny, &cloud.nz}) reserve_huge(*v, lines_estimate);
     } else if (n != columns) {
-      throw std::runtime_error(where() + "expected " + std::to_string(columns) +
+      quadrics::fail(where(), "expected " + std::to_string(columns) +
                                " columns like line " + std::to_string(first_data_line) +
                                ", found " + (n > 7 ? std::string("more than 7") : std::to_string(n)));
     }
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(values[k]) || std::abs(values[k]) > FLT_MAX)
-        throw std::runtime_error(where() + "non-finite coordinate");
+        quadrics::fail(where(), "non-finite coordinate");
     cloud.x.push_back(util::narrow_to_float(values[0]));
     cloud.y.push_back(util::narrow_to_float(values[1]));
     cloud.z.push_back(util::narrow_to_float(values[2]));

@@ -299,13 +299,13 @@ struct FileCloser {
 std::unique_ptr<std::FILE, FileCloser> open_for_writing(const std::filesystem::path& path) {
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "w"));
   if (!file)
-    throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
+    quadrics::fail(path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
   return file;
 }
 
 void finish(std::FILE* file, const std::filesystem::path& path) {
   if (std::ferror(file) || std::fflush(file) != 0)
-    throw std::runtime_error(path.string() + ": write failed: " + std::strerror(errno));
+    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
 }
 
 void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
@@ -377,19 +377,19 @@ TriangleMesh read_mesh(const std::filesystem::path& path) {
   else if (ext == ".obj") format = MeshFormat::obj;
   else format = sniff(bytes.view());
   if (!format)
-    throw std::runtime_error(path.string() + ": unknown mesh format (expected .off, .ply or .obj)");
+    quadrics::fail(path.string(), "unknown mesh format (expected .off, .ply or .obj)");
   return parse_mesh(bytes.view(), *format, path.string());
 }
 
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
-    throw std::runtime_error(path.string() + ": mesh has " + std::to_string(mesh.normals.size()) +
+    quadrics::fail(path.string(), "mesh has " + std::to_string(mesh.normals.size()) +
                              " normals for " + std::to_string(mesh.vertices.size()) + " vertices");
   const std::string ext = util::lower_extension(path);
   if (ext == ".off") return write_off(path, mesh);
   if (ext == ".ply") return write_ply_mesh(path, mesh);
   if (ext == ".obj") return write_obj(path, mesh);
-  throw std::runtime_error(path.string() + ": unknown mesh format (expected .off, .ply or .obj)");
+  quadrics::fail(path.string(), "unknown mesh format (expected .off, .ply or .obj)");
 }
 
 }  // namespace quadrics::io

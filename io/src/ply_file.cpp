@@ -72,7 +72,7 @@ FileBytes read_file_bytes(const std::filesystem::path& path) {
   const std::size_t mapped = (size + kHugePage - 1) & ~(kHugePage - 1);
   void* memory = ::mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (memory == MAP_FAILED)
-    throw std::runtime_error(path.string() + ": cannot allocate " + std::to_string(size) + " bytes");
+    quadrics::fail(path.string(), "cannot allocate " + std::to_string(size) + " bytes");
   bytes.data_ = static_cast<char*>(memory);
   bytes.mapped_ = mapped;
   prefer_huge_pages(memory, mapped);
@@ -80,7 +80,7 @@ FileBytes read_file_bytes(const std::filesystem::path& path) {
   while (done < size) {
     const ssize_t n = ::read(fd, bytes.data_ + done, size - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw std::runtime_error(path.string() + ": read failed: " + std::strerror(errno));
+    if (n < 0) quadrics::fail(path.string(), std::string("read failed: ") + std::strerror(errno));
     if (n == 0) break;  // the file shrank while reading
     done += static_cast<std::size_t>(n);
   }

@@ -361,10 +361,10 @@ std::vector<Target> plan(const Element& element, const ElementRequest& request, 
     if (k < 0) continue;
     const Property& p = element.properties[static_cast<std::size_t>(k)];
     if (p.is_list())
-      throw std::runtime_error(name + ": property '" + p.name + "' of element '" + element.name +
+      quadrics::fail(name, "property '" + p.name + "' of element '" + element.name +
                                "' is a list, expected a scalar");
     if (targets[static_cast<std::size_t>(k)].kind != Target::skip)
-      throw std::runtime_error(name + ": property '" + p.name + "' requested twice");
+      quadrics::fail(name, "property '" + p.name + "' requested twice");
     targets[static_cast<std::size_t>(k)] = {Target::scalar, s};
     out->has_scalar[s] = true;
   }
@@ -373,10 +373,10 @@ std::vector<Target> plan(const Element& element, const ElementRequest& request, 
     if (k >= 0) {
       const Property& p = element.properties[static_cast<std::size_t>(k)];
       if (!p.is_list())
-        throw std::runtime_error(name + ": property '" + p.name + "' of element '" +
+        quadrics::fail(name, "property '" + p.name + "' of element '" +
                                  element.name + "' is not a list");
       if (!is_integer(p.type))
-        throw std::runtime_error(name + ": list '" + p.name + "' has non-integer item type '" +
+        quadrics::fail(name, "list '" + p.name + "' has non-integer item type '" +
                                  std::string(name_of(p.type)) + "'");
       targets[static_cast<std::size_t>(k)] = {Target::list, 0};
       out->has_list = true;

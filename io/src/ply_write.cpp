@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "io/ply.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::io::ply {
 namespace {
@@ -23,7 +24,7 @@ struct FileCloser {
 void write_all(std::FILE* file, const char* data, std::size_t size,
                const std::filesystem::path& path) {
   if (std::fwrite(data, 1, size, file) != size)
-    throw std::runtime_error(path.string() + ": write failed: " + std::strerror(errno));
+    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
 }
 
 }  // namespace
@@ -33,7 +34,7 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
                       std::span<const std::array<std::uint32_t, 3>> faces) {
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "wb"));
   if (!file)
-    throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
+    quadrics::fail(path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
   std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by quadrics\n";
   header += "element vertex " + std::to_string(vertex_count) + "\n";
   for (const FloatColumn& c : columns) header += "property float " + std::string(c.name) + "\n";
@@ -72,7 +73,7 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
     write_all(file.get(), buffer.data(), n * 13, path);
   }
   if (std::fflush(file.get()) != 0)
-    throw std::runtime_error(path.string() + ": write failed: " + std::strerror(errno));
+    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
 }
 
 }  // namespace quadrics::io::ply

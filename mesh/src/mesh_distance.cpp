@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "util/error.hpp"
 
 namespace quadrics::mesh {
 namespace {
@@ -69,9 +70,9 @@ V3 closest_point_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c)
 }
 
 MeshDistance::MeshDistance(const io::TriangleMesh& mesh) : mesh_(mesh) {
-  if (mesh.triangles.empty()) throw std::runtime_error("mesh distance: the mesh has no triangles");
+  if (mesh.triangles.empty()) quadrics::fail("mesh distance", "the mesh has no triangles");
   device_ = rtcNewDevice(nullptr);
-  if (!device_) throw std::runtime_error("mesh distance: cannot create an Embree device");
+  if (!device_) quadrics::fail("mesh distance", "cannot create an Embree device");
   scene_ = rtcNewScene(device_);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -84,7 +85,7 @@ MeshDistance::MeshDistance(const io::TriangleMesh& mesh) : mesh_(mesh) {
   rtcReleaseGeometry(geom);
   rtcCommitScene(scene_);
   if (rtcGetDeviceError(device_) != RTC_ERROR_NONE)
-    throw std::runtime_error("mesh distance: Embree failed to build the triangle BVH");
+    quadrics::fail("mesh distance", "Embree failed to build the triangle BVH");
 }
 
 MeshDistance::~MeshDistance() {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "quadric_core/intersect.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::mesh {
 namespace {
@@ -191,7 +192,7 @@ io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const 
                                const PolygonizeOptions& options, const core::ModelTransform& transform) {
   if (options.resolution < 1 || options.min_cells_per_leaf < 1 ||
       options.max_cells_per_leaf < options.min_cells_per_leaf)
-    throw std::runtime_error("polygonize: resolution and cells per leaf must be >= 1");
+    quadrics::fail("polygonize", "resolution and cells per leaf must be >= 1");
   const double longest = root.extent(root.longest_axis());
   const double step = longest > 0 ? longest / options.resolution : 1.0;
   io::TriangleMesh mesh;
@@ -213,7 +214,7 @@ io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& r
 
 io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double> error_fraction,
                               const PolygonizeOptions& options) {
-  if (model.nodes.empty()) throw std::runtime_error("polygonize: the model has no tree");
+  if (model.nodes.empty()) quadrics::fail("polygonize", "the model has no tree");
   return polygonize_mapped(model.cells(error_fraction), model.root_box(), options,
                            model.transform);
 }

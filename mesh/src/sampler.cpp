@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "io/ply.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::mesh {
 namespace {
@@ -84,7 +85,7 @@ SamplingTable build_table(const io::TriangleMesh& mesh) {
     const auto& tri = mesh.triangles[t];
     for (std::uint32_t v : tri)
       if (v >= mesh.vertices.size())
-        throw std::runtime_error("sample: triangle " + std::to_string(t) +
+        quadrics::fail("sample", "triangle " + std::to_string(t) +
                                  " has an out-of-range vertex index");
     Face& f = table.faces[t];
     f.a = to_double(mesh.vertices[tri[0]]);
@@ -107,7 +108,7 @@ SamplingTable build_table(const io::TriangleMesh& mesh) {
     table.cumulative_area[t] = total;
   }
   if (!(total > 0))
-    throw std::runtime_error("sample: the mesh has no area (" + std::to_string(n) +
+    quadrics::fail("sample", "the mesh has no area (" + std::to_string(n) +
                              " triangles, all degenerate)");
   table.stats.area = total;
   build_guide(table);
@@ -137,10 +138,10 @@ std::size_t pick_face(const SamplingTable& table, double u) {
 }  // namespace
 
 io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options, SampleStats* stats) {
-  if (options.count == 0) throw std::runtime_error("sample: the sample count must be positive");
+  if (options.count == 0) quadrics::fail("sample", "the sample count must be positive");
   if (!std::isfinite(options.noise) || options.noise < 0)
-    throw std::runtime_error("sample: the noise must be a finite value >= 0");
-  if (mesh.triangles.empty()) throw std::runtime_error("sample: the mesh has no triangles");
+    quadrics::fail("sample", "the noise must be a finite value >= 0");
+  if (mesh.triangles.empty()) quadrics::fail("sample", "the mesh has no triangles");
   const SamplingTable table = build_table(mesh);
   const double sigma = options.noise * table.stats.diagonal;
   const std::uint64_t key = mix64(options.seed ^ 0x5A3D1E5EEDull);

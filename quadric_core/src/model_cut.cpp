@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "quadric_core/model.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::core {
 namespace {
@@ -35,7 +36,7 @@ void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&&
     if (node.is_leaf()) continue;
     // Models from load_model are validated; guard hand-built ones against looping.
     if (node.first_child <= i || std::size_t(node.first_child) + 1 >= model.nodes.size())
-      throw std::runtime_error("cut: malformed tree: node " + std::to_string(i) +
+      quadrics::fail("cut", "malformed tree: node " + std::to_string(i) +
                                " has child index " + std::to_string(node.first_child));
     // Second child first on the stack so the first child is visited first.
     stack.push_back(node.first_child + 1);

@@ -87,7 +87,7 @@ class Reader {
  private:
   void need(std::size_t n) const {
     if (bytes_.size() - pos_ < n)
-      throw std::runtime_error(name_ + ": truncated: needs " + std::to_string(pos_ + n) +
+      quadrics::fail(name_, "truncated: needs " + std::to_string(pos_ + n) +
                                " bytes, file has " + std::to_string(bytes_.size()));
   }
   std::uint64_t get(int n) {
@@ -289,20 +289,20 @@ void save_model(const std::filesystem::path& path, const Model& model) {
   tmp += ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+    if (!out) quadrics::fail(path.string(), "cannot open for writing");
     out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     out.close();
     if (!out) {
       std::error_code ec;
       std::filesystem::remove(tmp, ec);
-      throw std::runtime_error(path.string() + ": write failed");
+      quadrics::fail(path.string(), "write failed");
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
-    throw std::runtime_error(path.string() + ": cannot write: " + ec.message());
+    quadrics::fail(path.string(), "cannot write: " + ec.message());
   }
 }
 
@@ -310,12 +310,12 @@ Model load_model(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
-  if (ec) throw std::runtime_error(name + ": cannot open: " + ec.message());
+  if (ec) quadrics::fail(name, "cannot open: " + ec.message());
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(name + ": cannot open for reading");
+  if (!in) quadrics::fail(name, "cannot open for reading");
   std::vector<std::byte> bytes(size);
   in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size));
-  if (in.gcount() != std::streamsize(size)) throw std::runtime_error(name + ": read failed");
+  if (in.gcount() != std::streamsize(size)) quadrics::fail(name, "read failed");
   return parse_model(bytes, name);
 }
 

@@ -7,6 +7,7 @@
 #include "util/progress.hpp"
 #include "util/memory.hpp"
 #include "reconstruct/normals.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::reconstruction {
 namespace {
@@ -25,17 +26,17 @@ class Stopwatch {
 };
 
 void validate(const io::PointCloud& cloud, const NormalOptions& options) {
-  if (cloud.empty()) throw std::runtime_error("normals: the cloud has no points");
+  if (cloud.empty()) quadrics::fail("normals", "the cloud has no points");
   if (options.k < 3)
-    throw std::runtime_error("normals: k = " + std::to_string(options.k) +
+    quadrics::fail("normals", "k = " + std::to_string(options.k) +
                              " is too small (a plane needs at least 3 neighbours)");
   for (std::size_t i = 0; i < cloud.size(); ++i)
     if (!std::isfinite(cloud.x[i]) || !std::isfinite(cloud.y[i]) || !std::isfinite(cloud.z[i]))
-      throw std::runtime_error("normals: point " + std::to_string(i) +
+      quadrics::fail("normals", "point " + std::to_string(i) +
                                " has a non-finite coordinate");
   if (options.orient_toward)
     for (double c : *options.orient_toward)
-      if (!std::isfinite(c)) throw std::runtime_error("normals: the sensor position is not finite");
+      if (!std::isfinite(c)) quadrics::fail("normals", "the sensor position is not finite");
 }
 
 // The cloud's points renumbered along a Morton curve: neighbours then sit close in memory,

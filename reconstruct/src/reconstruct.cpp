@@ -52,7 +52,7 @@ void normalize_cloud(io::PointCloud& cloud, core::Model& model) {
           const double n[3] = {cloud.nx[i], cloud.ny[i], cloud.nz[i]};
           for (int a = 0; a < 3; ++a) {
             if (!std::isfinite(p[a]) || !std::isfinite(n[a]))
-              throw std::runtime_error("reconstruct: point " + std::to_string(i) +
+              quadrics::fail("reconstruct", "point " + std::to_string(i) +
                                        " has a non-finite coordinate or normal");
             b[std::size_t(a)] = std::min(b[std::size_t(a)], p[a]);
             b[std::size_t(a) + 3] = std::max(b[std::size_t(a) + 3], p[a]);
@@ -372,12 +372,11 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
                   bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
   validate(options);
-  if (cloud.empty()) throw std::runtime_error("reconstruct: the cloud has no points");
+  if (cloud.empty()) quadrics::fail("reconstruct", "the cloud has no points");
   if (!cloud.has_normals())
-    throw std::runtime_error(
-        "reconstruct: the cloud has no normals (estimate them with `quadrics normals`)");
+    quadrics::fail("reconstruct", "the cloud has no normals (estimate them with `quadrics normals`)");
   if (cloud.size() >= std::size_t(std::numeric_limits<std::uint32_t>::max()))
-    throw std::runtime_error("reconstruct: more than 2^32 - 1 points");
+    quadrics::fail("reconstruct", "more than 2^32 - 1 points");
 
   core::Model model;
   model.options = options;

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "reconstruct/morton.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::reconstruction {
 namespace {
@@ -235,7 +236,7 @@ struct PointIndex::Impl {
 
 PointIndex::PointIndex(const io::PointCloud& cloud) {
   if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
-    throw std::runtime_error("point index: " + std::to_string(cloud.size()) +
+    quadrics::fail("point index", "" + std::to_string(cloud.size()) +
                              " points exceed the 2^32 - 1 an index can address");
   impl_ = std::make_unique<Impl>(cloud);
 }

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "quadric_core/vecmath.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::core {
 
@@ -18,9 +19,9 @@ class ModelTransform {
   // Throws std::runtime_error unless scale is finite and > 0 and the offset finite.
   ModelTransform(double scale, const Vec3& offset) : scale_(scale), offset_(offset) {
     if (!(scale > 0) || !std::isfinite(scale))
-      throw std::runtime_error("model transform scale must be finite and > 0, got " +
+      fail("model transform", "scale must be finite and > 0, got " +
                                   std::to_string(scale));
-    if (!offset.allFinite()) throw std::runtime_error("model transform offset is not finite");
+    if (!offset.allFinite()) fail("model transform", "offset is not finite");
     inv_scale_ = 1.0 / scale;
   }
 

@@ -1,4 +1,5 @@
 #pragma once
+// The subcommands' registration functions and the one entry point both executables share.
 #include <CLI/CLI.hpp>
 
 #include <exception>

@@ -1,4 +1,5 @@
-// quadrics compare A B: coverage, normals and color of two renders of the same view.
+// quadrics compare A B: coverage, normals and color of two renders of the same view, B being the
+// reference. Runs in the quadrics-render helper, as it reads images.
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -7,6 +8,7 @@
 #include "commands.hpp"
 #include "image_io/image_io.hpp"
 #include "renderer/compare.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 
@@ -17,6 +19,9 @@ struct CompareArgs {
   std::optional<double> max_holes, max_extras, max_disagreement, max_normal_angle, min_psnr;
 };
 
+// Prints every measure, then fails (exit 1) naming each threshold exceeded, all in one message, so
+// one run shows everything that is off. A threshold on a measure the images cannot give
+// (coverage or normals of PNGs) is an error, not a silent pass.
 void run(const CompareArgs& args) {
   const renderer::ImageFile a = image_io::read_image(args.a);
   const renderer::ImageFile b = image_io::read_image(args.b);
@@ -41,7 +46,7 @@ void run(const CompareArgs& args) {
     if (limit && !(value <= *limit)) failures += std::string(failures.empty() ? "" : "; ") + what + " " + std::to_string(value) + " > " + std::to_string(*limit);
   };
   auto need = [&](bool have, const char* option, const char* what) {
-    if (!have) throw std::runtime_error(std::string("compare: ") + option + " needs " + what + " in both images");
+    if (!have) fail("compare", std::string(option) + " needs " + what + " in both images");
   };
   if (args.max_holes || args.max_extras || args.max_disagreement) need(r.has_coverage, "--max-holes/--max-extras/--max-disagreement", "alpha");
   if (args.max_normal_angle) need(r.has_normals, "--max-normal-angle", "normals");
@@ -51,7 +56,7 @@ void run(const CompareArgs& args) {
   over("mean normal angle", r.mean_normal_angle, args.max_normal_angle);
   if (args.min_psnr && !(r.psnr >= *args.min_psnr))
     failures += std::string(failures.empty() ? "" : "; ") + "psnr " + std::to_string(r.psnr) + " < " + std::to_string(*args.min_psnr);
-  if (!failures.empty()) throw std::runtime_error("compare: " + args.a + " vs " + args.b + ": " + failures);
+  if (!failures.empty()) fail("compare", args.a + " vs " + args.b + ": " + failures);
 }
 
 }  // namespace

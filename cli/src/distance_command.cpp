@@ -1,3 +1,5 @@
+// quadrics distance MESH REFERENCE: how far a mesh (typically `quadrics mesh` output) lies from
+// the ground truth, both ways, as fractions of the reference's bounding-box diagonal.
 #include <cmath>
 #include <cstdio>
 
@@ -15,6 +17,7 @@ struct DistanceArgs {
   std::uint64_t seed = 1;
 };
 
+// Of the vertices' bounding box, in the mesh's units.
 double diagonal_of(const io::TriangleMesh& mesh) {
   std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   for (const auto& v : mesh.vertices)
@@ -22,6 +25,8 @@ double diagonal_of(const io::TriangleMesh& mesh) {
   return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
 }
 
+// Distances from area-uniform samples on `from` to the nearest point of `to`'s surface. Both
+// directions are needed: a mesh missing a part is close to the reference one way only.
 mesh::DistanceSummary one_way(const io::TriangleMesh& from, const mesh::MeshDistance& to, const DistanceArgs& args) {
   const io::PointCloud samples = mesh::sample_mesh(from, {args.samples, 0.0, args.seed});
   return summarize_distances(to, samples.x, samples.y, samples.z);

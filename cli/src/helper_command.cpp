@@ -23,25 +23,28 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
-#include <stdexcept>
 #include <string>
 
 #include "commands.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 
 namespace {
 
+// Replaces this process by the helper beside it; returns only by throwing. Output buffered so far
+// is flushed first, or execv would discard it.
 [[noreturn]] void exec_helper(char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("/proc/self/exe: " + ec.message());
+  if (ec) fail("/proc/self/exe", ec.message());
   const std::string helper = (self.parent_path() / kImageHelper).string();
   std::cout.flush();
   std::fflush(nullptr);
   ::execv(helper.c_str(), argv);
-  throw std::runtime_error(helper + ": cannot run: " + std::strerror(errno) + " (" + kImageHelper +
-                           " belongs beside quadrics)");
+  const int exec_errno = errno;  // before anything else can change it
+  fail(helper, std::string("cannot run: ") + std::strerror(exec_errno) + " (" + kImageHelper +
+                   " belongs beside quadrics)");
 }
 
 }  // namespace

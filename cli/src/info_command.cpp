@@ -7,12 +7,12 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
 #include "quadric_core/model.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -41,6 +41,8 @@ const char* split_name(core::SplitRule s) {
   return "unknown";
 }
 
+// The full tree's leaves: how deep the tree went, how many leaves are empty, and how many are
+// still over --error (stopped by --max-depth or by having too few points to split).
 struct TreeSummary {
   std::size_t leaves = 0, empty_leaves = 0, depth = 0, over_error = 0;
   double max_leaf_error = 0;  // fraction of the diagonal
@@ -63,6 +65,7 @@ TreeSummary summarize(const core::Model& m) {
   return s;
 }
 
+// The levels to tabulate, coarsest first, each once (the model's own may be a thesis level).
 std::vector<double> levels_for(const InfoArgs& args, const core::Model& m) {
   std::vector<double> levels = args.levels;
   if (levels.empty()) {
@@ -71,13 +74,14 @@ std::vector<double> levels_for(const InfoArgs& args, const core::Model& m) {
   }
   for (double l : levels)
     if (!std::isfinite(l) || l < 0)
-      throw std::runtime_error("info: --levels must be finite fractions >= 0, got " +
-                               std::to_string(l));
+      fail("info", "--levels must be finite fractions >= 0, got " + std::to_string(l));
   std::sort(levels.begin(), levels.end(), std::greater<>());
   levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
   return levels;
 }
 
+// The header, then one table row per level, each a cut of the stored tree (Model::counts), so
+// every level comes from this one file without refitting.
 void run_info(const InfoArgs& args) {
   const core::Model m = core::load_model(args.model);
   const auto bytes = std::filesystem::file_size(args.model);
@@ -128,7 +132,7 @@ void add_info_command(CLI::App& app) {
       "Print a model's header (points, nodes, options, transform) and, by cutting its stored "
       "hierarchy, the number of general, bivariate and total functions per error level (the "
       "thesis's tables 5.2-5.5).");
-  sub->add_option("model", args->model, "core::Model file (.qsm)")->required()->check(CLI::ExistingFile);
+  sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
   sub->add_option("--levels", args->levels,
                   "Comma-separated error levels, fractions of the bounding-box diagonal "
                   "(default: 0.3,0.2,0.1,0.05,0.025,0.013,0.005,0.003,0.001 and the model's "

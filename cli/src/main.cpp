@@ -1,3 +1,5 @@
+// quadrics: every subcommand but render and compare runs in this process; those two are stubs that
+// exec the quadrics-render helper (helper_command.cpp), so this binary never loads OpenImageIO.
 #include "commands.hpp"
 
 int main(int argc, char** argv) {

@@ -22,6 +22,7 @@ struct MeshArgs {
   bool stats = false;
 };
 
+// Without --error the model's own level, i.e. its finest leaves.
 void run_mesh(const MeshArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const core::Model model = core::load_model(args.model);
@@ -54,7 +55,7 @@ void add_mesh_command(CLI::App& app) {
       "Polygonize a model (.qsm): marching tetrahedra of each leaf's quadric inside its box, "
       "vertices exactly on the quadric, normals from its gradient, faces wound outward. Writes "
       "PLY (binary), OFF or OBJ by extension, in the input cloud's coordinates.");
-  sub->add_option("model", args->model, "core::Model file (.qsm)")->required()->check(CLI::ExistingFile);
+  sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output mesh (.ply, .off, .obj)")->required();
   sub->add_option("--resolution", args->options.resolution,
                   "Grid cells along the model's longest axis (each leaf gets that spacing, at "

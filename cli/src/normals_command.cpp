@@ -1,3 +1,5 @@
+// quadrics normals CLOUD -o OUT: oriented normals for a cloud without them (PCA over the k
+// nearest neighbours, then MST propagation or a sensor position), written with the points.
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -10,6 +12,7 @@
 #include "commands.hpp"
 #include "io/cloud_io.hpp"
 #include "reconstruct/normals.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -47,10 +50,13 @@ void run_normals(const NormalsArgs& args) {
   options.k = args.k;
   if (!args.sensor.empty()) options.orient_toward = {args.sensor[0], args.sensor[1], args.sensor[2]};
   reconstruction::NormalReport report;
+  // The estimator's errors ("normals: the cloud has no points") cannot name the file, which every
+  // error must (README), so the file is put in front of them here. Only std::runtime_error (the
+  // library's quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
   try {
     estimate_normals(cloud, options, &report);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(args.cloud + ": " + e.what());
+    fail(args.cloud, e.what());
   }
   const auto estimated = Clock::now();
   write_cloud(args.output, cloud);

@@ -1,3 +1,5 @@
+// quadrics reconstruct CLOUD -o MODEL.qsm: the adaptive kD-tree of clipped quadrics fitted to an
+// oriented cloud (normals are estimated first when the cloud has none).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -13,6 +15,7 @@
 #include "io/cloud_io.hpp"
 #include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -27,6 +30,7 @@ struct ReconstructArgs {
   bool estimate_normals = false;
 };
 
+// --stats: the thesis's table row (tables 5.2-5.5), then the tree's own figures.
 void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructStats& s, double total_seconds) {
   std::printf("| error | general | bivariate | total functions | reconstruct s |\n");
   std::printf("|---|---|---|---|---|\n");
@@ -41,6 +45,8 @@ void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructS
       double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
 }
 
+// Options are validated before the cloud is read, so a bad option costs no loading. --threads
+// caps TBB for the whole command (the output is the same for any count).
 void run_reconstruct(const ReconstructArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   reconstruction::validate(args.options);
@@ -60,10 +66,13 @@ void run_reconstruct(const ReconstructArgs& args) {
   }
   reconstruction::ReconstructStats stats;
   core::Model model;
+  // The reconstruction's errors ("reconstruct: point 12 ...") cannot name the file, which every
+  // error must (README), so the file is put in front of them here. Only std::runtime_error (the
+  // library's quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
   try {
     model = reconstruct(std::move(cloud), args.options, &stats, args.progress);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(args.cloud + ": " + e.what());
+    fail(args.cloud, e.what());
   }
   save_model(args.output, model);
   const double total =

@@ -1,4 +1,5 @@
-// quadrics render: scenes, models and meshes to PNG/JPEG/EXR (see renderer/).
+// quadrics render: scenes, models and meshes to PNG/JPEG/EXR (see renderer/). Runs in the
+// quadrics-render helper (helper_command.cpp says why).
 #include <tbb/info.h>
 
 #include <chrono>
@@ -14,11 +15,14 @@
 #include "renderer/embree_tracer.hpp"
 #include "renderer/kdtree_scene_tracer.hpp"
 #include "renderer/render.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 
 namespace {
 
+// The command line. Options that a scene file also sets are optional: given, they override the
+// scene; absent, the scene's value (or its default) stands.
 struct RenderArgs {
   std::string input, output, tracer = "embree", aov = "color", frame;
   std::optional<int> width, height, spp, ao;
@@ -31,6 +35,7 @@ struct RenderArgs {
 
 Vec3 vec3_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
 
+// OUT itself for a single frame, OUT_0000.ext ... for an orbit.
 std::filesystem::path frame_path(const std::filesystem::path& out, int frame, int frames) {
   if (frames <= 1) return out;
   char num[16];
@@ -41,9 +46,11 @@ std::filesystem::path frame_path(const std::filesystem::path& out, int frame, in
 std::unique_ptr<renderer::Tracer> make_tracer(const RenderArgs& a, const renderer::World& world) {
   if (a.tracer == "embree") return std::make_unique<renderer::EmbreeTracer>(world, a.packet, a.threads);
   if (a.tracer == "kdtree") return std::make_unique<renderer::KdTreeSceneTracer>(world);
-  throw std::runtime_error("--tracer: expected embree or kdtree, got '" + a.tracer + "'");
+  fail("--tracer", "expected embree or kdtree, got '" + a.tracer + "'");
 }
 
+// --stats: what was traced and how fast, and the memory per owner (Embree's BVHs, the plugin's
+// per-cell arrays, the scene's shared cells and meshes), each counted once.
 void print_stats(const RenderArgs& a, const renderer::RenderOptions& opt, const renderer::Tracer& tracer, const renderer::World& world,
                  const renderer::RenderStats& s, double load_seconds) {
   const int threads = a.threads > 0 ? a.threads : tbb::info::default_concurrency();
@@ -61,9 +68,8 @@ void print_stats(const RenderArgs& a, const renderer::RenderOptions& opt, const 
               double(util::peak_memory_bytes()) * mb);
 }
 
-void run(const RenderArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
-  renderer::check_image_path(a.output);
+// The input as a scene, with the command line's overrides applied and checked.
+renderer::SceneDesc scene_with_overrides(const RenderArgs& a) {
   renderer::SceneDesc scene = renderer::scene_for_input(a.input);
   if (a.width) scene.image.width = *a.width;
   if (a.height) scene.image.height = *a.height;
@@ -74,8 +80,19 @@ void run(const RenderArgs& a) {
   if (!a.look_at.empty()) scene.camera.look_at = vec3_of(a.look_at);
   if (!a.up.empty()) scene.camera.up = vec3_of(a.up);
   if (a.fov) scene.camera.fov = *a.fov;
-  if (a.orbit < 0) throw std::runtime_error("--orbit: expected a frame count >= 1");
-  if (!(scene.camera.up.norm() > 0)) throw std::runtime_error("--up: expected a non-zero vector");
+  if (a.orbit < 0) fail("--orbit", "expected a frame count >= 1");
+  if (!(scene.camera.up.norm() > 0)) fail("--up", "expected a non-zero vector");
+  return scene;
+}
+
+// The output path is checked first, so a typo costs no loading. The world and the tracer are
+// built once for all orbit frames; "load" time in --stats includes the tracer's BVH build.
+// --frame frames the default camera on another file's bounds, so a model and its ground-truth
+// mesh render the same view.
+void run(const RenderArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  renderer::check_image_path(a.output);
+  const renderer::SceneDesc scene = scene_with_overrides(a);
   renderer::WorldOptions wo;
   wo.default_error = a.error;
   wo.ground = a.ground;
@@ -126,9 +143,9 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::IsMember({"color", "normal", "depth", "kind", "cells"}));
   cmd->add_option("--error", args->error, "Error level for quadrics objects that set none (fraction of the diagonal)")
       ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--eye", args->eye, "renderer::Camera position x,y,z")->expected(3)->delimiter(',');
-  cmd->add_option("--look-at", args->look_at, "renderer::Camera target x,y,z")->expected(3)->delimiter(',');
-  cmd->add_option("--up", args->up, "renderer::Camera up vector x,y,z (default 0,1,0)")->expected(3)->delimiter(',');
+  cmd->add_option("--eye", args->eye, "Camera position x,y,z")->expected(3)->delimiter(',');
+  cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")->expected(3)->delimiter(',');
+  cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")->expected(3)->delimiter(',');
   cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")->check(CLI::Range(0.01, 179.0));
   cmd->add_option("--frame", args->frame, "Frame the default camera on this file's bounds (e.g. the ground-truth mesh)")
       ->check(CLI::ExistingFile);

@@ -1,3 +1,5 @@
+// quadrics sample MESH -n N -o OUT: an oriented point cloud sampled on a triangle mesh (the
+// ground truth the rest of the pipeline is measured against).
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include "io/triangle_mesh.hpp"
 #include "io/cloud_io.hpp"
 #include "mesh/sampler.hpp"
+#include "util/error.hpp"
 #include "util/text.hpp"
 
 namespace quadrics::cli {
@@ -25,12 +28,11 @@ struct SampleArgs {
 
 // Checked before any work so a typo does not cost a long sampling run.
 void check_args(const SampleArgs& args) {
-  if (args.count == 0) throw std::runtime_error("sample: -n/--count must be positive");
-  if (!(args.noise >= 0) || !std::isfinite(args.noise))
-    throw std::runtime_error("sample: --noise must be a finite value >= 0");
+  if (args.count == 0) fail("sample", "-n/--count must be positive");
+  if (!(args.noise >= 0) || !std::isfinite(args.noise)) fail("sample", "--noise must be a finite value >= 0");
   const std::string ext = util::lower_extension(args.output);
   if (ext != ".ply" && ext != ".xyz" && ext != ".txt")
-    throw std::runtime_error(args.output + ": unknown point-cloud output format (expected .ply, .xyz or .txt)");
+    fail(args.output, "unknown point-cloud output format (expected .ply, .xyz or .txt)");
 }
 
 void run_sample(const SampleArgs& args) {
@@ -43,10 +45,13 @@ void run_sample(const SampleArgs& args) {
   options.seed = args.seed;
   mesh::SampleStats stats;
   io::PointCloud cloud;
+  // The sampler's errors ("sample: the mesh has no area ...") cannot name the file, which every
+  // error must (README), so the file is put in front of them here. Only std::runtime_error (the
+  // library's quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
   try {
     cloud = sample_mesh(mesh, options, &stats);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(args.mesh + ": " + e.what());
+    fail(args.mesh, e.what());
   }
   write_cloud(args.output, cloud);
   const double seconds =

@@ -1,9 +1,10 @@
+// Framebuffers to image files and back through OpenImageIO (framebuffer.hpp lists the channels
+// of each format). Every failure names the file, with OpenImageIO's own explanation.
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 
 #include "image_io/image_io.hpp"
 #include "util/error.hpp"
@@ -12,6 +13,9 @@
 namespace quadrics::image_io {
 namespace {
 
+// Every AOV as one float channel, interleaved per pixel as OpenImageIO takes it; zip is lossless,
+// so `compare` reads back exactly what was rendered. alpha_channel and z_channel tell readers
+// which channels are coverage and depth.
 void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& fb) {
   constexpr int kChannels = 10;
   OIIO::ImageSpec spec(fb.width, fb.height, kChannels, OIIO::TypeDesc::FLOAT);
@@ -27,11 +31,13 @@ void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& f
     d[7] = fb.depth[i], d[8] = fb.cell[i], d[9] = fb.kind[i];
   }
   auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) throw std::runtime_error(path.string() + ": cannot write EXR: " + OIIO::geterror());
+  if (!out) fail(path.string(), "cannot write EXR: " + OIIO::geterror());
   if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data.data()) || !out->close())
-    throw std::runtime_error(path.string() + ": " + out->geterror());
+    fail(path.string(), out->geterror());
 }
 
+// The color over the background (the framebuffer's color is premultiplied by coverage:
+// rgb + (1 - alpha) background), then sRGB encoded and rounded to 8 bits.
 void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background, bool jpeg) {
   OIIO::ImageSpec spec(fb.width, fb.height, 3, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");
@@ -43,9 +49,9 @@ void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& 
       data[3 * i + std::size_t(c)] = static_cast<unsigned char>(std::lround(255 * renderer::srgb_encode(over)));
     }
   auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) throw std::runtime_error(path.string() + ": cannot write image: " + OIIO::geterror());
+  if (!out) fail(path.string(), "cannot write image: " + OIIO::geterror());
   if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, data.data()) || !out->close())
-    throw std::runtime_error(path.string() + ": " + out->geterror());
+    fail(path.string(), out->geterror());
 }
 
 }  // namespace
@@ -56,17 +62,19 @@ void write_image(const std::filesystem::path& path, const renderer::Framebuffer&
   if (ext == ".exr") return write_exr(path, fb);
   if (ext == ".png") return write_8bit(path, fb, background, false);
   if (ext == ".jpg" || ext == ".jpeg") return write_8bit(path, fb, background, true);
-  throw std::runtime_error(path.string() + ": unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
+  fail(path.string(), "unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
 }
 
+// Channels are found by name, so an EXR from elsewhere works if it has R, G, B; a missing alpha
+// reads as fully covered, missing normals or AOVs keep the framebuffer's defaults and are flagged.
 renderer::ImageFile read_image(const std::filesystem::path& path) {
   auto in = OIIO::ImageInput::open(path.string());
-  if (!in) throw std::runtime_error(path.string() + ": cannot read image: " + OIIO::geterror());
+  if (!in) fail(path.string(), "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec spec = in->spec();
   const int nch = spec.nchannels;
   std::vector<float> data(std::size_t(spec.width) * std::size_t(spec.height) * std::size_t(nch));
   if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, data.data()))
-    throw std::runtime_error(path.string() + ": " + in->geterror());
+    fail(path.string(), in->geterror());
   in->close();
   auto channel = [&](const std::string& name) {
     for (int c = 0; c < nch; ++c)
@@ -78,7 +86,7 @@ renderer::ImageFile read_image(const std::filesystem::path& path) {
   const int r = channel("R"), g = channel("G"), b = channel("B"), a = channel("A");
   const int nx = channel("N.x"), ny = channel("N.y"), nz = channel("N.z");
   const int z = channel("Z"), cell = channel("cell"), kind = channel("kind");
-  if (r < 0 || g < 0 || b < 0) throw std::runtime_error(path.string() + ": no R, G, B channels");
+  if (r < 0 || g < 0 || b < 0) fail(path.string(), "no R, G, B channels");
   f.has_alpha = a >= 0;
   f.has_normal = nx >= 0 && ny >= 0 && nz >= 0;
   f.has_aovs = z >= 0 && cell >= 0 && kind >= 0;

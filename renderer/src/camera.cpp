@@ -1,12 +1,16 @@
+// The pinhole camera and the default framing (camera.hpp says what they promise).
 #include "renderer/camera.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
+#include "util/error.hpp"
+
 namespace quadrics::renderer {
 
 namespace {
-// A unit vector perpendicular to `up`, the "front" of a scene seen with that up vector.
+// A unit vector perpendicular to `up`, the "front" of a scene seen with that up vector: +z made
+// perpendicular to up, or +x when up is along z.
 Vec3 front_for(const Vec3& up) {
   const Vec3 u = up.normalized();
   Vec3 f = Vec3::UnitZ() - u.z() * u;
@@ -26,6 +30,8 @@ CameraDesc frame_bounds(CameraDesc camera, const Box3& bounds, double aspect) {
     const Vec3 front = front_for(up);
     const Vec3 right = up.cross(front).normalized();  // the viewer's right, seen from the front
     const Vec3 dir = (0.45 * right + 0.35 * up + 1.0 * front).normalized();
+    // A sphere of radius r seen from distance r / sin(a) just fills a cone of half-angle a; the
+    // narrower of the two half fields of view must hold it, with 5 % to spare.
     const double half_v = 0.5 * camera.fov * M_PI / 180;
     const double half_h = std::atan(std::tan(half_v) * aspect);
     const double half = std::min(half_v, half_h);
@@ -41,20 +47,25 @@ CameraDesc orbit(const CameraDesc& camera, double degrees) {
   return c;
 }
 
+// An orthonormal frame: forward toward look_at, right = forward x up, and up made perpendicular.
+// A missing eye or look_at is a caller's bug (frame_bounds fills them), hence logic_error; the
+// degenerate views are user input (scene files, --eye, --up).
 Camera::Camera(const CameraDesc& desc, int width, int height) : width_(width), height_(height) {
   if (!desc.eye || !desc.look_at) throw std::logic_error("Camera: eye and look_at must be set");
   eye_ = *desc.eye;
   forward_ = (*desc.look_at - eye_);
-  if (!(forward_.norm() > 0)) throw std::runtime_error("camera: eye and look_at coincide");
+  if (!(forward_.norm() > 0)) fail("camera", "eye and look_at coincide");
   forward_.normalize();
   right_ = forward_.cross(desc.up);
-  if (right_.norm() < 1e-9) throw std::runtime_error("camera: up is parallel to the view direction");
+  if (right_.norm() < 1e-9) fail("camera", "up is parallel to the view direction");
   right_.normalize();
   up_ = right_.cross(forward_);
   tan_half_ = std::tan(0.5 * desc.fov * M_PI / 180);
   aspect_ = double(width) / double(height);
 }
 
+// Pixel (x, y) to [-1, 1] on both axes (y up), scaled by the half field of view's tangent,
+// times the aspect ratio horizontally: the fov is vertical.
 Eigen::Vector3d Camera::direction(double x, double y) const {
   const double sx = (2 * x / width_ - 1) * tan_half_ * aspect_;
   const double sy = (1 - 2 * y / height_) * tan_half_;

@@ -1,18 +1,23 @@
+// Two renders of one view compared pixel by pixel: coverage, normals and color
+// (`quadrics compare`; renders of a model against renders of its ground-truth mesh).
 #include "renderer/compare.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 #include <string>
+
+#include "util/error.hpp"
 
 namespace quadrics::renderer {
 
+// A pixel is covered when at least half its samples hit (alpha >= 0.5). Normal angles are taken
+// where both cover and both normals are of length >= 0.5 (a pixel whose samples' normals cancel
+// has none). Color is clamped to [0, 1], the range whose peak of 1 PSNR assumes (EXR holds more).
 CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   if (a.fb.width != b.fb.width || a.fb.height != b.fb.height)
-    throw std::runtime_error("compare: image sizes differ (" + std::to_string(a.fb.width) + "x" +
-                             std::to_string(a.fb.height) + " vs " + std::to_string(b.fb.width) + "x" +
-                             std::to_string(b.fb.height) + ")");
+    fail("compare", "image sizes differ (" + std::to_string(a.fb.width) + "x" + std::to_string(a.fb.height) +
+                        " vs " + std::to_string(b.fb.width) + "x" + std::to_string(b.fb.height) + ")");
   CompareResult r;
   r.pixels = a.fb.pixels();
   r.has_coverage = a.has_alpha && b.has_alpha;
@@ -44,6 +49,8 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   const double mse = squared / double(3 * std::max<std::size_t>(r.pixels, 1));
   r.psnr = mse > 0 ? 10 * std::log10(1 / mse) : std::numeric_limits<double>::infinity();
   if (r.normal_pixels > 0) r.mean_normal_angle = angle_sum / double(r.normal_pixels);
+  // When B covers nothing, any extra pixel is an unbounded fraction of its coverage: inf, which
+  // fails every threshold.
   const double inf = std::numeric_limits<double>::infinity();
   r.hole_fraction = r.covered_b > 0 ? double(r.holes) / double(r.covered_b) : (r.holes ? inf : 0);
   r.extra_fraction = r.covered_b > 0 ? double(r.extras) / double(r.covered_b) : (r.extras ? inf : 0);

@@ -1,9 +1,30 @@
+// The Embree back end: one Embree scene built from a World, and the integrator's 16-lane packets
+// answered with rtcIntersect/rtcOccluded 1, 4, 8 or 16.
+//
+// Scene layout. Each prototype (a loaded shape) becomes one Embree geometry: quadrics the
+// plugin's user geometry, reading the prototype's CellSet in place (input coordinates); meshes
+// and planes Embree triangles; a sphere one Embree sphere point. A surface placed in its
+// prototype's own space (baked meshes and planes; quadrics and spheres with the identity
+// transform) attaches that geometry to the top-level scene directly. The instanced surfaces of a
+// prototype share one scene holding its geometry alone, each placed by an
+// RTC_GEOMETRY_TYPE_INSTANCE with its to_world matrix: a field of 1000 bunnies is one CellSet,
+// one BVH over its cells and 1000 instance leaves in the top-level BVH.
+//
+// From a hit back to its surface. Embree reports geomID as the geometry's ID in the scene it was
+// hit in, which for an instanced hit is the prototype scene (where it is always 0), and
+// instID[0] as the instance's ID in the top-level scene (RTC_INVALID_GEOMETRY_ID for a direct
+// hit). So the top-level ID, instID[0] if set and else geomID, names the surface, and
+// surface_of_geom_ maps it to World::surfaces. primID is the cell index in the CellSet's order
+// (quadrics) or the triangle index (meshes). Ng is in the object space of the geometry hit
+// (Embree does not carry it through instances) and unnormalized for triangles, so it is mapped by
+// the surface's inverse transpose and normalized.
 #include "renderer/embree_tracer.hpp"
 
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
+
+#include "util/error.hpp"
 
 namespace quadrics::renderer {
 
@@ -13,6 +34,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Primary rays of a 4x4 pixel block start at the eye in nearby directions, which Embree's
+// coherent traversal exploits; shadow and AO rays are sent incoherent (render.cpp says why).
 RTCIntersectContext context(bool coherent) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -20,7 +43,9 @@ RTCIntersectContext context(bool coherent) {
   return ctx;
 }
 
-// Fills lanes [first, first + N) of an RTCRayN-like struct from the packet.
+// Fills lanes [first, first + N) of an RTCRayN-like struct from the packet. An invalid lane also
+// gets the empty segment tfar = -inf, so no code path that skips the valid mask can hit with it;
+// occlusion is then read as tfar == -inf on valid lanes only (Embree's mark of an occluded ray).
 template <int N, typename R>
 void fill_rays(const RayPacket& p, int first, R& r, int* valid) {
   for (int i = 0; i < N; ++i) {
@@ -39,6 +64,35 @@ bool any_valid(const RayPacket& p, int first, int n) {
   return false;
 }
 
+// One Embree sphere point: center and radius in a float4 vertex.
+RTCGeometry new_sphere(RTCDevice device, const Prototype& p) {
+  RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
+  v[0] = float(p.center.x()), v[1] = float(p.center.y()), v[2] = float(p.center.z()), v[3] = float(p.radius);
+  return g;
+}
+
+// The prototype's mesh copied into Embree's own vertex and index buffers. Vertex indices are
+// checked here because Embree would read out of its buffer on a bad one.
+RTCGeometry new_triangles(RTCDevice device, const Prototype& p) {
+  RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         12, p.mesh.vertices.size()));
+  for (std::size_t i = 0; i < p.mesh.vertices.size(); ++i)
+    for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = p.mesh.vertices[i][std::size_t(k)];
+  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            12, p.mesh.triangles.size()));
+  for (std::size_t i = 0; i < p.mesh.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t idx = p.mesh.triangles[i][std::size_t(k)];
+      if (idx >= p.mesh.vertices.size())
+        fail(p.path, "triangle " + std::to_string(i) + " uses vertex " + std::to_string(idx) + " of " +
+                         std::to_string(p.mesh.vertices.size()));
+      t[3 * i + std::size_t(k)] = idx;
+    }
+  return g;
+}
+
 }  // namespace
 
 std::size_t EmbreeTracer::geometry_bytes() const {
@@ -47,6 +101,9 @@ std::size_t EmbreeTracer::geometry_bytes() const {
   return bytes;
 }
 
+// Embree calls this from its build threads before each allocation (bytes > 0) and after each
+// free (bytes < 0). The peak, Embree's own memory for BVHs and buffers, is accel_bytes().
+// Returning true lets the allocation proceed.
 bool EmbreeTracer::monitor(void* counter, ssize_t bytes, bool /*post*/) {
   auto* m = static_cast<MemoryCounter*>(counter);
   const long long now = m->current.fetch_add(bytes) + bytes;
@@ -62,34 +119,12 @@ EmbreeTracer::EmbreeTracer(const World& world, int packet_width, int threads)
       memory_(std::make_unique<MemoryCounter>()),
       device_(threads > 0 ? "threads=" + std::to_string(threads) : std::string()) {
   if (width_ != 1 && width_ != 4 && width_ != 8 && width_ != 16)
-    throw std::runtime_error("--packet: expected 1, 4, 8 or 16, got " + std::to_string(width_));
+    fail("--packet", "expected 1, 4, 8 or 16, got " + std::to_string(width_));
   rtcSetDeviceMemoryMonitorFunction(device_.get(), &EmbreeTracer::monitor, memory_.get());
   quadrics_.reserve(world.prototypes.size());
   scene_ = rtcNewScene(device_.get());
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::uint32_t pi = 0; pi < world.prototypes.size(); ++pi) {
-    const Prototype& p = world.prototypes[pi];
-    std::vector<std::uint32_t> direct, instanced;
-    for (std::uint32_t si = 0; si < world.surfaces.size(); ++si)
-      if (world.surfaces[si].prototype == pi) (world.surfaces[si].instanced ? instanced : direct).push_back(si);
-    if (direct.empty() && instanced.empty()) continue;
-    RTCGeometry g = make_geometry(p);
-    for (std::uint32_t si : direct) add_surface_id(rtcAttachGeometry(scene_, g), si);
-    if (instanced.empty()) continue;
-    RTCScene proto = rtcNewScene(device_.get());
-    prototype_scenes_.push_back(proto);
-    rtcAttachGeometry(proto, g);
-    rtcCommitScene(proto);
-    for (std::uint32_t si : instanced) {
-      RTCGeometry inst = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_INSTANCE);
-      rtcSetGeometryInstancedScene(inst, proto);
-      const Eigen::Matrix4f m = world.surfaces[si].to_world.matrix().cast<float>();
-      rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, m.data());
-      rtcCommitGeometry(inst);
-      add_surface_id(rtcAttachGeometry(scene_, inst), si);
-      rtcReleaseGeometry(inst);  // the scene holds it
-    }
-  }
+  for (std::uint32_t pi = 0; pi < world.prototypes.size(); ++pi) attach_prototype(pi);
   rtcCommitScene(scene_);
   build_seconds_ = seconds_since(t0);
   device_.check();
@@ -105,38 +140,50 @@ std::string EmbreeTracer::name() const {
   return width_ == 1 ? "embree (single rays)" : "embree (" + std::to_string(width_) + "-wide packets)";
 }
 
+// Makes the prototype's geometry once, if any surface places it, and attaches it for each such
+// surface: to the top-level scene directly, or through an instance.
+void EmbreeTracer::attach_prototype(std::uint32_t prototype) {
+  std::vector<std::uint32_t> direct, instanced;
+  for (std::uint32_t si = 0; si < world_.surfaces.size(); ++si)
+    if (world_.surfaces[si].prototype == prototype)
+      (world_.surfaces[si].instanced ? instanced : direct).push_back(si);
+  if (direct.empty() && instanced.empty()) return;
+  RTCGeometry g = make_geometry(world_.prototypes[prototype]);
+  for (std::uint32_t si : direct) add_surface_id(rtcAttachGeometry(scene_, g), si);
+  if (!instanced.empty()) attach_instances(g, instanced);
+}
+
+// One scene holding `g` alone, and per surface an instance of it placed by the surface's
+// to_world (column-major floats, as Embree takes it).
+void EmbreeTracer::attach_instances(RTCGeometry g, const std::vector<std::uint32_t>& surfaces) {
+  RTCScene proto = rtcNewScene(device_.get());
+  prototype_scenes_.push_back(proto);
+  rtcAttachGeometry(proto, g);
+  rtcCommitScene(proto);
+  for (std::uint32_t si : surfaces) {
+    RTCGeometry inst = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(inst, proto);
+    const Eigen::Matrix4f m = world_.surfaces[si].to_world.matrix().cast<float>();
+    rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, m.data());
+    rtcCommitGeometry(inst);
+    add_surface_id(rtcAttachGeometry(scene_, inst), si);
+    rtcReleaseGeometry(inst);  // the scene holds it
+  }
+}
+
 void EmbreeTracer::add_surface_id(unsigned geom_id, std::uint32_t surface) {
   if (surface_of_geom_.size() <= geom_id) surface_of_geom_.resize(geom_id + 1, 0);
   surface_of_geom_[geom_id] = surface;
 }
 
+// Quadrics geometries are owned by their QuadricGeometry (quadrics_); the others are kept in
+// geometries_ with the one reference rtcNewGeometry gave, released by the destructor.
 RTCGeometry EmbreeTracer::make_geometry(const Prototype& p) {
   if (p.type == ShapeType::Quadrics) {
     quadrics_.emplace_back(device_.get(), p.cells);
     return quadrics_.back().get();
   }
-  RTCGeometry g = nullptr;
-  if (p.type == ShapeType::Sphere) {
-    g = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_SPHERE_POINT);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
-    v[0] = float(p.center.x()), v[1] = float(p.center.y()), v[2] = float(p.center.z()), v[3] = float(p.radius);
-  } else {
-    g = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                           12, p.mesh.vertices.size()));
-    for (std::size_t i = 0; i < p.mesh.vertices.size(); ++i)
-      for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = p.mesh.vertices[i][std::size_t(k)];
-    auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                              12, p.mesh.triangles.size()));
-    for (std::size_t i = 0; i < p.mesh.triangles.size(); ++i)
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t idx = p.mesh.triangles[i][std::size_t(k)];
-        if (idx >= p.mesh.vertices.size())
-          throw std::runtime_error(p.path + ": triangle " + std::to_string(i) + " uses vertex " +
-                                   std::to_string(idx) + " of " + std::to_string(p.mesh.vertices.size()));
-        t[3 * i + std::size_t(k)] = idx;
-      }
-  }
+  RTCGeometry g = p.type == ShapeType::Sphere ? new_sphere(device_.get(), p) : new_triangles(device_.get(), p);
   rtcCommitGeometry(g);
   geometries_.push_back(g);
   device_.check();
@@ -161,6 +208,10 @@ void EmbreeTracer::resolve(HitPacket& h, int lane, unsigned geom_id, unsigned in
 }
 
 namespace {
+
+// Lanes [first, first + N) through one rtcIntersectN (`trace`), each lane's result handed to
+// `resolve`; lanes invalid in the packet resolve as misses. geomID and instID start invalid, as
+// Embree requires; a lane that hits nothing keeps them so.
 template <int N, typename RH, typename Fn>
 void intersect_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
                      const auto& resolve) {
@@ -174,6 +225,21 @@ void intersect_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersect
             rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.u[i], rh.hit.v[i], rh.hit.primID[i]);
 }
 
+// Lane `lane` (valid: the caller skipped it otherwise) through rtcIntersect1.
+void intersect_single(const RayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx, const auto& resolve) {
+  RTCRayHit rh;
+  const auto l = std::size_t(lane);
+  rh.ray.org_x = p.ox[l], rh.ray.org_y = p.oy[l], rh.ray.org_z = p.oz[l];
+  rh.ray.dir_x = p.dx[l], rh.ray.dir_y = p.dy[l], rh.ray.dir_z = p.dz[l];
+  rh.ray.tnear = p.tnear[l], rh.ray.tfar = p.tfar[l], rh.ray.time = 0, rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = unsigned(lane), rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &ctx, &rh);
+  resolve(lane, rh.hit.geomID, rh.hit.instID[0], rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, rh.hit.u,
+          rh.hit.v, rh.hit.primID);
+}
+
+// Lanes [first, first + N) through one rtcOccludedN; Embree sets tfar = -inf on occluded rays.
 template <int N, typename R, typename Fn>
 void occluded_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
                     std::array<bool, kLanes>& blocked) {
@@ -183,8 +249,22 @@ void occluded_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectC
   trace(valid, scene, &ctx, &r);
   for (int i = 0; i < N; ++i) blocked[std::size_t(first + i)] = valid[i] && r.tfar[i] == -std::numeric_limits<float>::infinity();
 }
+
+// Lane `lane` (valid) through rtcOccluded1.
+bool occluded_single(const RayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx) {
+  RTCRay r;
+  const auto l = std::size_t(lane);
+  r.org_x = p.ox[l], r.org_y = p.oy[l], r.org_z = p.oz[l];
+  r.dir_x = p.dx[l], r.dir_y = p.dy[l], r.dir_z = p.dz[l];
+  r.tnear = p.tnear[l], r.tfar = p.tfar[l], r.time = 0, r.mask = 0xFFFFFFFFu, r.id = unsigned(lane), r.flags = 0;
+  rtcOccluded1(scene, &ctx, &r);
+  return r.tfar == -std::numeric_limits<float>::infinity();
+}
+
 }  // namespace
 
+// The 16 lanes go to Embree in chunks of the packet width: one rtcIntersect16, two 8s, four 4s
+// or sixteen single rays. A chunk with no valid lane (past the image's edge) is not traced.
 void EmbreeTracer::intersect(const RayPacket& p, HitPacket& h) const {
   RTCIntersectContext ctx = context(p.coherent);
   auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u, float v, unsigned prim) {
@@ -199,22 +279,12 @@ void EmbreeTracer::intersect(const RayPacket& p, HitPacket& h) const {
       case 16: intersect_chunk<16, RTCRayHit16>(p, first, scene_, ctx, rtcIntersect16, res); break;
       case 8: intersect_chunk<8, RTCRayHit8>(p, first, scene_, ctx, rtcIntersect8, res); break;
       case 4: intersect_chunk<4, RTCRayHit4>(p, first, scene_, ctx, rtcIntersect4, res); break;
-      default: {
-        RTCRayHit rh;
-        const auto l = std::size_t(first);
-        rh.ray.org_x = p.ox[l], rh.ray.org_y = p.oy[l], rh.ray.org_z = p.oz[l];
-        rh.ray.dir_x = p.dx[l], rh.ray.dir_y = p.dy[l], rh.ray.dir_z = p.dz[l];
-        rh.ray.tnear = p.tnear[l], rh.ray.tfar = p.tfar[l], rh.ray.time = 0, rh.ray.mask = 0xFFFFFFFFu;
-        rh.ray.id = unsigned(first), rh.ray.flags = 0;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene_, &ctx, &rh);
-        res(first, rh.hit.geomID, rh.hit.instID[0], rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, rh.hit.u,
-            rh.hit.v, rh.hit.primID);
-      }
+      default: intersect_single(p, first, scene_, ctx, res);
     }
   }
 }
 
+// As intersect(): chunks of the packet width, empty chunks skipped.
 void EmbreeTracer::occluded(const RayPacket& p, std::array<bool, kLanes>& blocked) const {
   RTCIntersectContext ctx = context(p.coherent);
   for (int first = 0; first < kLanes; first += width_) {
@@ -226,15 +296,7 @@ void EmbreeTracer::occluded(const RayPacket& p, std::array<bool, kLanes>& blocke
       case 16: occluded_chunk<16, RTCRay16>(p, first, scene_, ctx, rtcOccluded16, blocked); break;
       case 8: occluded_chunk<8, RTCRay8>(p, first, scene_, ctx, rtcOccluded8, blocked); break;
       case 4: occluded_chunk<4, RTCRay4>(p, first, scene_, ctx, rtcOccluded4, blocked); break;
-      default: {
-        RTCRay r;
-        const auto l = std::size_t(first);
-        r.org_x = p.ox[l], r.org_y = p.oy[l], r.org_z = p.oz[l];
-        r.dir_x = p.dx[l], r.dir_y = p.dy[l], r.dir_z = p.dz[l];
-        r.tnear = p.tnear[l], r.tfar = p.tfar[l], r.time = 0, r.mask = 0xFFFFFFFFu, r.id = unsigned(first), r.flags = 0;
-        rtcOccluded1(scene_, &ctx, &r);
-        blocked[l] = r.tfar == -std::numeric_limits<float>::infinity();
-      }
+      default: blocked[std::size_t(first)] = occluded_single(p, first, scene_, ctx);
     }
   }
 }

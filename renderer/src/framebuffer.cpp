@@ -1,3 +1,5 @@
+// The framebuffer's storage, the sRGB curve and the output-path check; reading and writing the
+// files is image_io's (the only code that links OpenImageIO).
 #include "renderer/framebuffer.hpp"
 
 #include <algorithm>

@@ -1,13 +1,21 @@
+// The reference back end: each ray tested against every surface in turn, quadrics through their
+// model's KdTreeTracer and planes analytically, in the surface's object space. A ray goes to
+// object space by the affine inverse of the placement, its direction by the linear part alone
+// and not renormalized, so the ray parameter t is the same in both spaces and hits from
+// different surfaces compare directly.
 #include "renderer/kdtree_scene_tracer.hpp"
 
 #include <limits>
 #include <map>
-#include <stdexcept>
 
 #include "quadric_core/kdtree_tracer.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::renderer {
 
+// A surface as this tracer sees it: how world rays reach its object space and its normals come
+// back. Quadrics: object space is the model's input frame. Planes: the frame in which the
+// surface is the square [-h, h]^2 of y = 0.
 struct KdTreeSceneTracer::Placed {
   std::uint32_t surface = 0;
   ShapeType type = ShapeType::Plane;
@@ -17,6 +25,7 @@ struct KdTreeSceneTracer::Placed {
   std::shared_ptr<const core::KdTreeTracer> kdtree;  // quadrics (shared by a prototype's surfaces)
 };
 
+// The nearest hit found so far, in world space (normal not yet normalized).
 struct KdTreeSceneTracer::Nearest {
   double t = std::numeric_limits<double>::infinity();
   Eigen::Vector3d normal{0, 0, 0};
@@ -24,14 +33,50 @@ struct KdTreeSceneTracer::Nearest {
   double u = 0, v = 0;
 };
 
+namespace {
+
+// Where an error about surface s is: the scene file and the object's JSON path, or the file alone
+// when the input was a single model or mesh (whose object is named by the file itself).
+std::string where(const World& world, const Surface& s) {
+  return s.path == world.name ? world.name : world.name + ": " + s.path;
+}
+
+// Planes are baked into world space, so their square's frame is recovered from the corners of
+// plane_mesh (world.cpp): vertices 0 and 2 are opposite corners, 1 - 0 and 3 - 0 the edges along
+// the plane's x and z. Assumes the baked square is still a square (a rigid placement, uniformly
+// scaled, as --ground's).
+void place_plane(const Prototype& p, KdTreeSceneTracer::Placed& pl) {
+  const auto& a = p.mesh.vertices[0];
+  const auto& c = p.mesh.vertices[2];
+  const Eigen::Vector3d origin = 0.5 * (Eigen::Vector3d(a[0], a[1], a[2]) + Eigen::Vector3d(c[0], c[1], c[2]));
+  const auto& b = p.mesh.vertices[1];
+  const Eigen::Vector3d ex = Eigen::Vector3d(b[0], b[1], b[2]) - Eigen::Vector3d(a[0], a[1], a[2]);
+  const auto& d = p.mesh.vertices[3];
+  const Eigen::Vector3d ez = Eigen::Vector3d(d[0], d[1], d[2]) - Eigen::Vector3d(a[0], a[1], a[2]);
+  Eigen::Matrix3d basis;
+  basis.col(0) = ex.normalized();
+  basis.col(2) = ez.normalized();
+  basis.col(1) = ez.cross(ex).normalized();
+  Affine to_world = Affine::Identity();
+  to_world.linear() = basis;
+  to_world.translation() = origin;
+  pl.to_object = to_world.inverse();
+  pl.normal_to_world = basis;
+  pl.half_size = 0.5 * ex.norm();
+}
+
+}  // namespace
+
+// One KdTreeTracer per quadrics prototype (it builds its own node array), shared by the
+// prototype's surfaces.
 KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
   std::map<std::uint32_t, std::shared_ptr<const core::KdTreeTracer>> tracers;
   for (std::uint32_t si = 0; si < world.surfaces.size(); ++si) {
     const Surface& s = world.surfaces[si];
     const Prototype& p = world.prototypes[s.prototype];
     if (p.type != ShapeType::Quadrics && p.type != ShapeType::Plane)
-      throw std::runtime_error(world.name + ": " + (s.path == world.name ? "" : s.path + ": ") + "--tracer kdtree traces only quadrics and plane objects, not " +
-                               to_string(p.type) + " (use --tracer embree)");
+      fail(where(world, s), std::string("--tracer kdtree traces only quadrics and plane objects, not ") +
+                                to_string(p.type) + " (use --tracer embree)");
     auto pl = std::make_unique<Placed>();
     pl->surface = si;
     pl->type = p.type;
@@ -44,30 +89,15 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
       placed_.push_back(std::move(pl));
       continue;
     }
-    // Planes are baked into world space; recover their square from the first triangle's corners.
-    const auto& a = p.mesh.vertices[0];
-    const auto& c = p.mesh.vertices[2];
-    const Eigen::Vector3d origin = 0.5 * (Eigen::Vector3d(a[0], a[1], a[2]) + Eigen::Vector3d(c[0], c[1], c[2]));
-    const auto& b = p.mesh.vertices[1];
-    const Eigen::Vector3d ex = Eigen::Vector3d(b[0], b[1], b[2]) - Eigen::Vector3d(a[0], a[1], a[2]);
-    const auto& d = p.mesh.vertices[3];
-    const Eigen::Vector3d ez = Eigen::Vector3d(d[0], d[1], d[2]) - Eigen::Vector3d(a[0], a[1], a[2]);
-    Eigen::Matrix3d basis;
-    basis.col(0) = ex.normalized();
-    basis.col(2) = ez.normalized();
-    basis.col(1) = ez.cross(ex).normalized();
-    Affine to_world = Affine::Identity();
-    to_world.linear() = basis;
-    to_world.translation() = origin;
-    pl->to_object = to_world.inverse();
-    pl->normal_to_world = basis;
-    pl->half_size = 0.5 * ex.norm();
+    place_plane(p, *pl);
     placed_.push_back(std::move(pl));
   }
 }
 
 KdTreeSceneTracer::~KdTreeSceneTracer() = default;
 
+// The nearest hit on [tnear, tfar] over all surfaces into *nearest (each hit narrows tfar, so
+// later surfaces only look closer), or with `any` whether one exists, returning at the first.
 bool KdTreeSceneTracer::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tnear, double tfar, bool any,
                               Nearest* nearest) const {
   bool found = false;
@@ -89,7 +119,7 @@ bool KdTreeSceneTracer::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d
       nearest->surface = pl->surface;
       nearest->prim = hit->cell;
       nearest->u = hit->u, nearest->v = hit->v;
-    } else {
+    } else {  // the plane y = 0 of the square's frame
       if (ld.y() == 0) continue;
       const double t = -lo.y() / ld.y();
       if (!(t >= tnear && t <= tfar)) continue;

@@ -1,3 +1,13 @@
+// The integrator. The image is cut into 16x16-pixel tiles, TBB's unit of work, and a tile into
+// 4x4-pixel blocks: each block and sample is one 16-ray packet. 16 lanes is the widest Embree
+// packet (rtcIntersect16); a square block keeps the rays' directions close, so they visit the
+// same BVH nodes and cells, more than a 16x1 row would. A tile (16 packets per sample) is enough
+// work to amortize a task, and there are enough tiles (1900 at 800x600) for any thread count to
+// balance. A tile's sums live on the task's stack, and every pixel belongs to exactly one tile,
+// so no two threads write the same pixel.
+//
+// Each hit is shaded with ambient light (times ambient occlusion), then per light a packet of
+// shadow rays and Lambert + Blinn-Phong. All in linear RGB, floats.
 #include "renderer/render.hpp"
 
 #include <tbb/blocked_range.h>
@@ -8,11 +18,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 
-#include "util/progress.hpp"
-#include "util/memory.hpp"
 #include "renderer/sampling.hpp"
+#include "util/error.hpp"
+#include "util/progress.hpp"
 
 namespace quadrics::renderer {
 
@@ -22,9 +31,11 @@ Aov parse_aov(const std::string& name) {
   if (name == "depth") return Aov::Depth;
   if (name == "kind") return Aov::Kind;
   if (name == "cells") return Aov::Cells;
-  throw std::runtime_error("--aov: expected color, normal, depth, kind or cells, got '" + name + "'");
+  fail("--aov", "expected color, normal, depth, kind or cells, got '" + name + "'");
 }
 
+// A hash of the index, not a palette: neighbouring cells, often close in index, get unrelated
+// colors, and a cell keeps its color in every render of the same cut.
 Vec3 cell_color(std::uint32_t index) {
   const std::uint64_t h = hash64(0x5eed, index);
   // Bright, saturated-ish colors: each channel in [0.15, 0.95].
@@ -65,7 +76,12 @@ namespace {
 using V3f = Eigen::Vector3f;
 constexpr int kTile = 16;
 constexpr int kBlock = 4;  // a packet covers 4x4 pixels
+static_assert(kBlock * kBlock == kLanes && kTile % kBlock == 0);
 
+// One pixel's samples, summed while its tile is traced. Color and coverage are averaged over
+// all samples (premultiplied by coverage), depth over the samples that hit, and the normal is the
+// normalized sum. cell and kind are labels, which do not average: they come from the hitting
+// sample nearest the pixel's center.
 struct PixelSum {
   V3f color = V3f::Zero();
   V3f normal = V3f::Zero();
@@ -79,14 +95,44 @@ struct RayCounts {
   std::uint64_t primary = 0, shadow = 0, ao = 0;
 };
 
-// The surface point a primary lane hit, ready for shading.
+// The surface point a primary lane hit, ready for shading. Both normals face the viewer: hits
+// report the quadric's gradient unflipped and meshes are seen from either side.
 struct ShadePoint {
-  V3f p, ng, ns, view;  // normals face the viewer
-  V3f albedo;
+  V3f p, ng, ns, view;  // ng geometric, ns shading (interpolated or blended), view toward the eye
+  V3f albedo;           // the material's, or the kind/cells AOV's color
   const MaterialDesc* material;
-  float cell, kind;
+  float cell, kind;  // the EXR's cell and kind channels
 };
 
+// A light seen from a shading point: unit direction toward it, distance (infinite for a
+// directional light) and the irradiance it brings, 0 when it is behind the shading normal.
+struct LightSample {
+  V3f to_light = V3f::Zero();
+  float distance = std::numeric_limits<float>::infinity();
+  float irradiance = 0;
+};
+
+// The primary rays of one packet and what each lane's sample carries on into shading.
+struct PrimaryPacket {
+  RayPacket rays;
+  std::array<SampleRng, kLanes> rngs;           // the lane's (seed, pixel, sample) stream
+  std::array<float, kLanes> center_distance{};  // squared, sample to its pixel's center, pixels
+};
+
+// Cosine-weighted direction about unit n for uniforms u1, u2 (Malley: a uniform point on the
+// unit disk lifted to the hemisphere), in the orthonormal basis of Duff et al. 2017.
+V3f cosine_direction(const V3f& n, float u1, float u2) {
+  const float sign = std::copysign(1.f, n.z());
+  const float a = -1.f / (sign + n.z()), b = n.x() * n.y() * a;
+  const V3f t(1 + sign * n.x() * n.x() * a, sign * b, -sign * n.x());
+  const V3f bt(b, sign + n.y() * n.y() * a, -n.y());
+  const float rad = std::sqrt(u1), phi = 2 * float(M_PI) * u2;
+  return t * (rad * std::cos(phi)) + bt * (rad * std::sin(phi)) + n * std::sqrt(std::max(0.f, 1 - u1));
+}
+
+// Traces and shades tiles; immutable, shared by every task. eps_ offsets shadow and AO rays from
+// their surface point along ng (1e-4 of the scene's diagonal): far above the float rounding of
+// the hit point, so a ray does not find its own surface, and far below any visible detail.
 class Integrator {
  public:
   Integrator(const World& w, const Tracer& t, const Camera& c, const Lighting& l, const RenderOptions& o)
@@ -95,6 +141,8 @@ class Integrator {
     eps_ = float(1e-4 * diag);
   }
 
+  // Tile (tx, ty): every sample of every 4x4 block, then the sums into fb (pixels past the
+  // image's right and bottom edges are traced as invalid lanes and not stored).
   void tile(int tx, int ty, Framebuffer& fb, RayCounts& counts) const {
     PixelSum sums[kTile * kTile];
     const int x0 = tx * kTile, y0 = ty * kTile;
@@ -110,6 +158,7 @@ class Integrator {
   }
 
  private:
+  // Pixel i of fb from its sums (PixelSum says what is averaged over what).
   void store(const PixelSum& s, std::size_t i, Framebuffer& fb) const {
     const float inv = 1.f / float(opt_.spp);
     for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = s.color[c] * inv;
@@ -130,29 +179,12 @@ class Integrator {
     return {(float(s % nx) + jx) / float(nx), (float(s / nx) + jy) / float(ny)};
   }
 
+  // Sample s of the 4x4 block whose top-left pixel is (bx, by), in the tile at (x0, y0): one
+  // primary ray per pixel, traced, shaded and added to the tile's sums.
   void packet(int bx, int by, int s, int x0, int y0, PixelSum* sums, RayCounts& counts) const {
-    RayPacket rays;
-    rays.coherent = true;
-    std::array<SampleRng, kLanes> rngs;
-    std::array<float, kLanes> center_dist{};
-    bool any = false;
-    const V3f eye = camera_.eye().cast<float>();
-    for (int i = 0; i < kLanes; ++i) {
-      const auto l = std::size_t(i);
-      const int x = bx + i % kBlock, y = by + i / kBlock;
-      rays.valid[l] = x < opt_.width && y < opt_.height;
-      if (!rays.valid[l]) continue;
-      any = true;
-      rngs[l] = SampleRng(opt_.seed, std::uint64_t(y) * std::uint64_t(opt_.width) + std::uint64_t(x), std::uint64_t(s));
-      const auto [sx, sy] = subpixel(rngs[l], s);
-      center_dist[l] = (sx - 0.5f) * (sx - 0.5f) + (sy - 0.5f) * (sy - 0.5f);
-      const V3f d = camera_.direction(x + sx, y + sy).cast<float>();
-      rays.ox[l] = eye.x(), rays.oy[l] = eye.y(), rays.oz[l] = eye.z();
-      rays.dx[l] = d.x(), rays.dy[l] = d.y(), rays.dz[l] = d.z();
-      rays.tnear[l] = 0, rays.tfar[l] = std::numeric_limits<float>::infinity();
-      ++counts.primary;
-    }
-    if (!any) return;
+    PrimaryPacket primary;
+    if (!primary_rays(bx, by, s, primary, counts)) return;
+    const RayPacket& rays = primary.rays;
     HitPacket hits;
     tracer_.intersect(rays, hits);
     std::array<ShadePoint, kLanes> pts;
@@ -163,7 +195,7 @@ class Integrator {
       if (lit[l]) pts[l] = shade_point(rays, hits, i);
     }
     std::array<V3f, kLanes> color;
-    shade(pts, lit, rngs, color, counts);
+    shade(pts, lit, primary.rngs, color, counts);
     for (int i = 0; i < kLanes; ++i) {
       const auto l = std::size_t(i);
       if (!lit[l]) continue;
@@ -172,15 +204,45 @@ class Integrator {
       px.normal += pts[l].ns;
       px.depth += hits.t[l];
       ++px.hits;
-      if (center_dist[l] < px.center_distance) {
-        px.center_distance = center_dist[l];
+      if (primary.center_distance[l] < px.center_distance) {
+        px.center_distance = primary.center_distance[l];
         px.cell = pts[l].cell, px.kind = pts[l].kind;
       }
     }
   }
 
+  // The block's primary rays for sample s (lane i = pixel (bx + i % 4, by + i / 4)), coherent:
+  // they all leave the eye. Each lane's random stream hashes (seed, pixel, sample), so a sample
+  // draws the same numbers whichever thread traces it and in whatever order; the stream then
+  // goes on into the sample's AO rays. Returns false when the block is wholly off the image.
+  bool primary_rays(int bx, int by, int s, PrimaryPacket& primary, RayCounts& counts) const {
+    RayPacket& rays = primary.rays;
+    rays.coherent = true;
+    bool any = false;
+    const V3f eye = camera_.eye().cast<float>();
+    for (int i = 0; i < kLanes; ++i) {
+      const auto l = std::size_t(i);
+      const int x = bx + i % kBlock, y = by + i / kBlock;
+      rays.valid[l] = x < opt_.width && y < opt_.height;
+      if (!rays.valid[l]) continue;
+      any = true;
+      SampleRng& rng = primary.rngs[l];
+      rng = SampleRng(opt_.seed, std::uint64_t(y) * std::uint64_t(opt_.width) + std::uint64_t(x), std::uint64_t(s));
+      const auto [sx, sy] = subpixel(rng, s);
+      primary.center_distance[l] = (sx - 0.5f) * (sx - 0.5f) + (sy - 0.5f) * (sy - 0.5f);
+      const V3f d = camera_.direction(x + sx, y + sy).cast<float>();
+      rays.ox[l] = eye.x(), rays.oy[l] = eye.y(), rays.oz[l] = eye.z();
+      rays.dx[l] = d.x(), rays.dy[l] = d.y(), rays.dz[l] = d.z();
+      rays.tnear[l] = 0, rays.tfar[l] = std::numeric_limits<float>::infinity();
+      ++counts.primary;
+    }
+    return any;
+  }
+
   // The quadrics' shading normal at world point pw on cell `prim`: the blend of the
-  // neighbouring cells' normals (NormalBlender), in world space, on the side of `ng`.
+  // neighbouring cells' normals (NormalBlender), in world space, on the side of `ng`. The
+  // blender works in the model's normalized frame, which differs from the input (object) frame
+  // by a uniform scale and an offset, so its normal's direction holds in object space too.
   static V3f blended_normal(const Prototype& p, const Surface& s, std::uint32_t prim, const V3f& pw,
                             const V3f& ng) {
     const Vec3 input = s.from_world * pw.cast<double>();
@@ -191,6 +253,22 @@ class Integrator {
     return ns.dot(ng) < 0 ? V3f(-ns) : ns;
   }
 
+  // A smooth mesh's shading normal on triangle `prim` at barycentric (u, v): its vertex normals
+  // interpolated, in world space (a baked mesh's normals already are), on the side of ng; ng
+  // itself where the interpolation cancels.
+  static V3f mesh_normal(const Prototype& p, const Surface& s, std::uint32_t prim, float u, float v,
+                         const V3f& ng) {
+    const auto& t = p.mesh.triangles[prim];
+    auto n = [&](int k) { const auto& a = p.mesh.normals[t[std::size_t(k)]]; return Eigen::Vector3d(a[0], a[1], a[2]); };
+    Eigen::Vector3d ns = (1 - u - v) * n(0) + u * n(1) + v * n(2);
+    if (!p.baked) ns = s.normal_to_world * ns;
+    if (!(ns.norm() > 0)) return ng;
+    const V3f unit = ns.normalized().cast<float>();
+    return unit.dot(ng) < 0 ? V3f(-unit) : unit;
+  }
+
+  // Lane i's hit as a ShadePoint: position, normals turned toward the viewer, material, and
+  // for quadrics the cell's index and kind (the cell and kind channels, and those AOVs' colors).
   ShadePoint shade_point(const RayPacket& r, const HitPacket& h, int i) const {
     const auto l = std::size_t(i);
     ShadePoint sp;
@@ -205,17 +283,8 @@ class Integrator {
     sp.ns = sp.ng;
     sp.cell = -1, sp.kind = 0;
     sp.albedo = s.material.color.cast<float>();
-    if (p.type == ShapeType::Mesh && !p.mesh.normals.empty() && h.prim[l] < p.mesh.triangles.size()) {
-      const auto& t = p.mesh.triangles[h.prim[l]];
-      const float u = h.u[l], v = h.v[l];
-      auto n = [&](int k) { const auto& a = p.mesh.normals[t[std::size_t(k)]]; return Eigen::Vector3d(a[0], a[1], a[2]); };
-      Eigen::Vector3d ns = (1 - u - v) * n(0) + u * n(1) + v * n(2);
-      if (!p.baked) ns = s.normal_to_world * ns;
-      if (ns.norm() > 0) {
-        sp.ns = ns.normalized().cast<float>();
-        if (sp.ns.dot(sp.ng) < 0) sp.ns = -sp.ns;
-      }
-    }
+    if (p.type == ShapeType::Mesh && !p.mesh.normals.empty() && h.prim[l] < p.mesh.triangles.size())
+      sp.ns = mesh_normal(p, s, h.prim[l], h.u[l], h.v[l], sp.ng);
     if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells->size()) {
       if (p.blender) sp.ns = blended_normal(p, s, h.prim[l], sp.p, sp.ng);
       const core::CellKind k = (*p.cells)[h.prim[l]].surface.kind;
@@ -234,66 +303,79 @@ class Integrator {
     r.tnear[l] = 0, r.tfar[l] = tfar;
   }
 
+  // The color of each lit lane: ambient (scaled by the lane's AO) plus every light's share.
   void shade(const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
              std::array<SampleRng, kLanes>& rngs, std::array<V3f, kLanes>& color, RayCounts& counts) const {
     std::array<float, kLanes> ao;
     ao.fill(1.f);
     if (lighting_.ao_samples > 0) ambient_occlusion(pts, lit, rngs, ao, counts);
     for (int i = 0; i < kLanes; ++i) color[std::size_t(i)] = lit[std::size_t(i)] ? V3f(pts[std::size_t(i)].albedo * float(lighting_.ambient) * ao[std::size_t(i)]) : V3f::Zero();
-    for (const LightDesc& light : lighting_.lights) {
-      RayPacket shadow;
-      // Incoherent on purpose: Embree 3.13.5 loops forever in coherent rtcOccluded16 on scenes
-      // mixing a top-level user geometry with instanced ones (seen with bunny_error_levels.json).
-      shadow.coherent = false;
-      std::array<V3f, kLanes> to_light;
-      std::array<float, kLanes> irradiance{};
-      bool any = false;
-      for (int i = 0; i < kLanes; ++i) {
-        const auto l = std::size_t(i);
-        if (!lit[l]) continue;
-        const ShadePoint& sp = pts[l];
-        float dist = std::numeric_limits<float>::infinity();
-        V3f L;
-        if (light.type == LightType::Directional) {
-          L = -light.direction.cast<float>().normalized();
-          irradiance[l] = float(light.intensity);
-        } else {
-          L = light.position.cast<float>() - sp.p;
-          dist = L.norm();
-          if (!(dist > 0)) continue;
-          L /= dist;
-          irradiance[l] = float(light.intensity) / (dist * dist);
-        }
-        to_light[l] = L;
-        if (sp.ns.dot(L) <= 0 || irradiance[l] <= 0) {
-          irradiance[l] = 0;
-          continue;
-        }
-        if (light.shadows) {
-          set_ray(shadow, l, sp.p + eps_ * sp.ng, L, dist * (1 - 1e-4f) - eps_);
-          any = true;
-        }
-      }
-      std::array<bool, kLanes> blocked{};
-      if (any) {
-        tracer_.occluded(shadow, blocked);
-        for (bool v : shadow.valid) counts.shadow += v;
-      }
-      for (int i = 0; i < kLanes; ++i) {
-        const auto l = std::size_t(i);
-        if (!lit[l] || irradiance[l] <= 0 || blocked[l]) continue;
-        const ShadePoint& sp = pts[l];
-        const V3f& L = to_light[l];
-        const V3f lc = light.color.cast<float>() * irradiance[l];
-        const float ndl = sp.ns.dot(L);
-        const V3f h = (L + sp.view).normalized();
-        const float spec = float(sp.material->specular) * std::pow(std::max(0.f, sp.ns.dot(h)), float(sp.material->shininess));
-        color[l] += (sp.albedo * ndl + V3f::Constant(spec)).cwiseProduct(lc);
-      }
+    for (const LightDesc& light : lighting_.lights) add_light(light, pts, lit, color, counts);
+  }
+
+  // `light` as seen from sp (LightSample); a point light falls off as intensity / r^2.
+  static LightSample light_sample(const LightDesc& light, const ShadePoint& sp) {
+    LightSample ls;
+    if (light.type == LightType::Directional) {
+      ls.to_light = -light.direction.cast<float>().normalized();
+      ls.irradiance = float(light.intensity);
+    } else {
+      V3f L = light.position.cast<float>() - sp.p;
+      ls.distance = L.norm();
+      if (!(ls.distance > 0)) return ls;  // the light sits on the point: no direction, no light
+      L /= ls.distance;
+      ls.to_light = L;
+      ls.irradiance = float(light.intensity) / (ls.distance * ls.distance);
+    }
+    if (sp.ns.dot(ls.to_light) <= 0 || ls.irradiance <= 0) ls.irradiance = 0;
+    return ls;
+  }
+
+  // Lambert plus Blinn-Phong (half vector between the light and the viewer) for light color
+  // `lc` (color times irradiance) arriving from unit direction L.
+  static V3f blinn_phong(const ShadePoint& sp, const V3f& L, const V3f& lc) {
+    const float ndl = sp.ns.dot(L);
+    const V3f h = (L + sp.view).normalized();
+    const float spec = float(sp.material->specular) * std::pow(std::max(0.f, sp.ns.dot(h)), float(sp.material->shininess));
+    return (sp.albedo * ndl + V3f::Constant(spec)).cwiseProduct(lc);
+  }
+
+  // One light's share, added to `color`: lanes it faces send a shadow ray toward it (one packet),
+  // and the unblocked ones get its Lambert + Blinn-Phong. The shadow ray starts eps_ off the
+  // surface and, for a point light, stops short of the light by a relative 1e-4 and eps_.
+  void add_light(const LightDesc& light, const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
+                 std::array<V3f, kLanes>& color, RayCounts& counts) const {
+    RayPacket shadow;
+    // Incoherent on purpose: Embree 3.13.5 loops forever in coherent rtcOccluded16 on scenes
+    // mixing a top-level user geometry with instanced ones (seen with bunny_error_levels.json).
+    shadow.coherent = false;
+    std::array<LightSample, kLanes> seen{};
+    bool any = false;
+    for (int i = 0; i < kLanes; ++i) {
+      const auto l = std::size_t(i);
+      if (!lit[l]) continue;
+      const ShadePoint& sp = pts[l];
+      seen[l] = light_sample(light, sp);
+      if (seen[l].irradiance <= 0 || !light.shadows) continue;
+      set_ray(shadow, l, sp.p + eps_ * sp.ng, seen[l].to_light, seen[l].distance * (1 - 1e-4f) - eps_);
+      any = true;
+    }
+    std::array<bool, kLanes> blocked{};
+    if (any) {
+      tracer_.occluded(shadow, blocked);
+      for (bool v : shadow.valid) counts.shadow += v;
+    }
+    for (int i = 0; i < kLanes; ++i) {
+      const auto l = std::size_t(i);
+      if (!lit[l] || seen[l].irradiance <= 0 || blocked[l]) continue;
+      const V3f lc = light.color.cast<float>() * seen[l].irradiance;
+      color[l] += blinn_phong(pts[l], seen[l].to_light, lc);
     }
   }
 
-  // Fraction of cosine-weighted hemisphere rays that escape within ao_distance.
+  // Per lit lane, the fraction of ao_samples cosine-weighted rays about the shading normal that
+  // escape within ao_distance. One packet per AO sample, its lanes' directions drawn from each
+  // lane's own stream.
   void ambient_occlusion(const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
                          std::array<SampleRng, kLanes>& rngs, std::array<float, kLanes>& ao, RayCounts& counts) const {
     std::array<int, kLanes> open{};
@@ -302,16 +384,11 @@ class Integrator {
       for (int i = 0; i < kLanes; ++i) {
         const auto l = std::size_t(i);
         if (!lit[l]) continue;
-        const V3f& n = pts[l].ns;
-        // Orthonormal basis around n (Duff et al. 2017).
-        const float sign = std::copysign(1.f, n.z());
-        const float a = -1.f / (sign + n.z()), b = n.x() * n.y() * a;
-        const V3f t(1 + sign * n.x() * n.x() * a, sign * b, -sign * n.x());
-        const V3f bt(b, sign + n.y() * n.y() * a, -n.y());
         const float u1 = rngs[l].next(), u2 = rngs[l].next();
-        const float rad = std::sqrt(u1), phi = 2 * float(M_PI) * u2;
-        V3f d = t * (rad * std::cos(phi)) + bt * (rad * std::sin(phi)) + n * std::sqrt(std::max(0.f, 1 - u1));
-        if (d.dot(pts[l].ng) <= 0) d = pts[l].ng;  // below the true surface: count as open sky
+        V3f d = cosine_direction(pts[l].ns, u1, u2);
+        // Where the shading normal leans away from ng, d can point below the true surface:
+        // trace along ng instead.
+        if (d.dot(pts[l].ng) <= 0) d = pts[l].ng;
         set_ray(r, l, pts[l].p + eps_ * pts[l].ng, d.normalized(), float(lighting_.ao_distance));
       }
       std::array<bool, kLanes> blocked{};
@@ -329,11 +406,13 @@ class Integrator {
   const Camera& camera_;
   const Lighting& lighting_;
   const RenderOptions& opt_;
-  std::pair<int, int> strata_;
+  std::pair<int, int> strata_;  // the spp samples' nx * ny grid of strata
   float eps_ = 1e-4f;
 };
 
 // normal and depth AOVs: replace the color by the raw buffer (still premultiplied by coverage).
+// Normals map [-1, 1] to [0, 1] per channel; depth maps the covered pixels' nearest to 1 and
+// farthest to 0.15, so the farthest surface stays distinct from the background's 0.
 void show_aov(Framebuffer& fb, Aov aov) {
   if (aov == Aov::Normal) {
     for (std::size_t i = 0; i < fb.pixels(); ++i)
@@ -354,8 +433,8 @@ void show_aov(Framebuffer& fb, Aov aov) {
 
 Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera, const Lighting& lighting,
                    const RenderOptions& opt, RenderStats& stats) {
-  if (opt.width < 1 || opt.height < 1) throw std::runtime_error("render: image size must be positive");
-  if (opt.spp < 1) throw std::runtime_error("render: --spp must be at least 1");
+  if (opt.width < 1 || opt.height < 1) fail("render", "image size must be positive");
+  if (opt.spp < 1) fail("render", "--spp must be at least 1");
   Framebuffer fb(opt.width, opt.height);
   const Integrator integrator(world, tracer, camera, lighting, opt);
   const int tiles_x = (opt.width + kTile - 1) / kTile, tiles_y = (opt.height + kTile - 1) / kTile;
@@ -366,7 +445,7 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
-      RayCounts counts;
+      RayCounts counts;  // summed locally, added to the shared atomics once per range
       for (int t = range.begin(); t != range.end(); ++t) {
         integrator.tile(t % tiles_x, t / tiles_x, fb, counts);
         bar.advance();

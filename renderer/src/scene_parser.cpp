@@ -1,10 +1,10 @@
 // Scene JSON parser: every value is checked where it is read, and every message carries the
-// file and the JSON path of the offending value.
+// file and the JSON path of the offending value. Files named by the scene are resolved and
+// checked to exist here, so a wrong path is reported at its JSON path, before anything loads.
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <stdexcept>
 
 #include "renderer/sampling.hpp"
 #include "renderer/scene_desc.hpp"
@@ -27,6 +27,7 @@ namespace {
 
 using Json = nlohmann::json;
 
+// What a value is, as messages say it: "expected a number, got a string".
 const char* type_name(const Json& j) {
   switch (j.type()) {
     case Json::value_t::null: return "null";
@@ -40,10 +41,14 @@ const char* type_name(const Json& j) {
   }
 }
 
+// One scene document: `name` (the file) opens every message, `base` resolves relative paths. The
+// readers below take the value and its JSON path ("objects[2].transform"), check the value's
+// type and range, and fail naming that path.
 class Parser {
  public:
   Parser(std::string name, std::filesystem::path base) : name_(std::move(name)), base_(std::move(base)) {}
 
+  // Throws "<file>: <path>: <problem>", or "<file>: <problem>" for the document itself.
   [[noreturn]] void fail(const std::string& path, const std::string& problem) const {
     quadrics::fail(path.empty() ? name_ : name_ + ": " + path, problem);
   }
@@ -123,6 +128,7 @@ class Parser {
     if (!(c.minCoeff() >= 0)) fail(path, "expected non-negative color components");
     return c;
   }
+  // A file named by the scene, relative to the scene's directory unless absolute; it must exist.
   std::filesystem::path file(const Json& j, const std::string& path) const {
     const std::filesystem::path f = string(j, path);
     const std::filesystem::path resolved = f.is_absolute() ? f : base_ / f;
@@ -131,6 +137,7 @@ class Parser {
     return resolved;
   }
 
+  // 16 numbers, row-major, of an affine 4x4 matrix.
   Affine matrix(const Json& j, const std::string& path) const {
     const auto v = numbers(j, path, 16);
     Eigen::Matrix4d m;
@@ -182,6 +189,7 @@ class Parser {
     return m;
   }
 
+  // An inline material, or the name of one in "materials" (parsed before the objects).
   MaterialDesc material_ref(const Json& j, const std::string& path) const {
     if (j.is_object()) return material(j, path);
     const std::string n = string(j, path);
@@ -199,7 +207,8 @@ class Parser {
     fail(path, "unknown object type \"" + t + "\" (expected quadrics, mesh, plane, sphere or instances)");
   }
 
-  // A plain object: its shape, material and one transform.
+  // A plain object: its shape, material and one transform. The keys allowed depend on the type;
+  // the default material is the clay of single-file renders, planes a matte light grey.
   ObjectDesc object(const Json& j, const std::string& path) const {
     if (!j.is_object()) fail(path, std::string("expected an object, got ") + type_name(j));
     if (!j.contains("type")) fail(path, "missing \"type\"");
@@ -267,6 +276,8 @@ class Parser {
     if (!c.is_array() || c.size() != 3) fail(cp, "expected 3 integers");
     const int nx = integer(c[0], index(cp, 0), 1, 10000), ny = integer(c[1], index(cp, 1), 1, 10000),
               nz = integer(c[2], index(cp, 2), 1, 10000);
+    // Each placement becomes an Embree instance (a transform and a BVH leaf): a typo in a count
+    // must not ask for unbounded memory.
     if (double(nx) * ny * nz > 1e7) fail(cp, "more than 10 million instances");
     const Vec3 spacing = j.contains("spacing") ? vec3(j["spacing"], join(path, "spacing")) : Vec3(1, 1, 1);
     const Vec3 center = j.contains("center") ? vec3(j["center"], join(path, "center")) : Vec3(0, 0, 0);
@@ -333,6 +344,7 @@ class Parser {
     return l;
   }
 
+  // The document. Materials are read before the objects that name them, whatever the key order.
   SceneDesc scene(const Json& j) {
     check_object(j, "", {"camera", "image", "lights", "ambient", "ao", "materials", "objects"});
     SceneDesc s;
@@ -385,24 +397,26 @@ SceneDesc parse_scene(std::string_view text, const std::string& name, const std:
     // nlohmann's message reads "[json.exception.parse_error.101] parse error at line 3, ...".
     std::string what = e.what();
     const auto pos = what.find("parse error");
-    throw std::runtime_error(name + ": invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+    fail(name, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
   }
   return Parser(name, base_dir).scene(j);
 }
 
 SceneDesc load_scene(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open scene file");
+  if (!in) fail(file.string(), "cannot open scene file");
   std::ostringstream text;
   text << in.rdbuf();
   return parse_scene(text.str(), file.string(), file.parent_path());
 }
 
+// A model or mesh rendered alone is a scene of one object, named by the file (its JSON path is the
+// file too, so messages name it once), with the default camera, lights and clay material.
 SceneDesc scene_for_input(const std::filesystem::path& file) {
   const std::string ext = util::lower_extension(file);
   if (ext == ".json") return load_scene(file);
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) throw std::runtime_error(file.string() + ": no such file");
+  if (!std::filesystem::is_regular_file(file, ec)) fail(file.string(), "no such file");
   SceneDesc s;
   s.name = file.string();
   ObjectDesc o;
@@ -412,7 +426,7 @@ SceneDesc scene_for_input(const std::filesystem::path& file) {
   o.transforms.push_back(Affine::Identity());
   if (ext == ".qsm") o.shape.type = ShapeType::Quadrics;
   else if (ext == ".off" || ext == ".ply" || ext == ".obj") o.shape.type = ShapeType::Mesh;
-  else throw std::runtime_error(file.string() + ": unknown input type '" + ext + "' (expected .json, .qsm, .off, .ply or .obj)");
+  else fail(file.string(), "unknown input type '" + ext + "' (expected .json, .qsm, .off, .ply or .obj)");
   s.objects.push_back(std::move(o));
   return s;
 }

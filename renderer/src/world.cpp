@@ -1,9 +1,18 @@
+// Loading a scene's geometry: every file read once, quadrics cut into their CellSet, meshes given
+// vertex normals, and each object's placements turned into surfaces.
+//
+// Meshes and planes that are not instanced are baked into world space: Embree then builds its
+// top-level BVH over their triangles themselves, where an instance would give every ray a second
+// BVH to enter. Quadrics cannot be baked (the plugin reads the model's shared cells in place, in
+// the model's own frame), nor can spheres (a transformed sphere is an ellipsoid), so a quadrics
+// or sphere surface with a transform other than the identity is traced through an Embree
+// instance, like every `instances` placement.
 #include "renderer/world.hpp"
 
-#include "util/text.hpp"
-
 #include <map>
-#include <stdexcept>
+
+#include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics::renderer {
 
@@ -37,6 +46,7 @@ void compute_vertex_normals(io::TriangleMesh& m) {
   }
 }
 
+// The mesh moved to world space by `a`: points by a, normals by its inverse transpose.
 void bake(io::TriangleMesh& m, const Affine& a) {
   const Eigen::Matrix3d nm = a.linear().inverse().transpose();
   for (auto& v : m.vertices) {
@@ -47,7 +57,9 @@ void bake(io::TriangleMesh& m, const Affine& a) {
     const Vec3 q = (nm * Vec3(n[0], n[1], n[2])).normalized();
     n = {float(q.x()), float(q.y()), float(q.z())};
   }
-  if (a.linear().determinant() < 0)  // keep the winding (and so Ng) consistent with the normals
+  // A mirroring transform reverses the winding; swapping two corners keeps Ng on the side of
+  // the vertex normals.
+  if (a.linear().determinant() < 0)
     for (auto& t : m.triangles) std::swap(t[1], t[2]);
 }
 
@@ -72,8 +84,11 @@ Affine ground_transform(const Box3& b, const Vec3& up_in) {
   return a;
 }
 
+// Exactly the identity (isApprox with precision 0 compares exactly).
 bool is_identity(const Affine& a) { return a.matrix().isApprox(Eigen::Matrix4d::Identity(), 0) ; }
 
+// Turns objects into prototypes and surfaces, reading each file once: objects naming the same
+// .qsm share its Model, objects naming the same mesh copy it from one read.
 class Loader {
  public:
   explicit Loader(const WorldOptions& options) : options_(options) {}
@@ -89,40 +104,14 @@ class Loader {
     return m;
   }
 
+  // Object o as one prototype and one surface per transform, extending the world's bounds and
+  // its geometry bytes (12 per vertex, triangle and normal: three floats or three indices).
   void add(World& w, const ObjectDesc& o) {
     Prototype p;
     p.type = o.shape.type;
     p.path = o.path;
     const bool bakeable = (p.type == ShapeType::Mesh || p.type == ShapeType::Plane) && !o.instanced;
-    switch (p.type) {
-      case ShapeType::Quadrics: {
-        p.model = model(o.shape.file);
-        p.error = o.shape.error ? o.shape.error : options_.default_error;
-        p.cells = core::CellSet::cut(*p.model, p.error);
-        p.bounds = p.cells->input_bounds();
-        w.geometry_bytes += p.cells->memory_bytes();
-        if (o.shape.smooth) {
-          p.blender = std::make_shared<const core::NormalBlender>(p.cells);
-          w.geometry_bytes += p.blender->memory_bytes();
-        }
-        break;
-      }
-      case ShapeType::Mesh: {
-        p.mesh = *mesh(o.shape.file);
-        if (p.mesh.triangles.empty()) throw std::runtime_error(o.shape.file.string() + ": mesh has no triangles");
-        if (!o.shape.smooth) p.mesh.normals.clear();
-        else if (p.mesh.normals.size() != p.mesh.vertices.size()) compute_vertex_normals(p.mesh);
-        break;
-      }
-      case ShapeType::Plane:
-        p.mesh = plane_mesh(o.shape.size ? *o.shape.size : default_plane_size(w));
-        break;
-      case ShapeType::Sphere:
-        p.center = o.shape.center;
-        p.radius = o.shape.radius;
-        p.bounds = Box3(p.center - Vec3::Constant(p.radius), p.center + Vec3::Constant(p.radius));
-        break;
-    }
+    load_shape(w, o, p);
     const auto index = std::uint32_t(w.prototypes.size());
     for (const Affine& t : o.transforms) {
       Surface s;
@@ -145,6 +134,7 @@ class Loader {
       p.bounds = mesh_bounds(p.mesh);
       w.geometry_bytes += p.mesh.vertices.size() * 12 + p.mesh.triangles.size() * 12 + p.mesh.normals.size() * 12;
     }
+    // Planes stay out of the bounds: they are sized from them, and would swamp the framing.
     if (p.type != ShapeType::Plane)
       for (const Affine& t : o.transforms) w.bounds.extend(transformed(p.bounds, p.baked ? Affine::Identity() : t));
     w.prototypes.push_back(std::move(p));
@@ -155,6 +145,41 @@ class Loader {
   }
 
  private:
+  // The shape of o in its object space: a quadrics model cut at the object's error level (or the
+  // default one) with its normal blender, a mesh with vertex normals unless shaded flat, a plane
+  // sized from the bounds so far, a sphere.
+  void load_shape(World& w, const ObjectDesc& o, Prototype& p) {
+    switch (p.type) {
+      case ShapeType::Quadrics: {
+        p.model = model(o.shape.file);
+        p.error = o.shape.error ? o.shape.error : options_.default_error;
+        p.cells = core::CellSet::cut(*p.model, p.error);
+        p.bounds = p.cells->input_bounds();
+        w.geometry_bytes += p.cells->memory_bytes();
+        if (o.shape.smooth) {
+          p.blender = std::make_shared<const core::NormalBlender>(p.cells);
+          w.geometry_bytes += p.blender->memory_bytes();
+        }
+        break;
+      }
+      case ShapeType::Mesh: {
+        p.mesh = *mesh(o.shape.file);
+        if (p.mesh.triangles.empty()) fail(o.shape.file.string(), "mesh has no triangles");
+        if (!o.shape.smooth) p.mesh.normals.clear();
+        else if (p.mesh.normals.size() != p.mesh.vertices.size()) compute_vertex_normals(p.mesh);
+        break;
+      }
+      case ShapeType::Plane:
+        p.mesh = plane_mesh(o.shape.size ? *o.shape.size : default_plane_size(w));
+        break;
+      case ShapeType::Sphere:
+        p.center = o.shape.center;
+        p.radius = o.shape.radius;
+        p.bounds = Box3(p.center - Vec3::Constant(p.radius), p.center + Vec3::Constant(p.radius));
+        break;
+    }
+  }
+
   const WorldOptions& options_;
   std::map<std::string, std::shared_ptr<const core::Model>> models_;
   std::map<std::string, std::shared_ptr<const io::TriangleMesh>> meshes_;
@@ -166,7 +191,8 @@ World load_world(const SceneDesc& scene, const WorldOptions& options) {
   World w;
   w.name = scene.name;
   Loader loader(options);
-  // Planes last: their default size follows the other objects' bounds.
+  // Planes last: their default size follows the other objects' bounds. The ground (`--ground`,
+  // named so in messages) is one more plane, under those bounds.
   for (const ObjectDesc& o : scene.objects)
     if (o.shape.type != ShapeType::Plane) loader.add(w, o);
   for (const ObjectDesc& o : scene.objects)

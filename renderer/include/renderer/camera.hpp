@@ -7,7 +7,6 @@
 
 namespace quadrics::renderer {
 
-
 // Fills in a missing eye and/or look_at: look_at = the bounds' center; the eye looks at it
 // from the front-right-above direction (relative to `up`, +z is "front" when up is +y) at the
 // distance where the bounding sphere just fits both fields of view.
@@ -16,9 +15,11 @@ CameraDesc frame_bounds(CameraDesc camera, const Box3& bounds, double aspect);
 // The camera turned about the axis (look_at, up) by `degrees` (turntables).
 CameraDesc orbit(const CameraDesc& camera, double degrees);
 
+// Rays from one eye through the image plane, vertical field of view `desc.fov`.
 class Camera {
  public:
-  // `desc` must have eye and look_at (see frame_bounds).
+  // `desc` must have eye and look_at (see frame_bounds). Throws quadrics::Error when eye and
+  // look_at coincide or up is parallel to the view.
   Camera(const CameraDesc& desc, int width, int height);
 
   // Unit direction of the ray through image position (x, y) in pixels, (0, 0) being the top

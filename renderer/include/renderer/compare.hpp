@@ -4,6 +4,7 @@
 
 namespace quadrics::renderer {
 
+// What compare_images measures; the CLI checks the thresholds on it.
 struct CompareResult {
   std::size_t pixels = 0;
   std::size_t covered_a = 0, covered_b = 0;  // alpha >= 0.5
@@ -17,7 +18,7 @@ struct CompareResult {
   double psnr = 0;  // dB over R, G, B clamped to [0, 1]; +inf when identical
 };
 
-// Throws std::runtime_error if the sizes differ.
+// Throws quadrics::Error if the sizes differ.
 CompareResult compare_images(const ImageFile& a, const ImageFile& b);
 
 }  // namespace quadrics::renderer

@@ -13,7 +13,7 @@ namespace quadrics::renderer {
 
 class KdTreeSceneTracer final : public Tracer {
  public:
-  // Throws std::runtime_error naming the first unsupported object. `world` must outlive this.
+  // Throws quadrics::Error naming the first unsupported object. `world` must outlive this.
   explicit KdTreeSceneTracer(const World& world);
   ~KdTreeSceneTracer() override;
 

@@ -87,7 +87,7 @@ struct SceneDesc {
 
 // Parses scene JSON text. `name` prefixes every message ("scenes/x.json: objects[2].transform:
 // expected 16 numbers, got 12"); relative file paths are resolved against `base_dir`. Unknown
-// keys are errors. Throws std::runtime_error.
+// keys are errors. Throws quadrics::Error.
 SceneDesc parse_scene(std::string_view text, const std::string& name,
                       const std::filesystem::path& base_dir);
 // Reads and parses a scene file.

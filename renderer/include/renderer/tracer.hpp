@@ -8,24 +8,29 @@
 
 namespace quadrics::renderer {
 
+// Lanes per packet: a 4x4 pixel block (render.cpp), Embree's widest packet (rtcIntersect16).
 constexpr int kLanes = 16;
 
+// Up to 16 rays in world space, one array per component as Embree's RTCRayN takes them. Invalid
+// lanes (pixels past the image's edge, lanes without a shadow ray) are not traced.
 struct RayPacket {
   std::array<bool, kLanes> valid{};
   std::array<float, kLanes> ox{}, oy{}, oz{}, dx{}, dy{}, dz{}, tnear{}, tfar{};
   bool coherent = false;  // primary rays: lets Embree use its coherent traversal
 };
 
+// The nearest hit per lane; fields other than `hit` are meaningful only where it is true.
 struct HitPacket {
   std::array<bool, kLanes> hit{};
   std::array<float, kLanes> t{};
   // World-space unit geometric normal, not flipped toward the ray.
   std::array<float, kLanes> nx{}, ny{}, nz{};
-  std::array<float, kLanes> u{}, v{};
+  std::array<float, kLanes> u{}, v{};  // triangles: barycentric; quadrics: the kernel's u, v
   std::array<std::uint32_t, kLanes> surface{};  // index into World::surfaces
   std::array<std::uint32_t, kLanes> prim{};     // quadrics: leaf cell index; mesh: triangle
 };
 
+// Implementations are immutable once built and called from every render thread at once.
 class Tracer {
  public:
   virtual ~Tracer() = default;

@@ -34,9 +34,11 @@ struct Prototype {
   Vec3 center{0, 0, 0};
   double radius = 1;
   Box3 bounds;  // object space
-  bool baked = false;
+  bool baked = false;  // mesh or plane already moved to world space by its one surface
 };
 
+// One placement of a prototype in the world, with its material. Tracers report hits by the
+// surface's index in World::surfaces; shading maps the hit's normal to world space through it.
 struct Surface {
   std::uint32_t prototype = 0;
   MaterialDesc material;
@@ -44,13 +46,14 @@ struct Surface {
   Eigen::Matrix3d normal_to_world = Eigen::Matrix3d::Identity();  // inverse transpose
   Affine from_world = Affine::Identity();                         // inverse of to_world
   bool instanced = false;  // placed through an Embree instance (own object space)
-  std::string path;
+  std::string path;        // JSON path of the object, for messages
 };
 
+// Everything a tracer is built from and the integrator shades. Immutable once loaded.
 struct World {
-  std::string name;
+  std::string name;  // the scene (or input) file, for messages
   std::vector<Prototype> prototypes;
-  std::vector<Surface> surfaces;
+  std::vector<Surface> surfaces;  // in scene order, planes (and the ground) last
   Box3 bounds;  // of every surface except planes, in world space
   std::size_t geometry_bytes = 0;  // cells and meshes held by the renderer
 };
@@ -61,8 +64,8 @@ struct WorldOptions {
   Vec3 up{0, 1, 0};                     // the ground's normal
 };
 
-// Loads every file of the scene (models and meshes once per file). Throws std::runtime_error
-// naming the file or the object's JSON path.
+// Loads every file of the scene (models and meshes once per file). Throws quadrics::Error naming
+// the file or the object's JSON path.
 World load_world(const SceneDesc& scene, const WorldOptions& options);
 
 // Box3 of a file's geometry as the renderer places it (quadrics: the cut's leaf boxes; mesh:

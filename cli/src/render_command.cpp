@@ -62,7 +62,7 @@ void print_stats(const RenderArgs& a, const renderer::RenderOptions& opt, const 
   const double mb = 1.0 / 1048576.0;
   const std::size_t total = tracer.accel_bytes() + tracer.geometry_bytes() + world.geometry_bytes;
   std::printf("load: %.3f s; BVH build: %.3f s; geometry memory: %.2f MB (acceleration %.2f MB, "
-              "plugin cells %.2f MB, scene cells/meshes %.2f MB); peak RSS %.1f MB\n",
+              "plugin surface boxes %.2f MB, shared cells and meshes %.2f MB); peak RSS %.1f MB\n",
               load_seconds, tracer.build_seconds(), double(total) * mb, double(tracer.accel_bytes()) * mb,
               double(tracer.geometry_bytes()) * mb, double(world.geometry_bytes) * mb,
               double(util::peak_memory_bytes()) * mb);

@@ -47,7 +47,7 @@ RTCIntersectContext context(bool coherent) {
 // gets the empty segment tfar = -inf, so no code path that skips the valid mask can hit with it;
 // occlusion is then read as tfar == -inf on valid lanes only (Embree's mark of an occluded ray).
 template <int N, typename R>
-void fill_rays(const RayPacket& p, int first, R& r, int* valid) {
+void fill_rays(const WorldRayPacket& p, int first, R& r, int* valid) {
   for (int i = 0; i < N; ++i) {
     const int l = first + i;
     valid[i] = p.valid[std::size_t(l)] ? -1 : 0;
@@ -58,7 +58,7 @@ void fill_rays(const RayPacket& p, int first, R& r, int* valid) {
   }
 }
 
-bool any_valid(const RayPacket& p, int first, int n) {
+bool any_valid(const WorldRayPacket& p, int first, int n) {
   for (int i = first; i < first + n; ++i)
     if (p.valid[std::size_t(i)]) return true;
   return false;
@@ -190,7 +190,7 @@ RTCGeometry EmbreeTracer::make_geometry(const Prototype& p) {
   return g;
 }
 
-void EmbreeTracer::resolve(HitPacket& h, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
+void EmbreeTracer::resolve(WorldHitPacket& h, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
                            float ngy, float ngz, float u, float v, unsigned prim) const {
   const auto l = std::size_t(lane);
   if (geom_id == RTC_INVALID_GEOMETRY_ID) {
@@ -213,7 +213,7 @@ namespace {
 // `resolve`; lanes invalid in the packet resolve as misses. geomID and instID start invalid, as
 // Embree requires; a lane that hits nothing keeps them so.
 template <int N, typename RH, typename Fn>
-void intersect_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
+void intersect_chunk(const WorldRayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
                      const auto& resolve) {
   alignas(64) RH rh;
   alignas(64) int valid[N];
@@ -226,7 +226,7 @@ void intersect_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersect
 }
 
 // Lane `lane` (valid: the caller skipped it otherwise) through rtcIntersect1.
-void intersect_single(const RayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx, const auto& resolve) {
+void intersect_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx, const auto& resolve) {
   RTCRayHit rh;
   const auto l = std::size_t(lane);
   rh.ray.org_x = p.ox[l], rh.ray.org_y = p.oy[l], rh.ray.org_z = p.oz[l];
@@ -241,7 +241,7 @@ void intersect_single(const RayPacket& p, int lane, RTCScene scene, RTCIntersect
 
 // Lanes [first, first + N) through one rtcOccludedN; Embree sets tfar = -inf on occluded rays.
 template <int N, typename R, typename Fn>
-void occluded_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
+void occluded_chunk(const WorldRayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
                     std::array<bool, kLanes>& blocked) {
   alignas(64) R r;
   alignas(64) int valid[N];
@@ -251,7 +251,7 @@ void occluded_chunk(const RayPacket& p, int first, RTCScene scene, RTCIntersectC
 }
 
 // Lane `lane` (valid) through rtcOccluded1.
-bool occluded_single(const RayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx) {
+bool occluded_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx) {
   RTCRay r;
   const auto l = std::size_t(lane);
   r.org_x = p.ox[l], r.org_y = p.oy[l], r.org_z = p.oz[l];
@@ -265,7 +265,7 @@ bool occluded_single(const RayPacket& p, int lane, RTCScene scene, RTCIntersectC
 
 // The 16 lanes go to Embree in chunks of the packet width: one rtcIntersect16, two 8s, four 4s
 // or sixteen single rays. A chunk with no valid lane (past the image's edge) is not traced.
-void EmbreeTracer::intersect(const RayPacket& p, HitPacket& h) const {
+void EmbreeTracer::intersect(const WorldRayPacket& p, WorldHitPacket& h) const {
   RTCIntersectContext ctx = context(p.coherent);
   auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u, float v, unsigned prim) {
     resolve(h, lane, g, inst, t, x, y, z, u, v, prim);
@@ -285,7 +285,7 @@ void EmbreeTracer::intersect(const RayPacket& p, HitPacket& h) const {
 }
 
 // As intersect(): chunks of the packet width, empty chunks skipped.
-void EmbreeTracer::occluded(const RayPacket& p, std::array<bool, kLanes>& blocked) const {
+void EmbreeTracer::occluded(const WorldRayPacket& p, std::array<bool, kLanes>& blocked) const {
   RTCIntersectContext ctx = context(p.coherent);
   for (int first = 0; first < kLanes; first += width_) {
     if (!any_valid(p, first, width_)) {

@@ -137,7 +137,7 @@ bool KdTreeSceneTracer::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d
   return found;
 }
 
-void KdTreeSceneTracer::intersect(const RayPacket& r, HitPacket& h) const {
+void KdTreeSceneTracer::intersect(const WorldRayPacket& r, WorldHitPacket& h) const {
   for (int i = 0; i < kLanes; ++i) {
     const auto l = std::size_t(i);
     h.hit[l] = false;
@@ -154,7 +154,7 @@ void KdTreeSceneTracer::intersect(const RayPacket& r, HitPacket& h) const {
   }
 }
 
-void KdTreeSceneTracer::occluded(const RayPacket& r, std::array<bool, kLanes>& blocked) const {
+void KdTreeSceneTracer::occluded(const WorldRayPacket& r, std::array<bool, kLanes>& blocked) const {
   for (int i = 0; i < kLanes; ++i) {
     const auto l = std::size_t(i);
     blocked[l] = r.valid[l] && trace({r.ox[l], r.oy[l], r.oz[l]}, {r.dx[l], r.dy[l], r.dz[l]}, r.tnear[l], r.tfar[l], true, nullptr);

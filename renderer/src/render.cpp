@@ -114,7 +114,7 @@ struct LightSample {
 
 // The primary rays of one packet and what each lane's sample carries on into shading.
 struct PrimaryPacket {
-  RayPacket rays;
+  WorldRayPacket rays;
   std::array<SampleRng, kLanes> rngs;           // the lane's (seed, pixel, sample) stream
   std::array<float, kLanes> center_distance{};  // squared, sample to its pixel's center, pixels
 };
@@ -184,8 +184,8 @@ class Integrator {
   void packet(int bx, int by, int s, int x0, int y0, PixelSum* sums, RayCounts& counts) const {
     PrimaryPacket primary;
     if (!primary_rays(bx, by, s, primary, counts)) return;
-    const RayPacket& rays = primary.rays;
-    HitPacket hits;
+    const WorldRayPacket& rays = primary.rays;
+    WorldHitPacket hits;
     tracer_.intersect(rays, hits);
     std::array<ShadePoint, kLanes> pts;
     std::array<bool, kLanes> lit{};
@@ -216,7 +216,7 @@ class Integrator {
   // draws the same numbers whichever thread traces it and in whatever order; the stream then
   // goes on into the sample's AO rays. Returns false when the block is wholly off the image.
   bool primary_rays(int bx, int by, int s, PrimaryPacket& primary, RayCounts& counts) const {
-    RayPacket& rays = primary.rays;
+    WorldRayPacket& rays = primary.rays;
     rays.coherent = true;
     bool any = false;
     const V3f eye = camera_.eye().cast<float>();
@@ -269,7 +269,7 @@ class Integrator {
 
   // Lane i's hit as a ShadePoint: position, normals turned toward the viewer, material, and
   // for quadrics the cell's index and kind (the cell and kind channels, and those AOVs' colors).
-  ShadePoint shade_point(const RayPacket& r, const HitPacket& h, int i) const {
+  ShadePoint shade_point(const WorldRayPacket& r, const WorldHitPacket& h, int i) const {
     const auto l = std::size_t(i);
     ShadePoint sp;
     const V3f d(r.dx[l], r.dy[l], r.dz[l]);
@@ -296,7 +296,7 @@ class Integrator {
     return sp;
   }
 
-  void set_ray(RayPacket& r, std::size_t l, const V3f& o, const V3f& d, float tfar) const {
+  void set_ray(WorldRayPacket& r, std::size_t l, const V3f& o, const V3f& d, float tfar) const {
     r.valid[l] = true;
     r.ox[l] = o.x(), r.oy[l] = o.y(), r.oz[l] = o.z();
     r.dx[l] = d.x(), r.dy[l] = d.y(), r.dz[l] = d.z();
@@ -345,7 +345,7 @@ class Integrator {
   // surface and, for a point light, stops short of the light by a relative 1e-4 and eps_.
   void add_light(const LightDesc& light, const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
                  std::array<V3f, kLanes>& color, RayCounts& counts) const {
-    RayPacket shadow;
+    WorldRayPacket shadow;
     // Incoherent on purpose: Embree 3.13.5 loops forever in coherent rtcOccluded16 on scenes
     // mixing a top-level user geometry with instanced ones (seen with bunny_error_levels.json).
     shadow.coherent = false;
@@ -380,7 +380,7 @@ class Integrator {
                          std::array<SampleRng, kLanes>& rngs, std::array<float, kLanes>& ao, RayCounts& counts) const {
     std::array<int, kLanes> open{};
     for (int j = 0; j < lighting_.ao_samples; ++j) {
-      RayPacket r;
+      WorldRayPacket r;
       for (int i = 0; i < kLanes; ++i) {
         const auto l = std::size_t(i);
         if (!lit[l]) continue;

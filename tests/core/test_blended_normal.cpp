@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "quadric_core/blended_normal.hpp"
+#include "test_support/analytic_models.hpp"
 
 namespace quadrics {
 namespace {
@@ -36,14 +37,6 @@ std::shared_ptr<const core::CellSet> cell_set(std::vector<core::LeafCell> cells)
   return std::make_shared<const core::CellSet>(std::move(cells), core::ModelTransform());
 }
 
-// |p - center|^2 - r^2 in the cell's local frame (p = x / s + frame center).
-core::Quadric sphere_in(const core::LocalFrame& f, Vec3 center, double r) {
-  const double s = f.inv_scale;
-  const Vec3 o{f.center[0] - center[0], f.center[1] - center[1], f.center[2] - center[2]};
-  return core::Quadric{{1 / (s * s), 0, 0, o[0] / s, 1 / (s * s), 0, o[1] / s, 1 / (s * s), o[2] / s,
-                  o[0] * o[0] + o[1] * o[1] + o[2] * o[2] - r * r}};
-}
-
 // The plane z = k x (F = z - k x), in the cell's local frame.
 core::Quadric plane_in(const core::LocalFrame& f, double k) {
   const double s = f.inv_scale;
@@ -57,7 +50,7 @@ TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
   for (int i = 0; i < 8; ++i) {
     const Vec3 lo{0.5 * (i & 1), 0.5 * ((i >> 1) & 1), 0.5 * ((i >> 2) & 1)};
     core::LeafCell l = cell(lo, {lo[0] + 0.5, lo[1] + 0.5, lo[2] + 0.5});
-    l.surface.quadric = sphere_in(l.surface.frame, c, 0.3);
+    l.surface.quadric = test::in_frame(test::ellipsoid(c, {0.3, 0.3, 0.3}), l.surface.frame);
     cells.push_back(l);
   }
   const core::NormalBlender blender(cell_set(cells));

@@ -1,7 +1,7 @@
 // read_mesh / write_mesh: the CGAL bunny, OBJ via tinyobjloader, round trips, bad input.
 #include <filesystem>
 
-#include "io_test_util.hpp"
+#include "test_support/io_util.hpp"
 #include "io/triangle_mesh.hpp"
 
 namespace quadrics {

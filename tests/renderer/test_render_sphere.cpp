@@ -2,27 +2,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numeric>
 
 #include "renderer/compare.hpp"
 #include "renderer/embree_tracer.hpp"
 #include "renderer/kdtree_scene_tracer.hpp"
 #include "renderer/render.hpp"
+#include "test_support/analytic_models.hpp"
 
 namespace quadrics {
 namespace {
-
-std::shared_ptr<const core::Model> sphere_model() {
-  auto m = std::make_shared<core::Model>();
-  core::TreeNode root;
-  root.surface.box = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
-  root.surface.quadric.c = {1, 0, 0, 0, 1, 0, 0, 1, 0, -1};  // x^2 + y^2 + z^2 - 1
-  root.surface.kind = core::CellKind::General;
-  root.point_count = 100;
-  m->nodes = {root};
-  m->diagonal = root.box().diagonal();
-  return m;
-}
 
 // The sphere placed by `placements` (instanced when not the identity), optionally on a plane.
 renderer::World sphere_world(std::vector<renderer::Affine> placements = {renderer::Affine::Identity()}, bool plane = false) {
@@ -31,7 +21,7 @@ renderer::World sphere_world(std::vector<renderer::Affine> placements = {rendere
   renderer::Prototype p;
   p.type = renderer::ShapeType::Quadrics;
   p.path = "sphere";
-  p.model = sphere_model();
+  p.model = std::make_shared<const core::Model>(test::unit_sphere_model());  // one cell, [-1.25, 1.25]^3
   p.cells = core::CellSet::cut(*p.model);
   p.bounds = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
   w.prototypes.push_back(p);

@@ -23,8 +23,8 @@ class EmbreeTracer final : public Tracer {
   EmbreeTracer(const EmbreeTracer&) = delete;
   EmbreeTracer& operator=(const EmbreeTracer&) = delete;
 
-  void intersect(const RayPacket& rays, HitPacket& hits) const override;
-  void occluded(const RayPacket& rays, std::array<bool, kLanes>& blocked) const override;
+  void intersect(const WorldRayPacket& rays, WorldHitPacket& hits) const override;
+  void occluded(const WorldRayPacket& rays, std::array<bool, kLanes>& blocked) const override;
   std::string name() const override;
   double build_seconds() const override { return build_seconds_; }
   std::size_t accel_bytes() const override { return std::size_t(std::max<long long>(memory_->peak, 0)); }
@@ -45,7 +45,7 @@ class EmbreeTracer final : public Tracer {
   void add_surface_id(unsigned geom_id, std::uint32_t surface);
   // Lane `lane` of `hits` from Embree's hit fields: the surface from the top-level ID (instID if
   // valid, else geomID), Ng taken to world space and normalized; a miss when geom_id is invalid.
-  void resolve(HitPacket& hits, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
+  void resolve(WorldHitPacket& hits, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
                float ngy, float ngz, float u, float v, unsigned prim) const;
 
   const World& world_;

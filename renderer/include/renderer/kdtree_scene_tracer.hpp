@@ -17,8 +17,8 @@ class KdTreeSceneTracer final : public Tracer {
   explicit KdTreeSceneTracer(const World& world);
   ~KdTreeSceneTracer() override;
 
-  void intersect(const RayPacket& rays, HitPacket& hits) const override;
-  void occluded(const RayPacket& rays, std::array<bool, kLanes>& blocked) const override;
+  void intersect(const WorldRayPacket& rays, WorldHitPacket& hits) const override;
+  void occluded(const WorldRayPacket& rays, std::array<bool, kLanes>& blocked) const override;
   std::string name() const override { return "kdtree (reference, single rays)"; }
   double build_seconds() const override { return 0; }
 

@@ -13,14 +13,14 @@ constexpr int kLanes = 16;
 
 // Up to 16 rays in world space, one array per component as Embree's RTCRayN takes them. Invalid
 // lanes (pixels past the image's edge, lanes without a shadow ray) are not traced.
-struct RayPacket {
+struct WorldRayPacket {
   std::array<bool, kLanes> valid{};
   std::array<float, kLanes> ox{}, oy{}, oz{}, dx{}, dy{}, dz{}, tnear{}, tfar{};
   bool coherent = false;  // primary rays: lets Embree use its coherent traversal
 };
 
 // The nearest hit per lane; fields other than `hit` are meaningful only where it is true.
-struct HitPacket {
+struct WorldHitPacket {
   std::array<bool, kLanes> hit{};
   std::array<float, kLanes> t{};
   // World-space unit geometric normal, not flipped toward the ray.
@@ -34,14 +34,14 @@ struct HitPacket {
 class Tracer {
  public:
   virtual ~Tracer() = default;
-  virtual void intersect(const RayPacket& rays, HitPacket& hits) const = 0;
+  virtual void intersect(const WorldRayPacket& rays, WorldHitPacket& hits) const = 0;
   // blocked[i] = some surface lies on lane i within (tnear, tfar). Invalid lanes: false.
-  virtual void occluded(const RayPacket& rays, std::array<bool, kLanes>& blocked) const = 0;
+  virtual void occluded(const WorldRayPacket& rays, std::array<bool, kLanes>& blocked) const = 0;
   virtual std::string name() const = 0;
   // Seconds spent building acceleration structures, and their memory in bytes (when known).
   virtual double build_seconds() const { return 0; }
   virtual std::size_t accel_bytes() const { return 0; }
-  // Bytes of the tracer's own copies of the geometry (the plugin's per-cell arrays).
+  // Bytes the tracer keeps of its own beside the shared cells (the plugin's surface boxes).
   virtual std::size_t geometry_bytes() const { return 0; }
 };
 

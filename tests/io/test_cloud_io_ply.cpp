@@ -4,7 +4,7 @@
 #include <limits>
 #include <vector>
 
-#include "io_test_util.hpp"
+#include "test_support/io_util.hpp"
 #include "io/cloud_io.hpp"
 
 namespace quadrics {

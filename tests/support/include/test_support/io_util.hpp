@@ -1,8 +1,10 @@
 #pragma once
-// Helpers for the I/O tests: PLY bodies in any encoding and type, temp files, and
-// "throws a runtime_error whose message contains ..." checks.
+// Helpers for the tests of file readers and their error messages (tests/io, tests/mesh): PLY
+// bodies in any encoding and type, temp files, and "throws a runtime_error whose message
+// contains ..." checks. Needs quadrics_io and GoogleTest.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -12,7 +14,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <unistd.h>
 
 #include "io/ply.hpp"
 
@@ -32,15 +33,24 @@ class PlyBody {
       bytes += s.str() + " ";
       return;
     }
-    if (type == "char" || type == "int8") put_binary(static_cast<std::int8_t>(value));
-    else if (type == "uchar" || type == "uint8") put_binary(static_cast<std::uint8_t>(value));
-    else if (type == "short" || type == "int16") put_binary(static_cast<std::int16_t>(value));
-    else if (type == "ushort" || type == "uint16") put_binary(static_cast<std::uint16_t>(value));
-    else if (type == "int" || type == "int32") put_binary(static_cast<std::int32_t>(value));
-    else if (type == "uint" || type == "uint32") put_binary(static_cast<std::uint32_t>(value));
-    else if (type == "float" || type == "float32") put_binary(static_cast<float>(value));
-    else if (type == "double" || type == "float64") put_binary(value);
-    else throw std::logic_error("PlyBody: unknown type " + type);
+    if (type == "char" || type == "int8")
+      put_binary(static_cast<std::int8_t>(value));
+    else if (type == "uchar" || type == "uint8")
+      put_binary(static_cast<std::uint8_t>(value));
+    else if (type == "short" || type == "int16")
+      put_binary(static_cast<std::int16_t>(value));
+    else if (type == "ushort" || type == "uint16")
+      put_binary(static_cast<std::uint16_t>(value));
+    else if (type == "int" || type == "int32")
+      put_binary(static_cast<std::int32_t>(value));
+    else if (type == "uint" || type == "uint32")
+      put_binary(static_cast<std::uint32_t>(value));
+    else if (type == "float" || type == "float32")
+      put_binary(static_cast<float>(value));
+    else if (type == "double" || type == "float64")
+      put_binary(value);
+    else
+      throw std::logic_error("PlyBody: unknown type " + type);
   }
   void end_record() {
     if (encoding_ == io::ply::Encoding::ascii) bytes += "\n";
@@ -62,18 +72,24 @@ class PlyBody {
 
 inline std::string format_line(io::ply::Encoding encoding) {
   switch (encoding) {
-    case io::ply::Encoding::ascii: return "format ascii 1.0\n";
-    case io::ply::Encoding::binary_little_endian: return "format binary_little_endian 1.0\n";
-    case io::ply::Encoding::binary_big_endian: return "format binary_big_endian 1.0\n";
+    case io::ply::Encoding::ascii:
+      return "format ascii 1.0\n";
+    case io::ply::Encoding::binary_little_endian:
+      return "format binary_little_endian 1.0\n";
+    case io::ply::Encoding::binary_big_endian:
+      return "format binary_big_endian 1.0\n";
   }
   return {};
 }
 
 inline const char* encoding_name(io::ply::Encoding encoding) {
   switch (encoding) {
-    case io::ply::Encoding::ascii: return "ascii";
-    case io::ply::Encoding::binary_little_endian: return "le";
-    case io::ply::Encoding::binary_big_endian: return "be";
+    case io::ply::Encoding::ascii:
+      return "ascii";
+    case io::ply::Encoding::binary_little_endian:
+      return "le";
+    case io::ply::Encoding::binary_big_endian:
+      return "be";
   }
   return "?";
 }
@@ -116,11 +132,11 @@ inline std::string error_of(const std::function<void()>& f) {
   return {};
 }
 
-#define EXPECT_ERROR_CONTAINS(statement, substring)                                   \
-  do {                                                                                \
+#define EXPECT_ERROR_CONTAINS(statement, substring)                                      \
+  do {                                                                                   \
     const std::string message_ = ::quadrics::test::error_of([&] { (void)(statement); }); \
-    EXPECT_NE(message_.find(substring), std::string::npos)                            \
-        << "message: '" << message_ << "' lacks '" << (substring) << "'";             \
+    EXPECT_NE(message_.find(substring), std::string::npos)                               \
+        << "message: '" << message_ << "' lacks '" << (substring) << "'";                \
   } while (0)
 
 }  // namespace quadrics::test

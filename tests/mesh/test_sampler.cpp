@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "io_test_util.hpp"
+#include "test_support/io_util.hpp"
 #include "io/triangle_mesh.hpp"
 #include "mesh/sampler.hpp"
 

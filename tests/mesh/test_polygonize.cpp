@@ -1,25 +1,16 @@
-// Mesh export: marching tetrahedra of clipped quadrics, on sphere models.
+// Mesh export (mesh/src/polygonize.cpp): marching tetrahedra of clipped quadrics, on analytic
+// sphere cells (tests/support), and mesh topology.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "mesh/polygonize.hpp"
+#include "test_support/analytic_models.hpp"
 
 namespace quadrics {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// A sphere of radius r at c (model coordinates) expressed in `frame`'s local coordinates:
-// |local / s + center - c|^2 - r^2, divided by 1/s^2 to keep the coefficients O(1).
-core::Quadric sphere_in(const core::LocalFrame& f, const Vec3& c, double r) {
-  const double s = f.inv_scale;
-  Vec3 d;  // center - c, in local units
-  for (int i = 0; i < 3; ++i) d[i] = (f.center[i] - c[i]) * s;
-  // |x + d|^2 - (r s)^2
-  return core::Quadric{{1, 0, 0, d[0], 1, 0, d[1], 1, d[2],
-                  d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - r * s * r * s}};
-}
 
 double signed_volume(const io::TriangleMesh& m) {
   double v = 0;
@@ -58,7 +49,8 @@ TEST(Polygonize, SphereInOneLeafIsWatertight) {
   cell.surface.frame.center = {0.45, 0.5, 0.55};
   cell.surface.frame.inv_scale = 1.6;
   cell.surface.kind = core::CellKind::General;
-  cell.surface.quadric = sphere_in(cell.surface.frame, {0.5, 0.5, 0.5}, 0.3);
+  cell.surface.quadric =
+      test::in_frame(test::ellipsoid({0.5, 0.5, 0.5}, {0.3, 0.3, 0.3}), cell.surface.frame);
   mesh::PolygonizeOptions o;
   o.resolution = 40;
   const io::TriangleMesh m = polygonize(std::span(&cell, 1), cell.surface.box, o);
@@ -80,7 +72,8 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
   root.error = 1;  // coarse level: never chosen below
   root.surface.frame.center = {0.5, 0.5, 0.5};
   root.surface.frame.inv_scale = 1.3;
-  root.surface.quadric = sphere_in(root.surface.frame, {0.5, 0.5, 0.5}, 0.35);
+  root.surface.quadric = test::in_frame(test::ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35}),
+                                         root.surface.frame);
   model.nodes.push_back(root);
   // Depth-first octree as a binary kD-tree: x, then y, then z splits.
   std::vector<std::uint32_t> level{0};

@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "embree_quadrics/embree_quadrics.hpp"
-#include "synthetic_models.hpp"
+#include "test_support/analytic_models.hpp"
 #include "trace_helpers.hpp"
 
 namespace {
@@ -20,7 +20,7 @@ struct SphereScene {
   embree_quadrics::Scene scene{device.get()};
   unsigned geom_id;
   explicit SphereScene(int depth)
-      : model(plugin_test::sphere_model(depth)), geometry(device.get(), model) {
+      : model(quadrics::test::sphere_model(depth)), geometry(device.get(), model) {
     geom_id = geometry.attach(scene.get());
     scene.commit();
     device.check();
@@ -209,7 +209,7 @@ TEST(Device, EmbreeErrorsBecomeExceptions) {
 
 TEST(Geometry, BadInputIsRejectedWithAMessage) {
   embree_quadrics::Device device;
-  const quadrics::core::Model model = plugin_test::sphere_model(3);
+  const quadrics::core::Model model = quadrics::test::sphere_model(3);
   EXPECT_THROW(quadrics::core::ModelTransform(0.0, {0, 0, 0}), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), nullptr), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), model, -1.0), std::runtime_error);

@@ -4,13 +4,13 @@
 #include <cstdlib>
 
 #include "quadric_core/model.hpp"
-#include "synthetic_models.hpp"
+#include "test_support/analytic_models.hpp"
 
 namespace {
 
 TEST(ExampleModel, WriteSphere) {
   const char* path = std::getenv("QUADRICS_EXAMPLE_MODEL");
-  const quadrics::core::Model model = plugin_test::sphere_model(8, {2.0, {-1, 0.5, -1}});
+  const quadrics::core::Model model = quadrics::test::sphere_model(8, {2.0, {-1, 0.5, -1}});
   const std::filesystem::path out =
       path ? std::filesystem::path(path)
            : std::filesystem::temp_directory_path() / "plugin_example_sphere.qsm";

@@ -1,16 +1,20 @@
 #pragma once
-// Hand-built multi-cell models for the plugin tests: an analytic quadric surface (sphere,
-// ellipsoid, hyperboloid...) cut into the cells of a median-split kD-tree, every cell holding
-// the surface's exact quadric expressed in the cell's own local frame, as the reconstruction
-// stores it. Independent of the reconstruction code.
+// Hand-built models of analytic quadric surfaces, independent of the reconstruction code: a
+// surface (sphere, ellipsoid, hyperboloid...) cut into the cells of a median-split kD-tree,
+// every cell holding the surface's exact quadric expressed in the cell's own local frame, as
+// the reconstruction stores it (build_model, sphere_model, two_surface_model); the one-cell
+// unit sphere (unit_sphere_model); and the pieces to build other cells by hand (ellipsoid,
+// in_frame, crosses). Needs quadric_core only.
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "quadric_core/model.hpp"
 
-namespace plugin_test {
+namespace quadrics::test {
 
 // F(x) = x^T Q x + 2 q.x + k in the model's normalized frame.
 struct AnalyticQuadric {
@@ -43,7 +47,8 @@ inline AnalyticQuadric ellipsoid(quadrics::Vec3 c, quadrics::Vec3 r) {
 
 // The same function in a LocalFrame (x = center + l / inv_scale), divided by h^2 (h =
 // 1 / inv_scale) so the coefficients stay O(1) in small cells.
-inline quadrics::core::Quadric in_frame(const AnalyticQuadric& f, const quadrics::core::LocalFrame& frame) {
+inline quadrics::core::Quadric in_frame(const AnalyticQuadric& f,
+                                        const quadrics::core::LocalFrame& frame) {
   const double h = 1 / frame.inv_scale;
   const auto& c = frame.center;
   quadrics::Vec3 lin;  // Q c + q
@@ -52,8 +57,8 @@ inline quadrics::core::Quadric in_frame(const AnalyticQuadric& f, const quadrics
     for (int j = 0; j < 3; ++j) lin[i] += f.Q[i][j] * c[j];
   }
   quadrics::core::Quadric out;
-  out.c = {f.Q[0][0], f.Q[0][1], f.Q[0][2], lin[0] / h, f.Q[1][1], f.Q[1][2], lin[1] / h,
-           f.Q[2][2], lin[2] / h, f.eval(c) / (h * h)};
+  out.c = {f.Q[0][0], f.Q[0][1],  f.Q[0][2], lin[0] / h, f.Q[1][1],
+           f.Q[1][2], lin[1] / h, f.Q[2][2], lin[2] / h, f.eval(c) / (h * h)};
   return out;
 }
 
@@ -66,7 +71,7 @@ inline bool crosses(const AnalyticQuadric& f, const quadrics::Box3& b) {
     for (int j = 0; j <= n; ++j)
       for (int k = 0; k <= n; ++k) {
         const quadrics::Vec3 p{b.lo[0] + b.extent(0) * i / n, b.lo[1] + b.extent(1) * j / n,
-                                      b.lo[2] + b.extent(2) * k / n};
+                               b.lo[2] + b.extent(2) * k / n};
         (f.eval(p) >= 0 ? pos : neg) = true;
       }
   return pos && neg;
@@ -75,9 +80,9 @@ inline bool crosses(const AnalyticQuadric& f, const quadrics::Box3& b) {
 // A complete tree to `depth` levels over the unit cube, median splits on the longest axis.
 // `surface_of(box)` picks the analytic surface of a cell (lets a model mix several surfaces).
 // Inner nodes get error 1 (never meet a level), leaves error 0.
-inline quadrics::core::Model build_model(int depth,
-                                   const std::function<AnalyticQuadric(const quadrics::Box3&)>& surface_of,
-                                   quadrics::core::ModelTransform transform = {}) {
+inline quadrics::core::Model build_model(
+    int depth, const std::function<AnalyticQuadric(const quadrics::Box3&)>& surface_of,
+    quadrics::core::ModelTransform transform = {}) {
   quadrics::core::Model model;
   model.transform = transform;
   model.diagonal = std::sqrt(3.0);
@@ -117,20 +122,36 @@ inline quadrics::core::Model build_model(int depth,
   return model;
 }
 
+// One cell, the root, over [-1.25, 1.25]^3 in the identity frame (center 0, scale 1), holding
+// the unit sphere x^2 + y^2 + z^2 - 1: coefficients {1, 0, 0, 0, 1, 0, 0, 1, 0, -1} exactly.
+inline quadrics::core::Model unit_sphere_model() {
+  quadrics::core::Model model;
+  quadrics::core::TreeNode root;
+  root.surface.box =
+      quadrics::Box3(quadrics::Vec3::Constant(-1.25), quadrics::Vec3::Constant(1.25));
+  root.surface.quadric = in_frame(ellipsoid({0, 0, 0}, {1, 1, 1}), root.surface.frame);
+  root.surface.kind = quadrics::core::CellKind::General;
+  root.point_count = 100;
+  model.nodes = {root};
+  model.diagonal = root.box().diagonal();
+  return model;
+}
+
 // A sphere of radius 0.35 in the unit cube, 2^depth cells.
 inline quadrics::core::Model sphere_model(int depth = 9, quadrics::core::ModelTransform t = {}) {
   const AnalyticQuadric s = ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35});
-  return build_model(depth, [s](const quadrics::Box3&) { return s; }, t);
+  return build_model(
+      depth, [s](const quadrics::Box3&) { return s; }, t);
 }
 
 // Two different surfaces clipped to halves of the cube (x < 0.5: a sphere, else an
 // ellipsoid), so cells hold different functions and the surface has a seam at x = 0.5.
-inline quadrics::core::Model two_surface_model(int depth = 10, quadrics::core::ModelTransform t = {}) {
+inline quadrics::core::Model two_surface_model(int depth = 10,
+                                               quadrics::core::ModelTransform t = {}) {
   const AnalyticQuadric a = ellipsoid({0.45, 0.5, 0.5}, {0.3, 0.3, 0.3});
   const AnalyticQuadric b = ellipsoid({0.55, 0.5, 0.5}, {0.4, 0.25, 0.3});
-  return build_model(depth, [a, b](const quadrics::Box3& box) {
-    return box.center(0) < 0.5 ? a : b;
-  }, t);
+  return build_model(
+      depth, [a, b](const quadrics::Box3& box) { return box.center(0) < 0.5 ? a : b; }, t);
 }
 
-}  // namespace plugin_test
+}  // namespace quadrics::test

@@ -5,7 +5,7 @@
 
 #include "embree_quadrics/embree_quadrics.hpp"
 #include "quadric_core/intersect.hpp"
-#include "synthetic_models.hpp"
+#include "test_support/analytic_models.hpp"
 #include "trace_helpers.hpp"
 
 namespace {
@@ -32,7 +32,7 @@ Affine rotate_scale_translate(double angle, double scale, std::array<double, 3> 
 TEST(Instancing, TwoInstancesHitWithWorldNormals) {
   embree_quadrics::Device device("threads=1");
   // Sphere of radius 0.35 about (0.5,0.5,0.5) in the model's input frame (identity transform).
-  const quadrics::core::Model model = plugin_test::sphere_model(8);
+  const quadrics::core::Model model = quadrics::test::sphere_model(8);
   embree_quadrics::QuadricGeometry geometry(device.get(), model);
   embree_quadrics::Scene object(device.get());
   geometry.attach(object.get());
@@ -116,7 +116,7 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
   embree_quadrics::Scene scene(device.get());
   const unsigned ground = add_quad(device.get(), scene.get(), 0.5f, -5, 5);  // cuts the sphere
   const unsigned lid = add_quad(device.get(), scene.get(), 0.95f, 0.55f, 0.7f);  // above part of it
-  embree_quadrics::QuadricGeometry geometry(device.get(), plugin_test::sphere_model(8));
+  embree_quadrics::QuadricGeometry geometry(device.get(), quadrics::test::sphere_model(8));
   const unsigned sphere = geometry.attach(scene.get());
   scene.commit();
   device.check();
@@ -165,7 +165,7 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
 // one padded box per cell), which the geometry reads in place.
 TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
   embree_quadrics::Device device;
-  const auto cells = quadrics::core::CellSet::cut(plugin_test::sphere_model(7));
+  const auto cells = quadrics::core::CellSet::cut(quadrics::test::sphere_model(7));
   embree_quadrics::QuadricGeometry geometry(device.get(), cells);
   const std::size_t n = geometry.cells().size();
   ASSERT_GT(n, 50u);
@@ -179,7 +179,7 @@ TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
 // The geometry shares the application's cells: no copy, the same array.
 TEST(QuadricGeometryMemory, SharesTheApplicationsCells) {
   embree_quadrics::Device device;
-  const auto cells = quadrics::core::CellSet::cut(plugin_test::sphere_model(5));
+  const auto cells = quadrics::core::CellSet::cut(quadrics::test::sphere_model(5));
   embree_quadrics::QuadricGeometry geometry(device.get(), cells);
   EXPECT_EQ(geometry.cells().data(), cells->cells().data());
   EXPECT_EQ(geometry.cell_set().get(), cells.get());

@@ -1,0 +1,7 @@
+# tests/mesh: the polygonizer and mesh topology, the mesh sampler.
+file(GLOB MESH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(test_mesh ${MESH_TEST_SOURCES})
+target_link_libraries(test_mesh PRIVATE quadrics_mesh quadrics_io quadric_core quadrics_test_support
+  GTest::gtest_main TBB::tbb)
+target_compile_definitions(test_mesh PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")
+gtest_discover_tests(test_mesh DISCOVERY_TIMEOUT 60)

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages the project builds and tests with. Idempotent.
 set -euo pipefail
 packages=(
-  build-essential cmake clang libclang-rt-14-dev
+  build-essential cmake clang clang-format libclang-rt-14-dev
   libembree-dev libtbb-dev libopenimageio-dev openimageio-tools libeigen3-dev
   libcli11-dev nlohmann-json3-dev libnanoflann-dev libtinyobjloader-dev
   libgtest-dev libgmock-dev libbenchmark-dev time

@@ -22,7 +22,8 @@ void add_distance_command(CLI::App& app);
 // executable kImageHelper, not into `quadrics`, which registers for each a stub that execs the
 // helper with argv (helper_command.cpp, render_main.cpp).
 inline constexpr const char* kImageHelper = "quadrics-render";
-void add_helper_command(CLI::App& app, const std::string& name, const std::string& description, char** argv);
+void add_helper_command(CLI::App& app, const std::string& name, const std::string& description,
+                        char** argv);
 
 inline int run(CLI::App& app, int argc, char** argv) {
   try {

@@ -43,19 +43,23 @@ void run(const CompareArgs& args) {
 
   std::string failures;
   auto over = [&](const char* what, double value, const std::optional<double>& limit) {
-    if (limit && !(value <= *limit)) failures += std::string(failures.empty() ? "" : "; ") + what + " " + std::to_string(value) + " > " + std::to_string(*limit);
+    if (limit && !(value <= *limit))
+      failures += std::string(failures.empty() ? "" : "; ") + what + " " + std::to_string(value) +
+                  " > " + std::to_string(*limit);
   };
   auto need = [&](bool have, const char* option, const char* what) {
     if (!have) fail("compare", std::string(option) + " needs " + what + " in both images");
   };
-  if (args.max_holes || args.max_extras || args.max_disagreement) need(r.has_coverage, "--max-holes/--max-extras/--max-disagreement", "alpha");
+  if (args.max_holes || args.max_extras || args.max_disagreement)
+    need(r.has_coverage, "--max-holes/--max-extras/--max-disagreement", "alpha");
   if (args.max_normal_angle) need(r.has_normals, "--max-normal-angle", "normals");
   over("holes", r.hole_fraction, args.max_holes);
   over("extras", r.extra_fraction, args.max_extras);
   over("holes+extras", r.hole_fraction + r.extra_fraction, args.max_disagreement);
   over("mean normal angle", r.mean_normal_angle, args.max_normal_angle);
   if (args.min_psnr && !(r.psnr >= *args.min_psnr))
-    failures += std::string(failures.empty() ? "" : "; ") + "psnr " + std::to_string(r.psnr) + " < " + std::to_string(*args.min_psnr);
+    failures += std::string(failures.empty() ? "" : "; ") + "psnr " + std::to_string(r.psnr) +
+                " < " + std::to_string(*args.min_psnr);
   if (!failures.empty()) fail("compare", args.a + " vs " + args.b + ": " + failures);
 }
 
@@ -63,16 +67,25 @@ void run(const CompareArgs& args) {
 
 void add_compare_command(CLI::App& app) {
   auto args = std::make_shared<CompareArgs>();
-  CLI::App* cmd = app.add_subcommand("compare", "Compare two renders of the same view (B is the reference)");
-  cmd->add_option("a", args->a, "Image to check (e.g. the quadric model's render)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("b", args->b, "Reference image (e.g. the ground-truth mesh's render)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--max-holes", args->max_holes, "Fail if holes (covered in B only) exceed this fraction of B's covered pixels")
+  CLI::App* cmd =
+      app.add_subcommand("compare", "Compare two renders of the same view (B is the reference)");
+  cmd->add_option("a", args->a, "Image to check (e.g. the quadric model's render)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("b", args->b, "Reference image (e.g. the ground-truth mesh's render)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--max-holes", args->max_holes,
+                  "Fail if holes (covered in B only) exceed this fraction of B's covered pixels")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--max-extras", args->max_extras, "Fail if extras (covered in A only) exceed this fraction of B's covered pixels")
+  cmd->add_option("--max-extras", args->max_extras,
+                  "Fail if extras (covered in A only) exceed this fraction of B's covered pixels")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--max-disagreement", args->max_disagreement, "Fail if holes + extras exceed this fraction")
+  cmd->add_option("--max-disagreement", args->max_disagreement,
+                  "Fail if holes + extras exceed this fraction")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--max-normal-angle", args->max_normal_angle, "Fail if the mean normal angle exceeds DEG degrees")
+  cmd->add_option("--max-normal-angle", args->max_normal_angle,
+                  "Fail if the mean normal angle exceeds DEG degrees")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--min-psnr", args->min_psnr, "Fail if the color PSNR is below DB");
   cmd->callback([args] { run(*args); });

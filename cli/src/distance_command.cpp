@@ -5,8 +5,8 @@
 
 #include "commands.hpp"
 #include "io/triangle_mesh.hpp"
-#include "mesh/sampler.hpp"
 #include "mesh/mesh_distance.hpp"
+#include "mesh/sampler.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -21,13 +21,15 @@ struct DistanceArgs {
 double diagonal_of(const io::TriangleMesh& mesh) {
   std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   for (const auto& v : mesh.vertices)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
   return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
 }
 
 // Distances from area-uniform samples on `from` to the nearest point of `to`'s surface. Both
 // directions are needed: a mesh missing a part is close to the reference one way only.
-mesh::DistanceSummary one_way(const io::TriangleMesh& from, const mesh::MeshDistance& to, const DistanceArgs& args) {
+mesh::DistanceSummary one_way(const io::TriangleMesh& from, const mesh::MeshDistance& to,
+                              const DistanceArgs& args) {
   const io::PointCloud samples = mesh::sample_mesh(from, {args.samples, 0.0, args.seed});
   return summarize_distances(to, samples.x, samples.y, samples.z);
 }
@@ -58,9 +60,15 @@ void add_distance_command(CLI::App& app) {
       "Accuracy of MESH against a ground-truth REFERENCE mesh: Chamfer mean and Hausdorff "
       "distance from area-uniform samples on each, exact point-to-triangle distances, both "
       "relative to the reference's bounding-box diagonal");
-  cmd->add_option("mesh", args->mesh, "Mesh to evaluate (OFF, PLY, OBJ)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("reference", args->reference, "Ground-truth mesh (OFF, PLY, OBJ)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--samples", args->samples, "Samples on each mesh")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("mesh", args->mesh, "Mesh to evaluate (OFF, PLY, OBJ)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("reference", args->reference, "Ground-truth mesh (OFF, PLY, OBJ)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--samples", args->samples, "Samples on each mesh")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

@@ -49,7 +49,8 @@ namespace {
 
 }  // namespace
 
-void add_helper_command(CLI::App& app, const std::string& name, const std::string& description, char** argv) {
+void add_helper_command(CLI::App& app, const std::string& name, const std::string& description,
+                        char** argv) {
   CLI::App* cmd = app.add_subcommand(name, description);
   cmd->set_help_flag();
   cmd->prefix_command();

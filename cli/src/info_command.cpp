@@ -27,16 +27,21 @@ struct InfoArgs {
 
 const char* kernel_name(core::WeightKernel k) {
   switch (k) {
-    case core::WeightKernel::BSpline: return "bspline";
-    case core::WeightKernel::Gaussian: return "gaussian";
-    case core::WeightKernel::Linear: return "linear";
+    case core::WeightKernel::BSpline:
+      return "bspline";
+    case core::WeightKernel::Gaussian:
+      return "gaussian";
+    case core::WeightKernel::Linear:
+      return "linear";
   }
   return "unknown";
 }
 const char* split_name(core::SplitRule s) {
   switch (s) {
-    case core::SplitRule::Median: return "median";
-    case core::SplitRule::PointMedian: return "point-median";
+    case core::SplitRule::Median:
+      return "median";
+    case core::SplitRule::PointMedian:
+      return "point-median";
   }
   return "unknown";
 }
@@ -88,25 +93,26 @@ void run_info(const InfoArgs& args) {
   const TreeSummary s = summarize(m);
   const core::CutCounts full = m.counts();
   const core::ReconstructOptions& o = m.options;
-  std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(), core::qsm_format::kVersion,
-              std::uintmax_t(bytes));
+  std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(),
+              core::qsm_format::kVersion, std::uintmax_t(bytes));
   std::printf("points      %ju\n", std::uintmax_t(m.point_count));
   std::printf("nodes       %zu (depth reached %zu, %zu leaves of which %zu empty)\n",
               m.nodes.size(), s.depth, s.leaves, s.empty_leaves);
   std::printf("functions   %zu (%zu general, %zu bivariate)\n", full.total(), full.general,
               full.bivariate);
-  std::printf("options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
-              "--split %s\n",
-              o.error, o.max_depth, o.min_points, o.alpha, kernel_name(o.kernel),
-              split_name(o.split));
+  std::printf(
+      "options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
+      "--split %s\n",
+      o.error, o.max_depth, o.min_points, o.alpha, kernel_name(o.kernel), split_name(o.split));
   std::printf("transform   input = normalized * %.17g + (%.17g, %.17g, %.17g)\n",
               m.transform.scale(), m.transform.offset()[0], m.transform.offset()[1],
               m.transform.offset()[2]);
   std::printf("diagonal    %.17g normalized units (%.6g input units)\n", m.diagonal,
               m.diagonal * m.transform.scale());
-  std::printf("leaf error  max %.4g of the diagonal; %zu leaves over --error %g (depth or point "
-              "limit)\n\n",
-              s.max_leaf_error, s.over_error, o.error);
+  std::printf(
+      "leaf error  max %.4g of the diagonal; %zu leaves over --error %g (depth or point "
+      "limit)\n\n",
+      s.max_leaf_error, s.over_error, o.error);
 
   std::printf("| error | general | bivariate | total functions |\n|---|---|---|---|\n");
   bool finer = false;
@@ -118,9 +124,10 @@ void run_info(const InfoArgs& args) {
                 c.bivariate, c.total());
   }
   if (finer)
-    std::printf("\nLevels below the model's --error %g cannot refine it: they cut the full "
-                "tree.\n",
-                o.error);
+    std::printf(
+        "\nLevels below the model's --error %g cannot refine it: they cut the full "
+        "tree.\n",
+        o.error);
 }
 
 }  // namespace

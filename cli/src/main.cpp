@@ -11,8 +11,10 @@ int main(int argc, char** argv) {
   quadrics::cli::add_info_command(app);
   quadrics::cli::add_mesh_command(app);
   // Same descriptions as render_command.cpp and compare_command.cpp (ctest cli_helper_commands).
-  quadrics::cli::add_helper_command(app, "render", "Ray trace a scene (.json), a model (.qsm) or a mesh (.off/.ply/.obj)", argv);
-  quadrics::cli::add_helper_command(app, "compare", "Compare two renders of the same view (B is the reference)", argv);
+  quadrics::cli::add_helper_command(
+      app, "render", "Ray trace a scene (.json), a model (.qsm) or a mesh (.off/.ply/.obj)", argv);
+  quadrics::cli::add_helper_command(
+      app, "compare", "Compare two renders of the same view (B is the reference)", argv);
   quadrics::cli::add_distance_command(app);
   return quadrics::cli::run(app, argc, argv);
 }

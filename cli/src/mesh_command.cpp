@@ -7,9 +7,9 @@
 #include <string>
 
 #include "commands.hpp"
-#include "quadric_core/model.hpp"
-#include "mesh/polygonize.hpp"
 #include "io/triangle_mesh.hpp"
+#include "mesh/polygonize.hpp"
+#include "quadric_core/model.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -37,12 +37,13 @@ void run_mesh(const MeshArgs& args) {
               args.output.c_str());
   if (args.stats) {
     const mesh::MeshTopology t = mesh::mesh_topology(mesh);
-    std::printf("boundary edges %zu, non-manifold edges %zu, inconsistently oriented edges %zu: "
-                "%s\n",
-                t.boundary_edges, t.non_manifold_edges, t.inconsistent_edges,
-                t.watertight() ? "watertight"
-                               : "not watertight (clipped quadrics of neighbouring cells need not "
-                                 "meet on their shared faces)");
+    std::printf(
+        "boundary edges %zu, non-manifold edges %zu, inconsistently oriented edges %zu: "
+        "%s\n",
+        t.boundary_edges, t.non_manifold_edges, t.inconsistent_edges,
+        t.watertight() ? "watertight"
+                       : "not watertight (clipped quadrics of neighbouring cells need not "
+                         "meet on their shared faces)");
   }
 }
 

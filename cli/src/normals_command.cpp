@@ -35,8 +35,7 @@ void print_stats(const reconstruction::NormalReport& r, double read_seconds, dou
   std::printf(
       "normals stats: k %zu, components %zu, widened neighbourhoods %zu, degenerate %zu, "
       "disagreeing %zu (%.4f%%)\n",
-      r.k, r.components, r.widened, r.degenerate, r.disagreeing,
-      100.0 * r.disagreement_fraction());
+      r.k, r.components, r.widened, r.degenerate, r.disagreeing, 100.0 * r.disagreement_fraction());
 }
 
 void run_normals(const NormalsArgs& args) {
@@ -48,7 +47,8 @@ void run_normals(const NormalsArgs& args) {
   const auto read = Clock::now();
   reconstruction::NormalOptions options;
   options.k = args.k;
-  if (!args.sensor.empty()) options.orient_toward = {args.sensor[0], args.sensor[1], args.sensor[2]};
+  if (!args.sensor.empty())
+    options.orient_toward = {args.sensor[0], args.sensor[1], args.sensor[2]};
   reconstruction::NormalReport report;
   // The estimator's errors ("normals: the cloud has no points") cannot name the file, which every
   // error must (README), so the file is put in front of them here. Only std::runtime_error (the
@@ -67,14 +67,14 @@ void run_normals(const NormalsArgs& args) {
                  "quadrics: warning: %zu points have no surface around them even among %zu "
                  "neighbours (collinear or coincident points): they got a fallback normal\n",
                  report.degenerate, 8 * report.k);
-  std::printf("normals: %zu points, k %zu, %s, %.4f%% disagree with their neighbours, %.2f s -> %s\n",
-              report.points, report.k,
-              options.orient_toward ? "oriented toward the sensor"
-                                    : (std::to_string(report.components) +
-                                       (report.components == 1 ? " component" : " components"))
-                                          .c_str(),
-              100.0 * report.disagreement_fraction(), seconds(read, estimated),
-              args.output.c_str());
+  std::printf(
+      "normals: %zu points, k %zu, %s, %.4f%% disagree with their neighbours, %.2f s -> %s\n",
+      report.points, report.k,
+      options.orient_toward ? "oriented toward the sensor"
+                            : (std::to_string(report.components) +
+                               (report.components == 1 ? " component" : " components"))
+                                  .c_str(),
+      100.0 * report.disagreement_fraction(), seconds(read, estimated), args.output.c_str());
   if (args.stats) print_stats(report, seconds(start, read), seconds(estimated, written));
 }
 

@@ -11,8 +11,8 @@
 #include <string>
 
 #include "commands.hpp"
-#include "quadric_core/model.hpp"
 #include "io/cloud_io.hpp"
+#include "quadric_core/model.hpp"
 #include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
 #include "util/error.hpp"
@@ -31,7 +31,8 @@ struct ReconstructArgs {
 };
 
 // --stats: the thesis's table row (tables 5.2-5.5), then the tree's own figures.
-void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructStats& s, double total_seconds) {
+void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructStats& s,
+                 double total_seconds) {
   std::printf("| error | general | bivariate | total functions | reconstruct s |\n");
   std::printf("|---|---|---|---|---|\n");
   std::printf("| %g | %zu | %zu | %zu | %.2f |\n", args.options.error, s.general, s.bivariate,
@@ -60,7 +61,8 @@ void run_reconstruct(const ReconstructArgs& args) {
   if (args.estimate_normals || !cloud.has_normals()) {
     reconstruction::NormalReport normals;
     estimate_normals(cloud, reconstruction::NormalOptions{}, &normals);
-    std::fprintf(stderr, "reconstruct: estimated normals (k %zu, %zu degenerate neighbourhoods, "
+    std::fprintf(stderr,
+                 "reconstruct: estimated normals (k %zu, %zu degenerate neighbourhoods, "
                  "%zu points disagreeing with their neighbours)\n",
                  normals.k, normals.degenerate, normals.disagreeing);
   }
@@ -77,10 +79,11 @@ void run_reconstruct(const ReconstructArgs& args) {
   save_model(args.output, model);
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("reconstruct: %zu points -> %zu functions (%zu general, %zu bivariate), %zu nodes, "
-              "%.2f s -> %s\n",
-              stats.points, stats.leaves, stats.general, stats.bivariate, stats.nodes,
-              stats.seconds, args.output.c_str());
+  std::printf(
+      "reconstruct: %zu points -> %zu functions (%zu general, %zu bivariate), %zu nodes, "
+      "%.2f s -> %s\n",
+      stats.points, stats.leaves, stats.general, stats.bivariate, stats.nodes, stats.seconds,
+      args.output.c_str());
   if (args.stats) print_stats(args, stats, total);
 }
 
@@ -114,15 +117,16 @@ void add_reconstruct_command(CLI::App& app) {
                   "Support radius as a multiple of the cell diagonal")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  const std::map<std::string, core::WeightKernel> kernels{{"bspline", core::WeightKernel::BSpline},
-                                                    {"gaussian", core::WeightKernel::Gaussian},
-                                                    {"linear", core::WeightKernel::Linear}};
+  const std::map<std::string, core::WeightKernel> kernels{
+      {"bspline", core::WeightKernel::BSpline},
+      {"gaussian", core::WeightKernel::Gaussian},
+      {"linear", core::WeightKernel::Linear}};
   sub->add_option("--kernel", args->options.kernel,
                   "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear")
       ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case))
       ->default_str("bspline");
-  const std::map<std::string, core::SplitRule> splits{{"median", core::SplitRule::Median},
-                                                {"point-median", core::SplitRule::PointMedian}};
+  const std::map<std::string, core::SplitRule> splits{
+      {"median", core::SplitRule::Median}, {"point-median", core::SplitRule::PointMedian}};
   sub->add_option("--split", args->options.split,
                   "Split rule: median (spatial median of the longest axis, the thesis) or "
                   "point-median (median of the points along the longest axis)")

@@ -10,12 +10,12 @@
 
 #include "commands.hpp"
 #include "image_io/image_io.hpp"
-#include "util/progress.hpp"
-#include "util/memory.hpp"
 #include "renderer/embree_tracer.hpp"
 #include "renderer/kdtree_scene_tracer.hpp"
 #include "renderer/render.hpp"
 #include "util/error.hpp"
+#include "util/memory.hpp"
+#include "util/progress.hpp"
 
 namespace quadrics::cli {
 
@@ -44,28 +44,31 @@ std::filesystem::path frame_path(const std::filesystem::path& out, int frame, in
 }
 
 std::unique_ptr<renderer::Tracer> make_tracer(const RenderArgs& a, const renderer::World& world) {
-  if (a.tracer == "embree") return std::make_unique<renderer::EmbreeTracer>(world, a.packet, a.threads);
+  if (a.tracer == "embree")
+    return std::make_unique<renderer::EmbreeTracer>(world, a.packet, a.threads);
   if (a.tracer == "kdtree") return std::make_unique<renderer::KdTreeSceneTracer>(world);
   fail("--tracer", "expected embree or kdtree, got '" + a.tracer + "'");
 }
 
 // --stats: what was traced and how fast, and the memory per owner (Embree's BVHs, the plugin's
 // per-cell arrays, the scene's shared cells and meshes), each counted once.
-void print_stats(const RenderArgs& a, const renderer::RenderOptions& opt, const renderer::Tracer& tracer, const renderer::World& world,
+void print_stats(const RenderArgs& a, const renderer::RenderOptions& opt,
+                 const renderer::Tracer& tracer, const renderer::World& world,
                  const renderer::RenderStats& s, double load_seconds) {
   const int threads = a.threads > 0 ? a.threads : tbb::info::default_concurrency();
-  std::printf("render: %dx%d, %d spp, %s, %d threads\n", opt.width, opt.height, opt.spp, tracer.name().c_str(),
-              threads);
-  std::printf("rays: %.3fM (%.3fM primary, %.3fM shadow, %.3fM AO) in %.3f s: %.2f Mrays/s\n", s.rays() * 1e-6,
-              s.primary_rays * 1e-6, s.shadow_rays * 1e-6, s.ao_rays * 1e-6, s.seconds,
-              s.seconds > 0 ? s.rays() * 1e-6 / s.seconds : 0.0);
+  std::printf("render: %dx%d, %d spp, %s, %d threads\n", opt.width, opt.height, opt.spp,
+              tracer.name().c_str(), threads);
+  std::printf("rays: %.3fM (%.3fM primary, %.3fM shadow, %.3fM AO) in %.3f s: %.2f Mrays/s\n",
+              s.rays() * 1e-6, s.primary_rays * 1e-6, s.shadow_rays * 1e-6, s.ao_rays * 1e-6,
+              s.seconds, s.seconds > 0 ? s.rays() * 1e-6 / s.seconds : 0.0);
   const double mb = 1.0 / 1048576.0;
   const std::size_t total = tracer.accel_bytes() + tracer.geometry_bytes() + world.geometry_bytes;
-  std::printf("load: %.3f s; BVH build: %.3f s; geometry memory: %.2f MB (acceleration %.2f MB, "
-              "plugin surface boxes %.2f MB, shared cells and meshes %.2f MB); peak RSS %.1f MB\n",
-              load_seconds, tracer.build_seconds(), double(total) * mb, double(tracer.accel_bytes()) * mb,
-              double(tracer.geometry_bytes()) * mb, double(world.geometry_bytes) * mb,
-              double(util::peak_memory_bytes()) * mb);
+  std::printf(
+      "load: %.3f s; BVH build: %.3f s; geometry memory: %.2f MB (acceleration %.2f MB, "
+      "plugin surface boxes %.2f MB, shared cells and meshes %.2f MB); peak RSS %.1f MB\n",
+      load_seconds, tracer.build_seconds(), double(total) * mb, double(tracer.accel_bytes()) * mb,
+      double(tracer.geometry_bytes()) * mb, double(world.geometry_bytes) * mb,
+      double(util::peak_memory_bytes()) * mb);
 }
 
 // The input as a scene, with the command line's overrides applied and checked.
@@ -102,7 +105,8 @@ void run(const RenderArgs& a) {
   const double aspect = double(scene.image.width) / scene.image.height;
   const renderer::CameraDesc base = frame_bounds(scene.camera, framing, aspect);
   const std::unique_ptr<renderer::Tracer> tracer = make_tracer(a, world);
-  const double load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double load_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   renderer::RenderOptions opt;
   opt.width = scene.image.width, opt.height = scene.image.height, opt.spp = scene.image.spp;
@@ -128,35 +132,51 @@ void run(const RenderArgs& a) {
 
 void add_render_command(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
-  CLI::App* cmd = app.add_subcommand("render", "Ray trace a scene (.json), a model (.qsm) or a mesh (.off/.ply/.obj)");
+  CLI::App* cmd = app.add_subcommand(
+      "render", "Ray trace a scene (.json), a model (.qsm) or a mesh (.off/.ply/.obj)");
   cmd->add_option("input", args->input, "Scene file, .qsm model or triangle mesh")->required();
-  cmd->add_option("-o,--output", args->output, "Output image: .png, .jpg or .exr (all AOVs)")->required();
-  cmd->add_option("--width", args->width, "Image width (overrides the scene)")->check(CLI::Range(1, 32768));
-  cmd->add_option("--height", args->height, "Image height (overrides the scene)")->check(CLI::Range(1, 32768));
-  cmd->add_option("--spp", args->spp, "Samples per pixel, stratified (default 4)")->check(CLI::Range(1, 4096));
-  cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--tracer", args->tracer, "embree (default) or kdtree (reference: quadrics and planes only)")
+  cmd->add_option("-o,--output", args->output, "Output image: .png, .jpg or .exr (all AOVs)")
+      ->required();
+  cmd->add_option("--width", args->width, "Image width (overrides the scene)")
+      ->check(CLI::Range(1, 32768));
+  cmd->add_option("--height", args->height, "Image height (overrides the scene)")
+      ->check(CLI::Range(1, 32768));
+  cmd->add_option("--spp", args->spp, "Samples per pixel, stratified (default 4)")
+      ->check(CLI::Range(1, 4096));
+  cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--tracer", args->tracer,
+                  "embree (default) or kdtree (reference: quadrics and planes only)")
       ->check(CLI::IsMember({"embree", "kdtree"}));
-  cmd->add_option("--packet", args->packet, "Primary/shadow ray packet width for Embree: 1, 4, 8 or 16")
+  cmd->add_option("--packet", args->packet,
+                  "Primary/shadow ray packet width for Embree: 1, 4, 8 or 16")
       ->check(CLI::IsMember({1, 4, 8, 16}));
   cmd->add_option("--aov", args->aov, "Color channels show: color, normal, depth, kind or cells")
       ->check(CLI::IsMember({"color", "normal", "depth", "kind", "cells"}));
-  cmd->add_option("--error", args->error, "Error level for quadrics objects that set none (fraction of the diagonal)")
+  cmd->add_option("--error", args->error,
+                  "Error level for quadrics objects that set none (fraction of the diagonal)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--eye", args->eye, "Camera position x,y,z")->expected(3)->delimiter(',');
   cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")->expected(3)->delimiter(',');
-  cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")->expected(3)->delimiter(',');
-  cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")->check(CLI::Range(0.01, 179.0));
-  cmd->add_option("--frame", args->frame, "Frame the default camera on this file's bounds (e.g. the ground-truth mesh)")
+  cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")
+      ->expected(3)
+      ->delimiter(',');
+  cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")
+      ->check(CLI::Range(0.01, 179.0));
+  cmd->add_option("--frame", args->frame,
+                  "Frame the default camera on this file's bounds (e.g. the ground-truth mesh)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--orbit", args->orbit, "Render N frames around the up axis to OUT_0000.ext ...")
       ->check(CLI::Range(1, 100000));
-  cmd->add_option("--ao", args->ao, "Ambient occlusion samples per hit (0 = off)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--ao-distance", args->ao_distance, "Ambient occlusion ray length (default 0.2 x diagonal)")
+  cmd->add_option("--ao", args->ao, "Ambient occlusion samples per hit (0 = off)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--ao-distance", args->ao_distance,
+                  "Ambient occlusion ray length (default 0.2 x diagonal)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args->seed, "Sampling seed");
   cmd->add_flag("--ground", args->ground, "Add a ground plane under the objects");
-  cmd->add_flag("--stats", args->stats, "Print rays traced, Mrays/s, BVH build time and geometry memory");
+  cmd->add_flag("--stats", args->stats,
+                "Print rays traced, Mrays/s, BVH build time and geometry memory");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress bar or messages");
   cmd->callback([args] { run(*args); });
 }

@@ -4,7 +4,8 @@
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"quadrics-render: the image commands of quadrics; run them as `quadrics render|compare ...`"};
+  CLI::App app{
+      "quadrics-render: the image commands of quadrics; run them as `quadrics render|compare ...`"};
   app.require_subcommand(1);
   quadrics::cli::add_render_command(app);
   quadrics::cli::add_compare_command(app);

@@ -9,8 +9,8 @@
 #include <string>
 
 #include "commands.hpp"
-#include "io/triangle_mesh.hpp"
 #include "io/cloud_io.hpp"
+#include "io/triangle_mesh.hpp"
 #include "mesh/sampler.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
@@ -29,7 +29,8 @@ struct SampleArgs {
 // Checked before any work so a typo does not cost a long sampling run.
 void check_args(const SampleArgs& args) {
   if (args.count == 0) fail("sample", "-n/--count must be positive");
-  if (!(args.noise >= 0) || !std::isfinite(args.noise)) fail("sample", "--noise must be a finite value >= 0");
+  if (!(args.noise >= 0) || !std::isfinite(args.noise))
+    fail("sample", "--noise must be a finite value >= 0");
   const std::string ext = util::lower_extension(args.output);
   if (ext != ".ply" && ext != ".xyz" && ext != ".txt")
     fail(args.output, "unknown point-cloud output format (expected .ply, .xyz or .txt)");
@@ -60,8 +61,9 @@ void run_sample(const SampleArgs& args) {
       "sample: %zu points from %s (%zu triangles, %zu degenerate skipped, area %.6g, diagonal "
       "%.6g), noise %g (sigma %.3g), seed %llu -> %s in %.2f s\n",
       cloud.size(), std::filesystem::path(args.mesh).filename().c_str(), mesh.triangles.size(),
-      stats.degenerate_triangles, stats.area, stats.diagonal, args.noise, args.noise * stats.diagonal,
-      static_cast<unsigned long long>(args.seed), args.output.c_str(), seconds);
+      stats.degenerate_triangles, stats.area, stats.diagonal, args.noise,
+      args.noise * stats.diagonal, static_cast<unsigned long long>(args.seed), args.output.c_str(),
+      seconds);
 }
 
 }  // namespace
@@ -80,8 +82,9 @@ void add_sample_command(CLI::App& app) {
                   "applied along each point's normal")
       ->default_val(0.0);
   sub->add_option("--seed", args->seed, "Random seed")->default_val(1);
-  sub->add_option("-o,--output", args->output,
-                  "Output cloud: .ply (binary little endian, float x y z nx ny nz) or .xyz/.txt (text)")
+  sub->add_option(
+         "-o,--output", args->output,
+         "Output cloud: .ply (binary little endian, float x y z nx ny nz) or .xyz/.txt (text)")
       ->required();
   sub->callback([args] { run_sample(*args); });
 }

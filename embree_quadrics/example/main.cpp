@@ -24,8 +24,8 @@ int main(int argc, char** argv) try {
                                                         RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
   const float corners[12] = {-100, 0, -100, 100, 0, -100, 100, 0, 100, -100, 0, 100};
   for (int i = 0; i < 12; ++i) v[i] = corners[i];
-  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(ground, RTC_BUFFER_TYPE_INDEX, 0,
-                                                           RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
+  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      ground, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
   const unsigned tris[6] = {0, 2, 1, 0, 3, 2};
   for (int i = 0; i < 6; ++i) t[i] = tris[i];
   rtcCommitGeometry(ground);
@@ -56,7 +56,9 @@ int main(int argc, char** argv) try {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     rtcIntersect1(scene, &context, &rh);
-    const char* what = rh.hit.geomID == model_id ? "model" : rh.hit.geomID == ground_id ? "ground" : "nothing";
+    const char* what = rh.hit.geomID == model_id    ? "model"
+                       : rh.hit.geomID == ground_id ? "ground"
+                                                    : "nothing";
     std::printf("ray %+d: %s t=%g prim=%u Ng=(%.3f %.3f %.3f)\n", i, what, rh.ray.tfar,
                 rh.hit.primID, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
   }

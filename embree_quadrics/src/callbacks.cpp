@@ -25,8 +25,8 @@ struct HitBuffer {
 };
 
 // Lane i of the candidate hit packet from the kernel's hit (t, gradient, u, v).
-void write_candidate(RTCHitN* h, unsigned N, unsigned i, double gx, double gy, double gz,
-                     double u, double v, unsigned prim_id, unsigned geom_id,
+void write_candidate(RTCHitN* h, unsigned N, unsigned i, double gx, double gy, double gz, double u,
+                     double v, unsigned prim_id, unsigned geom_id,
                      const RTCIntersectContext* context) {
   // The gradient in the normalized frame points the same way as in input coordinates (the
   // map is a positive uniform scale). Normalized in double so float never under/overflows.
@@ -117,7 +117,7 @@ struct Lanes {
     if (!quadrics::core::intersect_lanes(
             box, cell,
             quadrics::core::LaneRay<double>{r.ox[0], r.oy[0], r.oz[0], r.dx[0], r.dy[0], r.dz[0],
-                                      r.tnear[0], r.tfar[0]},
+                                            r.tnear[0], r.tfar[0]},
             h))
       return false;
     quadrics::core::HitPacket8& out = hit[0];
@@ -166,7 +166,8 @@ struct Lanes {
     const double speed = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double gap = 1e-7 * cell.box.diagonal() / speed;
     const double t = hit_at(&quadrics::core::HitPacket8::t, i);
-    at(&P::tnear, i) = std::max(t + gap, std::nextafter(t, std::numeric_limits<double>::infinity()));
+    at(&P::tnear, i) =
+        std::max(t + gap, std::nextafter(t, std::numeric_limits<double>::infinity()));
   }
 };
 
@@ -180,8 +181,8 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
   lanes.load(g, rays, N, valid);
   bool accepted = false;
   while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
-    RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr, args->context, rays,
-                                       lanes.candidates.get(), N};
+    RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr,  args->context,
+                                       rays,          lanes.candidates.get(), N};
     rtcFilterIntersection(args, &filter);
     for_each_lane(lanes.pending, [&](unsigned i) {
       if (lanes.offered[i] != 0) {
@@ -204,8 +205,8 @@ void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, un
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
-    RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr, args->context, rays,
-                                       lanes.candidates.get(), N};
+    RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr,  args->context,
+                                       rays,          lanes.candidates.get(), N};
     rtcFilterOcclusion(args, &filter);
     for_each_lane(lanes.pending, [&](unsigned i) {
       if (lanes.offered[i] != 0) {

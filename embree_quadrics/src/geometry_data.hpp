@@ -15,7 +15,8 @@ namespace embree_quadrics {
 // callbacks read them through the raw pointers below, taken once from the CellSet.
 struct GeometryData {
   std::shared_ptr<const quadrics::core::CellSet> cell_set;
-  const quadrics::core::LeafCell* cells = nullptr;  // cell_set's cells, primID order, normalized frame
+  const quadrics::core::LeafCell* cells =
+      nullptr;  // cell_set's cells, primID order, normalized frame
   // cell_set's padded boxes: the kernel's first (and, for most calls, only) test.
   const quadrics::Box3* padded_boxes = nullptr;
   // Per cell, a box (normalized frame) holding every hit the kernel can return: where the

@@ -106,13 +106,14 @@ quadrics::Box3 surface_box(const quadrics::core::ClippedQuadric& cell) {
 void throw_if_embree_failed(RTCDevice device, const char* what) {
   const RTCError code = rtcGetDeviceError(device);
   if (code != RTC_ERROR_NONE)
-    quadrics::fail("embree_quadrics", std::string(what) + " failed (Embree error " +
-                             std::to_string(int(code)) + ")");
+    quadrics::fail("embree_quadrics",
+                   std::string(what) + " failed (Embree error " + std::to_string(int(code)) + ")");
 }
 
 }  // namespace
 
-QuadricGeometry::QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::core::CellSet> cells)
+QuadricGeometry::QuadricGeometry(RTCDevice device,
+                                 std::shared_ptr<const quadrics::core::CellSet> cells)
     : data_(std::make_unique<GeometryData>()) {
   if (!cells) quadrics::fail("embree_quadrics", "null cell set");
   if (cells->size() > std::numeric_limits<unsigned>::max())
@@ -180,7 +181,9 @@ QuadricGeometry& QuadricGeometry::operator=(QuadricGeometry&& other) noexcept {
   return *this;
 }
 
-unsigned QuadricGeometry::attach(RTCScene scene) const { return rtcAttachGeometry(scene, geometry_); }
+unsigned QuadricGeometry::attach(RTCScene scene) const {
+  return rtcAttachGeometry(scene, geometry_);
+}
 
 void QuadricGeometry::attach(RTCScene scene, unsigned geom_id) const {
   rtcAttachGeometryByID(scene, geometry_, geom_id);

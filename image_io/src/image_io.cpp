@@ -32,13 +32,15 @@ void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& f
   }
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) fail(path.string(), "cannot write EXR: " + OIIO::geterror());
-  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data.data()) || !out->close())
+  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data.data()) ||
+      !out->close())
     fail(path.string(), out->geterror());
 }
 
 // The color over the background (the framebuffer's color is premultiplied by coverage:
 // rgb + (1 - alpha) background), then sRGB encoded and rounded to 8 bits.
-void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background, bool jpeg) {
+void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& fb,
+                const Vec3& background, bool jpeg) {
   OIIO::ImageSpec spec(fb.width, fb.height, 3, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");
   if (jpeg) spec.attribute("CompressionQuality", 95);
@@ -46,17 +48,20 @@ void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& 
   for (std::size_t i = 0; i < fb.pixels(); ++i)
     for (int c = 0; c < 3; ++c) {
       const float over = fb.rgb[3 * i + std::size_t(c)] + (1 - fb.alpha[i]) * float(background[c]);
-      data[3 * i + std::size_t(c)] = static_cast<unsigned char>(std::lround(255 * renderer::srgb_encode(over)));
+      data[3 * i + std::size_t(c)] =
+          static_cast<unsigned char>(std::lround(255 * renderer::srgb_encode(over)));
     }
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) fail(path.string(), "cannot write image: " + OIIO::geterror());
-  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, data.data()) || !out->close())
+  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, data.data()) ||
+      !out->close())
     fail(path.string(), out->geterror());
 }
 
 }  // namespace
 
-void write_image(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background) {
+void write_image(const std::filesystem::path& path, const renderer::Framebuffer& fb,
+                 const Vec3& background) {
   renderer::check_image_path(path);
   const std::string ext = util::lower_extension(path);
   if (ext == ".exr") return write_exr(path, fb);
@@ -94,7 +99,8 @@ renderer::ImageFile read_image(const std::filesystem::path& path) {
     const float* p = &data[i * std::size_t(nch)];
     f.fb.rgb[3 * i] = p[r], f.fb.rgb[3 * i + 1] = p[g], f.fb.rgb[3 * i + 2] = p[b];
     f.fb.alpha[i] = f.has_alpha ? p[a] : 1.f;
-    if (f.has_normal) f.fb.normal[3 * i] = p[nx], f.fb.normal[3 * i + 1] = p[ny], f.fb.normal[3 * i + 2] = p[nz];
+    if (f.has_normal)
+      f.fb.normal[3 * i] = p[nx], f.fb.normal[3 * i + 1] = p[ny], f.fb.normal[3 * i + 2] = p[nz];
     if (f.has_aovs) f.fb.depth[i] = p[z], f.fb.cell[i] = p[cell], f.fb.kind[i] = p[kind];
   }
   return f;

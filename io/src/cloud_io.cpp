@@ -97,7 +97,8 @@ PointCloud read_cloud(const std::filesystem::path& path, CloudReadReport* report
 void write_ply_cloud(const std::filesystem::path& path, const PointCloud& cloud) {
   const std::size_t n = cloud.size();
   if (cloud.y.size() != n || cloud.z.size() != n ||
-      (cloud.has_normals() && (cloud.nx.size() != n || cloud.ny.size() != n || cloud.nz.size() != n)))
+      (cloud.has_normals() &&
+       (cloud.nx.size() != n || cloud.ny.size() != n || cloud.nz.size() != n)))
     fail(path.string(), "inconsistent cloud arrays");
   const ply::FloatColumn columns[] = {{"x", cloud.x.data()},   {"y", cloud.y.data()},
                                       {"z", cloud.z.data()},   {"nx", cloud.nx.data()},

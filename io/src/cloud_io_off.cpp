@@ -2,8 +2,8 @@
 #include <cmath>
 
 #include "cloud_io_finalize.hpp"
-#include "io/triangle_mesh.hpp"
 #include "io/cloud_io.hpp"
+#include "io/triangle_mesh.hpp"
 
 namespace quadrics::io {
 namespace {
@@ -41,7 +41,8 @@ PointCloud parse_off_cloud(std::string_view text, const std::string& name,
   if (!mesh.triangles.empty()) {
     for (const auto& normal : area_weighted_normals(mesh)) {
       // Scale before narrowing so tiny meshes keep their normals in float range.
-      const double length = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+      const double length =
+          std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
       const double s = length > 0 ? 1.0 / length : 0.0;
       cloud.nx.push_back(static_cast<float>(normal[0] * s));
       cloud.ny.push_back(static_cast<float>(normal[1] * s));

@@ -7,8 +7,8 @@
 #include <stdexcept>
 
 #include "cloud_io_finalize.hpp"
-#include "io/ply.hpp"
 #include "io/cloud_io.hpp"
+#include "io/ply.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 
@@ -51,7 +51,8 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
                            CloudReadReport* report) {
   PointCloud cloud;
   int columns = 0;
-  const std::size_t lines_estimate = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+  const std::size_t lines_estimate =
+      static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
   std::size_t pos = 0, line_number = 0, first_data_line = 0;
   double values[7];
   while (pos < text.size()) {
@@ -67,22 +68,22 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
     std::string_view bad;
     const int n = parse_line(line, values, bad);
     const auto where = [&] { return name + ":" + std::to_string(line_number); };
-    if (n < 0)
-      quadrics::fail(where(), "bad number '" + std::string(bad.substr(0, 40)) + "'");
+    if (n < 0) quadrics::fail(where(), "bad number '" + std::string(bad.substr(0, 40)) + "'");
     if (n == 0) continue;
     if (columns == 0) {
       if (n != 3 && n != 6)
         quadrics::fail(where(), "expected 3 (x y z) or 6 (x y z nx ny nz) columns, found " +
-                                 (n > 7 ? std::string("more than 7") : std::to_string(n)));
+                                    (n > 7 ? std::string("more than 7") : std::to_string(n)));
       columns = n;
       first_data_line = line_number;
       for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z}) reserve_huge(*v, lines_estimate);
       if (columns == 6)
-        for (std::vector<float>* v : {&cloud.nx, &cloud.ny, &cloud.nz}) reserve_huge(*v, lines_estimate);
+        for (std::vector<float>* v : {&cloud.nx, &cloud.ny, &cloud.nz})
+          reserve_huge(*v, lines_estimate);
     } else if (n != columns) {
-      quadrics::fail(where(), "expected " + std::to_string(columns) +
-                               " columns like line " + std::to_string(first_data_line) +
-                               ", found " + (n > 7 ? std::string("more than 7") : std::to_string(n)));
+      quadrics::fail(where(), "expected " + std::to_string(columns) + " columns like line " +
+                                  std::to_string(first_data_line) + ", found " +
+                                  (n > 7 ? std::string("more than 7") : std::to_string(n)));
     }
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(values[k]) || std::abs(values[k]) > FLT_MAX)

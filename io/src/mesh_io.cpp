@@ -24,10 +24,11 @@ namespace quadrics::io {
 namespace {
 
 // Appends the fan triangulation of one polygon after checking its indices.
-void add_polygon(TriangleMesh& mesh, const std::int64_t* indices, std::size_t n,
-                 std::size_t face, const std::string& name) {
-  if (n < 3) fail(name, "face " + std::to_string(face) + " has " + std::to_string(n) +
-                            " vertices (at least 3 needed)");
+void add_polygon(TriangleMesh& mesh, const std::int64_t* indices, std::size_t n, std::size_t face,
+                 const std::string& name) {
+  if (n < 3)
+    fail(name, "face " + std::to_string(face) + " has " + std::to_string(n) +
+                   " vertices (at least 3 needed)");
   const std::int64_t vertex_count = static_cast<std::int64_t>(mesh.vertices.size());
   for (std::size_t k = 0; k < n; ++k)
     if (indices[k] < 0 || indices[k] >= vertex_count)
@@ -45,7 +46,8 @@ void validate(const TriangleMesh& mesh, const std::string& name) {
     fail(name, "too many vertices for 32-bit indices");
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
     for (float c : mesh.vertices[i])
-      if (!std::isfinite(c)) fail(name, "vertex " + std::to_string(i) + " has a non-finite coordinate");
+      if (!std::isfinite(c))
+        fail(name, "vertex " + std::to_string(i) + " has a non-finite coordinate");
   for (std::size_t i = 0; i < mesh.normals.size(); ++i)
     for (float c : mesh.normals[i])
       if (!std::isfinite(c)) fail(name, "vertex " + std::to_string(i) + " has a non-finite normal");
@@ -70,7 +72,8 @@ class OffLines {
       ++number_;
       if (const std::size_t hash = line.find('#'); hash != std::string_view::npos)
         line = line.substr(0, hash);
-      if (std::any_of(line.begin(), line.end(), [](char c) { return !std::isspace(static_cast<unsigned char>(c)); }))
+      if (std::any_of(line.begin(), line.end(),
+                      [](char c) { return !std::isspace(static_cast<unsigned char>(c)); }))
         return true;
     }
     return false;
@@ -159,9 +162,13 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
     std::array<double, 6> v{};
     for (std::size_t k = 0; k < values; ++k)
       if (!parse_number(words[k], v[k]))
-        at("vertex " + std::to_string(i) + ": bad number '" + std::string(words[k].substr(0, 40)) + "'");
-    mesh.vertices.push_back({util::narrow_to_float(v[0]), util::narrow_to_float(v[1]), util::narrow_to_float(v[2])});
-    if (keyword.normals) mesh.normals.push_back({util::narrow_to_float(v[3]), util::narrow_to_float(v[4]), util::narrow_to_float(v[5])});
+        at("vertex " + std::to_string(i) + ": bad number '" + std::string(words[k].substr(0, 40)) +
+           "'");
+    mesh.vertices.push_back(
+        {util::narrow_to_float(v[0]), util::narrow_to_float(v[1]), util::narrow_to_float(v[2])});
+    if (keyword.normals)
+      mesh.normals.push_back(
+          {util::narrow_to_float(v[3]), util::narrow_to_float(v[4]), util::narrow_to_float(v[5])});
   }
   mesh.triangles.reserve(std::min<std::uint64_t>(nf, text.size() / 8 + 1));
   std::vector<std::int64_t> indices;
@@ -171,18 +178,19 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
     words = split(line);
     std::uint64_t n = 0;
     if (!parse_number(words[0], n))
-      at("face " + std::to_string(f) + ": bad vertex count '" + std::string(words[0].substr(0, 40)) + "'");
+      at("face " + std::to_string(f) + ": bad vertex count '" +
+         std::string(words[0].substr(0, 40)) + "'");
     if (n >= words.size())  // extra words after the indices are colors
       at("face " + std::to_string(f) + ": expected " + std::to_string(n) + " indices, found " +
          std::to_string(words.size() - 1));
     indices.resize(n);
     for (std::size_t k = 0; k < n; ++k)
       if (!parse_number(words[k + 1], indices[k]))
-        at("face " + std::to_string(f) + ": bad index '" + std::string(words[k + 1].substr(0, 40)) + "'");
+        at("face " + std::to_string(f) + ": bad index '" + std::string(words[k + 1].substr(0, 40)) +
+           "'");
     add_polygon(mesh, indices.data(), n, f, name);
   }
-  if (lines.next(line))
-    at("unexpected data after the last face (counts in the header too small?)");
+  if (lines.next(line)) at("unexpected data after the last face (counts in the header too small?)");
   return mesh;
 }
 
@@ -191,7 +199,9 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
 TriangleMesh parse_ply_mesh(std::string_view bytes, const std::string& name) {
   const ply::Header header = ply::parse_ply_header(bytes, name);
   const ply::ElementRequest requests[] = {
-      {"vertex", {{"x"}, {"y"}, {"z"}, {"nx", "normal_x"}, {"ny", "normal_y"}, {"nz", "normal_z"}}, {}},
+      {"vertex",
+       {{"x"}, {"y"}, {"z"}, {"nx", "normal_x"}, {"ny", "normal_y"}, {"nz", "normal_z"}},
+       {}},
       {"face", {}, {"vertex_indices", "vertex_index"}},
   };
   const std::vector<ply::ElementData> data = ply::read_ply(bytes, header, requests, name);
@@ -199,7 +209,8 @@ TriangleMesh parse_ply_mesh(std::string_view bytes, const std::string& name) {
   if (!vertex.present) fail(name, "no 'vertex' element");
   static constexpr const char* kAxes[] = {"x", "y", "z"};
   for (int a = 0; a < 3; ++a)
-    if (!vertex.has_scalar[a]) fail(name, std::string("no '") + kAxes[a] + "' property in element 'vertex'");
+    if (!vertex.has_scalar[a])
+      fail(name, std::string("no '") + kAxes[a] + "' property in element 'vertex'");
   TriangleMesh mesh;
   const std::size_t n = vertex.scalars[0].size();
   mesh.vertices.resize(n);
@@ -240,7 +251,8 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
   const std::size_t nv = attrib.vertices.size() / 3;
   mesh.vertices.resize(nv);
   for (std::size_t i = 0; i < nv; ++i)
-    for (int a = 0; a < 3; ++a) mesh.vertices[i][a] = util::narrow_to_float(attrib.vertices[3 * i + a]);
+    for (int a = 0; a < 3; ++a)
+      mesh.vertices[i][a] = util::narrow_to_float(attrib.vertices[3 * i + a]);
   // OBJ indexes normals per corner; a vertex takes the normal of its first corner that has one.
   const std::size_t nn = attrib.normals.size() / 3;
   std::vector<std::array<float, 3>> normals(nn > 0 ? nv : 0, {0, 0, 0});
@@ -261,7 +273,8 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
             !has_normal[static_cast<std::size_t>(c.vertex_index)]) {
           const std::size_t v = static_cast<std::size_t>(c.vertex_index);
           const std::size_t m = static_cast<std::size_t>(c.normal_index);
-          normals[v] = {util::narrow_to_float(attrib.normals[3 * m]), util::narrow_to_float(attrib.normals[3 * m + 1]),
+          normals[v] = {util::narrow_to_float(attrib.normals[3 * m]),
+                        util::narrow_to_float(attrib.normals[3 * m + 1]),
                         util::narrow_to_float(attrib.normals[3 * m + 2])};
           has_normal[v] = true;
         }
@@ -270,7 +283,8 @@ TriangleMesh parse_obj(std::string_view text, const std::string& name) {
       offset += n;
     }
   }
-  if (!normals.empty() && std::all_of(has_normal.begin(), has_normal.end(), [](bool b) { return b; }))
+  if (!normals.empty() &&
+      std::all_of(has_normal.begin(), has_normal.end(), [](bool b) { return b; }))
     mesh.normals = std::move(normals);
   return mesh;
 }
@@ -328,8 +342,10 @@ void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
 void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh) {
   auto file = open_for_writing(path);
   const bool normals = !mesh.normals.empty();
-  for (const auto& v : mesh.vertices) std::fprintf(file.get(), "v %.9g %.9g %.9g\n", v[0], v[1], v[2]);
-  for (const auto& n : mesh.normals) std::fprintf(file.get(), "vn %.9g %.9g %.9g\n", n[0], n[1], n[2]);
+  for (const auto& v : mesh.vertices)
+    std::fprintf(file.get(), "v %.9g %.9g %.9g\n", v[0], v[1], v[2]);
+  for (const auto& n : mesh.normals)
+    std::fprintf(file.get(), "vn %.9g %.9g %.9g\n", n[0], n[1], n[2]);
   for (const auto& t : mesh.triangles) {
     if (normals)
       std::fprintf(file.get(), "f %u//%u %u//%u %u//%u\n", t[0] + 1, t[0] + 1, t[1] + 1, t[1] + 1,
@@ -360,9 +376,15 @@ void write_ply_mesh(const std::filesystem::path& path, const TriangleMesh& mesh)
 TriangleMesh parse_mesh(std::string_view bytes, MeshFormat format, const std::string& name) {
   TriangleMesh mesh;
   switch (format) {
-    case MeshFormat::off: mesh = parse_off(bytes, name); break;
-    case MeshFormat::ply: mesh = parse_ply_mesh(bytes, name); break;
-    case MeshFormat::obj: mesh = parse_obj(bytes, name); break;
+    case MeshFormat::off:
+      mesh = parse_off(bytes, name);
+      break;
+    case MeshFormat::ply:
+      mesh = parse_ply_mesh(bytes, name);
+      break;
+    case MeshFormat::obj:
+      mesh = parse_obj(bytes, name);
+      break;
   }
   validate(mesh, name);
   return mesh;
@@ -372,19 +394,23 @@ TriangleMesh read_mesh(const std::filesystem::path& path) {
   const FileBytes bytes = read_file_bytes(path);
   const std::string ext = util::lower_extension(path);
   std::optional<MeshFormat> format;
-  if (ext == ".off") format = MeshFormat::off;
-  else if (ext == ".ply") format = MeshFormat::ply;
-  else if (ext == ".obj") format = MeshFormat::obj;
-  else format = sniff(bytes.view());
-  if (!format)
-    quadrics::fail(path.string(), "unknown mesh format (expected .off, .ply or .obj)");
+  if (ext == ".off")
+    format = MeshFormat::off;
+  else if (ext == ".ply")
+    format = MeshFormat::ply;
+  else if (ext == ".obj")
+    format = MeshFormat::obj;
+  else
+    format = sniff(bytes.view());
+  if (!format) quadrics::fail(path.string(), "unknown mesh format (expected .off, .ply or .obj)");
   return parse_mesh(bytes.view(), *format, path.string());
 }
 
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
     quadrics::fail(path.string(), "mesh has " + std::to_string(mesh.normals.size()) +
-                             " normals for " + std::to_string(mesh.vertices.size()) + " vertices");
+                                      " normals for " + std::to_string(mesh.vertices.size()) +
+                                      " vertices");
   const std::string ext = util::lower_extension(path);
   if (ext == ".off") return write_off(path, mesh);
   if (ext == ".ply") return write_ply_mesh(path, mesh);

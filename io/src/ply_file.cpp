@@ -23,7 +23,8 @@ void prefer_huge_pages(const void* data, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE
   if (bytes < kHugePage) return;
   // Only whole huge pages inside the range: madvise wants page-aligned starts.
-  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
+  const std::uintptr_t begin =
+      (reinterpret_cast<std::uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
   const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHugePage - 1);
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 #else
@@ -70,7 +71,8 @@ FileBytes read_file_bytes(const std::filesystem::path& path) {
   const std::size_t size = static_cast<std::size_t>(info.st_size);
   if (size == 0) return bytes;
   const std::size_t mapped = (size + kHugePage - 1) & ~(kHugePage - 1);
-  void* memory = ::mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  void* memory =
+      ::mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (memory == MAP_FAILED)
     quadrics::fail(path.string(), "cannot allocate " + std::to_string(size) + " bytes");
   bytes.data_ = static_cast<char*>(memory);

@@ -101,7 +101,8 @@ class HeaderParser {
     Element element;
     element.name = std::string(words[1]);
     const std::string_view count = words[2];
-    const auto [end, ec] = std::from_chars(count.data(), count.data() + count.size(), element.count);
+    const auto [end, ec] =
+        std::from_chars(count.data(), count.data() + count.size(), element.count);
     if (ec != std::errc{} || end != count.data() + count.size())
       fail("bad count '" + std::string(count) + "' for element '" + element.name + "'");
     return element;
@@ -150,27 +151,39 @@ class HeaderParser {
 std::size_t size_of(ScalarType type) {
   switch (type) {
     case ScalarType::int8:
-    case ScalarType::uint8: return 1;
+    case ScalarType::uint8:
+      return 1;
     case ScalarType::int16:
-    case ScalarType::uint16: return 2;
+    case ScalarType::uint16:
+      return 2;
     case ScalarType::int32:
     case ScalarType::uint32:
-    case ScalarType::float32: return 4;
-    case ScalarType::float64: return 8;
+    case ScalarType::float32:
+      return 4;
+    case ScalarType::float64:
+      return 8;
   }
   return 0;
 }
 
 std::string_view name_of(ScalarType type) {
   switch (type) {
-    case ScalarType::int8: return "char";
-    case ScalarType::uint8: return "uchar";
-    case ScalarType::int16: return "short";
-    case ScalarType::uint16: return "ushort";
-    case ScalarType::int32: return "int";
-    case ScalarType::uint32: return "uint";
-    case ScalarType::float32: return "float";
-    case ScalarType::float64: return "double";
+    case ScalarType::int8:
+      return "char";
+    case ScalarType::uint8:
+      return "uchar";
+    case ScalarType::int16:
+      return "short";
+    case ScalarType::uint16:
+      return "ushort";
+    case ScalarType::int32:
+      return "int";
+    case ScalarType::uint32:
+      return "uint";
+    case ScalarType::float32:
+      return "float";
+    case ScalarType::float64:
+      return "double";
   }
   return "?";
 }

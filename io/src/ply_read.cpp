@@ -9,8 +9,8 @@
 #include <type_traits>
 
 #include "io/ply.hpp"
-#include "util/text.hpp"
 #include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics::io::ply {
 namespace {
@@ -20,11 +20,17 @@ namespace {
 template <std::size_t N>
 struct UintOfSize;
 template <>
-struct UintOfSize<2> { using type = std::uint16_t; };
+struct UintOfSize<2> {
+  using type = std::uint16_t;
+};
 template <>
-struct UintOfSize<4> { using type = std::uint32_t; };
+struct UintOfSize<4> {
+  using type = std::uint32_t;
+};
 template <>
-struct UintOfSize<8> { using type = std::uint64_t; };
+struct UintOfSize<8> {
+  using type = std::uint64_t;
+};
 
 inline std::uint16_t bswap(std::uint16_t v) { return __builtin_bswap16(v); }
 inline std::uint32_t bswap(std::uint32_t v) { return __builtin_bswap32(v); }
@@ -46,9 +52,12 @@ T load(const char* p) {
 
 template <class T>
 float to_float(T v) {
-  if constexpr (std::is_same_v<T, float>) return v;
-  else if constexpr (std::is_same_v<T, double>) return util::narrow_to_float(v);
-  else return static_cast<float>(v);
+  if constexpr (std::is_same_v<T, float>)
+    return v;
+  else if constexpr (std::is_same_v<T, double>)
+    return util::narrow_to_float(v);
+  else
+    return static_cast<float>(v);
 }
 
 // The hot loop: one property of every fixed-size record, straight into its column.
@@ -61,28 +70,44 @@ template <bool Swap>
 void extract_column(ScalarType type, const char* first, std::size_t stride, std::size_t n,
                     float* out) {
   switch (type) {
-    case ScalarType::int8: return extract<std::int8_t, Swap>(first, stride, n, out);
-    case ScalarType::uint8: return extract<std::uint8_t, Swap>(first, stride, n, out);
-    case ScalarType::int16: return extract<std::int16_t, Swap>(first, stride, n, out);
-    case ScalarType::uint16: return extract<std::uint16_t, Swap>(first, stride, n, out);
-    case ScalarType::int32: return extract<std::int32_t, Swap>(first, stride, n, out);
-    case ScalarType::uint32: return extract<std::uint32_t, Swap>(first, stride, n, out);
-    case ScalarType::float32: return extract<float, Swap>(first, stride, n, out);
-    case ScalarType::float64: return extract<double, Swap>(first, stride, n, out);
+    case ScalarType::int8:
+      return extract<std::int8_t, Swap>(first, stride, n, out);
+    case ScalarType::uint8:
+      return extract<std::uint8_t, Swap>(first, stride, n, out);
+    case ScalarType::int16:
+      return extract<std::int16_t, Swap>(first, stride, n, out);
+    case ScalarType::uint16:
+      return extract<std::uint16_t, Swap>(first, stride, n, out);
+    case ScalarType::int32:
+      return extract<std::int32_t, Swap>(first, stride, n, out);
+    case ScalarType::uint32:
+      return extract<std::uint32_t, Swap>(first, stride, n, out);
+    case ScalarType::float32:
+      return extract<float, Swap>(first, stride, n, out);
+    case ScalarType::float64:
+      return extract<double, Swap>(first, stride, n, out);
   }
 }
 
 template <bool Swap>
 float load_float(ScalarType type, const char* p) {
   switch (type) {
-    case ScalarType::int8: return to_float(load<std::int8_t, Swap>(p));
-    case ScalarType::uint8: return to_float(load<std::uint8_t, Swap>(p));
-    case ScalarType::int16: return to_float(load<std::int16_t, Swap>(p));
-    case ScalarType::uint16: return to_float(load<std::uint16_t, Swap>(p));
-    case ScalarType::int32: return to_float(load<std::int32_t, Swap>(p));
-    case ScalarType::uint32: return to_float(load<std::uint32_t, Swap>(p));
-    case ScalarType::float32: return load<float, Swap>(p);
-    case ScalarType::float64: return to_float(load<double, Swap>(p));
+    case ScalarType::int8:
+      return to_float(load<std::int8_t, Swap>(p));
+    case ScalarType::uint8:
+      return to_float(load<std::uint8_t, Swap>(p));
+    case ScalarType::int16:
+      return to_float(load<std::int16_t, Swap>(p));
+    case ScalarType::uint16:
+      return to_float(load<std::uint16_t, Swap>(p));
+    case ScalarType::int32:
+      return to_float(load<std::int32_t, Swap>(p));
+    case ScalarType::uint32:
+      return to_float(load<std::uint32_t, Swap>(p));
+    case ScalarType::float32:
+      return load<float, Swap>(p);
+    case ScalarType::float64:
+      return to_float(load<double, Swap>(p));
   }
   return 0;
 }
@@ -91,21 +116,30 @@ float load_float(ScalarType type, const char* p) {
 template <bool Swap>
 std::int64_t load_integer(ScalarType type, const char* p) {
   switch (type) {
-    case ScalarType::int8: return load<std::int8_t, Swap>(p);
-    case ScalarType::uint8: return load<std::uint8_t, Swap>(p);
-    case ScalarType::int16: return load<std::int16_t, Swap>(p);
-    case ScalarType::uint16: return load<std::uint16_t, Swap>(p);
-    case ScalarType::int32: return load<std::int32_t, Swap>(p);
-    case ScalarType::uint32: return load<std::uint32_t, Swap>(p);
+    case ScalarType::int8:
+      return load<std::int8_t, Swap>(p);
+    case ScalarType::uint8:
+      return load<std::uint8_t, Swap>(p);
+    case ScalarType::int16:
+      return load<std::int16_t, Swap>(p);
+    case ScalarType::uint16:
+      return load<std::uint16_t, Swap>(p);
+    case ScalarType::int32:
+      return load<std::int32_t, Swap>(p);
+    case ScalarType::uint32:
+      return load<std::uint32_t, Swap>(p);
     case ScalarType::float32:
-    case ScalarType::float64: break;
+    case ScalarType::float64:
+      break;
   }
   return 0;
 }
 
 // ---- ascii values ---------------------------------------------------------------------------
 
-inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+inline bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
+}
 
 // Tokens of one line.
 class LineTokens {
@@ -151,10 +185,12 @@ class BodyReader {
 
   void read(const Element& element, const std::vector<Target>& targets, ElementData* out) {
     switch (header_.encoding) {
-      case Encoding::ascii: return read_ascii(element, targets, out);
+      case Encoding::ascii:
+        return read_ascii(element, targets, out);
       case Encoding::binary_little_endian:
-        return std::endian::native == std::endian::little ? read_binary<false>(element, targets, out)
-                                                          : read_binary<true>(element, targets, out);
+        return std::endian::native == std::endian::little
+                   ? read_binary<false>(element, targets, out)
+                   : read_binary<true>(element, targets, out);
       case Encoding::binary_big_endian:
         return std::endian::native == std::endian::big ? read_binary<false>(element, targets, out)
                                                        : read_binary<true>(element, targets, out);
@@ -172,8 +208,7 @@ class BodyReader {
       std::string_view line;
       next_line(line);
       fail("unexpected data after the last element on line " +
-           std::to_string(line_number_reported_) +
-           " (element count in the header too small?)");
+           std::to_string(line_number_reported_) + " (element count in the header too small?)");
     }
     fail(std::to_string(bytes_.size() - pos_) +
          " bytes of trailing data after the last element (element count in the header too "
@@ -243,8 +278,8 @@ class BodyReader {
         if (remaining() < bytes) truncated(element, i, "binary");
         if (targets[k].kind == Target::list) {
           for (std::int64_t j = 0; j < n; ++j)
-            out->list_values.push_back(
-                load_integer<Swap>(p.type, bytes_.data() + pos_ + static_cast<std::size_t>(j) * item_size));
+            out->list_values.push_back(load_integer<Swap>(
+                p.type, bytes_.data() + pos_ + static_cast<std::size_t>(j) * item_size));
           out->list_offsets.push_back(out->list_values.size());
         }
         pos_ += static_cast<std::size_t>(bytes);
@@ -311,8 +346,7 @@ class BodyReader {
 
   void reserve(const Element& element, const std::vector<Target>& targets, ElementData* out,
                std::size_t bound) const {
-    const std::size_t n =
-        static_cast<std::size_t>(std::min<std::uint64_t>(element.count, bound));
+    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(element.count, bound));
     for (std::size_t k = 0; k < targets.size(); ++k) {
       if (targets[k].kind == Target::scalar) reserve_huge(out->scalars[targets[k].slot], n);
       if (targets[k].kind == Target::list) {
@@ -323,8 +357,8 @@ class BodyReader {
   }
 
   [[noreturn]] void truncated(const Element& element, std::uint64_t index, const char* kind) const {
-    fail(std::string("truncated ") + kind + " body: " + element.name + " " +
-         std::to_string(index) + " of " + std::to_string(element.count));
+    fail(std::string("truncated ") + kind + " body: " + element.name + " " + std::to_string(index) +
+         " of " + std::to_string(element.count));
   }
   [[noreturn]] void too_few_values(const Element& element, std::uint64_t index) const {
     record_error(element, index, "too few values on line " + std::to_string(line_number_reported_));
@@ -373,8 +407,8 @@ std::vector<Target> plan(const Element& element, const ElementRequest& request, 
     if (k >= 0) {
       const Property& p = element.properties[static_cast<std::size_t>(k)];
       if (!p.is_list())
-        quadrics::fail(name, "property '" + p.name + "' of element '" +
-                                 element.name + "' is not a list");
+        quadrics::fail(name,
+                       "property '" + p.name + "' of element '" + element.name + "' is not a list");
       if (!is_integer(p.type))
         quadrics::fail(name, "list '" + p.name + "' has non-integer item type '" +
                                  std::string(name_of(p.type)) + "'");
@@ -404,8 +438,8 @@ std::vector<ElementData> read_ply(std::string_view bytes, const Header& header,
       }
     ElementData ignored;
     if (!out) out = &ignored;
-    const std::vector<Target> targets =
-        request ? plan(element, *request, out, name) : std::vector<Target>(element.properties.size());
+    const std::vector<Target> targets = request ? plan(element, *request, out, name)
+                                                : std::vector<Target>(element.properties.size());
     out->present = true;
     out->count = element.count;
     reader.read(element, targets, out);

@@ -17,7 +17,9 @@ using V3 = std::array<double, 3>;
 
 V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-V3 axpy(const V3& a, double s, const V3& d) { return {a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]}; }
+V3 axpy(const V3& a, double s, const V3& d) {
+  return {a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]};
+}
 double distance2(const V3& a, const V3& b) {
   const V3 d = sub(a, b);
   return dot(d, d);
@@ -36,9 +38,9 @@ struct QueryState {
 bool closest_triangle(RTCPointQueryFunctionArguments* args) {
   auto* state = static_cast<QueryState*>(args->userPtr);
   const auto& tri = state->mesh->triangles[args->primID];
-  const V3 q = closest_point_on_triangle(state->point, vertex(*state->mesh, tri[0]),
-                                         vertex(*state->mesh, tri[1]),
-                                         vertex(*state->mesh, tri[2]));
+  const V3 q =
+      closest_point_on_triangle(state->point, vertex(*state->mesh, tri[0]),
+                                vertex(*state->mesh, tri[1]), vertex(*state->mesh, tri[2]));
   const double d2 = distance2(q, state->point);
   if (d2 >= state->best2) return false;
   state->best2 = d2;

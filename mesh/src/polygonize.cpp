@@ -37,8 +37,8 @@ class MeshBuilder {
     const auto [it, inserted] = index_.try_emplace(key, std::uint32_t(positions_.size()));
     if (inserted) {
       positions_.push_back(key);
-      const double len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] +
-                                   normal[2] * normal[2]);
+      const double len =
+          std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
       const double inv = len > 0 ? 1 / len : 0;
       normals_.push_back({normal[0] * inv, normal[1] * inv, normal[2] * inv});
     }
@@ -189,7 +189,8 @@ class CellPolygonizer {
 };
 
 io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const Box3& root,
-                               const PolygonizeOptions& options, const core::ModelTransform& transform) {
+                                   const PolygonizeOptions& options,
+                                   const core::ModelTransform& transform) {
   if (options.resolution < 1 || options.min_cells_per_leaf < 1 ||
       options.max_cells_per_leaf < options.min_cells_per_leaf)
     quadrics::fail("polygonize", "resolution and cells per leaf must be >= 1");
@@ -208,15 +209,14 @@ io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const 
 }  // namespace
 
 io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& root,
-                        const PolygonizeOptions& options) {
+                            const PolygonizeOptions& options) {
   return polygonize_mapped(cells, root, options, core::ModelTransform());
 }
 
 io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double> error_fraction,
-                              const PolygonizeOptions& options) {
+                                  const PolygonizeOptions& options) {
   if (model.nodes.empty()) quadrics::fail("polygonize", "the model has no tree");
-  return polygonize_mapped(model.cells(error_fraction), model.root_box(), options,
-                           model.transform);
+  return polygonize_mapped(model.cells(error_fraction), model.root_box(), options, model.transform);
 }
 
 MeshTopology mesh_topology(const io::TriangleMesh& mesh) {
@@ -236,9 +236,12 @@ MeshTopology mesh_topology(const io::TriangleMesh& mesh) {
       use.direction += a < b ? 1 : -1;
     }
   for (const auto& [key, use] : edges) {
-    if (use.count == 1) ++t.boundary_edges;
-    else if (use.count > 2) ++t.non_manifold_edges;
-    else if (use.direction != 0) ++t.inconsistent_edges;
+    if (use.count == 1)
+      ++t.boundary_edges;
+    else if (use.count > 2)
+      ++t.non_manifold_edges;
+    else if (use.direction != 0)
+      ++t.inconsistent_edges;
   }
   return t;
 }

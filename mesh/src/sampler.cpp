@@ -85,15 +85,17 @@ SamplingTable build_table(const io::TriangleMesh& mesh) {
     const auto& tri = mesh.triangles[t];
     for (std::uint32_t v : tri)
       if (v >= mesh.vertices.size())
-        quadrics::fail("sample", "triangle " + std::to_string(t) +
-                                 " has an out-of-range vertex index");
+        quadrics::fail("sample",
+                       "triangle " + std::to_string(t) + " has an out-of-range vertex index");
     Face& f = table.faces[t];
     f.a = to_double(mesh.vertices[tri[0]]);
     const Vec3 b = to_double(mesh.vertices[tri[1]]), c = to_double(mesh.vertices[tri[2]]);
     for (int k = 0; k < 3; ++k) f.ab[k] = b[k] - f.a[k], f.ac[k] = c[k] - f.a[k];
-    const Vec3 cross = {f.ab[1] * f.ac[2] - f.ab[2] * f.ac[1], f.ab[2] * f.ac[0] - f.ab[0] * f.ac[2],
+    const Vec3 cross = {f.ab[1] * f.ac[2] - f.ab[2] * f.ac[1],
+                        f.ab[2] * f.ac[0] - f.ab[0] * f.ac[2],
                         f.ab[0] * f.ac[1] - f.ab[1] * f.ac[0]};
-    const double length = std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]);
+    const double length =
+        std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]);
     double area = 0.5 * length;
     if (!(area > 0) || !std::isfinite(area)) {
       area = 0;
@@ -108,17 +110,19 @@ SamplingTable build_table(const io::TriangleMesh& mesh) {
     table.cumulative_area[t] = total;
   }
   if (!(total > 0))
-    quadrics::fail("sample", "the mesh has no area (" + std::to_string(n) +
-                             " triangles, all degenerate)");
+    quadrics::fail("sample",
+                   "the mesh has no area (" + std::to_string(n) + " triangles, all degenerate)");
   table.stats.area = total;
   build_guide(table);
   Vec3 lo, hi;
   lo.fill(std::numeric_limits<double>::infinity());
   hi.fill(-std::numeric_limits<double>::infinity());
   for (const auto& v : mesh.vertices)
-    for (int k = 0; k < 3; ++k) lo[k] = std::min<double>(lo[k], v[k]), hi[k] = std::max<double>(hi[k], v[k]);
-  table.stats.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                                   (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    for (int k = 0; k < 3; ++k)
+      lo[k] = std::min<double>(lo[k], v[k]), hi[k] = std::max<double>(hi[k], v[k]);
+  table.stats.diagonal =
+      std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                (hi[2] - lo[2]) * (hi[2] - lo[2]));
   return table;
 }
 
@@ -129,7 +133,8 @@ std::size_t pick_face(const SamplingTable& table, double u) {
   const double r = u * table.stats.area;
   const std::vector<double>& cdf = table.cumulative_area;
   const std::size_t n = cdf.size();
-  std::size_t i = table.guide[std::min(n - 1, static_cast<std::size_t>(u * static_cast<double>(n)))];
+  std::size_t i =
+      table.guide[std::min(n - 1, static_cast<std::size_t>(u * static_cast<double>(n)))];
   while (i > 0 && cdf[i - 1] > r) --i;
   while (i < n && cdf[i] <= r) ++i;
   return i < n ? i : table.last_positive;
@@ -137,7 +142,8 @@ std::size_t pick_face(const SamplingTable& table, double u) {
 
 }  // namespace
 
-io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options, SampleStats* stats) {
+io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options,
+                           SampleStats* stats) {
   if (options.count == 0) quadrics::fail("sample", "the sample count must be positive");
   if (!std::isfinite(options.noise) || options.noise < 0)
     quadrics::fail("sample", "the noise must be a finite value >= 0");
@@ -154,24 +160,26 @@ io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& op
   }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
                     [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      SampleRandom random(key, i);
-      const Face& f = table.faces[pick_face(table, random.uniform())];
-      // Uniform barycentrics: sqrt warps the first coordinate to the triangle's density.
-      const double s = std::sqrt(random.uniform());
-      const double v = random.uniform();
-      const double b = s * (1.0 - v), c = s * v;
-      const double offset = sigma > 0 ? sigma * random.gaussian() : 0.0;
-      Vec3 p;
-      for (int k = 0; k < 3; ++k) p[k] = f.a[k] + b * f.ab[k] + c * f.ac[k] + offset * f.normal[k];
-      cloud.x[i] = static_cast<float>(p[0]);
-      cloud.y[i] = static_cast<float>(p[1]);
-      cloud.z[i] = static_cast<float>(p[2]);
-      cloud.nx[i] = f.normal[0];
-      cloud.ny[i] = f.normal[1];
-      cloud.nz[i] = f.normal[2];
-    }
-  });
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        SampleRandom random(key, i);
+                        const Face& f = table.faces[pick_face(table, random.uniform())];
+                        // Uniform barycentrics: sqrt warps the first coordinate to the triangle's
+                        // density.
+                        const double s = std::sqrt(random.uniform());
+                        const double v = random.uniform();
+                        const double b = s * (1.0 - v), c = s * v;
+                        const double offset = sigma > 0 ? sigma * random.gaussian() : 0.0;
+                        Vec3 p;
+                        for (int k = 0; k < 3; ++k)
+                          p[k] = f.a[k] + b * f.ab[k] + c * f.ac[k] + offset * f.normal[k];
+                        cloud.x[i] = static_cast<float>(p[0]);
+                        cloud.y[i] = static_cast<float>(p[1]);
+                        cloud.z[i] = static_cast<float>(p[2]);
+                        cloud.nx[i] = f.normal[0];
+                        cloud.ny[i] = f.normal[1];
+                        cloud.nz[i] = f.normal[2];
+                      }
+                    });
   if (stats) *stats = table.stats;
   return cloud;
 }

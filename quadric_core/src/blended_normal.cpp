@@ -73,7 +73,8 @@ std::size_t NormalBlender::memory_bytes() const {
 }
 
 std::span<const std::uint32_t> NormalBlender::neighbors(std::uint32_t cell) const {
-  return std::span<const std::uint32_t>(ids_).subspan(first_[cell], first_[cell + 1] - first_[cell]);
+  return std::span<const std::uint32_t>(ids_).subspan(first_[cell],
+                                                      first_[cell + 1] - first_[cell]);
 }
 
 Vec3 NormalBlender::normal(std::uint32_t cell, const Vec3& p) const {

@@ -7,10 +7,10 @@ namespace quadrics::core {
 
 // One declaration per intersect_packet_<isa>.cpp.
 namespace packet_isa {
-#define QUADRICS_DECLARE_PACKET_KERNEL(isa)                                             \
-  namespace isa {                                                                       \
-  unsigned intersect_packet8(const Box3&, const ClippedQuadric&, const RayPacket8&, \
-                                    unsigned, HitPacket8&);                             \
+#define QUADRICS_DECLARE_PACKET_KERNEL(isa)                                                   \
+  namespace isa {                                                                             \
+  unsigned intersect_packet8(const Box3&, const ClippedQuadric&, const RayPacket8&, unsigned, \
+                             HitPacket8&);                                                    \
   }
 QUADRICS_DECLARE_PACKET_KERNEL(baseline)
 QUADRICS_DECLARE_PACKET_KERNEL(avx2)

@@ -22,16 +22,14 @@ static_assert(8 % kWidth == 0);
   return v;
 }
 
-[[gnu::always_inline]] inline void store(double* p, const Lane& v) {
-  std::memcpy(p, &v, sizeof v);
-}
+[[gnu::always_inline]] inline void store(double* p, const Lane& v) { std::memcpy(p, &v, sizeof v); }
 
 // Lanes [k, k + kWidth) of the packet; returns the bits (from bit 0) of those that hit.
 [[gnu::always_inline]] inline unsigned intersect_chunk(const Box3& box, const ClippedQuadric& cell,
                                                        const RayPacket8& rays, int k,
                                                        unsigned active, HitPacket8& hits) {
-  const LaneRay<Lane> ray{load(rays.ox + k),    load(rays.oy + k), load(rays.oz + k),
-                          load(rays.dx + k),    load(rays.dy + k), load(rays.dz + k),
+  const LaneRay<Lane> ray{load(rays.ox + k),    load(rays.oy + k),  load(rays.oz + k),
+                          load(rays.dx + k),    load(rays.dy + k),  load(rays.dz + k),
                           load(rays.tnear + k), load(rays.tfar + k)};
   Lane t0, t1;
   const auto live = clip_to_padded_box(box, ray, t0, t1) & lanes::from_bits<Lane>(active);
@@ -45,8 +43,8 @@ static_assert(8 % kWidth == 0);
   return found;
 }
 
-unsigned intersect_packet8(const Box3& box, const ClippedQuadric& cell,
-                                  const RayPacket8& rays, unsigned active, HitPacket8& hits) {
+unsigned intersect_packet8(const Box3& box, const ClippedQuadric& cell, const RayPacket8& rays,
+                           unsigned active, HitPacket8& hits) {
   constexpr unsigned chunk_mask = (1u << kWidth) - 1;
   unsigned found = 0;
   for (int k = 0; k < 8; k += kWidth) {

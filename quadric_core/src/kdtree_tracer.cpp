@@ -41,7 +41,8 @@ KdTreeTracer::KdTreeTracer(const Model& model, std::shared_ptr<const CellSet> ce
   for (std::uint32_t c = 0; c < cells_->size(); ++c) {
     const LeafCell& cell = (*cells_)[c];
     const std::uint32_t n = cell.node;
-    if (n >= count) throw malformed("cell " + std::to_string(c) + " names node " + std::to_string(n));
+    if (n >= count)
+      throw malformed("cell " + std::to_string(c) + " names node " + std::to_string(n));
     if (nodes_[n].kind == kCell) throw malformed("two cells name node " + std::to_string(n));
     if (!cell.surface.same_bits(model.nodes[n].surface))
       throw malformed("cell " + std::to_string(c) + " differs from its node " + std::to_string(n));
@@ -113,8 +114,8 @@ std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
       const Node& n = nodes_[e.node];
       if (n.kind == kNothing) break;
       if (n.kind == kCell) {
-        const auto hit = intersect_ray(cells_->padded_boxes()[n.index],
-                                       (*cells_)[n.index].surface, ray, tnear, best_t);
+        const auto hit = intersect_ray(cells_->padded_boxes()[n.index], (*cells_)[n.index].surface,
+                                       ray, tnear, best_t);
         if (hit) {
           best = hit;
           best_cell = n.index;
@@ -126,8 +127,10 @@ std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
       const double o = ray.origin[n.kind], d = ray.direction[n.kind];
       const std::uint32_t below = n.index, above = n.index + 1;
       if (d == 0) {  // parallel to the plane: the origin's side (both when on the plane)
-        if (o < n.split) e.node = below;
-        else if (o > n.split) e.node = above;
+        if (o < n.split)
+          e.node = below;
+        else if (o > n.split)
+          e.node = above;
         else {
           stack[size++] = {above, e.tmin, e.tmax};
           e.node = below;

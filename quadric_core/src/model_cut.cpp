@@ -20,7 +20,7 @@ void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&&
   if (model.nodes.empty()) return;
   if (error_fraction && !(*error_fraction >= 0 && std::isfinite(*error_fraction)))
     throw std::runtime_error("error level must be a finite number >= 0, got " +
-                                std::to_string(*error_fraction));
+                             std::to_string(*error_fraction));
   // Without a level no inner node stops the descent: the finest cut.
   const double level =
       error_fraction ? *error_fraction * model.diagonal : -std::numeric_limits<double>::infinity();
@@ -36,8 +36,8 @@ void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&&
     if (node.is_leaf()) continue;
     // Models from load_model are validated; guard hand-built ones against looping.
     if (node.first_child <= i || std::size_t(node.first_child) + 1 >= model.nodes.size())
-      quadrics::fail("cut", "malformed tree: node " + std::to_string(i) +
-                               " has child index " + std::to_string(node.first_child));
+      quadrics::fail("cut", "malformed tree: node " + std::to_string(i) + " has child index " +
+                                std::to_string(node.first_child));
     // Second child first on the stack so the first child is visited first.
     stack.push_back(node.first_child + 1);
     stack.push_back(node.first_child);

@@ -87,8 +87,8 @@ class Reader {
  private:
   void need(std::size_t n) const {
     if (bytes_.size() - pos_ < n)
-      quadrics::fail(name_, "truncated: needs " + std::to_string(pos_ + n) +
-                               " bytes, file has " + std::to_string(bytes_.size()));
+      quadrics::fail(name_, "truncated: needs " + std::to_string(pos_ + n) + " bytes, file has " +
+                                std::to_string(bytes_.size()));
   }
   std::uint64_t get(int n) {
     need(std::size_t(n));
@@ -319,8 +319,7 @@ Model load_model(const std::filesystem::path& path) {
   return parse_model(bytes, name);
 }
 
-Model parse_model(std::span<const std::byte> bytes, const std::string& name,
-                  bool verify_checksum) {
+Model parse_model(std::span<const std::byte> bytes, const std::string& name, bool verify_checksum) {
   using namespace qsm_format;
   Reader r(bytes, name);
   auto fail = [&](const std::string& kind, const std::string& what) {
@@ -331,17 +330,16 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
   r.skip(4);
   const std::uint32_t version = r.u32();
   if (version != kVersion)
-    fail("unsupported version", std::to_string(version) + " (this build reads version " +
-                                    std::to_string(kVersion) + ")");
+    fail("unsupported version",
+         std::to_string(version) + " (this build reads version " + std::to_string(kVersion) + ")");
   const std::uint32_t header_size = r.u32();
   const std::uint32_t node_size = r.u32();
   const std::uint32_t leaf_size = r.u32();
   if (header_size != kHeaderSize || node_size != kNodeRecordSize || leaf_size != kLeafRecordSize)
-    fail("corrupt", "header/record sizes " + std::to_string(header_size) + "/" +
-                        std::to_string(node_size) + "/" + std::to_string(leaf_size) +
-                        " (version 1 has " + std::to_string(kHeaderSize) + "/" +
-                        std::to_string(kNodeRecordSize) + "/" + std::to_string(kLeafRecordSize) +
-                        ")");
+    fail("corrupt",
+         "header/record sizes " + std::to_string(header_size) + "/" + std::to_string(node_size) +
+             "/" + std::to_string(leaf_size) + " (version 1 has " + std::to_string(kHeaderSize) +
+             "/" + std::to_string(kNodeRecordSize) + "/" + std::to_string(kLeafRecordSize) + ")");
   const std::uint64_t node_count = r.u64();
   const std::uint64_t leaf_count = r.u64();
   // Check the counts against the file length before allocating anything (no overflow: each
@@ -349,7 +347,8 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
   const std::uint64_t available = bytes.size();
   if (node_count > available / kNodeRecordSize || leaf_count > available / kLeafRecordSize ||
       std::uint64_t(kHeaderSize) + node_count * kNodeRecordSize + leaf_count * kLeafRecordSize +
-              kTrailerSize > available)
+              kTrailerSize >
+          available)
     fail("truncated", "header announces " + std::to_string(node_count) + " nodes and " +
                           std::to_string(leaf_count) + " leaves, file has only " +
                           std::to_string(available) + " bytes");

@@ -9,7 +9,6 @@ namespace {
 
 using Eigen::Vector3d;
 
-
 // Minimum-norm least-squares solution of the symmetric positive semi-definite system A x = b:
 // eigen-directions with eigenvalues below a relative tolerance are dropped, so rank-deficient
 // systems (degenerate point sets) give finite, well-defined coefficients instead of NaN.
@@ -48,7 +47,7 @@ double sample_extent(const FitSample& sample, const Vec3& center) {
 // The coefficients of x^T M x + L . x + k in the Quadric layout.
 core::Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k) {
   core::Quadric q;
-  q.c = {M(0, 0), M(0, 1), M(0, 2), 0.5 * L.x(), M(1, 1),
+  q.c = {M(0, 0), M(0, 1),     M(0, 2), 0.5 * L.x(), M(1, 1),
          M(1, 2), 0.5 * L.y(), M(2, 2), 0.5 * L.z(), k};
   return q;
 }
@@ -163,8 +162,7 @@ HeightField fit_height_field(const FitSample& sample, const Vec3& center, const 
 }
 
 reconstruction::QuadricFit bivariate_quadric(const HeightField& field) {
-  const Vector3d u = field.axis_u, v = field.axis_v,
-                 w = field.axis_w;
+  const Vector3d u = field.axis_u, v = field.axis_v, w = field.axis_w;
   const auto& k = field.coef;
   // F(x) = w.x - (a (u.x)^2 + b (u.x)(v.x) + c (v.x)^2 + d u.x + e v.x + f)
   const Eigen::Matrix3d M =
@@ -179,7 +177,8 @@ reconstruction::QuadricFit bivariate_quadric(const HeightField& field) {
   return fit;
 }
 
-reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal) {
+reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center,
+                                         const Vec3& normal) {
   QuadricFit fit = bivariate_quadric(fit_height_field(sample, center, normal));
   orient_outward(fit, sample);
   return fit;
@@ -204,7 +203,7 @@ std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neig
 }
 
 std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
-                                      std::span<const AuxPoint> aux) {
+                                                      std::span<const AuxPoint> aux) {
   if (aux.empty()) return std::nullopt;
   const double scale = sample_extent(sample, center);
   const double inv_scale = 1.0 / scale;

@@ -4,10 +4,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "util/progress.hpp"
-#include "util/memory.hpp"
 #include "reconstruct/normals.hpp"
 #include "util/error.hpp"
+#include "util/memory.hpp"
+#include "util/progress.hpp"
 
 namespace quadrics::reconstruction {
 namespace {
@@ -29,11 +29,10 @@ void validate(const io::PointCloud& cloud, const NormalOptions& options) {
   if (cloud.empty()) quadrics::fail("normals", "the cloud has no points");
   if (options.k < 3)
     quadrics::fail("normals", "k = " + std::to_string(options.k) +
-                             " is too small (a plane needs at least 3 neighbours)");
+                                  " is too small (a plane needs at least 3 neighbours)");
   for (std::size_t i = 0; i < cloud.size(); ++i)
     if (!std::isfinite(cloud.x[i]) || !std::isfinite(cloud.y[i]) || !std::isfinite(cloud.z[i]))
-      quadrics::fail("normals", "point " + std::to_string(i) +
-                               " has a non-finite coordinate");
+      quadrics::fail("normals", "point " + std::to_string(i) + " has a non-finite coordinate");
   if (options.orient_toward)
     for (double c : *options.orient_toward)
       if (!std::isfinite(c)) quadrics::fail("normals", "the sensor position is not finite");

@@ -30,7 +30,9 @@ double dot_normals(const io::PointCloud& c, std::size_t i, std::size_t j) {
   return double(c.nx[i]) * c.nx[j] + double(c.ny[i]) * c.ny[j] + double(c.nz[i]) * c.nz[j];
 }
 
-void flip(io::PointCloud& c, std::size_t i) { c.nx[i] = -c.nx[i], c.ny[i] = -c.ny[i], c.nz[i] = -c.nz[i]; }
+void flip(io::PointCloud& c, std::size_t i) {
+  c.nx[i] = -c.nx[i], c.ny[i] = -c.ny[i], c.nz[i] = -c.nz[i];
+}
 
 bool lists(const NeighbourGraph& graph, std::uint32_t i, std::uint32_t j) {
   const std::uint32_t* row = graph.of(i);
@@ -66,7 +68,8 @@ std::vector<Edge> weighted_edges(const io::PointCloud& cloud, const NeighbourGra
         const std::uint32_t j = row[m];
         if (!emits(graph, std::uint32_t(i), j)) continue;
         const float w = static_cast<float>(1.0 - std::abs(dot_normals(cloud, i, j)));
-        edges[out++] = {std::max(w, 0.0f), std::min<std::uint32_t>(i, j), std::max<std::uint32_t>(i, j)};
+        edges[out++] = {std::max(w, 0.0f), std::min<std::uint32_t>(i, j),
+                        std::max<std::uint32_t>(i, j)};
       }
     }
   });
@@ -76,7 +79,9 @@ std::vector<Edge> weighted_edges(const io::PointCloud& cloud, const NeighbourGra
 
 class DisjointSets {
  public:
-  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    std::iota(parent_.begin(), parent_.end(), 0u);
+  }
   std::uint32_t find(std::uint32_t v) {
     while (parent_[v] != v) v = parent_[v] = parent_[parent_[v]];  // path halving
     return v;

@@ -10,19 +10,19 @@
 #include <cmath>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
-#include "util/progress.hpp"
-#include "util/memory.hpp"
 #include "reconstruct/fit.hpp"
 #include "reconstruct/morton.hpp"
 #include "reconstruct/subdivision.hpp"
 #include "reconstruct/support_pyramid.hpp"
 #include "reconstruct/weights.hpp"
 #include "util/error.hpp"
+#include "util/memory.hpp"
+#include "util/progress.hpp"
 
 namespace quadrics::reconstruction {
 namespace {
@@ -53,7 +53,7 @@ void normalize_cloud(io::PointCloud& cloud, core::Model& model) {
           for (int a = 0; a < 3; ++a) {
             if (!std::isfinite(p[a]) || !std::isfinite(n[a]))
               quadrics::fail("reconstruct", "point " + std::to_string(i) +
-                                       " has a non-finite coordinate or normal");
+                                                " has a non-finite coordinate or normal");
             b[std::size_t(a)] = std::min(b[std::size_t(a)], p[a]);
             b[std::size_t(a) + 3] = std::max(b[std::size_t(a) + 3], p[a]);
           }
@@ -115,7 +115,8 @@ void sort_spatially(io::PointCloud& cloud) {
   tbb::parallel_sort(keys.begin(), keys.end());  // keys are unique: the result is unique
   auto permute = [&](std::vector<float>& values) {
     std::vector<float> sorted(n);
-    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { sorted[i] = values[keys[i].second]; });
+    tbb::parallel_for(std::size_t(0), n,
+                      [&](std::size_t i) { sorted[i] = values[keys[i].second]; });
     values.swap(sorted);
   };
   for (auto* values : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz})
@@ -262,8 +263,7 @@ class TreeBuilder {
     const io::PointCloud& source = pyramid_.cloud(level);
     std::vector<AuxPoint> aux;
     std::vector<Vec3> candidates;
-    for (int corner = 0; corner < 8; ++corner)
-      candidates.push_back(box.corner(corner));
+    for (int corner = 0; corner < 8; ++corner) candidates.push_back(box.corner(corner));
     candidates.push_back(box.center());
     std::vector<std::uint32_t> ids;
     std::vector<float> distances;
@@ -281,7 +281,8 @@ class TreeBuilder {
   }
 
   std::optional<reconstruction::QuadricFit> fit_cell(const Box3& box, std::size_t cell_points,
-                                     double& expected_support, bool allow_base) const {
+                                                     double& expected_support,
+                                                     bool allow_base) const {
     FitSample sample;
     std::size_t support = 0;
     const std::optional<int> level =
@@ -296,7 +297,8 @@ class TreeBuilder {
     return fit_bivariate(sample, moments.center, moments.normal);
   }
 
-  double max_error(const reconstruction::QuadricFit& fit, std::span<const std::uint32_t> points) const {
+  double max_error(const reconstruction::QuadricFit& fit,
+                   std::span<const std::uint32_t> points) const {
     auto range_max = [&](std::size_t begin, std::size_t end, double m) {
       for (std::size_t k = begin; k < end; ++k)
         m = std::max(m, fit.taubin_distance(cloud_.point(points[k])));
@@ -368,13 +370,14 @@ void validate(const core::ReconstructOptions& options) {
   if (std::uint32_t(options.split) > 1) fail("unknown split rule");
 }
 
-core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options, ReconstructStats* stats,
-                  bool show_progress) {
+core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options,
+                        ReconstructStats* stats, bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
   validate(options);
   if (cloud.empty()) quadrics::fail("reconstruct", "the cloud has no points");
   if (!cloud.has_normals())
-    quadrics::fail("reconstruct", "the cloud has no normals (estimate them with `quadrics normals`)");
+    quadrics::fail("reconstruct",
+                   "the cloud has no normals (estimate them with `quadrics normals`)");
   if (cloud.size() >= std::size_t(std::numeric_limits<std::uint32_t>::max()))
     quadrics::fail("reconstruct", "more than 2^32 - 1 points");
 

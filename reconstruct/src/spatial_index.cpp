@@ -1,12 +1,12 @@
 #include "reconstruct/spatial_index.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 #include <stdexcept>
 #include <string>
 
@@ -85,8 +85,7 @@ class NearestResult {
 
  private:
   bool precedes(float distance, std::uint32_t index, std::size_t slot) const {
-    return distance < distances_[slot] ||
-           (distance == distances_[slot] && index < indices_[slot]);
+    return distance < distances_[slot] || (distance == distances_[slot] && index < indices_[slot]);
   }
 
   std::size_t capacity_;
@@ -100,7 +99,8 @@ class NearestResult {
 // The same answer for large k: a max-heap, so each offered point costs O(log k), not O(k).
 class HeapNearestResult {
  public:
-  HeapNearestResult(std::size_t k, const std::uint32_t* original) : capacity_(k), original_(original) {
+  HeapNearestResult(std::size_t k, const std::uint32_t* original)
+      : capacity_(k), original_(original) {
     heap_.reserve(k);
   }
 
@@ -237,7 +237,7 @@ struct PointIndex::Impl {
 PointIndex::PointIndex(const io::PointCloud& cloud) {
   if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
     quadrics::fail("point index", "" + std::to_string(cloud.size()) +
-                             " points exceed the 2^32 - 1 an index can address");
+                                      " points exceed the 2^32 - 1 an index can address");
   impl_ = std::make_unique<Impl>(cloud);
 }
 PointIndex::~PointIndex() = default;
@@ -262,8 +262,7 @@ void PointIndex::within_radius(const Vec3& center, double radius,
   std::sort(out.begin(), out.end());
 }
 
-void PointIndex::nearest(const Vec3& center, std::size_t k,
-                         std::vector<std::uint32_t>& indices,
+void PointIndex::nearest(const Vec3& center, std::size_t k, std::vector<std::uint32_t>& indices,
                          std::vector<float>& squared_distances) const {
   k = std::min(k, size());
   indices.resize(k);
@@ -276,8 +275,7 @@ void PointIndex::nearest(const Vec3& center, std::size_t k,
     result.write_sorted(indices, squared_distances);
     return;
   }
-  NearestResult result(k, impl_->points.original.data(), indices.data(),
-                       squared_distances.data());
+  NearestResult result(k, impl_->points.original.data(), indices.data(), squared_distances.data());
   impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
   indices.resize(result.size());
   squared_distances.resize(result.size());

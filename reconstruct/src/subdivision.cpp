@@ -36,8 +36,10 @@ SplitPlane point_median(const Box3& box, const io::PointCloud& cloud,
 SplitPlane choose_split(core::SplitRule rule, const Box3& box, const io::PointCloud& cloud,
                         std::span<const std::uint32_t> points) {
   switch (rule) {
-    case core::SplitRule::PointMedian: return point_median(box, cloud, points);
-    case core::SplitRule::Median: break;
+    case core::SplitRule::PointMedian:
+      return point_median(box, cloud, points);
+    case core::SplitRule::Median:
+      break;
   }
   return spatial_median(box);
 }

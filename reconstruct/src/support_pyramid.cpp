@@ -41,7 +41,8 @@ SupportPyramid::SupportPyramid(const io::PointCloud& cloud, std::size_t min_leve
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       if (level[i] < L) continue;
       sub->x.push_back(cloud.x[i]), sub->y.push_back(cloud.y[i]), sub->z.push_back(cloud.z[i]);
-      sub->nx.push_back(cloud.nx[i]), sub->ny.push_back(cloud.ny[i]), sub->nz.push_back(cloud.nz[i]);
+      sub->nx.push_back(cloud.nx[i]), sub->ny.push_back(cloud.ny[i]),
+          sub->nz.push_back(cloud.nz[i]);
     }
     indices_[L] = std::make_unique<PointIndex>(*sub);
     clouds_[L] = std::move(sub);

@@ -16,8 +16,9 @@ namespace quadrics::renderer {
 // has none). Color is clamped to [0, 1], the range whose peak of 1 PSNR assumes (EXR holds more).
 CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   if (a.fb.width != b.fb.width || a.fb.height != b.fb.height)
-    fail("compare", "image sizes differ (" + std::to_string(a.fb.width) + "x" + std::to_string(a.fb.height) +
-                        " vs " + std::to_string(b.fb.width) + "x" + std::to_string(b.fb.height) + ")");
+    fail("compare", "image sizes differ (" + std::to_string(a.fb.width) + "x" +
+                        std::to_string(a.fb.height) + " vs " + std::to_string(b.fb.width) + "x" +
+                        std::to_string(b.fb.height) + ")");
   CompareResult r;
   r.pixels = a.fb.pixels();
   r.has_coverage = a.has_alpha && b.has_alpha;
@@ -40,7 +41,8 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
     const double la = std::sqrt(na[0] * na[0] + na[1] * na[1] + na[2] * na[2]);
     const double lb = std::sqrt(nb[0] * nb[0] + nb[1] * nb[1] + nb[2] * nb[2]);
     if (la < 0.5 || lb < 0.5) continue;
-    const double cosine = std::clamp((na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]) / (la * lb), -1.0, 1.0);
+    const double cosine =
+        std::clamp((na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]) / (la * lb), -1.0, 1.0);
     const double angle = std::acos(cosine) * 180 / M_PI;
     angle_sum += angle;
     r.max_normal_angle = std::max(r.max_normal_angle, angle);
@@ -53,7 +55,8 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   // fails every threshold.
   const double inf = std::numeric_limits<double>::infinity();
   r.hole_fraction = r.covered_b > 0 ? double(r.holes) / double(r.covered_b) : (r.holes ? inf : 0);
-  r.extra_fraction = r.covered_b > 0 ? double(r.extras) / double(r.covered_b) : (r.extras ? inf : 0);
+  r.extra_fraction =
+      r.covered_b > 0 ? double(r.extras) / double(r.covered_b) : (r.extras ? inf : 0);
   return r;
 }
 

@@ -39,7 +39,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 RTCIntersectContext context(bool coherent) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  ctx.flags =
+      coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   return ctx;
 }
 
@@ -53,7 +54,8 @@ void fill_rays(const WorldRayPacket& p, int first, R& r, int* valid) {
     valid[i] = p.valid[std::size_t(l)] ? -1 : 0;
     r.org_x[i] = p.ox[l], r.org_y[i] = p.oy[l], r.org_z[i] = p.oz[l];
     r.dir_x[i] = p.dx[l], r.dir_y[i] = p.dy[l], r.dir_z[i] = p.dz[l];
-    r.tnear[i] = p.tnear[l], r.tfar[i] = p.valid[std::size_t(l)] ? p.tfar[l] : -std::numeric_limits<float>::infinity();
+    r.tnear[i] = p.tnear[l],
+    r.tfar[i] = p.valid[std::size_t(l)] ? p.tfar[l] : -std::numeric_limits<float>::infinity();
     r.time[i] = 0, r.mask[i] = 0xFFFFFFFFu, r.id[i] = unsigned(l), r.flags[i] = 0;
   }
 }
@@ -67,8 +69,10 @@ bool any_valid(const WorldRayPacket& p, int first, int n) {
 // One Embree sphere point: center and radius in a float4 vertex.
 RTCGeometry new_sphere(RTCDevice device, const Prototype& p) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
-  v[0] = float(p.center.x()), v[1] = float(p.center.y()), v[2] = float(p.center.z()), v[3] = float(p.radius);
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
+  v[0] = float(p.center.x()), v[1] = float(p.center.y()), v[2] = float(p.center.z()),
+  v[3] = float(p.radius);
   return g;
 }
 
@@ -76,18 +80,18 @@ RTCGeometry new_sphere(RTCDevice device, const Prototype& p) {
 // checked here because Embree would read out of its buffer on a bad one.
 RTCGeometry new_triangles(RTCDevice device, const Prototype& p) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                         12, p.mesh.vertices.size()));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, p.mesh.vertices.size()));
   for (std::size_t i = 0; i < p.mesh.vertices.size(); ++i)
     for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = p.mesh.vertices[i][std::size_t(k)];
-  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                            12, p.mesh.triangles.size()));
+  auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, p.mesh.triangles.size()));
   for (std::size_t i = 0; i < p.mesh.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t idx = p.mesh.triangles[i][std::size_t(k)];
       if (idx >= p.mesh.vertices.size())
-        fail(p.path, "triangle " + std::to_string(i) + " uses vertex " + std::to_string(idx) + " of " +
-                         std::to_string(p.mesh.vertices.size()));
+        fail(p.path, "triangle " + std::to_string(i) + " uses vertex " + std::to_string(idx) +
+                         " of " + std::to_string(p.mesh.vertices.size()));
       t[3 * i + std::size_t(k)] = idx;
     }
   return g;
@@ -137,7 +141,8 @@ EmbreeTracer::~EmbreeTracer() {
 }
 
 std::string EmbreeTracer::name() const {
-  return width_ == 1 ? "embree (single rays)" : "embree (" + std::to_string(width_) + "-wide packets)";
+  return width_ == 1 ? "embree (single rays)"
+                     : "embree (" + std::to_string(width_) + "-wide packets)";
 }
 
 // Makes the prototype's geometry once, if any surface places it, and attaches it for each such
@@ -183,22 +188,24 @@ RTCGeometry EmbreeTracer::make_geometry(const Prototype& p) {
     quadrics_.emplace_back(device_.get(), p.cells);
     return quadrics_.back().get();
   }
-  RTCGeometry g = p.type == ShapeType::Sphere ? new_sphere(device_.get(), p) : new_triangles(device_.get(), p);
+  RTCGeometry g =
+      p.type == ShapeType::Sphere ? new_sphere(device_.get(), p) : new_triangles(device_.get(), p);
   rtcCommitGeometry(g);
   geometries_.push_back(g);
   device_.check();
   return g;
 }
 
-void EmbreeTracer::resolve(WorldHitPacket& h, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
-                           float ngy, float ngz, float u, float v, unsigned prim) const {
+void EmbreeTracer::resolve(WorldHitPacket& h, int lane, unsigned geom_id, unsigned inst_id, float t,
+                           float ngx, float ngy, float ngz, float u, float v, unsigned prim) const {
   const auto l = std::size_t(lane);
   if (geom_id == RTC_INVALID_GEOMETRY_ID) {
     h.hit[l] = false;
     return;
   }
   const std::uint32_t s = surface_of_geom_[inst_id != RTC_INVALID_GEOMETRY_ID ? inst_id : geom_id];
-  const Eigen::Vector3d n = (world_.surfaces[s].normal_to_world * Eigen::Vector3d(ngx, ngy, ngz)).normalized();
+  const Eigen::Vector3d n =
+      (world_.surfaces[s].normal_to_world * Eigen::Vector3d(ngx, ngy, ngz)).normalized();
   h.hit[l] = true;
   h.t[l] = t;
   h.nx[l] = float(n.x()), h.ny[l] = float(n.y()), h.nz[l] = float(n.z());
@@ -213,20 +220,23 @@ namespace {
 // `resolve`; lanes invalid in the packet resolve as misses. geomID and instID start invalid, as
 // Embree requires; a lane that hits nothing keeps them so.
 template <int N, typename RH, typename Fn>
-void intersect_chunk(const WorldRayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
-                     const auto& resolve) {
+void intersect_chunk(const WorldRayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx,
+                     Fn&& trace, const auto& resolve) {
   alignas(64) RH rh;
   alignas(64) int valid[N];
   fill_rays<N>(p, first, rh.ray, valid);
-  for (int i = 0; i < N; ++i) rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  for (int i = 0; i < N; ++i)
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   trace(valid, scene, &ctx, &rh);
   for (int i = 0; i < N; ++i)
-    resolve(first + i, valid[i] ? rh.hit.geomID[i] : RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i], rh.ray.tfar[i],
-            rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.u[i], rh.hit.v[i], rh.hit.primID[i]);
+    resolve(first + i, valid[i] ? rh.hit.geomID[i] : RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i],
+            rh.ray.tfar[i], rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.u[i],
+            rh.hit.v[i], rh.hit.primID[i]);
 }
 
 // Lane `lane` (valid: the caller skipped it otherwise) through rtcIntersect1.
-void intersect_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx, const auto& resolve) {
+void intersect_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCIntersectContext& ctx,
+                      const auto& resolve) {
   RTCRayHit rh;
   const auto l = std::size_t(lane);
   rh.ray.org_x = p.ox[l], rh.ray.org_y = p.oy[l], rh.ray.org_z = p.oz[l];
@@ -235,19 +245,21 @@ void intersect_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCInte
   rh.ray.id = unsigned(lane), rh.ray.flags = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(scene, &ctx, &rh);
-  resolve(lane, rh.hit.geomID, rh.hit.instID[0], rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, rh.hit.u,
-          rh.hit.v, rh.hit.primID);
+  resolve(lane, rh.hit.geomID, rh.hit.instID[0], rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z,
+          rh.hit.u, rh.hit.v, rh.hit.primID);
 }
 
 // Lanes [first, first + N) through one rtcOccludedN; Embree sets tfar = -inf on occluded rays.
 template <int N, typename R, typename Fn>
-void occluded_chunk(const WorldRayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx, Fn&& trace,
-                    std::array<bool, kLanes>& blocked) {
+void occluded_chunk(const WorldRayPacket& p, int first, RTCScene scene, RTCIntersectContext& ctx,
+                    Fn&& trace, std::array<bool, kLanes>& blocked) {
   alignas(64) R r;
   alignas(64) int valid[N];
   fill_rays<N>(p, first, r, valid);
   trace(valid, scene, &ctx, &r);
-  for (int i = 0; i < N; ++i) blocked[std::size_t(first + i)] = valid[i] && r.tfar[i] == -std::numeric_limits<float>::infinity();
+  for (int i = 0; i < N; ++i)
+    blocked[std::size_t(first + i)] =
+        valid[i] && r.tfar[i] == -std::numeric_limits<float>::infinity();
 }
 
 // Lane `lane` (valid) through rtcOccluded1.
@@ -256,7 +268,8 @@ bool occluded_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCInter
   const auto l = std::size_t(lane);
   r.org_x = p.ox[l], r.org_y = p.oy[l], r.org_z = p.oz[l];
   r.dir_x = p.dx[l], r.dir_y = p.dy[l], r.dir_z = p.dz[l];
-  r.tnear = p.tnear[l], r.tfar = p.tfar[l], r.time = 0, r.mask = 0xFFFFFFFFu, r.id = unsigned(lane), r.flags = 0;
+  r.tnear = p.tnear[l], r.tfar = p.tfar[l], r.time = 0, r.mask = 0xFFFFFFFFu, r.id = unsigned(lane),
+  r.flags = 0;
   rtcOccluded1(scene, &ctx, &r);
   return r.tfar == -std::numeric_limits<float>::infinity();
 }
@@ -267,19 +280,25 @@ bool occluded_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCInter
 // or sixteen single rays. A chunk with no valid lane (past the image's edge) is not traced.
 void EmbreeTracer::intersect(const WorldRayPacket& p, WorldHitPacket& h) const {
   RTCIntersectContext ctx = context(p.coherent);
-  auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u, float v, unsigned prim) {
-    resolve(h, lane, g, inst, t, x, y, z, u, v, prim);
-  };
+  auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u,
+                 float v, unsigned prim) { resolve(h, lane, g, inst, t, x, y, z, u, v, prim); };
   for (int first = 0; first < kLanes; first += width_) {
     if (!any_valid(p, first, width_)) {
       for (int i = first; i < first + width_; ++i) h.hit[std::size_t(i)] = false;
       continue;
     }
     switch (width_) {
-      case 16: intersect_chunk<16, RTCRayHit16>(p, first, scene_, ctx, rtcIntersect16, res); break;
-      case 8: intersect_chunk<8, RTCRayHit8>(p, first, scene_, ctx, rtcIntersect8, res); break;
-      case 4: intersect_chunk<4, RTCRayHit4>(p, first, scene_, ctx, rtcIntersect4, res); break;
-      default: intersect_single(p, first, scene_, ctx, res);
+      case 16:
+        intersect_chunk<16, RTCRayHit16>(p, first, scene_, ctx, rtcIntersect16, res);
+        break;
+      case 8:
+        intersect_chunk<8, RTCRayHit8>(p, first, scene_, ctx, rtcIntersect8, res);
+        break;
+      case 4:
+        intersect_chunk<4, RTCRayHit4>(p, first, scene_, ctx, rtcIntersect4, res);
+        break;
+      default:
+        intersect_single(p, first, scene_, ctx, res);
     }
   }
 }
@@ -293,10 +312,17 @@ void EmbreeTracer::occluded(const WorldRayPacket& p, std::array<bool, kLanes>& b
       continue;
     }
     switch (width_) {
-      case 16: occluded_chunk<16, RTCRay16>(p, first, scene_, ctx, rtcOccluded16, blocked); break;
-      case 8: occluded_chunk<8, RTCRay8>(p, first, scene_, ctx, rtcOccluded8, blocked); break;
-      case 4: occluded_chunk<4, RTCRay4>(p, first, scene_, ctx, rtcOccluded4, blocked); break;
-      default: blocked[std::size_t(first)] = occluded_single(p, first, scene_, ctx);
+      case 16:
+        occluded_chunk<16, RTCRay16>(p, first, scene_, ctx, rtcOccluded16, blocked);
+        break;
+      case 8:
+        occluded_chunk<8, RTCRay8>(p, first, scene_, ctx, rtcOccluded8, blocked);
+        break;
+      case 4:
+        occluded_chunk<4, RTCRay4>(p, first, scene_, ctx, rtcOccluded4, blocked);
+        break;
+      default:
+        blocked[std::size_t(first)] = occluded_single(p, first, scene_, ctx);
     }
   }
 }

@@ -12,8 +12,14 @@
 namespace quadrics::renderer {
 
 Framebuffer::Framebuffer(int w, int h)
-    : width(w), height(h), rgb(pixels() * 3, 0.f), alpha(pixels(), 0.f), normal(pixels() * 3, 0.f),
-      depth(pixels(), std::numeric_limits<float>::infinity()), cell(pixels(), -1.f), kind(pixels(), 0.f) {}
+    : width(w),
+      height(h),
+      rgb(pixels() * 3, 0.f),
+      alpha(pixels(), 0.f),
+      normal(pixels() * 3, 0.f),
+      depth(pixels(), std::numeric_limits<float>::infinity()),
+      cell(pixels(), -1.f),
+      kind(pixels(), 0.f) {}
 
 float srgb_encode(float x) {
   x = std::clamp(x, 0.f, 1.f);

@@ -48,7 +48,8 @@ std::string where(const World& world, const Surface& s) {
 void place_plane(const Prototype& p, KdTreeSceneTracer::Placed& pl) {
   const auto& a = p.mesh.vertices[0];
   const auto& c = p.mesh.vertices[2];
-  const Eigen::Vector3d origin = 0.5 * (Eigen::Vector3d(a[0], a[1], a[2]) + Eigen::Vector3d(c[0], c[1], c[2]));
+  const Eigen::Vector3d origin =
+      0.5 * (Eigen::Vector3d(a[0], a[1], a[2]) + Eigen::Vector3d(c[0], c[1], c[2]));
   const auto& b = p.mesh.vertices[1];
   const Eigen::Vector3d ex = Eigen::Vector3d(b[0], b[1], b[2]) - Eigen::Vector3d(a[0], a[1], a[2]);
   const auto& d = p.mesh.vertices[3];
@@ -75,8 +76,9 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
     const Surface& s = world.surfaces[si];
     const Prototype& p = world.prototypes[s.prototype];
     if (p.type != ShapeType::Quadrics && p.type != ShapeType::Plane)
-      fail(where(world, s), std::string("--tracer kdtree traces only quadrics and plane objects, not ") +
-                                to_string(p.type) + " (use --tracer embree)");
+      fail(where(world, s),
+           std::string("--tracer kdtree traces only quadrics and plane objects, not ") +
+               to_string(p.type) + " (use --tracer embree)");
     auto pl = std::make_unique<Placed>();
     pl->surface = si;
     pl->type = p.type;
@@ -98,8 +100,8 @@ KdTreeSceneTracer::~KdTreeSceneTracer() = default;
 
 // The nearest hit on [tnear, tfar] over all surfaces into *nearest (each hit narrows tfar, so
 // later surfaces only look closer), or with `any` whether one exists, returning at the first.
-bool KdTreeSceneTracer::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tnear, double tfar, bool any,
-                              Nearest* nearest) const {
+bool KdTreeSceneTracer::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tnear,
+                              double tfar, bool any, Nearest* nearest) const {
   bool found = false;
   for (const auto& pl : placed_) {
     const Eigen::Vector3d lo = pl->to_object * o;
@@ -115,7 +117,8 @@ bool KdTreeSceneTracer::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d
       found = true;
       tfar = hit->t;
       nearest->t = hit->t;
-      nearest->normal = pl->normal_to_world * Eigen::Vector3d(hit->normal[0], hit->normal[1], hit->normal[2]);
+      nearest->normal =
+          pl->normal_to_world * Eigen::Vector3d(hit->normal[0], hit->normal[1], hit->normal[2]);
       nearest->surface = pl->surface;
       nearest->prim = hit->cell;
       nearest->u = hit->u, nearest->v = hit->v;
@@ -143,7 +146,9 @@ void KdTreeSceneTracer::intersect(const WorldRayPacket& r, WorldHitPacket& h) co
     h.hit[l] = false;
     if (!r.valid[l]) continue;
     Nearest n;
-    if (!trace({r.ox[l], r.oy[l], r.oz[l]}, {r.dx[l], r.dy[l], r.dz[l]}, r.tnear[l], r.tfar[l], false, &n)) continue;
+    if (!trace({r.ox[l], r.oy[l], r.oz[l]}, {r.dx[l], r.dy[l], r.dz[l]}, r.tnear[l], r.tfar[l],
+               false, &n))
+      continue;
     const Eigen::Vector3d nn = n.normal.normalized();
     h.hit[l] = true;
     h.t[l] = float(n.t);
@@ -157,7 +162,8 @@ void KdTreeSceneTracer::intersect(const WorldRayPacket& r, WorldHitPacket& h) co
 void KdTreeSceneTracer::occluded(const WorldRayPacket& r, std::array<bool, kLanes>& blocked) const {
   for (int i = 0; i < kLanes; ++i) {
     const auto l = std::size_t(i);
-    blocked[l] = r.valid[l] && trace({r.ox[l], r.oy[l], r.oz[l]}, {r.dx[l], r.dy[l], r.dz[l]}, r.tnear[l], r.tfar[l], true, nullptr);
+    blocked[l] = r.valid[l] && trace({r.ox[l], r.oy[l], r.oz[l]}, {r.dx[l], r.dy[l], r.dz[l]},
+                                     r.tnear[l], r.tfar[l], true, nullptr);
   }
 }
 

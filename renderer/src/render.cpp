@@ -39,14 +39,18 @@ Aov parse_aov(const std::string& name) {
 Vec3 cell_color(std::uint32_t index) {
   const std::uint64_t h = hash64(0x5eed, index);
   // Bright, saturated-ish colors: each channel in [0.15, 0.95].
-  return {0.15 + 0.8 * uniform01(h), 0.15 + 0.8 * uniform01(mix64(h)), 0.15 + 0.8 * uniform01(mix64(h + 1))};
+  return {0.15 + 0.8 * uniform01(h), 0.15 + 0.8 * uniform01(mix64(h)),
+          0.15 + 0.8 * uniform01(mix64(h + 1))};
 }
 
 Vec3 kind_color(core::CellKind kind) {
   switch (kind) {
-    case core::CellKind::Bivariate: return {0.20, 0.45, 0.85};  // blue, as height fields
-    case core::CellKind::General: return {0.85, 0.30, 0.20};    // red, as general quadrics
-    case core::CellKind::Empty: break;
+    case core::CellKind::Bivariate:
+      return {0.20, 0.45, 0.85};  // blue, as height fields
+    case core::CellKind::General:
+      return {0.85, 0.30, 0.20};  // red, as general quadrics
+    case core::CellKind::Empty:
+      break;
   }
   return {0.5, 0.5, 0.5};
 }
@@ -60,10 +64,12 @@ Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Box3&
   l.lights = scene.lights;
   if (l.lights.empty()) {
     LightDesc key;
-    key.direction = -(-0.5 * camera.forward() + 1.0 * camera.up() - 0.6 * camera.right()).normalized();
+    key.direction =
+        -(-0.5 * camera.forward() + 1.0 * camera.up() - 0.6 * camera.right()).normalized();
     key.intensity = 0.9;
     LightDesc fill;
-    fill.direction = -(-0.3 * camera.forward() + 0.2 * camera.up() + 1.0 * camera.right()).normalized();
+    fill.direction =
+        -(-0.3 * camera.forward() + 0.2 * camera.up() + 1.0 * camera.right()).normalized();
     fill.intensity = 0.25;
     fill.shadows = false;
     l.lights = {key, fill};
@@ -127,7 +133,8 @@ V3f cosine_direction(const V3f& n, float u1, float u2) {
   const V3f t(1 + sign * n.x() * n.x() * a, sign * b, -sign * n.x());
   const V3f bt(b, sign + n.y() * n.y() * a, -n.y());
   const float rad = std::sqrt(u1), phi = 2 * float(M_PI) * u2;
-  return t * (rad * std::cos(phi)) + bt * (rad * std::sin(phi)) + n * std::sqrt(std::max(0.f, 1 - u1));
+  return t * (rad * std::cos(phi)) + bt * (rad * std::sin(phi)) +
+         n * std::sqrt(std::max(0.f, 1 - u1));
 }
 
 // Traces and shades tiles; immutable, shared by every task. eps_ offsets shadow and AO rays from
@@ -135,7 +142,8 @@ V3f cosine_direction(const V3f& n, float u1, float u2) {
 // the hit point, so a ray does not find its own surface, and far below any visible detail.
 class Integrator {
  public:
-  Integrator(const World& w, const Tracer& t, const Camera& c, const Lighting& l, const RenderOptions& o)
+  Integrator(const World& w, const Tracer& t, const Camera& c, const Lighting& l,
+             const RenderOptions& o)
       : world_(w), tracer_(t), camera_(c), lighting_(l), opt_(o), strata_(strata(o.spp)) {
     const double diag = w.bounds.is_empty() ? 1.0 : w.bounds.size().norm();
     eps_ = float(1e-4 * diag);
@@ -148,7 +156,8 @@ class Integrator {
     const int x0 = tx * kTile, y0 = ty * kTile;
     for (int s = 0; s < opt_.spp; ++s)
       for (int by = 0; by < kTile; by += kBlock)
-        for (int bx = 0; bx < kTile; bx += kBlock) packet(x0 + bx, y0 + by, s, x0, y0, sums, counts);
+        for (int bx = 0; bx < kTile; bx += kBlock)
+          packet(x0 + bx, y0 + by, s, x0, y0, sums, counts);
     for (int ly = 0; ly < kTile; ++ly)
       for (int lx = 0; lx < kTile; ++lx) {
         const int x = x0 + lx, y = y0 + ly;
@@ -227,7 +236,8 @@ class Integrator {
       if (!rays.valid[l]) continue;
       any = true;
       SampleRng& rng = primary.rngs[l];
-      rng = SampleRng(opt_.seed, std::uint64_t(y) * std::uint64_t(opt_.width) + std::uint64_t(x), std::uint64_t(s));
+      rng = SampleRng(opt_.seed, std::uint64_t(y) * std::uint64_t(opt_.width) + std::uint64_t(x),
+                      std::uint64_t(s));
       const auto [sx, sy] = subpixel(rng, s);
       primary.center_distance[l] = (sx - 0.5f) * (sx - 0.5f) + (sy - 0.5f) * (sy - 0.5f);
       const V3f d = camera_.direction(x + sx, y + sy).cast<float>();
@@ -259,7 +269,10 @@ class Integrator {
   static V3f mesh_normal(const Prototype& p, const Surface& s, std::uint32_t prim, float u, float v,
                          const V3f& ng) {
     const auto& t = p.mesh.triangles[prim];
-    auto n = [&](int k) { const auto& a = p.mesh.normals[t[std::size_t(k)]]; return Eigen::Vector3d(a[0], a[1], a[2]); };
+    auto n = [&](int k) {
+      const auto& a = p.mesh.normals[t[std::size_t(k)]];
+      return Eigen::Vector3d(a[0], a[1], a[2]);
+    };
     Eigen::Vector3d ns = (1 - u - v) * n(0) + u * n(1) + v * n(2);
     if (!p.baked) ns = s.normal_to_world * ns;
     if (!(ns.norm() > 0)) return ng;
@@ -305,11 +318,16 @@ class Integrator {
 
   // The color of each lit lane: ambient (scaled by the lane's AO) plus every light's share.
   void shade(const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
-             std::array<SampleRng, kLanes>& rngs, std::array<V3f, kLanes>& color, RayCounts& counts) const {
+             std::array<SampleRng, kLanes>& rngs, std::array<V3f, kLanes>& color,
+             RayCounts& counts) const {
     std::array<float, kLanes> ao;
     ao.fill(1.f);
     if (lighting_.ao_samples > 0) ambient_occlusion(pts, lit, rngs, ao, counts);
-    for (int i = 0; i < kLanes; ++i) color[std::size_t(i)] = lit[std::size_t(i)] ? V3f(pts[std::size_t(i)].albedo * float(lighting_.ambient) * ao[std::size_t(i)]) : V3f::Zero();
+    for (int i = 0; i < kLanes; ++i)
+      color[std::size_t(i)] =
+          lit[std::size_t(i)]
+              ? V3f(pts[std::size_t(i)].albedo * float(lighting_.ambient) * ao[std::size_t(i)])
+              : V3f::Zero();
     for (const LightDesc& light : lighting_.lights) add_light(light, pts, lit, color, counts);
   }
 
@@ -336,15 +354,17 @@ class Integrator {
   static V3f blinn_phong(const ShadePoint& sp, const V3f& L, const V3f& lc) {
     const float ndl = sp.ns.dot(L);
     const V3f h = (L + sp.view).normalized();
-    const float spec = float(sp.material->specular) * std::pow(std::max(0.f, sp.ns.dot(h)), float(sp.material->shininess));
+    const float spec = float(sp.material->specular) *
+                       std::pow(std::max(0.f, sp.ns.dot(h)), float(sp.material->shininess));
     return (sp.albedo * ndl + V3f::Constant(spec)).cwiseProduct(lc);
   }
 
   // One light's share, added to `color`: lanes it faces send a shadow ray toward it (one packet),
   // and the unblocked ones get its Lambert + Blinn-Phong. The shadow ray starts eps_ off the
   // surface and, for a point light, stops short of the light by a relative 1e-4 and eps_.
-  void add_light(const LightDesc& light, const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
-                 std::array<V3f, kLanes>& color, RayCounts& counts) const {
+  void add_light(const LightDesc& light, const std::array<ShadePoint, kLanes>& pts,
+                 const std::array<bool, kLanes>& lit, std::array<V3f, kLanes>& color,
+                 RayCounts& counts) const {
     WorldRayPacket shadow;
     // Incoherent on purpose: Embree 3.13.5 loops forever in coherent rtcOccluded16 on scenes
     // mixing a top-level user geometry with instanced ones (seen with bunny_error_levels.json).
@@ -357,7 +377,8 @@ class Integrator {
       const ShadePoint& sp = pts[l];
       seen[l] = light_sample(light, sp);
       if (seen[l].irradiance <= 0 || !light.shadows) continue;
-      set_ray(shadow, l, sp.p + eps_ * sp.ng, seen[l].to_light, seen[l].distance * (1 - 1e-4f) - eps_);
+      set_ray(shadow, l, sp.p + eps_ * sp.ng, seen[l].to_light,
+              seen[l].distance * (1 - 1e-4f) - eps_);
       any = true;
     }
     std::array<bool, kLanes> blocked{};
@@ -376,8 +397,9 @@ class Integrator {
   // Per lit lane, the fraction of ao_samples cosine-weighted rays about the shading normal that
   // escape within ao_distance. One packet per AO sample, its lanes' directions drawn from each
   // lane's own stream.
-  void ambient_occlusion(const std::array<ShadePoint, kLanes>& pts, const std::array<bool, kLanes>& lit,
-                         std::array<SampleRng, kLanes>& rngs, std::array<float, kLanes>& ao, RayCounts& counts) const {
+  void ambient_occlusion(const std::array<ShadePoint, kLanes>& pts,
+                         const std::array<bool, kLanes>& lit, std::array<SampleRng, kLanes>& rngs,
+                         std::array<float, kLanes>& ao, RayCounts& counts) const {
     std::array<int, kLanes> open{};
     for (int j = 0; j < lighting_.ao_samples; ++j) {
       WorldRayPacket r;
@@ -398,7 +420,8 @@ class Integrator {
         open[std::size_t(i)] += r.valid[std::size_t(i)] && !blocked[std::size_t(i)];
       }
     }
-    for (int i = 0; i < kLanes; ++i) ao[std::size_t(i)] = float(open[std::size_t(i)]) / float(lighting_.ao_samples);
+    for (int i = 0; i < kLanes; ++i)
+      ao[std::size_t(i)] = float(open[std::size_t(i)]) / float(lighting_.ao_samples);
   }
 
   const World& world_;
@@ -416,7 +439,9 @@ class Integrator {
 void show_aov(Framebuffer& fb, Aov aov) {
   if (aov == Aov::Normal) {
     for (std::size_t i = 0; i < fb.pixels(); ++i)
-      for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = (0.5f * fb.normal[3 * i + std::size_t(c)] + 0.5f) * fb.alpha[i];
+      for (int c = 0; c < 3; ++c)
+        fb.rgb[3 * i + std::size_t(c)] =
+            (0.5f * fb.normal[3 * i + std::size_t(c)] + 0.5f) * fb.alpha[i];
   } else if (aov == Aov::Depth) {
     float lo = std::numeric_limits<float>::infinity(), hi = 0;
     for (std::size_t i = 0; i < fb.pixels(); ++i)
@@ -431,8 +456,8 @@ void show_aov(Framebuffer& fb, Aov aov) {
 
 }  // namespace
 
-Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera, const Lighting& lighting,
-                   const RenderOptions& opt, RenderStats& stats) {
+Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera,
+                   const Lighting& lighting, const RenderOptions& opt, RenderStats& stats) {
   if (opt.width < 1 || opt.height < 1) fail("render", "image size must be positive");
   if (opt.spp < 1) fail("render", "--spp must be at least 1");
   Framebuffer fb(opt.width, opt.height);
@@ -444,14 +469,15 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
-      RayCounts counts;  // summed locally, added to the shared atomics once per range
-      for (int t = range.begin(); t != range.end(); ++t) {
-        integrator.tile(t % tiles_x, t / tiles_x, fb, counts);
-        bar.advance();
-      }
-      primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
+          RayCounts counts;  // summed locally, added to the shared atomics once per range
+          for (int t = range.begin(); t != range.end(); ++t) {
+            integrator.tile(t % tiles_x, t / tiles_x, fb, counts);
+            bar.advance();
+          }
+          primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
+        });
   });
   bar.finish();
   stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

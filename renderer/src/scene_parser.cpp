@@ -15,10 +15,14 @@ namespace quadrics::renderer {
 
 const char* to_string(ShapeType t) {
   switch (t) {
-    case ShapeType::Quadrics: return "quadrics";
-    case ShapeType::Mesh: return "mesh";
-    case ShapeType::Plane: return "plane";
-    case ShapeType::Sphere: return "sphere";
+    case ShapeType::Quadrics:
+      return "quadrics";
+    case ShapeType::Mesh:
+      return "mesh";
+    case ShapeType::Plane:
+      return "plane";
+    case ShapeType::Sphere:
+      return "sphere";
   }
   return "unknown";
 }
@@ -30,14 +34,22 @@ using Json = nlohmann::json;
 // What a value is, as messages say it: "expected a number, got a string".
 const char* type_name(const Json& j) {
   switch (j.type()) {
-    case Json::value_t::null: return "null";
-    case Json::value_t::object: return "an object";
-    case Json::value_t::array: return "an array";
-    case Json::value_t::string: return "a string";
-    case Json::value_t::boolean: return "a boolean";
-    case Json::value_t::discarded: return "nothing";
-    case Json::value_t::binary: return "binary data";
-    default: return "a number";
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::object:
+      return "an object";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::string:
+      return "a string";
+    case Json::value_t::boolean:
+      return "a boolean";
+    case Json::value_t::discarded:
+      return "nothing";
+    case Json::value_t::binary:
+      return "binary data";
+    default:
+      return "a number";
   }
 }
 
@@ -46,7 +58,8 @@ const char* type_name(const Json& j) {
 // type and range, and fail naming that path.
 class Parser {
  public:
-  Parser(std::string name, std::filesystem::path base) : name_(std::move(name)), base_(std::move(base)) {}
+  Parser(std::string name, std::filesystem::path base)
+      : name_(std::move(name)), base_(std::move(base)) {}
 
   // Throws "<file>: <path>: <problem>", or "<file>: <problem>" for the document itself.
   [[noreturn]] void fail(const std::string& path, const std::string& problem) const {
@@ -54,7 +67,8 @@ class Parser {
   }
 
   // Rejects keys outside `allowed` ("comment" is always allowed, as JSON has no comments).
-  void check_object(const Json& j, const std::string& path, std::initializer_list<const char*> allowed) const {
+  void check_object(const Json& j, const std::string& path,
+                    std::initializer_list<const char*> allowed) const {
     if (!j.is_object()) fail(path, std::string("expected an object, got ") + type_name(j));
     std::set<std::string> ok(allowed.begin(), allowed.end());
     ok.insert("comment");
@@ -90,11 +104,12 @@ class Parser {
   }
   int integer(const Json& j, const std::string& path, int lo, int hi) const {
     if (!j.is_number_integer() && !j.is_number_unsigned())
-      fail(path, std::string("expected an integer, got ") + (j.is_number() ? j.dump() : type_name(j)));
+      fail(path,
+           std::string("expected an integer, got ") + (j.is_number() ? j.dump() : type_name(j)));
     const auto v = j.get<long long>();
     if (v < lo || v > hi)
-      fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
-                     std::to_string(v));
+      fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                     "], got " + std::to_string(v));
     return int(v);
   }
   bool boolean(const Json& j, const std::string& path) const {
@@ -133,7 +148,8 @@ class Parser {
     const std::filesystem::path f = string(j, path);
     const std::filesystem::path resolved = f.is_absolute() ? f : base_ / f;
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(resolved, ec)) fail(path, "no such file '" + resolved.string() + "'");
+    if (!std::filesystem::is_regular_file(resolved, ec))
+      fail(path, "no such file '" + resolved.string() + "'");
     return resolved;
   }
 
@@ -176,7 +192,8 @@ class Parser {
       }
     }
     const double det = a.linear().determinant();
-    if (!(std::abs(det) > 1e-12) || !std::isfinite(det)) fail(path, "singular transform (determinant " + std::to_string(det) + ")");
+    if (!(std::abs(det) > 1e-12) || !std::isfinite(det))
+      fail(path, "singular transform (determinant " + std::to_string(det) + ")");
     return a;
   }
 
@@ -204,7 +221,8 @@ class Parser {
     if (t == "mesh") return ShapeType::Mesh;
     if (t == "plane") return ShapeType::Plane;
     if (t == "sphere") return ShapeType::Sphere;
-    fail(path, "unknown object type \"" + t + "\" (expected quadrics, mesh, plane, sphere or instances)");
+    fail(path,
+         "unknown object type \"" + t + "\" (expected quadrics, mesh, plane, sphere or instances)");
   }
 
   // A plain object: its shape, material and one transform. The keys allowed depend on the type;
@@ -217,10 +235,18 @@ class Parser {
     ShapeDesc& s = o.shape;
     s.type = shape_type(j["type"], join(path, "type"));
     switch (s.type) {
-      case ShapeType::Quadrics: check_object(j, path, {"type", "file", "error", "smooth", "material", "transform"}); break;
-      case ShapeType::Mesh: check_object(j, path, {"type", "file", "smooth", "material", "transform"}); break;
-      case ShapeType::Plane: check_object(j, path, {"type", "size", "material", "transform"}); break;
-      case ShapeType::Sphere: check_object(j, path, {"type", "center", "radius", "material", "transform"}); break;
+      case ShapeType::Quadrics:
+        check_object(j, path, {"type", "file", "error", "smooth", "material", "transform"});
+        break;
+      case ShapeType::Mesh:
+        check_object(j, path, {"type", "file", "smooth", "material", "transform"});
+        break;
+      case ShapeType::Plane:
+        check_object(j, path, {"type", "size", "material", "transform"});
+        break;
+      case ShapeType::Sphere:
+        check_object(j, path, {"type", "center", "radius", "material", "transform"});
+        break;
     }
     if (s.type == ShapeType::Quadrics || s.type == ShapeType::Mesh) {
       if (!j.contains("file")) fail(path, "missing \"file\"");
@@ -228,17 +254,22 @@ class Parser {
     }
     if (j.contains("error")) {
       s.error = number(j["error"], join(path, "error"));
-      if (!(*s.error >= 0 && *s.error <= 1)) fail(join(path, "error"), "expected a fraction of the diagonal in [0, 1], got " + j["error"].dump());
+      if (!(*s.error >= 0 && *s.error <= 1))
+        fail(join(path, "error"),
+             "expected a fraction of the diagonal in [0, 1], got " + j["error"].dump());
     }
     if (j.contains("smooth")) s.smooth = boolean(j["smooth"], join(path, "smooth"));
     if (j.contains("size")) s.size = positive(j["size"], join(path, "size"));
     if (j.contains("center")) s.center = vec3(j["center"], join(path, "center"));
     if (j.contains("radius")) s.radius = positive(j["radius"], join(path, "radius"));
-    if (s.type == ShapeType::Plane) o.material.color = {0.75, 0.75, 0.75}, o.material.specular = 0;
-    else o.material.color = {0.8, 0.62, 0.45};
+    if (s.type == ShapeType::Plane)
+      o.material.color = {0.75, 0.75, 0.75}, o.material.specular = 0;
+    else
+      o.material.color = {0.8, 0.62, 0.45};
     if (j.contains("material")) o.material = material_ref(j["material"], join(path, "material"));
-    o.transforms.push_back(j.contains("transform") ? transform(j["transform"], join(path, "transform"))
-                                                   : Affine::Identity());
+    o.transforms.push_back(j.contains("transform")
+                               ? transform(j["transform"], join(path, "transform"))
+                               : Affine::Identity());
     return o;
   }
 
@@ -251,13 +282,17 @@ class Parser {
     o.path = path;
     o.instanced = true;
     const Affine local = o.transforms.front();
-    const Affine outer = j.contains("transform") ? transform(j["transform"], join(path, "transform")) : Affine::Identity();
+    const Affine outer = j.contains("transform")
+                             ? transform(j["transform"], join(path, "transform"))
+                             : Affine::Identity();
     std::vector<Affine> placements;
     if (j.contains("transforms")) {
       const Json& t = j["transforms"];
       const std::string tp = join(path, "transforms");
-      if (!t.is_array()) fail(tp, std::string("expected an array of transforms, got ") + type_name(t));
-      for (std::size_t i = 0; i < t.size(); ++i) placements.push_back(transform(t[i], index(tp, i)));
+      if (!t.is_array())
+        fail(tp, std::string("expected an array of transforms, got ") + type_name(t));
+      for (std::size_t i = 0; i < t.size(); ++i)
+        placements.push_back(transform(t[i], index(tp, i)));
     }
     if (j.contains("grid")) grid(j["grid"], join(path, "grid"), placements);
     if (placements.empty()) fail(path, "no placements: give \"transforms\" or \"grid\"");
@@ -274,15 +309,19 @@ class Parser {
     const Json& c = j["count"];
     const std::string cp = join(path, "count");
     if (!c.is_array() || c.size() != 3) fail(cp, "expected 3 integers");
-    const int nx = integer(c[0], index(cp, 0), 1, 10000), ny = integer(c[1], index(cp, 1), 1, 10000),
+    const int nx = integer(c[0], index(cp, 0), 1, 10000),
+              ny = integer(c[1], index(cp, 1), 1, 10000),
               nz = integer(c[2], index(cp, 2), 1, 10000);
     // Each placement becomes an Embree instance (a transform and a BVH leaf): a typo in a count
     // must not ask for unbounded memory.
     if (double(nx) * ny * nz > 1e7) fail(cp, "more than 10 million instances");
-    const Vec3 spacing = j.contains("spacing") ? vec3(j["spacing"], join(path, "spacing")) : Vec3(1, 1, 1);
-    const Vec3 center = j.contains("center") ? vec3(j["center"], join(path, "center")) : Vec3(0, 0, 0);
+    const Vec3 spacing =
+        j.contains("spacing") ? vec3(j["spacing"], join(path, "spacing")) : Vec3(1, 1, 1);
+    const Vec3 center =
+        j.contains("center") ? vec3(j["center"], join(path, "center")) : Vec3(0, 0, 0);
     const bool yaw = j.contains("random_yaw") && boolean(j["random_yaw"], join(path, "random_yaw"));
-    const auto seed = std::uint64_t(j.contains("seed") ? integer(j["seed"], join(path, "seed"), 0, 1 << 30) : 1);
+    const auto seed =
+        std::uint64_t(j.contains("seed") ? integer(j["seed"], join(path, "seed"), 0, 1 << 30) : 1);
     std::uint64_t k = 0;
     for (int z = 0; z < nz; ++z)
       for (int y = 0; y < ny; ++y)
@@ -291,7 +330,8 @@ class Parser {
                             (z - 0.5 * (nz - 1)) * spacing.z());
           Affine a = Affine::Identity();
           a.translate(center + offset);
-          if (yaw) a.rotate(Eigen::AngleAxisd(2 * M_PI * uniform01(hash64(seed, k)), Vec3::UnitY()));
+          if (yaw)
+            a.rotate(Eigen::AngleAxisd(2 * M_PI * uniform01(hash64(seed, k)), Vec3::UnitY()));
           out.push_back(a);
         }
   }
@@ -304,9 +344,11 @@ class Parser {
     if (j.contains("up")) c.up = direction(j["up"], join(path, "up"));
     if (j.contains("fov")) {
       c.fov = number(j["fov"], join(path, "fov"));
-      if (!(c.fov > 0 && c.fov < 180)) fail(join(path, "fov"), "expected degrees in (0, 180), got " + j["fov"].dump());
+      if (!(c.fov > 0 && c.fov < 180))
+        fail(join(path, "fov"), "expected degrees in (0, 180), got " + j["fov"].dump());
     }
-    if (c.eye && c.look_at && !((*c.eye - *c.look_at).norm() > 0)) fail(path, "eye and look_at coincide");
+    if (c.eye && c.look_at && !((*c.eye - *c.look_at).norm() > 0))
+      fail(path, "eye and look_at coincide");
     return c;
   }
 
@@ -339,7 +381,8 @@ class Parser {
       fail(join(path, "type"), "unknown light type \"" + t + "\" (expected directional or point)");
     }
     if (j.contains("color")) l.color = color(j["color"], join(path, "color"));
-    if (j.contains("intensity")) l.intensity = non_negative(j["intensity"], join(path, "intensity"));
+    if (j.contains("intensity"))
+      l.intensity = non_negative(j["intensity"], join(path, "intensity"));
     if (j.contains("shadows")) l.shadows = boolean(j["shadows"], join(path, "shadows"));
     return l;
   }
@@ -361,12 +404,16 @@ class Parser {
     if (j.contains("lights")) {
       const Json& l = j["lights"];
       if (!l.is_array()) fail("lights", std::string("expected an array, got ") + type_name(l));
-      for (std::size_t i = 0; i < l.size(); ++i) s.lights.push_back(light(l[i], index("lights", i)));
+      for (std::size_t i = 0; i < l.size(); ++i)
+        s.lights.push_back(light(l[i], index("lights", i)));
     }
     if (j.contains("materials")) {
       const Json& m = j["materials"];
-      if (!m.is_object()) fail("materials", std::string("expected an object (name -> material), got ") + type_name(m));
-      for (auto it = m.begin(); it != m.end(); ++it) materials_[it.key()] = material(it.value(), "materials." + it.key());
+      if (!m.is_object())
+        fail("materials",
+             std::string("expected an object (name -> material), got ") + type_name(m));
+      for (auto it = m.begin(); it != m.end(); ++it)
+        materials_[it.key()] = material(it.value(), "materials." + it.key());
     }
     if (!j.contains("objects")) fail("", "missing \"objects\"");
     const Json& o = j["objects"];
@@ -389,7 +436,8 @@ class Parser {
 
 }  // namespace
 
-SceneDesc parse_scene(std::string_view text, const std::string& name, const std::filesystem::path& base_dir) {
+SceneDesc parse_scene(std::string_view text, const std::string& name,
+                      const std::filesystem::path& base_dir) {
   Json j;
   try {
     j = Json::parse(text.begin(), text.end());
@@ -424,9 +472,13 @@ SceneDesc scene_for_input(const std::filesystem::path& file) {
   o.shape.file = file;
   o.material.color = {0.8, 0.62, 0.45};
   o.transforms.push_back(Affine::Identity());
-  if (ext == ".qsm") o.shape.type = ShapeType::Quadrics;
-  else if (ext == ".off" || ext == ".ply" || ext == ".obj") o.shape.type = ShapeType::Mesh;
-  else fail(file.string(), "unknown input type '" + ext + "' (expected .json, .qsm, .off, .ply or .obj)");
+  if (ext == ".qsm")
+    o.shape.type = ShapeType::Quadrics;
+  else if (ext == ".off" || ext == ".ply" || ext == ".obj")
+    o.shape.type = ShapeType::Mesh;
+  else
+    fail(file.string(),
+         "unknown input type '" + ext + "' (expected .json, .qsm, .off, .ply or .obj)");
   s.objects.push_back(std::move(o));
   return s;
 }

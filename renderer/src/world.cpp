@@ -34,7 +34,9 @@ Box3 mesh_bounds(const io::TriangleMesh& m) {
 // Area-weighted vertex normals (the cross products' lengths are twice the areas).
 void compute_vertex_normals(io::TriangleMesh& m) {
   std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
-  auto vert = [&](std::uint32_t i) { return Vec3(m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]); };
+  auto vert = [&](std::uint32_t i) {
+    return Vec3(m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]);
+  };
   for (const auto& t : m.triangles) {
     const Vec3 f = (vert(t[1]) - vert(t[0])).cross(vert(t[2]) - vert(t[0]));
     for (std::uint32_t i : t) n[i] += f;
@@ -85,7 +87,7 @@ Affine ground_transform(const Box3& b, const Vec3& up_in) {
 }
 
 // Exactly the identity (isApprox with precision 0 compares exactly).
-bool is_identity(const Affine& a) { return a.matrix().isApprox(Eigen::Matrix4d::Identity(), 0) ; }
+bool is_identity(const Affine& a) { return a.matrix().isApprox(Eigen::Matrix4d::Identity(), 0); }
 
 // Turns objects into prototypes and surfaces, reading each file once: objects naming the same
 // .qsm share its Model, objects naming the same mesh copy it from one read.
@@ -132,11 +134,13 @@ class Loader {
     }
     if (p.type == ShapeType::Mesh || p.type == ShapeType::Plane) {
       p.bounds = mesh_bounds(p.mesh);
-      w.geometry_bytes += p.mesh.vertices.size() * 12 + p.mesh.triangles.size() * 12 + p.mesh.normals.size() * 12;
+      w.geometry_bytes +=
+          p.mesh.vertices.size() * 12 + p.mesh.triangles.size() * 12 + p.mesh.normals.size() * 12;
     }
     // Planes stay out of the bounds: they are sized from them, and would swamp the framing.
     if (p.type != ShapeType::Plane)
-      for (const Affine& t : o.transforms) w.bounds.extend(transformed(p.bounds, p.baked ? Affine::Identity() : t));
+      for (const Affine& t : o.transforms)
+        w.bounds.extend(transformed(p.bounds, p.baked ? Affine::Identity() : t));
     w.prototypes.push_back(std::move(p));
   }
 
@@ -165,8 +169,10 @@ class Loader {
       case ShapeType::Mesh: {
         p.mesh = *mesh(o.shape.file);
         if (p.mesh.triangles.empty()) fail(o.shape.file.string(), "mesh has no triangles");
-        if (!o.shape.smooth) p.mesh.normals.clear();
-        else if (p.mesh.normals.size() != p.mesh.vertices.size()) compute_vertex_normals(p.mesh);
+        if (!o.shape.smooth)
+          p.mesh.normals.clear();
+        else if (p.mesh.normals.size() != p.mesh.vertices.size())
+          compute_vertex_normals(p.mesh);
         break;
       }
       case ShapeType::Plane:
@@ -210,7 +216,8 @@ World load_world(const SceneDesc& scene, const WorldOptions& options) {
 }
 
 Box3 file_bounds(const std::filesystem::path& file, std::optional<double> error) {
-  if (util::lower_extension(file) == ".qsm") return core::CellSet::cut(core::load_model(file), error)->input_bounds();
+  if (util::lower_extension(file) == ".qsm")
+    return core::CellSet::cut(core::load_model(file), error)->input_bounds();
   return mesh_bounds(io::read_mesh(file));
 }
 

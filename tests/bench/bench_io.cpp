@@ -11,18 +11,20 @@
 #include <stdexcept>
 #include <string>
 
-#include "io/triangle_mesh.hpp"
 #include "io/cloud_io.hpp"
+#include "io/triangle_mesh.hpp"
 #include "mesh/sampler.hpp"
 
 namespace quadrics {
 namespace {
 
-const std::filesystem::path kBunny = std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
+const std::filesystem::path kBunny =
+    std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
 
 void write_ascii_ply(const std::filesystem::path& path, const io::PointCloud& c) {
   std::string text = "ply\nformat ascii 1.0\nelement vertex " + std::to_string(c.size()) + "\n";
-  for (const char* n : {"x", "y", "z", "nx", "ny", "nz"}) text += std::string("property float ") + n + "\n";
+  for (const char* n : {"x", "y", "z", "nx", "ny", "nz"})
+    text += std::string("property float ") + n + "\n";
   text += "end_header\n";
   char number[32];
   for (std::size_t i = 0; i < c.size(); ++i) {
@@ -43,12 +45,15 @@ struct BenchFiles {
   BenchFiles() {
     if (!std::filesystem::exists(kBunny))
       throw std::runtime_error(kBunny.string() + " missing: run scenes/fetch-data.sh");
-    dir = std::filesystem::temp_directory_path() / ("quadrics_bench_io_" + std::to_string(::getpid()));
+    dir = std::filesystem::temp_directory_path() /
+          ("quadrics_bench_io_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     bunny = io::read_mesh(kBunny);
     binary_5m = dir / "bunny_5m.ply";
-    io::write_ply_cloud(binary_5m, mesh::sample_mesh(bunny, {.count = 5'000'000, .noise = 0, .seed = 1}));
-    const io::PointCloud small = mesh::sample_mesh(bunny, {.count = 1'000'000, .noise = 0, .seed = 2});
+    io::write_ply_cloud(binary_5m,
+                        mesh::sample_mesh(bunny, {.count = 5'000'000, .noise = 0, .seed = 1}));
+    const io::PointCloud small =
+        mesh::sample_mesh(bunny, {.count = 1'000'000, .noise = 0, .seed = 2});
     ascii_1m = dir / "bunny_1m_ascii.ply";
     write_ascii_ply(ascii_1m, small);
     xyz_1m = dir / "bunny_1m.xyz";
@@ -76,8 +81,12 @@ void read_benchmark(benchmark::State& state, const std::filesystem::path& path) 
                           static_cast<std::int64_t>(std::filesystem::file_size(path)));
 }
 
-void BM_ReadBinaryPly5M(benchmark::State& state) { read_benchmark(state, BenchFiles::get().binary_5m); }
-void BM_ReadAsciiPly1M(benchmark::State& state) { read_benchmark(state, BenchFiles::get().ascii_1m); }
+void BM_ReadBinaryPly5M(benchmark::State& state) {
+  read_benchmark(state, BenchFiles::get().binary_5m);
+}
+void BM_ReadAsciiPly1M(benchmark::State& state) {
+  read_benchmark(state, BenchFiles::get().ascii_1m);
+}
 void BM_ReadXyz1M(benchmark::State& state) { read_benchmark(state, BenchFiles::get().xyz_1m); }
 
 void BM_WriteBinaryPly5M(benchmark::State& state) {
@@ -89,7 +98,8 @@ void BM_WriteBinaryPly5M(benchmark::State& state) {
 void BM_SampleBunny5M(benchmark::State& state) {
   const io::TriangleMesh& bunny = BenchFiles::get().bunny;
   for (auto _ : state) {
-    const io::PointCloud c = mesh::sample_mesh(bunny, {.count = 5'000'000, .noise = 0.001, .seed = 3});
+    const io::PointCloud c =
+        mesh::sample_mesh(bunny, {.count = 5'000'000, .noise = 0.001, .seed = 3});
     benchmark::DoNotOptimize(c.x.data());
   }
 }

@@ -11,12 +11,12 @@
 #include <optional>
 #include <random>
 
-#include "util/progress.hpp"
-#include "util/memory.hpp"
 #include "io/triangle_mesh.hpp"
-#include "reconstruct/normals.hpp"
 #include "mesh/sampler.hpp"
+#include "reconstruct/normals.hpp"
 #include "reconstruct/spatial_index.hpp"
+#include "util/memory.hpp"
+#include "util/progress.hpp"
 
 namespace quadrics {
 namespace {
@@ -70,7 +70,8 @@ void BM_Nearest16InLeafOrder(benchmark::State& state) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1024), [&](const auto& r) {
       std::vector<std::uint32_t> ids;
       std::vector<float> d2;
-      for (std::size_t o = r.begin(); o < r.end(); ++o) index.nearest(cloud.point(order[o]), 16, ids, d2);
+      for (std::size_t o = r.begin(); o < r.end(); ++o)
+        index.nearest(cloud.point(order[o]), 16, ids, d2);
     });
   }
   state.SetItemsProcessed(state.iterations() * 1'000'000);

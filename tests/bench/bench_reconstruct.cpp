@@ -14,8 +14,8 @@
 #include <stdexcept>
 
 #include "io/triangle_mesh.hpp"
-#include "reconstruct/reconstruct.hpp"
 #include "mesh/sampler.hpp"
+#include "reconstruct/reconstruct.hpp"
 
 namespace quadrics {
 namespace {
@@ -91,7 +91,15 @@ void BM_ThesisTable(benchmark::State& state) {
 }
 BENCHMARK(BM_ThesisTable)
     ->ArgName("error_1e3")
-    ->Arg(300)->Arg(200)->Arg(100)->Arg(50)->Arg(25)->Arg(13)->Arg(5)->Arg(3)->Arg(1)
+    ->Arg(300)
+    ->Arg(200)
+    ->Arg(100)
+    ->Arg(50)
+    ->Arg(25)
+    ->Arg(13)
+    ->Arg(5)
+    ->Arg(3)
+    ->Arg(1)
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

@@ -16,22 +16,22 @@
 
 #include <algorithm>
 #include <atomic>
-#include <vector>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "embree_quadrics/embree_quadrics.hpp"
-#include "quadric_core/intersect_packet.hpp"
-#include "quadric_core/model.hpp"
-#include "mesh/polygonize.hpp"
 #include "io/triangle_mesh.hpp"
-#include "reconstruct/reconstruct.hpp"
+#include "mesh/polygonize.hpp"
 #include "mesh/sampler.hpp"
+#include "quadric_core/intersect_packet.hpp"
 #include "quadric_core/kdtree_tracer.hpp"
+#include "quadric_core/model.hpp"
+#include "reconstruct/reconstruct.hpp"
 
 namespace {
 
@@ -127,11 +127,12 @@ Setup& setup() {
       so.count = 1'000'000;
       quadrics::core::ReconstructOptions ro;
       ro.error = 0.001;
-      s.model = quadrics::reconstruction::reconstruct(quadrics::mesh::sample_mesh(s.truth_mesh, so), ro);
+      s.model =
+          quadrics::reconstruction::reconstruct(quadrics::mesh::sample_mesh(s.truth_mesh, so), ro);
     }
     const long long before = s.embree_bytes.current;
     s.geometry = std::make_unique<embree_quadrics::QuadricGeometry>(s.device.get(), s.model,
-                                                                     s.model.options.error);
+                                                                    s.model.options.error);
     s.quadrics.scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
     s.geometry->attach(s.quadrics.scene->get());
     s.quadrics.scene->commit();
@@ -146,10 +147,11 @@ Setup& setup() {
     s.device.check();
     s.camera = std::make_unique<Camera>(s.geometry->bounds());
     s.shadow_tnear = float(1e-4 * s.geometry->bounds().diagonal());
-    std::fprintf(stderr, "bench_render: %zu quadric cells (packet kernel %s), %zu ground-truth "
-                 "triangles, %zu exported triangles\n", s.geometry->cells().size(),
-                 quadrics::core::best_packet_kernel().name, s.truth_mesh.triangles.size(),
-                 s.export_mesh.triangles.size());
+    std::fprintf(stderr,
+                 "bench_render: %zu quadric cells (packet kernel %s), %zu ground-truth "
+                 "triangles, %zu exported triangles\n",
+                 s.geometry->cells().size(), quadrics::core::best_packet_kernel().name,
+                 s.truth_mesh.triangles.size(), s.export_mesh.triangles.size());
     return owned;
   }();
   return *instance;
@@ -159,16 +161,17 @@ Setup& setup() {
 template <typename TileFn>
 long long over_tiles(TileFn tile) {
   std::atomic<long long> hits{0};
-  tbb::parallel_for(tbb::blocked_range2d<int>(0, kWidth, kTile, 0, kWidth, kTile),
-                    [&](const tbb::blocked_range2d<int>& r) {
-                      long long h = 0;
-                      for (int ty = r.rows().begin(); ty < r.rows().end(); ty += kTile)
-                        for (int tx = r.cols().begin(); tx < r.cols().end(); tx += kTile)
-                          h += tile(tx, ty, std::min(tx + kTile, r.cols().end()),
-                                    std::min(ty + kTile, r.rows().end()));
-                      hits += h;
-                    },
-                    tbb::simple_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range2d<int>(0, kWidth, kTile, 0, kWidth, kTile),
+      [&](const tbb::blocked_range2d<int>& r) {
+        long long h = 0;
+        for (int ty = r.rows().begin(); ty < r.rows().end(); ty += kTile)
+          for (int tx = r.cols().begin(); tx < r.cols().end(); tx += kTile)
+            h += tile(tx, ty, std::min(tx + kTile, r.cols().end()),
+                      std::min(ty + kTile, r.rows().end()));
+        hits += h;
+      },
+      tbb::simple_partitioner());
   return hits;
 }
 
@@ -272,7 +275,9 @@ long long trace_p8(RTCScene scene, const Target* shadow_of) {
 long long trace_p16(RTCScene scene, const Target* shadow_of) {
   return trace_packets<4, 4, RTCRayHit16>(
       scene, shadow_of,
-      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) { rtcIntersect16(v, s, c, p); },
+      [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) {
+        rtcIntersect16(v, s, c, p);
+      },
       [](int* v, RTCScene s, RTCIntersectContext* c, RTCRay16* r) { rtcOccluded16(v, s, c, r); });
 }
 
@@ -284,7 +289,8 @@ long long trace_kdtree(const Target* shadow_of) {
       for (int x = x0; x < x1; ++x) {
         PixelRay pr;
         if (!pixel_ray(shadow_of, x, y, pr)) continue;
-        const quadrics::Ray ray{{pr.org[0], pr.org[1], pr.org[2]}, {pr.dir[0], pr.dir[1], pr.dir[2]}};
+        const quadrics::Ray ray{{pr.org[0], pr.org[1], pr.org[2]},
+                                {pr.dir[0], pr.dir[1], pr.dir[2]}};
         h += shadow_of ? tracer.occluded(ray, pr.tnear, INFINITY)
                        : tracer.intersect(ray, pr.tnear, INFINITY).has_value();
       }
@@ -307,7 +313,7 @@ using Results = std::map<std::string, double>;  // benchmark name -> Mrays/s
 struct Case {
   const char* name;
   long long (*trace)(const Target* shadow_of);  // shadow_of: null for primary rays
-  Target Setup::*target;                          // the geometry traced
+  Target Setup::*target;                        // the geometry traced
   bool shadow;
 };
 
@@ -327,7 +333,8 @@ void run(benchmark::State& state, const Case& c) {
   long long hits = 0;
   for (auto _ : state) hits = c.trace(shadow_of);
   const double rays = c.shadow ? double((s.*c.target).shadow_rays) : double(kWidth) * kWidth;
-  state.counters["Mrays/s"] = benchmark::Counter(rays * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mrays/s"] =
+      benchmark::Counter(rays * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["hit%"] = 100.0 * double(hits) / rays;
 }
 
@@ -365,9 +372,10 @@ void print_summary(const Results& r) {
                                      get((k + "/exported_mesh/embree_packet16").c_str()));
     const double kd = get((k + "/quadrics/kdtree").c_str());
     if (packets > 0 && truth > 0 && exported > 0 && kd > 0)
-      std::printf("summary: %s rays: quadric packets %.2f Mrays/s = %.2fx ground-truth triangles "
-                  "(floor 0.75), %.2fx exported triangles, %.2fx kD-tree (floor 4)\n",
-                  kind, packets, packets / truth, packets / exported, packets / kd);
+      std::printf(
+          "summary: %s rays: quadric packets %.2f Mrays/s = %.2fx ground-truth triangles "
+          "(floor 0.75), %.2fx exported triangles, %.2fx kD-tree (floor 4)\n",
+          kind, packets, packets / truth, packets / exported, packets / kd);
   }
   const Setup& s = setup();
   for (const auto& [name, t] : {std::pair<const char*, const Target*>{"quadric cells", &s.quadrics},

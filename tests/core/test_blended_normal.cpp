@@ -41,7 +41,8 @@ std::shared_ptr<const core::CellSet> cell_set(std::vector<core::LeafCell> cells)
 core::Quadric plane_in(const core::LocalFrame& f, double k) {
   const double s = f.inv_scale;
   // F = (x_l / s + cx) * -k + (z_l / s + cz)
-  return core::Quadric{{0, 0, 0, -k / (2 * s), 0, 0, 0, 0, 1 / (2 * s), f.center[2] - k * f.center[0]}};
+  return core::Quadric{
+      {0, 0, 0, -k / (2 * s), 0, 0, 0, 0, 1 / (2 * s), f.center[2] - k * f.center[0]}};
 }
 
 TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
@@ -62,7 +63,8 @@ TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
     const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     for (double& x : d) x /= len;
     const Vec3 p{c[0] + 0.3 * d[0], c[1] + 0.3 * d[1], c[2] + 0.3 * d[2]};
-    const std::uint32_t in = std::uint32_t((p[0] >= 0.5) | ((p[1] >= 0.5) << 1) | ((p[2] >= 0.5) << 2));
+    const std::uint32_t in =
+        std::uint32_t((p[0] >= 0.5) | ((p[1] >= 0.5) << 1) | ((p[2] >= 0.5) << 2));
     EXPECT_LT(angle_deg(blender.normal(in, p), d), 1e-6);
   }
 }
@@ -70,7 +72,7 @@ TEST(NormalBlender, AgreeingCellsGiveTheExactNormal) {
 TEST(NormalBlender, KinkIsSmoothedAcrossTheFaceAndUntouchedInside) {
   // Two cells meeting at x = 0: z = 0 on the left, z = 0.2 x on the right (11.3 degrees apart).
   std::vector<core::LeafCell> cells{cell({-1, -1, -1}, {0, 1, 1}), cell({0, -1, -1}, {1, 1, 1}),
-                              cell({5, 5, 5}, {6, 6, 6})};
+                                    cell({5, 5, 5}, {6, 6, 6})};
   cells[0].surface.quadric = plane_in(cells[0].surface.frame, 0.0);
   cells[1].surface.quadric = plane_in(cells[1].surface.frame, 0.2);
   cells[2].surface.quadric = plane_in(cells[2].surface.frame, 0.0);

@@ -100,8 +100,10 @@ class BruteForce {
       if (m <= a || m >= b) break;
       const LD fm = f(m);
       if (fm == 0) return m;
-      if (sign(fm) == sign(fa)) a = m, fa = fm;
-      else b = m;
+      if (sign(fm) == sign(fa))
+        a = m, fa = fm;
+      else
+        b = m;
     }
     return 0.5L * (a + b);
   }
@@ -110,8 +112,10 @@ class BruteForce {
   LD ternary_min(LD a, LD b, int s) const {
     for (int it = 0; it < 200 && b - a > 0; ++it) {
       const LD m1 = a + (b - a) / 3, m2 = b - (b - a) / 3;
-      if (s * f(m1) < s * f(m2)) b = m2;
-      else a = m1;
+      if (s * f(m1) < s * f(m2))
+        b = m2;
+      else
+        a = m1;
     }
     return 0.5L * (a + b);
   }
@@ -153,10 +157,19 @@ class BruteForce {
 // ---------------------------------------------------------------------------------------------
 // Random cases.
 
-enum class Shape { General, Plane, ParallelPlanes, Cone, Cylinder, Ellipsoid, Hyperboloid,
-                   HeightField, NearPlane };
-constexpr Shape kShapes[] = {Shape::General,   Shape::Plane,       Shape::ParallelPlanes,
-                             Shape::Cone,      Shape::Cylinder,    Shape::Ellipsoid,
+enum class Shape {
+  General,
+  Plane,
+  ParallelPlanes,
+  Cone,
+  Cylinder,
+  Ellipsoid,
+  Hyperboloid,
+  HeightField,
+  NearPlane
+};
+constexpr Shape kShapes[] = {Shape::General,     Shape::Plane,       Shape::ParallelPlanes,
+                             Shape::Cone,        Shape::Cylinder,    Shape::Ellipsoid,
                              Shape::Hyperboloid, Shape::HeightField, Shape::NearPlane};
 
 enum class RayKind { Toward, Inside, Grazing, AlongFace, Clipped };
@@ -165,7 +178,7 @@ struct Case {
   core::ClippedQuadric cell;
   Ray ray;
   double tnear = 0, tfar = kInf;
-  Vec3 anchor;  // a point of the surface inside the box (model coordinates)
+  Vec3 anchor;         // a point of the surface inside the box (model coordinates)
   int face_axis = -1;  // rays along a face: the ray lies exactly in a face normal to this axis
 };
 
@@ -201,8 +214,7 @@ class CaseGenerator {
 
   Vec3 point_in_box(const Box3& b, double margin = 0) {
     Vec3 p;
-    for (int i = 0; i < 3; ++i)
-      p[i] = b.lo[i] + b.extent(i) * uniform(-margin, 1 + margin);
+    for (int i = 0; i < 3; ++i) p[i] = b.lo[i] + b.extent(i) * uniform(-margin, 1 + margin);
     return p;
   }
 
@@ -221,7 +233,9 @@ class CaseGenerator {
           for (int j = i; j < 3; ++j) H(i, j) = H(j, i) = uniform(-1, 1);
         g = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
         break;
-      case Shape::Plane: g = unit(); break;
+      case Shape::Plane:
+        g = unit();
+        break;
       case Shape::NearPlane:  // a plane with a tiny quadratic part: A ~ 0 for most rays
         g = unit();
         H = diag(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)) * log_uniform(1e-14, 1e-6);
@@ -241,8 +255,8 @@ class CaseGenerator {
         H = diag(1, 1, -m);
         if (pick(2)) {
           const double phi = uniform(0, 6.283185307179586), z = uniform(-0.5, 0.5);
-          const Vec3 off = R * Vec3(std::cos(phi) * std::sqrt(m) * z,
-                                    std::sin(phi) * std::sqrt(m) * z, z);
+          const Vec3 off =
+              R * Vec3(std::cos(phi) * std::sqrt(m) * z, std::sin(phi) * std::sqrt(m) * z, z);
           g = 2 * H * off;
         }
         break;
@@ -260,7 +274,7 @@ class CaseGenerator {
         const Mat3 C = diag(1 / (ax[0] * ax[0]), 1 / (ax[1] * ax[1]), 1 / (ax[2] * ax[2]));
         const Vec3 dir = unit();
         const Vec3 off = dir / std::sqrt(dir.dot(C * dir));  // a - center, on the surface
-        H = C, g = 2 * C * off, k = 0;  // (x-a+off)^T C (x-a+off) - 1
+        H = C, g = 2 * C * off, k = 0;                       // (x-a+off)^T C (x-a+off) - 1
         break;
       }
       case Shape::Hyperboloid: {
@@ -319,12 +333,13 @@ class CaseGenerator {
         origin = target - diag * uniform(1, 3) * dir;
         break;
       }
-      case RayKind::Inside: origin = point_in_box(b); break;
+      case RayKind::Inside:
+        origin = point_in_box(b);
+        break;
       case RayKind::Grazing: {
         // Tangent to the surface at the anchor, offset along the normal by a tiny amount.
-        const auto gl = cs.cell.quadric.gradient((cs.anchor[0] - fc[0]) * s,
-                                                 (cs.anchor[1] - fc[1]) * s,
-                                                 (cs.anchor[2] - fc[2]) * s);
+        const auto gl = cs.cell.quadric.gradient(
+            (cs.anchor[0] - fc[0]) * s, (cs.anchor[1] - fc[1]) * s, (cs.anchor[2] - fc[2]) * s);
         Vec3 n(gl[0], gl[1], gl[2]);
         if (n.norm() == 0) n = unit();
         n.normalize();
@@ -439,9 +454,9 @@ void check(const Case& cs, Tally& tally) {
     const Vec3 got(k->gradient[0], k->gradient[1], k->gradient[2]);
     // Relative to the gradient's scale in the cell (near a cone apex it vanishes).
     const auto& q = cs.cell.quadric.c;
-    const double coef = std::max({std::abs(q[0]), std::abs(q[1]), std::abs(q[2]), std::abs(q[3]),
-                                  std::abs(q[4]), std::abs(q[5]), std::abs(q[6]), std::abs(q[7]),
-                                  std::abs(q[8])});
+    const double coef =
+        std::max({std::abs(q[0]), std::abs(q[1]), std::abs(q[2]), std::abs(q[3]), std::abs(q[4]),
+                  std::abs(q[5]), std::abs(q[6]), std::abs(q[7]), std::abs(q[8])});
     if ((got - expect).norm() > 1e-6 * expect.norm() + 1e-9 * coef * f.inv_scale) {
       char buf[256];
       std::snprintf(buf, sizeof buf, "gradient (%g %g %g) expected (%g %g %g)", got[0], got[1],
@@ -484,8 +499,8 @@ void expect_clean(const Tally& t, const char* what) {
   EXPECT_GT(t.hits, t.cases / 10);
   EXPECT_GT(t.misses, 0);
   EXPECT_LT(t.tangent + t.boundary, t.cases / 20 + 5);
-  std::printf("%s: %d cases, %d hits, %d misses, %d tangent, %d boundary\n", what, t.cases,
-              t.hits, t.misses, t.tangent, t.boundary);
+  std::printf("%s: %d cases, %d hits, %d misses, %d tangent, %d boundary\n", what, t.cases, t.hits,
+              t.misses, t.tangent, t.boundary);
 }
 
 TEST(KernelVsBruteForce, RaysTowardCells) {
@@ -499,8 +514,8 @@ TEST(KernelVsBruteForce, GrazingRays) {
   EXPECT_EQ(t.failures, 0) << t.first_failure;
   EXPECT_GT(t.hits, t.cases / 5);
   EXPECT_LT(t.tangent + t.boundary, t.cases / 10);
-  std::printf("grazing: %d cases, %d hits, %d tangent, %d boundary\n", t.cases, t.hits,
-              t.tangent, t.boundary);
+  std::printf("grazing: %d cases, %d hits, %d tangent, %d boundary\n", t.cases, t.hits, t.tangent,
+              t.boundary);
 }
 TEST(KernelVsBruteForce, RaysAlongBoxFaces) {
   expect_clean(run_batch(4, RayKind::AlongFace, 200, 1e-3, 1.0, 1.0), "along faces");
@@ -666,8 +681,8 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
       // Model F = n.(x - p) = n.(local / s + center - p): g = n / s, k = n.(center - p).
       const Vec3 ctr(c->frame.center[0], c->frame.center[1], c->frame.center[2]);
       const double s = c->frame.inv_scale;
-      c->quadric.c = {0, 0, 0, 0.5 * n[0] / s, 0, 0, 0.5 * n[1] / s, 0, 0.5 * n[2] / s,
-                      n.dot(ctr - p)};
+      c->quadric.c = {
+          0, 0, 0, 0.5 * n[0] / s, 0, 0, 0.5 * n[1] / s, 0, 0.5 * n[2] / s, n.dot(ctr - p)};
     }
     const Vec3 eye(U(rng) * 3 - 1, U(rng) * 3 - 1, -2 - U(rng));
     Ray r;
@@ -681,7 +696,8 @@ TEST(Kernel, FaceToleranceIsSmallButClosesCracks) {
   EXPECT_EQ(cracks, 0);
   EXPECT_GT(hits, 19000);
   // And the tolerance is tiny: a surface point 1e-7 of the cell outside the box is rejected.
-  core::ClippedQuadric c = unit_cell(core::Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});  // z = 0.25
+  core::ClippedQuadric c =
+      unit_cell(core::Quadric{{0, 0, 0, 0, 0, 0, 0, 0, 0.5, -0.25}});  // z = 0.25
   c.box.hi[0] = 0.1;
   EXPECT_TRUE(core::intersect_ray(c, Ray{{0.1, 0, -1}, {0, 0, 1}}, 0, kInf));
   EXPECT_TRUE(core::intersect_ray(c, Ray{{0.1 + 1e-10, 0, -1}, {0, 0, 1}}, 0, kInf));

@@ -66,9 +66,10 @@ core::Model hand_built() {
   split(m, 1, 1);
   split(m, 2, 2);
   split(m, 4, 0);
-  const core::CellKind kinds[] = {core::CellKind::General,   core::CellKind::General,   core::CellKind::Bivariate,
-                            core::CellKind::Bivariate, core::CellKind::General,   core::CellKind::Bivariate,
-                            core::CellKind::Empty,     core::CellKind::Bivariate, core::CellKind::Bivariate};
+  const core::CellKind kinds[] = {
+      core::CellKind::General,   core::CellKind::General,   core::CellKind::Bivariate,
+      core::CellKind::Bivariate, core::CellKind::General,   core::CellKind::Bivariate,
+      core::CellKind::Empty,     core::CellKind::Bivariate, core::CellKind::Bivariate};
   const double errors[] = {0.5, 0.2, 0.05, 0.01, 0.08, 0.004, 0, 0.002, 0.003};
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
     const core::TreeNode fresh = make_node(m.nodes[i].box(), kinds[i], errors[i], m.nodes[i].depth);
@@ -96,8 +97,8 @@ TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
   EXPECT_EQ(cut_nodes(m, 0.3), (V{1, 2}));
   EXPECT_EQ(cut_nodes(m, 0.1), (V{3, 4, 2}));
   EXPECT_EQ(cut_nodes(m, 0.05), (V{3, 7, 8, 2}));
-  EXPECT_EQ(cut_nodes(m, 0.01), (V{3, 7, 8, 5}));  // the empty leaf 6 is skipped
-  EXPECT_EQ(cut_nodes(m, 0.0), (V{3, 7, 8, 5}));   // leaves stop the descent
+  EXPECT_EQ(cut_nodes(m, 0.01), (V{3, 7, 8, 5}));          // the empty leaf 6 is skipped
+  EXPECT_EQ(cut_nodes(m, 0.0), (V{3, 7, 8, 5}));           // leaves stop the descent
   EXPECT_EQ(cut_nodes(m, std::nullopt), (V{3, 7, 8, 5}));  // no level: the finest cut
   // The diagonal scales the level: errors are absolute, levels are fractions of it.
   core::Model scaled = m;
@@ -105,7 +106,7 @@ TEST(Cut, StopsAtFirstNodeMeetingTheLevel) {
   EXPECT_EQ(cut_nodes(scaled, 0.15), (V{1, 2}));
 
   const core::CutCounts c = m.counts(0.1);
-  EXPECT_EQ(c.general, 1u);  // node 4
+  EXPECT_EQ(c.general, 1u);    // node 4
   EXPECT_EQ(c.bivariate, 2u);  // nodes 3, 2
   EXPECT_EQ(c.total(), 3u);
   EXPECT_EQ(m.counts(0.01).bivariate, 4u);
@@ -252,23 +253,23 @@ TEST(ModelFile, LayoutMatchesTheSpec) {
   EXPECT_EQ(le32(b, 28), 4u);  // leaf count (u64)
   EXPECT_EQ(le_f64(b, 36), 2.5);
   EXPECT_EQ(le_f64(b, 44), -1.0);
-  EXPECT_EQ(le_f64(b, 68), 1.0);     // diagonal
-  EXPECT_EQ(le32(b, 76), 1234u);     // point count
-  EXPECT_EQ(le_f64(b, 84), 0.01);    // error
-  EXPECT_EQ(le32(b, 92), 3u);        // max depth
-  EXPECT_EQ(le32(b, 96), 15u);       // min points
-  EXPECT_EQ(le_f64(b, 100), 0.75);   // alpha
-  EXPECT_EQ(le32(b, 108), 1u);       // gaussian
-  EXPECT_EQ(le32(b, 112), 1u);       // point median
+  EXPECT_EQ(le_f64(b, 68), 1.0);    // diagonal
+  EXPECT_EQ(le32(b, 76), 1234u);    // point count
+  EXPECT_EQ(le_f64(b, 84), 0.01);   // error
+  EXPECT_EQ(le32(b, 92), 3u);       // max depth
+  EXPECT_EQ(le32(b, 96), 15u);      // min points
+  EXPECT_EQ(le_f64(b, 100), 0.75);  // alpha
+  EXPECT_EQ(le32(b, 108), 1u);      // gaussian
+  EXPECT_EQ(le32(b, 112), 1u);      // point median
   const std::size_t node1 = 120 + 192;
   EXPECT_EQ(le_f64(b, node1 + 24), 0.5);  // node 1 box hi x (split at 0.5)
   EXPECT_EQ(le_f64(b, node1 + 80), m.nodes[1].surface.quadric.c[0]);
-  EXPECT_EQ(le32(b, node1 + 160), 2u);                    // kind general
-  EXPECT_EQ(le_f64(b, node1 + 168), 0.2);                 // error
+  EXPECT_EQ(le32(b, node1 + 160), 2u);     // kind general
+  EXPECT_EQ(le_f64(b, node1 + 168), 0.2);  // error
   EXPECT_EQ(le32(b, node1 + 176), m.nodes[1].first_child);
-  EXPECT_EQ(std::uint8_t(b[node1 + 180]), 1u);            // split axis
-  EXPECT_EQ(std::uint8_t(b[node1 + 181]), 1u);            // depth
-  EXPECT_EQ(le_f64(b, node1 + 184), 0.5);                 // split
+  EXPECT_EQ(std::uint8_t(b[node1 + 180]), 1u);  // split axis
+  EXPECT_EQ(std::uint8_t(b[node1 + 181]), 1u);  // depth
+  EXPECT_EQ(le_f64(b, node1 + 184), 0.5);       // split
   const std::size_t leaf2 = 120 + 9 * 192 + 2 * 168;
   EXPECT_EQ(le32(b, leaf2 + 160), 1u);  // bivariate
   EXPECT_EQ(le32(b, leaf2 + 164), 8u);  // node 8
@@ -379,10 +380,14 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
       {"huge node count", [](auto& b) { put64(b, 20, 1ull << 60); }, "truncated: header", false},
       {"huge leaf count", [](auto& b) { put64(b, 28, ~0ull); }, "truncated: header", false},
       {"fewer leaves", [](auto& b) { put64(b, 28, 3); }, "trailing bytes", false},
-      {"no nodes", [&](auto& b) { put64(b, 20, 0); put64(b, 28, 0); b.resize(N + 4); },
+      {"no nodes",
+       [&](auto& b) {
+         put64(b, 20, 0);
+         put64(b, 28, 0);
+         b.resize(N + 4);
+       },
        "no root node"},
-      {"flipped bit", [&](auto& b) { b[node(2, 80)] ^= std::byte(1); }, "checksum mismatch",
-       false},
+      {"flipped bit", [&](auto& b) { b[node(2, 80)] ^= std::byte(1); }, "checksum mismatch", false},
       {"scale", [](auto& b) { put_f64(b, 36, 0); }, "transform scale is not finite and positive"},
       {"scale inf", [](auto& b) { put_f64(b, 36, INFINITY); },
        "transform scale is not finite and positive"},
@@ -434,7 +439,11 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
       {"leaf other kind", [&](auto& b) { put32(b, leaf(0, 160), 2); },
        "corrupt: leaf 0 disagrees with its node 3"},
       // Leaf records follow Model::cells() order and count.
-      {"leaf order", [&](auto& b) { put32(b, leaf(1, 164), 8); put32(b, leaf(2, 164), 7); },
+      {"leaf order",
+       [&](auto& b) {
+         put32(b, leaf(1, 164), 8);
+         put32(b, leaf(2, 164), 7);
+       },
        "corrupt: leaf 1 refers to node 8, expected node 7"},
       {"leaf on empty node", [&](auto& b) { put32(b, leaf(3, 164), 6); },
        "corrupt: leaf 3 refers to node 6, expected node 5"},
@@ -544,7 +553,8 @@ TEST(ModelFile, MissingFileIsAClearError) {
 // `test_core --gtest_also_run_disabled_tests --gtest_filter=*WriteFuzzCorpus*` when the
 // format version changes).
 TEST(ModelFile, FuzzCorpusSeedsLoad) {
-  const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
+  const std::filesystem::path dir =
+      std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
   ASSERT_TRUE(std::filesystem::exists(dir / "tree.qsm"));
   EXPECT_EQ(core::load_model(dir / "tree.qsm").nodes.size(), 9u);
   EXPECT_EQ(core::load_model(dir / "root.qsm").cells().size(), 1u);
@@ -557,7 +567,8 @@ void write_file(const std::filesystem::path& p, const std::vector<std::byte>& b)
 }
 
 TEST(ModelFile, DISABLED_WriteFuzzCorpus) {
-  const std::filesystem::path dir = std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
+  const std::filesystem::path dir =
+      std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
   std::filesystem::create_directories(dir);
   const auto tree = core::serialize_model(hand_built(), "tree.qsm");
   write_file(dir / "tree.qsm", tree);

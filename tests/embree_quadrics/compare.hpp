@@ -17,9 +17,9 @@ struct Agreement {
 };
 
 // Shadow rays from the reference hit points toward a point light above the camera.
-inline std::vector<TestRay> shadow_rays(const std::vector<TestRay>& primary,
-                                        const std::vector<std::optional<quadrics::core::TracerHit>>& hits,
-                                        const quadrics::Box3& box) {
+inline std::vector<TestRay> shadow_rays(
+    const std::vector<TestRay>& primary,
+    const std::vector<std::optional<quadrics::core::TracerHit>>& hits, const quadrics::Box3& box) {
   const double diag = box.diagonal();
   const std::array<double, 3> light{box.hi[0] + diag, box.hi[1] + 2 * diag, box.hi[2] + diag};
   std::vector<TestRay> out;
@@ -43,8 +43,8 @@ inline std::vector<TestRay> shadow_rays(const std::vector<TestRay>& primary,
   return out;
 }
 
-inline Agreement compare_with_reference(const quadrics::core::Model& model, std::optional<double> level,
-                                        int width) {
+inline Agreement compare_with_reference(const quadrics::core::Model& model,
+                                        std::optional<double> level, int width) {
   embree_quadrics::Device device("threads=1");
   embree_quadrics::QuadricGeometry geometry(device.get(), model, level);
   embree_quadrics::Scene scene(device.get());

@@ -58,7 +58,8 @@ void reject_filter(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] == 0) continue;
     ++ctx->calls;
-    const bool facing = RTCHitN_Ng_z(args->hit, args->N, i) * RTCRayN_dir_z(args->ray, args->N, i) < 0;
+    const bool facing =
+        RTCHitN_Ng_z(args->hit, args->N, i) * RTCRayN_dir_z(args->ray, args->N, i) < 0;
     if (RTCHitN_primID(args->hit, args->N, i) == ctx->rejected_prim ||
         (ctx->reject_front_faces && facing))
       args->valid[i] = 0;
@@ -91,11 +92,20 @@ RTCRayHit trace_in_packet(RTCScene scene, RTCIntersectContext* ctx, const TestRa
 RTCRayHit trace_with(Api api, RTCScene scene, RTCIntersectContext* ctx, const TestRay& r) {
   switch (api) {
     case Api::Packet4:
-      return trace_in_packet<4, RTCRayHit4>(scene, ctx, r, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit4* p) { rtcIntersect4(v, s, c, p); });
+      return trace_in_packet<4, RTCRayHit4>(
+          scene, ctx, r, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit4* p) {
+            rtcIntersect4(v, s, c, p);
+          });
     case Api::Packet8:
-      return trace_in_packet<8, RTCRayHit8>(scene, ctx, r, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* p) { rtcIntersect8(v, s, c, p); });
+      return trace_in_packet<8, RTCRayHit8>(
+          scene, ctx, r, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* p) {
+            rtcIntersect8(v, s, c, p);
+          });
     case Api::Packet16:
-      return trace_in_packet<16, RTCRayHit16>(scene, ctx, r, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) { rtcIntersect16(v, s, c, p); });
+      return trace_in_packet<16, RTCRayHit16>(
+          scene, ctx, r, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) {
+            rtcIntersect16(v, s, c, p);
+          });
     default: {
       RTCRayHit rh = plugin_test::to_rayhit(r);
       rtcIntersect1(scene, ctx, &rh);
@@ -213,8 +223,9 @@ TEST(Geometry, BadInputIsRejectedWithAMessage) {
   EXPECT_THROW(quadrics::core::ModelTransform(0.0, {0, 0, 0}), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), nullptr), std::runtime_error);
   EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), model, -1.0), std::runtime_error);
-  EXPECT_THROW(embree_quadrics::QuadricGeometry(device.get(), std::filesystem::path("/nonexistent.qsm")),
-               std::runtime_error);
+  EXPECT_THROW(
+      embree_quadrics::QuadricGeometry(device.get(), std::filesystem::path("/nonexistent.qsm")),
+      std::runtime_error);
   // Empty cells are dropped; primIDs index the non-empty ones.
   std::vector<quadrics::core::LeafCell> cells = model.cells();
   cells.insert(cells.begin(), quadrics::core::LeafCell{});

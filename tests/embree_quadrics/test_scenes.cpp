@@ -77,7 +77,8 @@ TEST(Instancing, TwoInstancesHitWithWorldNormals) {
       // World hit point and world normal: Ng is in object space; the inverse transpose of a
       // rotation times uniform scale is the rotation (up to scale).
       const TestRay& r = rays[i];
-      const std::array<double, 3> p{r.org[0] + hits[i].t * r.dir[0], r.org[1] + hits[i].t * r.dir[1],
+      const std::array<double, 3> p{r.org[0] + hits[i].t * r.dir[0],
+                                    r.org[1] + hits[i].t * r.dir[1],
                                     r.org[2] + hits[i].t * r.dir[2]};
       const auto c = xf[k].apply({0.5, 0.5, 0.5});
       const auto zero = xf[k].apply({0, 0, 0});
@@ -101,8 +102,8 @@ unsigned add_quad(RTCDevice device, RTCScene scene, float z, float lo, float hi)
                                                         RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
   const float verts[12] = {lo, lo, z, hi, lo, z, hi, hi, z, lo, hi, z};
   std::copy(verts, verts + 12, v);
-  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(mesh, RTC_BUFFER_TYPE_INDEX, 0,
-                                                             RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
+  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      mesh, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
   const unsigned tris[6] = {0, 1, 2, 0, 2, 3};
   std::copy(tris, tris + 6, idx);
   rtcCommitGeometry(mesh);
@@ -114,7 +115,7 @@ unsigned add_quad(RTCDevice device, RTCScene scene, float z, float lo, float hi)
 TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
   embree_quadrics::Device device("threads=1");
   embree_quadrics::Scene scene(device.get());
-  const unsigned ground = add_quad(device.get(), scene.get(), 0.5f, -5, 5);  // cuts the sphere
+  const unsigned ground = add_quad(device.get(), scene.get(), 0.5f, -5, 5);      // cuts the sphere
   const unsigned lid = add_quad(device.get(), scene.get(), 0.95f, 0.55f, 0.7f);  // above part of it
   embree_quadrics::QuadricGeometry geometry(device.get(), quadrics::test::sphere_model(8));
   const unsigned sphere = geometry.attach(scene.get());
@@ -128,10 +129,10 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
   };
   const double top = 0.5 + std::sqrt(0.35 * 0.35 - 0.1 * 0.1);  // sphere at (0.4, 0.5)
   const std::vector<Case> cases = {
-      {0.6f, 0.6f, lid, 10 - 0.95},         // the lid shadows the sphere top
-      {0.4f, 0.5f, sphere, 10 - top},       // sphere above the ground
-      {0.95f, 0.95f, ground, 10 - 0.5},     // outside the sphere: the ground
-      {0.5f, 0.5f, sphere, 10 - 0.85},      // sphere pole
+      {0.6f, 0.6f, lid, 10 - 0.95},      // the lid shadows the sphere top
+      {0.4f, 0.5f, sphere, 10 - top},    // sphere above the ground
+      {0.95f, 0.95f, ground, 10 - 0.5},  // outside the sphere: the ground
+      {0.5f, 0.5f, sphere, 10 - 0.85},   // sphere pole
   };
   std::vector<TestRay> rays;
   for (const Case& c : cases) {
@@ -147,7 +148,8 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
       EXPECT_NEAR(hits[i].t, cases[i].t, 1e-5) << "case " << i;
     }
     // Occlusion sees either kind too.
-    const auto occ = plugin_test::occluded_embree(scene.get(), rays, api == Api::Stream ? Api::Single : api);
+    const auto occ =
+        plugin_test::occluded_embree(scene.get(), rays, api == Api::Stream ? Api::Single : api);
     for (std::size_t i = 0; i < cases.size(); ++i) EXPECT_TRUE(occ[i]);
   }
   // Below the ground, looking up at the sphere's lower half through nothing else.

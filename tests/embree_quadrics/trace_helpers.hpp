@@ -9,8 +9,8 @@
 #include <cstring>
 #include <vector>
 
-#include "quadric_core/vecmath.hpp"
 #include "quadric_core/kdtree_tracer.hpp"
+#include "quadric_core/vecmath.hpp"
 
 namespace plugin_test {
 
@@ -40,8 +40,8 @@ inline std::vector<TestRay> camera_rays(const quadrics::Box3& box, int width,
                                         std::array<double, 3> from_dir = {0.3, 0.45, 1.0},
                                         double fov_tan = 0.35) {
   const std::array<double, 3> c{box.center(0), box.center(1), box.center(2)};
-  double len = std::sqrt(from_dir[0] * from_dir[0] + from_dir[1] * from_dir[1] +
-                         from_dir[2] * from_dir[2]);
+  double len =
+      std::sqrt(from_dir[0] * from_dir[0] + from_dir[1] * from_dir[1] + from_dir[2] * from_dir[2]);
   std::array<double, 3> w{-from_dir[0] / len, -from_dir[1] / len, -from_dir[2] / len};
   const double dist = 1.6 * box.diagonal();
   const std::array<double, 3> eye{c[0] - w[0] * dist, c[1] - w[1] * dist, c[2] - w[2] * dist};
@@ -117,7 +117,8 @@ void trace_packets(RTCScene scene, const std::vector<TestRay>& rays, std::vector
   }
 }
 
-inline std::vector<TestHit> trace_embree(RTCScene scene, const std::vector<TestRay>& rays, Api api) {
+inline std::vector<TestHit> trace_embree(RTCScene scene, const std::vector<TestRay>& rays,
+                                         Api api) {
   std::vector<TestHit> out(rays.size());
   switch (api) {
     case Api::Single:
@@ -130,16 +131,22 @@ inline std::vector<TestHit> trace_embree(RTCScene scene, const std::vector<TestR
       }
       break;
     case Api::Packet4:
-      trace_packets<4, RTCRayHit4>(scene, rays, out, [](int* v, RTCScene s, RTCIntersectContext* c,
-                                                        RTCRayHit4* p) { rtcIntersect4(v, s, c, p); });
+      trace_packets<4, RTCRayHit4>(scene, rays, out,
+                                   [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit4* p) {
+                                     rtcIntersect4(v, s, c, p);
+                                   });
       break;
     case Api::Packet8:
-      trace_packets<8, RTCRayHit8>(scene, rays, out, [](int* v, RTCScene s, RTCIntersectContext* c,
-                                                        RTCRayHit8* p) { rtcIntersect8(v, s, c, p); });
+      trace_packets<8, RTCRayHit8>(scene, rays, out,
+                                   [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* p) {
+                                     rtcIntersect8(v, s, c, p);
+                                   });
       break;
     case Api::Packet16:
-      trace_packets<16, RTCRayHit16>(scene, rays, out, [](int* v, RTCScene s, RTCIntersectContext* c,
-                                                          RTCRayHit16* p) { rtcIntersect16(v, s, c, p); });
+      trace_packets<16, RTCRayHit16>(
+          scene, rays, out, [](int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) {
+            rtcIntersect16(v, s, c, p);
+          });
       break;
     case Api::Stream: {
       std::vector<RTCRayHit> stream(rays.size());
@@ -156,7 +163,8 @@ inline std::vector<TestHit> trace_embree(RTCScene scene, const std::vector<TestR
 }
 
 // rtcOccluded through the chosen entry point; true = occluded.
-inline std::vector<bool> occluded_embree(RTCScene scene, const std::vector<TestRay>& rays, Api api) {
+inline std::vector<bool> occluded_embree(RTCScene scene, const std::vector<TestRay>& rays,
+                                         Api api) {
   std::vector<bool> out(rays.size());
   auto fill = [&](auto& p, int W, std::size_t base, int* valid) {
     for (int i = 0; i < W; ++i) {

@@ -17,7 +17,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const quadrics::Ray ray{{0.5, 0.5, -1}, {0.01, 0.02, 1}};
     for (const auto& cell : model.cells(model.options.error))
       (void)quadrics::core::intersect_ray(cell.surface, ray, 0, 1e30);
-    for (const auto& cell : model.cells()) (void)quadrics::core::intersect_ray(cell.surface, ray, 0, 1e30);
+    for (const auto& cell : model.cells())
+      (void)quadrics::core::intersect_ray(cell.surface, ray, 0, 1e30);
     // Re-saving a loaded model must succeed (save validates with the same rules).
     (void)quadrics::core::serialize_model(model, "fuzz.qsm");
   } catch (const std::runtime_error&) {

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "io/triangle_mesh.hpp"
 #include "io/cloud_io.hpp"
+#include "io/triangle_mesh.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);

@@ -11,7 +11,8 @@ namespace quadrics {
 namespace {
 
 std::filesystem::path temp_file(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("quadrics_io_" + std::to_string(::getpid()) + "_" + name);
+  return std::filesystem::temp_directory_path() /
+         ("quadrics_io_" + std::to_string(::getpid()) + "_" + name);
 }
 
 renderer::Framebuffer random_framebuffer(int w, int h) {
@@ -65,7 +66,7 @@ TEST(ImageIo, PngIsCompositedOverTheBackgroundInSrgb) {
   EXPECT_NEAR(back.fb.rgb[0], 1.f, 1e-6);  // red background
   EXPECT_NEAR(back.fb.rgb[1], 0.f, 1e-6);
   EXPECT_NEAR(back.fb.rgb[3], renderer::srgb_encode(0.18f), 0.5 / 255);  // ~0.46, not 0.18
-  EXPECT_NEAR(back.fb.rgb[6], 1.f, 0.5 / 255);                 // 0.5 + 0.5 * red
+  EXPECT_NEAR(back.fb.rgb[6], 1.f, 0.5 / 255);                           // 0.5 + 0.5 * red
   EXPECT_NEAR(back.fb.rgb[7], renderer::srgb_encode(0.5f), 0.5 / 255);
   EXPECT_NEAR(back.fb.rgb[9], 0.f, 1e-6);
 }
@@ -82,7 +83,8 @@ TEST(ImageIo, ErrorsNameTheFile) {
     image_io::write_image("/tmp/x.bmpx", renderer::Framebuffer(1, 1), Vec3(0, 0, 0));
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("/tmp/x.bmpx: unknown image format"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/tmp/x.bmpx: unknown image format"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(image_io::read_image("/nonexistent/dir/a.exr"), std::runtime_error);
 }

@@ -1,8 +1,8 @@
 // read_mesh / write_mesh: the CGAL bunny, OBJ via tinyobjloader, round trips, bad input.
 #include <filesystem>
 
-#include "test_support/io_util.hpp"
 #include "io/triangle_mesh.hpp"
+#include "test_support/io_util.hpp"
 
 namespace quadrics {
 namespace {
@@ -58,7 +58,8 @@ TEST(MeshIo, RoundTripsEveryFormat) {
 
 TEST(MeshIo, PlyMeshWithOtherEncodingsAndQuads) {
   const io::TriangleMesh m = io::parse_mesh(
-      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float "
+      "z\n"
       "element face 1\nproperty list uchar uint vertex_index\nend_header\n"
       "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
       io::MeshFormat::ply, "q.ply");
@@ -69,37 +70,47 @@ TEST(MeshIo, PlyMeshWithOtherEncodingsAndQuads) {
 TEST(MeshIoErrors, BadInput) {
   test::TempDir dir;
   EXPECT_ERROR_CONTAINS(io::read_mesh(dir.file("none.off")), "none.off: cannot open");
-  EXPECT_ERROR_CONTAINS(io::read_mesh(dir.write("m.stl", "solid x\n")), "m.stl: unknown mesh format");
-  EXPECT_ERROR_CONTAINS(io::write_mesh(dir.file("m.stl"), quad_and_triangle()), "m.stl: unknown mesh format");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", io::MeshFormat::off, "x.off"),
-                        "x.off: face 0 has 2 vertices");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", io::MeshFormat::off, "x.off"),
-                        "vertex index -1 out of range");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n99999999999999999999 0 1\n",
-                                   io::MeshFormat::off, "x.off"),
-                        "bad vertex count");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n5 0 1 2\n", io::MeshFormat::off, "x.off"),
-                        "face 0: expected 5 indices, found 3");
+  EXPECT_ERROR_CONTAINS(io::read_mesh(dir.write("m.stl", "solid x\n")),
+                        "m.stl: unknown mesh format");
+  EXPECT_ERROR_CONTAINS(io::write_mesh(dir.file("m.stl"), quad_and_triangle()),
+                        "m.stl: unknown mesh format");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", io::MeshFormat::off, "x.off"),
+      "x.off: face 0 has 2 vertices");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n", io::MeshFormat::off, "x.off"),
+      "vertex index -1 out of range");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n99999999999999999999 0 1\n",
+                     io::MeshFormat::off, "x.off"),
+      "bad vertex count");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n5 0 1 2\n", io::MeshFormat::off, "x.off"),
+      "face 0: expected 5 indices, found 3");
   EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF\n2 0\n0 0\n1 0 0\n", io::MeshFormat::off, "x.off"),
                         "line 3: vertex 0 of 2: expected 3 values, found 2");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF BINARY\n", io::MeshFormat::off, "x.off"), "binary OFF is not supported");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("4OFF\n", io::MeshFormat::off, "x.off"), "unsupported OFF variant '4OFF'");
+  EXPECT_ERROR_CONTAINS(io::parse_mesh("OFF BINARY\n", io::MeshFormat::off, "x.off"),
+                        "binary OFF is not supported");
+  EXPECT_ERROR_CONTAINS(io::parse_mesh("4OFF\n", io::MeshFormat::off, "x.off"),
+                        "unsupported OFF variant '4OFF'");
   EXPECT_ERROR_CONTAINS(
       io::parse_mesh("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                 "property float z\nelement face 1\nproperty list uchar float vertex_indices\n"
-                 "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
-                 io::MeshFormat::ply, "f.ply"),
+                     "property float z\nelement face 1\nproperty list uchar float vertex_indices\n"
+                     "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+                     io::MeshFormat::ply, "f.ply"),
       "f.ply: list 'vertex_indices' has non-integer item type 'float'");
   EXPECT_ERROR_CONTAINS(
       io::parse_mesh("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                 "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                 "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
-                 io::MeshFormat::ply, "f.ply"),
+                     "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                     "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+                     io::MeshFormat::ply, "f.ply"),
       "f.ply: face 0: vertex index 7 out of range (3 vertices)");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("v 0 0 0\nv 1 0 0\nv 1e39 1 0\nf 1 2 3\n", io::MeshFormat::obj, "n.obj"),
-                        "n.obj: vertex 2 has a non-finite coordinate");
-  EXPECT_ERROR_CONTAINS(io::parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", io::MeshFormat::obj, "i.obj"),
-                        "i.obj");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_mesh("v 0 0 0\nv 1 0 0\nv 1e39 1 0\nf 1 2 3\n", io::MeshFormat::obj, "n.obj"),
+      "n.obj: vertex 2 has a non-finite coordinate");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", io::MeshFormat::obj, "i.obj"),
+      "i.obj");
 }
 
 }  // namespace

@@ -35,7 +35,7 @@ void expect_sphere(const io::TriangleMesh& m, const Vec3& c, double r) {
       dot += x * m.normals[i][k];
     }
     EXPECT_NEAR(std::sqrt(d2), r, 1e-6 * r);  // vertices are exact roots (float output)
-    EXPECT_NEAR(dot / r, 1.0, 1e-5);           // unit outward normals
+    EXPECT_NEAR(dot / r, 1.0, 1e-5);          // unit outward normals
   }
   // Outward winding: positive volume, close to the sphere's (inscribed polyhedron).
   const double v = signed_volume(m), exact = 4.0 / 3 * kPi * r * r * r;
@@ -72,8 +72,8 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
   root.error = 1;  // coarse level: never chosen below
   root.surface.frame.center = {0.5, 0.5, 0.5};
   root.surface.frame.inv_scale = 1.3;
-  root.surface.quadric = test::in_frame(test::ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35}),
-                                         root.surface.frame);
+  root.surface.quadric =
+      test::in_frame(test::ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35}), root.surface.frame);
   model.nodes.push_back(root);
   // Depth-first octree as a binary kD-tree: x, then y, then z splits.
   std::vector<std::uint32_t> level{0};

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <limits>
 
-#include "test_support/io_util.hpp"
 #include "io/triangle_mesh.hpp"
 #include "mesh/sampler.hpp"
+#include "test_support/io_util.hpp"
 
 namespace quadrics {
 namespace {
@@ -20,7 +20,8 @@ using Eigen::Vector3d;
 Vector3d vec(const std::array<float, 3>& a) { return {a[0], a[1], a[2]}; }
 
 // Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3d& b, const Vector3d& c) {
+Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3d& b,
+                             const Vector3d& c) {
   const Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return a;
@@ -35,7 +36,8 @@ Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
   const double denom = 1.0 / (va + vb + vc);
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
@@ -44,10 +46,10 @@ Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3
 // (collinear points) far away that must never receive a sample.
 io::TriangleMesh test_mesh() {
   io::TriangleMesh m;
-  m.vertices = {{2, 0, 0}, {-1, 0, 0}, {0, 1.5f, 0}, {0, -0.5f, 0}, {0, 0, 3}, {0, 0, -1},
-                {10, 10, 10}, {11, 11, 11}, {12, 12, 12}};
-  m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5},
-                 {0, 3, 5}, {6, 7, 8}, {6, 6, 6}};
+  m.vertices = {{2, 0, 0},  {-1, 0, 0},   {0, 1.5f, 0}, {0, -0.5f, 0}, {0, 0, 3},
+                {0, 0, -1}, {10, 10, 10}, {11, 11, 11}, {12, 12, 12}};
+  m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5},
+                 {1, 2, 5}, {3, 1, 5}, {0, 3, 5}, {6, 7, 8}, {6, 6, 6}};
   return m;
 }
 
@@ -73,8 +75,8 @@ TEST(Sampler, PointsLieOnTheirFacesWithExactNormals) {
     bool found = false;
     for (std::size_t t = 0; t < 8 && !found; ++t) {
       const auto& tri = mesh.triangles[t];
-      const Vector3d q = closest_on_triangle(p, vec(mesh.vertices[tri[0]]), vec(mesh.vertices[tri[1]]),
-                                             vec(mesh.vertices[tri[2]]));
+      const Vector3d q = closest_on_triangle(
+          p, vec(mesh.vertices[tri[0]]), vec(mesh.vertices[tri[1]]), vec(mesh.vertices[tri[2]]));
       found = (q - p).norm() < 1e-6 && (face_normal(mesh, t) - n).norm() < 1e-6;
     }
     ASSERT_TRUE(found) << "sample " << i << " is on no face with its normal";
@@ -175,7 +177,8 @@ TEST(SamplerErrors, BadMeshesAndOptions) {
   io::TriangleMesh flat;
   flat.vertices = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}};
   flat.triangles = {{0, 1, 2}, {0, 0, 1}};
-  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(flat, {.count = 10}), "no area (2 triangles, all degenerate)");
+  EXPECT_ERROR_CONTAINS(mesh::sample_mesh(flat, {.count = 10}),
+                        "no area (2 triangles, all degenerate)");
   flat.triangles = {{0, 1, 3}};
   EXPECT_ERROR_CONTAINS(mesh::sample_mesh(flat, {.count = 10}), "out-of-range vertex index");
 }

@@ -6,9 +6,9 @@
 #include <numbers>
 #include <random>
 
+#include "io/point_cloud.hpp"
 #include "quadric_core/model.hpp"
 #include "reconstruct/fit.hpp"
-#include "io/point_cloud.hpp"
 
 namespace quadrics::test {
 
@@ -50,9 +50,11 @@ inline io::PointCloud sample_ellipsoid(const Ellipsoid& e, std::size_t n, std::u
 }
 
 // Lateral surface of the cylinder x^2 + y^2 = r^2, |z| <= half_height.
-inline io::PointCloud sample_cylinder(double r, double half_height, std::size_t n, std::uint64_t seed) {
+inline io::PointCloud sample_cylinder(double r, double half_height, std::size_t n,
+                                      std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi), z(-half_height, half_height);
+  std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi),
+      z(-half_height, half_height);
   io::PointCloud cloud;
   for (std::size_t i = 0; i < n; ++i) {
     const double a = angle(rng);
@@ -70,9 +72,10 @@ inline io::PointCloud sample_torus(double R, double r, std::size_t n, std::uint6
   for (std::size_t i = 0; i < n; ++i) {
     const double u = angle(rng), v = angle(rng);
     const Vec3 n3{std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v)};
-    add_point(cloud, {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
-                      r * std::sin(v)},
-              n3);
+    add_point(
+        cloud,
+        {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)},
+        n3);
   }
   return cloud;
 }
@@ -89,7 +92,7 @@ struct HeightPatch {
 };
 
 inline io::PointCloud sample_patch(const HeightPatch& patch, double h, std::size_t n,
-                               std::uint64_t seed) {
+                                   std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-h, h);
   io::PointCloud cloud;

@@ -29,7 +29,8 @@ Eigen::Matrix<double, 10, 1> model_polynomial(const reconstruction::QuadricFit& 
   return A.colPivHouseholderQr().solve(b);
 }
 
-reconstruction::FitSample weighted_sample(const io::PointCloud& cloud, const Vec3& center, double R) {
+reconstruction::FitSample weighted_sample(const io::PointCloud& cloud, const Vec3& center,
+                                          double R) {
   reconstruction::FitSample s;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Vec3 p = cloud.point(i);
@@ -139,8 +140,8 @@ reconstruction::QuadricFit root_fit(const io::PointCloud& cloud, core::Model* ou
 // Max distance of fresh surface samples (input coordinates) to the fit's zero set, measured
 // along the exact normal, as a fraction of `radius` (input units).
 template <class Surface>
-double max_fresh_distance(const core::Model& model, const reconstruction::QuadricFit& fit, Surface&& surface,
-                          double radius) {
+double max_fresh_distance(const core::Model& model, const reconstruction::QuadricFit& fit,
+                          Surface&& surface, double radius) {
   std::mt19937_64 rng(99);
   double worst = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -153,7 +154,8 @@ double max_fresh_distance(const core::Model& model, const reconstruction::Quadri
   return worst;
 }
 
-void expect_outward(const core::Model& model, const reconstruction::QuadricFit& fit, const io::PointCloud& cloud) {
+void expect_outward(const core::Model& model, const reconstruction::QuadricFit& fit,
+                    const io::PointCloud& cloud) {
   for (std::size_t i = 0; i < cloud.size(); i += 97) {
     const Vec3 g = fit.gradient(test::to_normalized(model, cloud.point(i)));
     const Vec3 n = cloud.normal(i);
@@ -212,7 +214,8 @@ TEST(GeneralFit, NoiseOfOneThousandthKeepsTheErrorOnCleanSamplesBelowHalfAPercen
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0.0, 0.001 * diagonal);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)), cloud.z[i] += float(noise(rng));
+    cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)),
+        cloud.z[i] += float(noise(rng));
   }
   core::Model model;
   const reconstruction::QuadricFit fit = root_fit(cloud, &model);

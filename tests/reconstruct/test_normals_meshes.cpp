@@ -10,16 +10,16 @@
 #include <string>
 
 #include "io/triangle_mesh.hpp"
-#include "reconstruct/normals.hpp"
-#include "mesh_truth.hpp"
 #include "mesh/sampler.hpp"
+#include "mesh_truth.hpp"
+#include "reconstruct/normals.hpp"
 
 namespace quadrics {
 namespace {
 
 struct Case {
   const char* mesh;
-  double noise;  // fraction of the bounding-box diagonal
+  double noise;                  // fraction of the bounding-box diagonal
   double max_mean_degrees;       // to the smooth normal: the floor
   double max_face_mean_degrees;  // to the face normal: limited by the mesh's own faceting
 };
@@ -72,12 +72,13 @@ class MeshNormals : public ::testing::TestWithParam<Case> {};
 TEST_P(MeshNormals, CloseToTrueNormalsAndConsistentlyOriented) {
   const Case c = GetParam();
   const Outcome out = run(c);
-  std::printf("%s noise %g: mean angle %.3f deg to smooth normals (%.3f to face normals), "
-              "flipped %.4f%% (%.4f%% vs faces), disagreeing %.4f%%, components %zu, "
-              "widened %zu, degenerate %zu\n",
-              c.mesh, c.noise, out.mean_degrees, out.face_mean_degrees, 100.0 * out.flipped,
-              100.0 * out.face_flipped, 100.0 * out.report.disagreement_fraction(),
-              out.report.components, out.report.widened, out.report.degenerate);
+  std::printf(
+      "%s noise %g: mean angle %.3f deg to smooth normals (%.3f to face normals), "
+      "flipped %.4f%% (%.4f%% vs faces), disagreeing %.4f%%, components %zu, "
+      "widened %zu, degenerate %zu\n",
+      c.mesh, c.noise, out.mean_degrees, out.face_mean_degrees, 100.0 * out.flipped,
+      100.0 * out.face_flipped, 100.0 * out.report.disagreement_fraction(), out.report.components,
+      out.report.widened, out.report.degenerate);
   EXPECT_LT(out.mean_degrees, c.max_mean_degrees);
   EXPECT_LT(out.face_mean_degrees, c.max_face_mean_degrees);
   EXPECT_LT(out.flipped, 0.001);

@@ -64,15 +64,15 @@ void expect_well_formed(const core::Model& model) {
   // And the model passes the file validation (tree shape, boxes, leaf records vs nodes). A cloud
   // without extent (a single point, or coincident ones) has diagonal 0, which the format refuses.
   if (model.diagonal > 0) {
-    EXPECT_NO_THROW(core::parse_model(core::serialize_model(model, "reconstructed.qsm"), "reconstructed.qsm"));
+    EXPECT_NO_THROW(
+        core::parse_model(core::serialize_model(model, "reconstructed.qsm"), "reconstructed.qsm"));
   }
 }
 
 // The leaf holding normalized point p (descending by the split planes, as the tree was built).
 const core::TreeNode& leaf_at(const core::Model& model, const Vec3& p) {
   const core::TreeNode* n = &model.nodes[0];
-  while (!n->is_leaf())
-    n = &model.nodes[n->first_child + (p[n->split_axis] < n->split ? 0 : 1)];
+  while (!n->is_leaf()) n = &model.nodes[n->first_child + (p[n->split_axis] < n->split ? 0 : 1)];
   return *n;
 }
 
@@ -109,7 +109,8 @@ TEST(Reconstruct, NoisyTorusStaysWithinHalfAPercentOfCleanSamples) {
   std::mt19937_64 rng(12);
   std::normal_distribution<double> noise(0.0, 0.001 * diagonal);
   for (std::size_t i = 0; i < cloud.size(); ++i)
-    cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)), cloud.z[i] += float(noise(rng));
+    cloud.x[i] += float(noise(rng)), cloud.y[i] += float(noise(rng)),
+        cloud.z[i] += float(noise(rng));
   core::ReconstructOptions options;
   options.error = 0.003;
   const core::Model model = reconstruction::reconstruct(cloud, options);
@@ -160,7 +161,7 @@ bool same_node(const core::TreeNode& a, const core::TreeNode& b) {
 }
 
 core::Model reconstruct_with_threads(int threads, const io::PointCloud& cloud,
-                               const core::ReconstructOptions& options) {
+                                     const core::ReconstructOptions& options) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
   return reconstruction::reconstruct(cloud, options);
 }
@@ -193,7 +194,8 @@ TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
 
 TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
   const io::PointCloud cloud = test::sample_torus(0.35, 0.12, 8000, 21);
-  for (core::WeightKernel kernel : {core::WeightKernel::BSpline, core::WeightKernel::Gaussian, core::WeightKernel::Linear})
+  for (core::WeightKernel kernel :
+       {core::WeightKernel::BSpline, core::WeightKernel::Gaussian, core::WeightKernel::Linear})
     for (core::SplitRule split : {core::SplitRule::Median, core::SplitRule::PointMedian}) {
       core::ReconstructOptions options;
       options.error = 0.002;

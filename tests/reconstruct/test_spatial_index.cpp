@@ -18,8 +18,7 @@ float squared_distance(const io::PointCloud& c, std::size_t i, const Vec3& q) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-std::vector<std::uint32_t> brute_radius(const io::PointCloud& c, const Vec3& q,
-                                        double r) {
+std::vector<std::uint32_t> brute_radius(const io::PointCloud& c, const Vec3& q, double r) {
   std::vector<std::uint32_t> out;
   const float bound = static_cast<float>(r * r);
   for (std::size_t i = 0; i < c.size(); ++i)
@@ -28,8 +27,7 @@ std::vector<std::uint32_t> brute_radius(const io::PointCloud& c, const Vec3& q,
 }
 
 // All points by (squared distance, index): the k nearest are its first k entries.
-std::vector<std::pair<float, std::uint32_t>> brute_ranking(const io::PointCloud& c,
-                                                           const Vec3& q) {
+std::vector<std::pair<float, std::uint32_t>> brute_ranking(const io::PointCloud& c, const Vec3& q) {
   std::vector<std::pair<float, std::uint32_t>> all;
   for (std::size_t i = 0; i < c.size(); ++i)
     all.emplace_back(squared_distance(c, i, q), static_cast<std::uint32_t>(i));
@@ -64,7 +62,7 @@ std::vector<Vec3> queries(const io::PointCloud& c, unsigned seed) {
   std::vector<Vec3> q;
   for (int i = 0; i < 100; ++i) q.push_back({u(rng), u(rng), u(rng)});
   for (std::size_t i = 0; i < c.size(); i += std::max<std::size_t>(1, c.size() / 100))
-    q.push_back(c.point(i));  // on cloud points: zero distances, duplicates
+    q.push_back(c.point(i));     // on cloud points: zero distances, duplicates
   q.push_back({0.0, 0.0, 0.0});  // a grid node: many exact ties
   q.push_back({0.125, 0.125, 0.125});
   return q;

@@ -11,7 +11,10 @@ constexpr double R = 0.8;
 
 double slope(core::WeightKernel k, double r, double side) {  // one-sided derivative, side = +-1
   const double h = 1e-7;
-  return side * (reconstruction::kernel_weight(k, r + side * h, R) - reconstruction::kernel_weight(k, r, R)) / h;
+  return side *
+         (reconstruction::kernel_weight(k, r + side * h, R) -
+          reconstruction::kernel_weight(k, r, R)) /
+         h;
 }
 
 TEST(Weights, MatchFormulas) {
@@ -23,7 +26,8 @@ TEST(Weights, MatchFormulas) {
     EXPECT_DOUBLE_EQ(reconstruction::kernel_weight(core::WeightKernel::Gaussian, r, R),
                      std::exp(-r * r / (0.25 * R * R)));
   }
-  for (auto k : {core::WeightKernel::Linear, core::WeightKernel::BSpline, core::WeightKernel::Gaussian}) {
+  for (auto k :
+       {core::WeightKernel::Linear, core::WeightKernel::BSpline, core::WeightKernel::Gaussian}) {
     EXPECT_EQ(reconstruction::kernel_weight(k, R, R), 0.0);
     EXPECT_EQ(reconstruction::kernel_weight(k, 2 * R, R), 0.0);
   }
@@ -31,7 +35,8 @@ TEST(Weights, MatchFormulas) {
 
 TEST(Weights, BSplineIsC1AtTheJoinsAndAtTheSupportBoundary) {
   const double join = R / 3;
-  const double below = reconstruction::bspline_weight(join - 1e-12, R), above = reconstruction::bspline_weight(join, R);
+  const double below = reconstruction::bspline_weight(join - 1e-12, R),
+               above = reconstruction::bspline_weight(join, R);
   EXPECT_NEAR(below, 0.5, 1e-9);
   EXPECT_NEAR(above, 0.5, 1e-12);
   EXPECT_NEAR(slope(core::WeightKernel::BSpline, join, -1), -1.5 / R, 1e-5);

@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "mesh/sampler.hpp"
 #include "reconstruct/normals.hpp"
 #include "reconstruct/reconstruct.hpp"
-#include "mesh/sampler.hpp"
 #include "renderer/compare.hpp"
 #include "renderer/embree_tracer.hpp"
 #include "renderer/render.hpp"
@@ -19,7 +19,8 @@ constexpr std::size_t kPoints = 1000000;  // as scenes/demo.sh
 constexpr double kError = 0.001;
 constexpr int kSize = 384;
 
-const std::filesystem::path kMesh = std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
+const std::filesystem::path kMesh =
+    std::filesystem::path(QUADRICS_DATA_DIR) / "meshes" / "bunny00.off";
 
 renderer::ImageFile draw(const renderer::World& world, const renderer::CameraDesc& desc) {
   const renderer::EmbreeTracer tracer(world, 16, 0);
@@ -48,7 +49,8 @@ renderer::World world_of(const core::Model& model, const std::string& tag) {
 // Axis view v (0..5: +x -x +y -y +z -z) of the bounds, framed so the bounding sphere fits.
 renderer::CameraDesc axis_view(const Box3& b, int v) {
   const double distance = 1.05 * 0.5 * b.size().norm() / std::sin(20 * M_PI / 180);
-  const Vec3 dirs[6] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitZ()};
+  const Vec3 dirs[6] = {Vec3::UnitX(),  -Vec3::UnitX(), Vec3::UnitY(),
+                        -Vec3::UnitY(), Vec3::UnitZ(),  -Vec3::UnitZ()};
   renderer::CameraDesc c;
   c.look_at = b.center();
   c.eye = b.center() + distance * dirs[v];
@@ -56,7 +58,8 @@ renderer::CameraDesc axis_view(const Box3& b, int v) {
   return c;
 }
 
-double disagreement(const renderer::World& a, const renderer::World& truth, const renderer::CameraDesc& c) {
+double disagreement(const renderer::World& a, const renderer::World& truth,
+                    const renderer::CameraDesc& c) {
   const renderer::CompareResult r = renderer::compare_images(draw(a, c), draw(truth, c));
   return r.hole_fraction + r.extra_fraction;
 }
@@ -76,7 +79,8 @@ TEST(BunnyViews, EstimatedNormalsCoverAsWellAsExactNormals) {
   core::ReconstructOptions ro;
   ro.error = kError;
   const renderer::World from_exact = world_of(reconstruction::reconstruct(exact, ro), "exact");
-  const renderer::World from_estimated = world_of(reconstruction::reconstruct(std::move(bare), ro), "estimated");
+  const renderer::World from_estimated =
+      world_of(reconstruction::reconstruct(std::move(bare), ro), "estimated");
   const renderer::World truth = renderer::load_world(renderer::scene_for_input(kMesh), {});
   for (int v = 0; v < 6; ++v) {
     const renderer::CameraDesc c = axis_view(truth.bounds, v);
@@ -96,9 +100,11 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
   so.seed = 1;
   core::ReconstructOptions ro;
   ro.error = kError;
-  const renderer::World quadrics = world_of(reconstruction::reconstruct(sample_mesh(mesh, so), ro), "");
+  const renderer::World quadrics =
+      world_of(reconstruction::reconstruct(sample_mesh(mesh, so), ro), "");
   const renderer::World truth = renderer::load_world(renderer::scene_for_input(kMesh), {});
-  renderer::World flat = quadrics;  // shaded with each cell's own gradient, no blending across faces
+  renderer::World flat =
+      quadrics;  // shaded with each cell's own gradient, no blending across faces
   for (renderer::Prototype& p : flat.prototypes) p.blender.reset();
   const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
   for (int v = 0; v < 6; ++v) {
@@ -111,9 +117,11 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
     EXPECT_LT(r.mean_normal_angle, r_flat.mean_normal_angle) << names[v];
     EXPECT_LT(r.mean_normal_angle, 5.0) << names[v];
     const double disagreement = r.hole_fraction + r.extra_fraction;
-    std::printf("view %s: covered %zu px, holes %zu (%.4f%%), extras %zu (%.4f%%), mean normal angle %.2f deg\n",
-                names[v], r.covered_b, r.holes, 100 * r.hole_fraction, r.extras, 100 * r.extra_fraction,
-                r.mean_normal_angle);
+    std::printf(
+        "view %s: covered %zu px, holes %zu (%.4f%%), extras %zu (%.4f%%), mean normal angle %.2f "
+        "deg\n",
+        names[v], r.covered_b, r.holes, 100 * r.hole_fraction, r.extras, 100 * r.extra_fraction,
+        r.mean_normal_angle);
     RecordProperty(std::string("disagreement_") + names[v], std::to_string(disagreement));
     EXPECT_GT(r.covered_b, std::size_t(kSize * kSize / 10)) << names[v];
     EXPECT_LT(disagreement, 0.01) << "view " << names[v];

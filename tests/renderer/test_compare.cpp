@@ -45,7 +45,8 @@ TEST(Compare, NormalAnglesOnCommonPixels) {
   renderer::ImageFile a = disc(32, 10, 16);
   const renderer::ImageFile b = a;
   for (std::size_t i = 0; i < a.fb.pixels(); ++i)
-    if (a.fb.alpha[i] > 0) a.fb.normal[3 * i] = 1, a.fb.normal[3 * i + 2] = 1;  // 45 degrees, unnormalized
+    if (a.fb.alpha[i] > 0)
+      a.fb.normal[3 * i] = 1, a.fb.normal[3 * i + 2] = 1;  // 45 degrees, unnormalized
   const renderer::CompareResult r = compare_images(a, b);
   EXPECT_NEAR(r.mean_normal_angle, 45, 1e-4);
   EXPECT_NEAR(r.max_normal_angle, 45, 1e-4);

@@ -15,13 +15,15 @@ namespace quadrics {
 namespace {
 
 // The sphere placed by `placements` (instanced when not the identity), optionally on a plane.
-renderer::World sphere_world(std::vector<renderer::Affine> placements = {renderer::Affine::Identity()}, bool plane = false) {
+renderer::World sphere_world(
+    std::vector<renderer::Affine> placements = {renderer::Affine::Identity()}, bool plane = false) {
   renderer::World w;
   w.name = "test";
   renderer::Prototype p;
   p.type = renderer::ShapeType::Quadrics;
   p.path = "sphere";
-  p.model = std::make_shared<const core::Model>(test::unit_sphere_model());  // one cell, [-1.25, 1.25]^3
+  p.model =
+      std::make_shared<const core::Model>(test::unit_sphere_model());  // one cell, [-1.25, 1.25]^3
   p.cells = core::CellSet::cut(*p.model);
   p.bounds = Box3(Vec3::Constant(-1.25), Vec3::Constant(1.25));
   w.prototypes.push_back(p);
@@ -62,7 +64,8 @@ renderer::Camera test_camera() {
   return renderer::Camera(d, kSize, kSize);
 }
 
-renderer::Framebuffer draw(const renderer::World& w, const renderer::Tracer& t, int spp, int threads = 0, renderer::Aov aov = renderer::Aov::Color) {
+renderer::Framebuffer draw(const renderer::World& w, const renderer::Tracer& t, int spp,
+                           int threads = 0, renderer::Aov aov = renderer::Aov::Color) {
   const renderer::Camera cam = test_camera();
   renderer::SceneDesc scene;
   const renderer::Lighting lighting = make_lighting(scene, cam, w.bounds);
@@ -84,7 +87,9 @@ double analytic_disc_pixels() {
   return M_PI * r * r * pixels_per_unit * pixels_per_unit;
 }
 
-double coverage(const renderer::Framebuffer& fb) { return std::accumulate(fb.alpha.begin(), fb.alpha.end(), 0.0); }
+double coverage(const renderer::Framebuffer& fb) {
+  return std::accumulate(fb.alpha.begin(), fb.alpha.end(), 0.0);
+}
 
 renderer::ImageFile as_file(const renderer::Framebuffer& fb) {
   renderer::ImageFile f;
@@ -98,7 +103,8 @@ TEST(RenderSphere, EmbreeCoverageMatchesTheAnalyticDisc) {
   const renderer::EmbreeTracer tracer(w, 16, 0);
   const double expected = analytic_disc_pixels();
   const double got = coverage(draw(w, tracer, 16));
-  EXPECT_LT(std::abs(got - expected) / expected, 0.005) << "coverage " << got << " px, disc " << expected << " px";
+  EXPECT_LT(std::abs(got - expected) / expected, 0.005)
+      << "coverage " << got << " px, disc " << expected << " px";
 }
 
 TEST(RenderSphere, KdTreeCoverageMatchesTheAnalyticDisc) {
@@ -106,11 +112,13 @@ TEST(RenderSphere, KdTreeCoverageMatchesTheAnalyticDisc) {
   const renderer::KdTreeSceneTracer tracer(w);
   const double expected = analytic_disc_pixels();
   const double got = coverage(draw(w, tracer, 16));
-  EXPECT_LT(std::abs(got - expected) / expected, 0.005) << "coverage " << got << " px, disc " << expected << " px";
+  EXPECT_LT(std::abs(got - expected) / expected, 0.005)
+      << "coverage " << got << " px, disc " << expected << " px";
 }
 
 TEST(RenderSphere, KdTreeAndEmbreeTracersGiveTheSameImage) {
-  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);  // with a ground plane and shadows
+  const renderer::World w =
+      sphere_world({renderer::Affine::Identity()}, true);  // with a ground plane and shadows
   const renderer::EmbreeTracer embree(w, 16, 0);
   const renderer::KdTreeSceneTracer kdtree(w);
   const renderer::Framebuffer a = draw(w, kdtree, 4), b = draw(w, embree, 4);
@@ -204,7 +212,8 @@ TEST(RenderSphere, KdTreeRejectsMeshes) {
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "test: objects[1]: --tracer kdtree traces only quadrics and plane objects, not mesh (use --tracer embree)");
+              "test: objects[1]: --tracer kdtree traces only quadrics and plane objects, not mesh "
+              "(use --tracer embree)");
   }
 }
 

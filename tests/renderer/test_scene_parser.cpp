@@ -15,14 +15,17 @@ namespace {
 class SceneParser : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("quadrics_scene_test_" + std::to_string(::getpid()));
+    dir_ = std::filesystem::temp_directory_path() /
+           ("quadrics_scene_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     std::ofstream(dir_ / "tri.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
     std::ofstream(dir_ / "m.qsm") << "not read by the parser";
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  renderer::SceneDesc parse(const std::string& text) { return renderer::parse_scene(text, "x.json", dir_); }
+  renderer::SceneDesc parse(const std::string& text) {
+    return renderer::parse_scene(text, "x.json", dir_);
+  }
 
   // The parser must throw, with exactly this message.
   void expect_error(const std::string& text, const std::string& message) {
@@ -39,7 +42,8 @@ class SceneParser : public ::testing::Test {
       parse(text);
       ADD_FAILURE() << "no error for: " << text;
     } catch (const std::runtime_error& e) {
-      EXPECT_EQ(std::string(e.what()).substr(0, prefix.size()), prefix) << "for: " << text << "\ngot: " << e.what();
+      EXPECT_EQ(std::string(e.what()).substr(0, prefix.size()), prefix)
+          << "for: " << text << "\ngot: " << e.what();
     }
   }
 
@@ -109,27 +113,38 @@ TEST_F(SceneParser, RejectsMalformedScenes) {
   expect_error("{}", "x.json: missing \"objects\"");
   expect_error(R"({"objects": []})", "x.json: objects: no objects");
   expect_error(R"({"objects": {}})", "x.json: objects: expected an array, got an object");
-  expect_error_prefix(R"({"colour": 1, "objects": [)" + kMesh + "]}", "x.json: colour: unknown key");
-  expect_error(R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": [1,0,0,0, 0,1,0,0, 0,0,1,0]}]})",
-               "x.json: objects[0].transform: expected 16 numbers, got 12");
-  expect_error(R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,1,1]}]})",
-               "x.json: objects[0].transform: not an affine matrix: the last row must be 0 0 0 1 (row-major)");
-  expect_error_prefix(R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"scale": 0}}]})",
-                      "x.json: objects[0].transform: singular transform");
-  expect_error(R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "scale": 2}}]})",
-               "x.json: objects[0].transform: \"matrix\" cannot be combined with translate, rotate or scale");
-  expect_error(R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"translate": [1, "a", 0]}}]})",
-               "x.json: objects[0].transform.translate[1]: expected a number, got a string");
-  expect_error_prefix(R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"shear": 1}}]})",
-                      "x.json: objects[0].transform.shear: unknown key");
+  expect_error_prefix(R"({"colour": 1, "objects": [)" + kMesh + "]}",
+                      "x.json: colour: unknown key");
+  expect_error(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": [1,0,0,0, 0,1,0,0, 0,0,1,0]}]})",
+      "x.json: objects[0].transform: expected 16 numbers, got 12");
+  expect_error(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,1,1]}]})",
+      "x.json: objects[0].transform: not an affine matrix: the last row must be 0 0 0 1 "
+      "(row-major)");
+  expect_error_prefix(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"scale": 0}}]})",
+      "x.json: objects[0].transform: singular transform");
+  expect_error(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "scale": 2}}]})",
+      "x.json: objects[0].transform: \"matrix\" cannot be combined with translate, rotate or "
+      "scale");
+  expect_error(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"translate": [1, "a", 0]}}]})",
+      "x.json: objects[0].transform.translate[1]: expected a number, got a string");
+  expect_error_prefix(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": {"shear": 1}}]})",
+      "x.json: objects[0].transform.shear: unknown key");
   expect_error(R"({"objects": [)" + kMesh + R"(, {"type": "cube"}]})",
-               "x.json: objects[1].type: unknown object type \"cube\" (expected quadrics, mesh, plane, sphere or instances)");
+               "x.json: objects[1].type: unknown object type \"cube\" (expected quadrics, mesh, "
+               "plane, sphere or instances)");
   expect_error(R"({"objects": [{"file": "tri.off"}]})", "x.json: objects[0]: missing \"type\"");
   expect_error(R"({"objects": [{"type": "mesh"}]})", "x.json: objects[0]: missing \"file\"");
   expect_error(R"({"objects": [{"type": "mesh", "file": "nope.off"}]})",
                "x.json: objects[0].file: no such file '" + (dir_ / "nope.off").string() + "'");
   expect_error_prefix(R"({"objects": [{"type": "mesh", "file": "tri.off", "colour": [1, 0, 0]}]})",
-                      "x.json: objects[0].colour: unknown key (expected one of: type, file, smooth, material, transform)");
+                      "x.json: objects[0].colour: unknown key (expected one of: type, file, "
+                      "smooth, material, transform)");
   expect_error(R"({"objects": [{"type": "mesh", "file": "tri.off", "material": "gold"}]})",
                "x.json: objects[0].material: unknown material \"gold\"");
   expect_error(R"({"materials": {"m": {"color": [1, 1]}}, "objects": [)" + kMesh + "]}",
@@ -148,29 +163,34 @@ TEST_F(SceneParser, RejectsMalformedScenes) {
                "x.json: image.width: expected an integer, got a string");
   expect_error(R"({"image": {"spp": 0}, "objects": [)" + kMesh + "]}",
                "x.json: image.spp: expected an integer in [1, 4096], got 0");
-  expect_error(R"({"lights": [{"type": "spot"}], "objects": [)" + kMesh + "]}",
-               "x.json: lights[0].type: unknown light type \"spot\" (expected directional or point)");
+  expect_error(
+      R"({"lights": [{"type": "spot"}], "objects": [)" + kMesh + "]}",
+      "x.json: lights[0].type: unknown light type \"spot\" (expected directional or point)");
   expect_error(R"({"lights": [{"type": "directional"}], "objects": [)" + kMesh + "]}",
                "x.json: lights[0]: missing \"direction\"");
   expect_error(R"({"objects": [{"type": "instances", "object": )" + kMesh + "}]}",
                "x.json: objects[0]: no placements: give \"transforms\" or \"grid\"");
-  expect_error(R"({"objects": [{"type": "instances", "object": )" + kMesh + R"(, "grid": {"count": [2, 0, 2]}}]})",
+  expect_error(R"({"objects": [{"type": "instances", "object": )" + kMesh +
+                   R"(, "grid": {"count": [2, 0, 2]}}]})",
                "x.json: objects[0].grid.count[1]: expected an integer in [1, 10000], got 0");
-  expect_error(R"({"objects": [{"type": "instances", "object": )" + kMesh + R"(, "transforms": [[1, 2]]}]})",
-               "x.json: objects[0].transforms[0]: expected 16 numbers, got 2");
+  expect_error(
+      R"({"objects": [{"type": "instances", "object": )" + kMesh + R"(, "transforms": [[1, 2]]}]})",
+      "x.json: objects[0].transforms[0]: expected 16 numbers, got 2");
   expect_error(R"({"ao": {"samples": -1}, "objects": [)" + kMesh + "]}",
                "x.json: ao.samples: expected an integer in [0, 1024], got -1");
 }
 
 TEST_F(SceneParser, CommentsAreAllowedEverywhere) {
-  EXPECT_NO_THROW(parse(R"({"comment": "a test", "objects": [{"comment": "x", "type": "mesh", "file": "tri.off"}]})"));
+  EXPECT_NO_THROW(parse(
+      R"({"comment": "a test", "objects": [{"comment": "x", "type": "mesh", "file": "tri.off"}]})"));
 }
 
 TEST_F(SceneParser, ShortcutInputs) {
   const renderer::SceneDesc m = renderer::scene_for_input(dir_ / "tri.off");
   ASSERT_EQ(m.objects.size(), 1u);
   EXPECT_EQ(m.objects[0].shape.type, renderer::ShapeType::Mesh);
-  EXPECT_EQ(renderer::scene_for_input(dir_ / "m.qsm").objects[0].shape.type, renderer::ShapeType::Quadrics);
+  EXPECT_EQ(renderer::scene_for_input(dir_ / "m.qsm").objects[0].shape.type,
+            renderer::ShapeType::Quadrics);
   EXPECT_THROW(renderer::scene_for_input(dir_ / "missing.off"), std::runtime_error);
   std::ofstream(dir_ / "a.txt") << "x";
   EXPECT_THROW(renderer::scene_for_input(dir_ / "a.txt"), std::runtime_error);

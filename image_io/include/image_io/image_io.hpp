@@ -9,7 +9,8 @@ namespace quadrics::image_io {
 
 // Format from the extension (.exr, .png, .jpg/.jpeg); `background` (linear RGB) shows through
 // uncovered pixels of PNG and JPEG. Throws quadrics::Error naming the file.
-void write_image(const std::filesystem::path& path, const renderer::Framebuffer& fb, const Vec3& background);
+void write_image(const std::filesystem::path& path, const renderer::Framebuffer& fb,
+                 const Vec3& background);
 
 // Any format OpenImageIO reads, as float channels. Throws quadrics::Error naming the file.
 renderer::ImageFile read_image(const std::filesystem::path& path);

@@ -57,7 +57,16 @@ void reserve_huge(std::vector<T>& v, std::size_t n) {
 namespace ply {
 
 enum class Encoding { ascii, binary_little_endian, binary_big_endian };
-enum class ScalarType : std::uint8_t { int8, uint8, int16, uint16, int32, uint32, float32, float64 };
+enum class ScalarType : std::uint8_t {
+  int8,
+  uint8,
+  int16,
+  uint16,
+  int32,
+  uint32,
+  float32,
+  float64
+};
 
 std::size_t size_of(ScalarType type);
 std::string_view name_of(ScalarType type);
@@ -65,7 +74,7 @@ bool is_integer(ScalarType type);
 
 struct Property {
   std::string name;
-  ScalarType type = ScalarType::float32;    // the item type for lists
+  ScalarType type = ScalarType::float32;      // the item type for lists
   std::optional<ScalarType> list_count_type;  // set for list properties
   bool is_list() const { return list_count_type.has_value(); }
 };
@@ -100,10 +109,10 @@ struct ElementRequest {
 struct ElementData {
   bool present = false;  // the element exists in the file
   std::uint64_t count = 0;
-  std::vector<bool> has_scalar;              // per requested scalar
-  std::vector<std::vector<float>> scalars;   // per requested scalar: count values, or empty
+  std::vector<bool> has_scalar;             // per requested scalar
+  std::vector<std::vector<float>> scalars;  // per requested scalar: count values, or empty
   bool has_list = false;
-  std::vector<std::uint64_t> list_offsets;   // count + 1 offsets into list_values
+  std::vector<std::uint64_t> list_offsets;  // count + 1 offsets into list_values
   std::vector<std::int64_t> list_values;
 };
 

@@ -4,9 +4,9 @@
 
 #include <optional>
 
+#include "io/triangle_mesh.hpp"
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model.hpp"
-#include "io/triangle_mesh.hpp"
 
 namespace quadrics::mesh {
 
@@ -27,16 +27,16 @@ struct PolygonizeOptions {
 // across cells, so a model whose neighbouring quadrics agree on shared faces is watertight.
 // Coordinates stay in the cells' (normalized) frame.
 io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& root,
-                        const PolygonizeOptions& options = {});
+                            const PolygonizeOptions& options = {});
 
 // The model's cut at `error_fraction` (Model::cells), polygonized and mapped to input
 // coordinates.
 io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double> error_fraction,
-                              const PolygonizeOptions& options = {});
+                                  const PolygonizeOptions& options = {});
 
 struct MeshTopology {
   std::size_t vertices = 0, triangles = 0;
-  std::size_t boundary_edges = 0;     // used by one triangle: 0 for a closed surface
+  std::size_t boundary_edges = 0;      // used by one triangle: 0 for a closed surface
   std::size_t non_manifold_edges = 0;  // used by three or more
   std::size_t inconsistent_edges = 0;  // two triangles traverse it in the same direction
   bool watertight() const {

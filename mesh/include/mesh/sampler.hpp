@@ -3,8 +3,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "io/triangle_mesh.hpp"
 #include "io/point_cloud.hpp"
+#include "io/triangle_mesh.hpp"
 
 namespace quadrics::mesh {
 
@@ -29,6 +29,6 @@ struct SampleStats {
 // whatever the number of threads. Throws std::runtime_error for a zero count, a negative or
 // non-finite noise, out-of-range indices, or a mesh without area.
 io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options,
-                       SampleStats* stats = nullptr);
+                           SampleStats* stats = nullptr);
 
 }  // namespace quadrics::mesh

@@ -40,8 +40,8 @@ class NormalBlender {
 
  private:
   std::shared_ptr<const CellSet> cells_;
-  std::vector<double> margin_;           // per cell, normalized units
-  std::vector<std::uint32_t> first_;     // CSR: neighbors of i are ids_[first_[i] .. first_[i+1])
+  std::vector<double> margin_;        // per cell, normalized units
+  std::vector<std::uint32_t> first_;  // CSR: neighbors of i are ids_[first_[i] .. first_[i+1])
   std::vector<std::uint32_t> ids_;
 };
 

@@ -104,8 +104,7 @@ template <class V>
 // returned mask; for them intersect_lanes reports a miss too.
 template <class V>
 [[gnu::always_inline]] inline lanes::Mask<V> clip_to_padded_box(const Box3& box,
-                                                                const LaneRay<V>& r, V& t0,
-                                                                V& t1) {
+                                                                const LaneRay<V>& r, V& t0, V& t1) {
   t0 = r.tnear, t1 = r.tfar;
   detail::clip_slab(r.ox, r.dx, box.lo[0], box.hi[0], t0, t1);
   detail::clip_slab(r.oy, r.dy, box.lo[1], box.hi[1], t0, t1);
@@ -118,9 +117,10 @@ template <class V>
 // (clip_to_padded_box's mask, possibly narrowed by the caller). Returns the lanes that hit; the
 // gradient and u, v are only computed when some lane has an accepted root.
 template <class V>
-[[gnu::always_inline]] inline lanes::Mask<V> intersect_quadric_on_span(
-    const ClippedQuadric& cell, const LaneRay<V>& r, V t0, V t1, lanes::Mask<V> live,
-    LaneHit<V>& hit) {
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_quadric_on_span(const ClippedQuadric& cell,
+                                                                       const LaneRay<V>& r, V t0,
+                                                                       V t1, lanes::Mask<V> live,
+                                                                       LaneHit<V>& hit) {
   using lanes::select;
   const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
   // Re-center at the span's middle (finite: a moving ray leaves the box).
@@ -137,8 +137,8 @@ template <class V>
   const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
   const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
   const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
-  const V A = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) +
-              uy * (c[4] * uy + 2 * (c[5] * uz)) + uz * (c[7] * uz);
+  const V A = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
+              uz * (c[7] * uz);
   const V B = 2 * (ux * hx + uy * hy + uz * hz);
   // o^T M3 o + 2 m.o + j = o.(M3 o + m) + m.o + j
   const V C = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);

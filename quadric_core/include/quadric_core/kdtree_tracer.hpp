@@ -16,10 +16,10 @@ namespace quadrics::core {
 
 // A hit in the model's input coordinates.
 struct TracerHit {
-  double t = 0;               // ray parameter (same in input and normalized coordinates)
-  std::uint32_t cell = 0;     // index into KdTreeTracer::cells() (= the Embree primID)
+  double t = 0;                // ray parameter (same in input and normalized coordinates)
+  std::uint32_t cell = 0;      // index into KdTreeTracer::cells() (= the Embree primID)
   Vec3 normal = Vec3::Zero();  // unit gradient of F, input frame, not flipped
-  double u = 0, v = 0;        // as quadrics::core::QuadricHit
+  double u = 0, v = 0;         // as quadrics::core::QuadricHit
 };
 
 // Scalar kD-tree tracer. Self-contained after construction (a compact node array built from

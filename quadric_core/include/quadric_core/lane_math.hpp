@@ -90,12 +90,17 @@ template <class M>
   static_assert(w == 2 || w == 4 || w == 8);
   if constexpr (w == 8) m |= __builtin_shufflevector(m, m, 4, 5, 6, 7, 0, 1, 2, 3);
   if constexpr (w >= 4) {
-    if constexpr (w == 8) m |= __builtin_shufflevector(m, m, 2, 3, 0, 1, 6, 7, 4, 5);
-    else m |= __builtin_shufflevector(m, m, 2, 3, 0, 1);
+    if constexpr (w == 8)
+      m |= __builtin_shufflevector(m, m, 2, 3, 0, 1, 6, 7, 4, 5);
+    else
+      m |= __builtin_shufflevector(m, m, 2, 3, 0, 1);
   }
-  if constexpr (w == 8) m |= __builtin_shufflevector(m, m, 1, 0, 3, 2, 5, 4, 7, 6);
-  else if constexpr (w == 4) m |= __builtin_shufflevector(m, m, 1, 0, 3, 2);
-  else m |= __builtin_shufflevector(m, m, 1, 0);
+  if constexpr (w == 8)
+    m |= __builtin_shufflevector(m, m, 1, 0, 3, 2, 5, 4, 7, 6);
+  else if constexpr (w == 4)
+    m |= __builtin_shufflevector(m, m, 1, 0, 3, 2);
+  else
+    m |= __builtin_shufflevector(m, m, 1, 0);
   return m;
 }
 

@@ -13,8 +13,10 @@
 namespace quadrics::core {
 
 enum class WeightKernel : std::uint32_t { BSpline = 0, Gaussian = 1, Linear = 2 };
-enum class SplitRule : std::uint32_t { Median = 0 /* spatial median of the longest axis */,
-                                       PointMedian = 1 /* median of the points' coordinate */ };
+enum class SplitRule : std::uint32_t {
+  Median = 0 /* spatial median of the longest axis */,
+  PointMedian = 1 /* median of the points' coordinate */
+};
 
 // The options a model was reconstructed with, stored in the file.
 struct ReconstructOptions {

@@ -19,8 +19,7 @@ class ModelTransform {
   // Throws std::runtime_error unless scale is finite and > 0 and the offset finite.
   ModelTransform(double scale, const Vec3& offset) : scale_(scale), offset_(offset) {
     if (!(scale > 0) || !std::isfinite(scale))
-      fail("model transform", "scale must be finite and > 0, got " +
-                                  std::to_string(scale));
+      fail("model transform", "scale must be finite and > 0, got " + std::to_string(scale));
     if (!offset.allFinite()) fail("model transform", "offset is not finite");
     inv_scale_ = 1.0 / scale;
   }

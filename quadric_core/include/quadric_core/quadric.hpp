@@ -56,9 +56,12 @@ enum class CellKind : std::uint32_t { Empty = 0, Bivariate = 1, General = 2 };
 
 inline const char* to_string(CellKind k) {
   switch (k) {
-    case CellKind::Empty: return "empty";
-    case CellKind::Bivariate: return "bivariate";
-    case CellKind::General: return "general";
+    case CellKind::Empty:
+      return "empty";
+    case CellKind::Bivariate:
+      return "bivariate";
+    case CellKind::General:
+      return "general";
   }
   return "unknown";
 }

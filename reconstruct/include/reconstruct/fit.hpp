@@ -27,7 +27,7 @@ struct FitSample {
 // Center of approximation c~ and weighted normal n~ (thesis eqs. 4.1, 4.2).
 struct WeightedMoments {
   Vec3 center{0, 0, 0};
-  Vec3 normal{0, 0, 1};     // unit; see weighted_moments() for the degenerate case
+  Vec3 normal{0, 0, 1};  // unit; see weighted_moments() for the degenerate case
   double weight_sum = 0;
   double min_normal_cos = 1;  // cos of the largest angle between n~ and a weighted point normal
 };
@@ -55,7 +55,8 @@ HeightField fit_height_field(const FitSample& sample, const Vec3& center, const 
 // The height field as the implicit F = w - h(u, v), expanded into the 10-coefficient form in a
 // frame centered at the height field's origin (so grad F points along +w, the normals' side).
 reconstruction::QuadricFit bivariate_quadric(const HeightField& field);
-reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center, const Vec3& normal);
+reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center,
+                                         const Vec3& normal);
 
 // MPU auxiliary point: a cell corner or center q with its estimated signed distance d.
 struct AuxPoint {
@@ -71,6 +72,6 @@ std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neig
 // centered at `center` and scaled by the sample's extent. Nothing without auxiliary points (the
 // system would be homogeneous) or when the result is not finite.
 std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
-                                      std::span<const AuxPoint> aux);
+                                                      std::span<const AuxPoint> aux);
 
 }  // namespace quadrics::reconstruction

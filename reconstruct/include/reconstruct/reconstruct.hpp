@@ -1,8 +1,8 @@
 #pragma once
 #include <cstddef>
 
-#include "quadric_core/model.hpp"
 #include "io/point_cloud.hpp"
+#include "quadric_core/model.hpp"
 
 namespace quadrics::reconstruction {
 
@@ -10,7 +10,7 @@ namespace quadrics::reconstruction {
 struct ReconstructStats {
   std::size_t points = 0;
   std::size_t nodes = 0;
-  std::size_t leaves = 0;          // non-empty leaves (= functions)
+  std::size_t leaves = 0;  // non-empty leaves (= functions)
   std::size_t general = 0;
   std::size_t bivariate = 0;
   std::size_t empty_leaves = 0;
@@ -40,7 +40,7 @@ struct ReconstructStats {
 // Throws std::runtime_error for an empty cloud, a cloud without normals, non-finite values or
 // invalid options.
 core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options,
-                  ReconstructStats* stats = nullptr, bool show_progress = false);
+                        ReconstructStats* stats = nullptr, bool show_progress = false);
 
 // Throws std::runtime_error naming the offending option.
 void validate(const core::ReconstructOptions& options);

@@ -4,9 +4,9 @@
 #include <span>
 #include <utility>
 
-#include "quadric_core/vecmath.hpp"
-#include "quadric_core/model.hpp"
 #include "io/point_cloud.hpp"
+#include "quadric_core/model.hpp"
+#include "quadric_core/vecmath.hpp"
 
 namespace quadrics::reconstruction {
 

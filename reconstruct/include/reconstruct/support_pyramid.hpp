@@ -24,7 +24,9 @@ class SupportPyramid {
   void build_base_index();
 
   int levels() const { return int(clouds_.size()); }
-  const io::PointCloud& cloud(int level) const { return level == 0 ? base_ : *clouds_[std::size_t(level)]; }
+  const io::PointCloud& cloud(int level) const {
+    return level == 0 ? base_ : *clouds_[std::size_t(level)];
+  }
   // Level 0 only after build_base_index().
   const PointIndex& index(int level) const { return *indices_[std::size_t(level)]; }
 

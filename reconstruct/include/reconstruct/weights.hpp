@@ -30,9 +30,12 @@ inline double gaussian_weight(double r, double R) {
 
 inline double kernel_weight(core::WeightKernel kernel, double r, double R) {
   switch (kernel) {
-    case core::WeightKernel::Linear: return linear_weight(r, R);
-    case core::WeightKernel::Gaussian: return gaussian_weight(r, R);
-    case core::WeightKernel::BSpline: break;
+    case core::WeightKernel::Linear:
+      return linear_weight(r, R);
+    case core::WeightKernel::Gaussian:
+      return gaussian_weight(r, R);
+    case core::WeightKernel::BSpline:
+      break;
   }
   return bspline_weight(r, R);
 }

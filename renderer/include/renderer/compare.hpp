@@ -7,13 +7,13 @@ namespace quadrics::renderer {
 // What compare_images measures; the CLI checks the thresholds on it.
 struct CompareResult {
   std::size_t pixels = 0;
-  std::size_t covered_a = 0, covered_b = 0;  // alpha >= 0.5
-  std::size_t holes = 0;   // covered in B, not in A
-  std::size_t extras = 0;  // covered in A, not in B
-  double hole_fraction = 0, extra_fraction = 0;  // of B's covered pixels
-  bool has_coverage = false;  // both have alpha
-  bool has_normals = false;   // both have N.x N.y N.z
-  std::size_t normal_pixels = 0;  // covered in both, with a normal in both
+  std::size_t covered_a = 0, covered_b = 0;            // alpha >= 0.5
+  std::size_t holes = 0;                               // covered in B, not in A
+  std::size_t extras = 0;                              // covered in A, not in B
+  double hole_fraction = 0, extra_fraction = 0;        // of B's covered pixels
+  bool has_coverage = false;                           // both have alpha
+  bool has_normals = false;                            // both have N.x N.y N.z
+  std::size_t normal_pixels = 0;                       // covered in both, with a normal in both
   double mean_normal_angle = 0, max_normal_angle = 0;  // degrees
   double psnr = 0;  // dB over R, G, B clamped to [0, 1]; +inf when identical
 };

@@ -27,7 +27,9 @@ class EmbreeTracer final : public Tracer {
   void occluded(const WorldRayPacket& rays, std::array<bool, kLanes>& blocked) const override;
   std::string name() const override;
   double build_seconds() const override { return build_seconds_; }
-  std::size_t accel_bytes() const override { return std::size_t(std::max<long long>(memory_->peak, 0)); }
+  std::size_t accel_bytes() const override {
+    return std::size_t(std::max<long long>(memory_->peak, 0));
+  }
   std::size_t geometry_bytes() const override;
 
  private:
@@ -45,8 +47,8 @@ class EmbreeTracer final : public Tracer {
   void add_surface_id(unsigned geom_id, std::uint32_t surface);
   // Lane `lane` of `hits` from Embree's hit fields: the surface from the top-level ID (instID if
   // valid, else geomID), Ng taken to world space and normalized; a miss when geom_id is invalid.
-  void resolve(WorldHitPacket& hits, int lane, unsigned geom_id, unsigned inst_id, float t, float ngx,
-               float ngy, float ngz, float u, float v, unsigned prim) const;
+  void resolve(WorldHitPacket& hits, int lane, unsigned geom_id, unsigned inst_id, float t,
+               float ngx, float ngy, float ngz, float u, float v, unsigned prim) const;
 
   const World& world_;
   int width_;

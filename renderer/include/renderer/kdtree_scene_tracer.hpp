@@ -26,8 +26,8 @@ class KdTreeSceneTracer final : public Tracer {
 
  private:
   struct Nearest;
-  bool trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tnear, double tfar, bool any,
-             Nearest* nearest) const;
+  bool trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tnear, double tfar,
+             bool any, Nearest* nearest) const;
 
   const World& world_;
   std::vector<std::unique_ptr<Placed>> placed_;

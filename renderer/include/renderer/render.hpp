@@ -45,8 +45,8 @@ struct RenderStats {
 // Deterministic: every sample's random numbers depend only on (seed, pixel, sample), and every
 // pixel is written by exactly one task, so any thread count gives the same image. Adds its rays
 // and seconds to `stats`. Throws quadrics::Error if the size or spp is not positive.
-Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera, const Lighting& lighting,
-                   const RenderOptions& options, RenderStats& stats);
+Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera,
+                   const Lighting& lighting, const RenderOptions& options, RenderStats& stats);
 
 // Color of a leaf index for the `cells` AOV, and of a cell kind for `kind` (linear RGB).
 Vec3 cell_color(std::uint32_t index);

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "io/triangle_mesh.hpp"
 #include "quadric_core/blended_normal.hpp"
 #include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
-#include "io/triangle_mesh.hpp"
 #include "renderer/camera.hpp"
 #include "renderer/scene_desc.hpp"
 
@@ -33,7 +33,7 @@ struct Prototype {
   // Sphere.
   Vec3 center{0, 0, 0};
   double radius = 1;
-  Box3 bounds;  // object space
+  Box3 bounds;         // object space
   bool baked = false;  // mesh or plane already moved to world space by its one surface
 };
 
@@ -53,8 +53,8 @@ struct Surface {
 struct World {
   std::string name;  // the scene (or input) file, for messages
   std::vector<Prototype> prototypes;
-  std::vector<Surface> surfaces;  // in scene order, planes (and the ground) last
-  Box3 bounds;  // of every surface except planes, in world space
+  std::vector<Surface> surfaces;   // in scene order, planes (and the ground) last
+  Box3 bounds;                     // of every surface except planes, in world space
   std::size_t geometry_bytes = 0;  // cells and meshes held by the renderer
 };
 

@@ -7,8 +7,8 @@
 
 #include "../compare.hpp"
 #include "io/triangle_mesh.hpp"
-#include "reconstruct/reconstruct.hpp"
 #include "mesh/sampler.hpp"
+#include "reconstruct/reconstruct.hpp"
 
 namespace {
 
@@ -21,8 +21,8 @@ quadrics::core::Model reconstructed_bunny() {
   sampling.seed = 7;
   quadrics::core::ReconstructOptions options;
   options.error = 0.002;
-  return quadrics::reconstruction::reconstruct(quadrics::mesh::sample_mesh(quadrics::io::read_mesh(mesh_path), sampling),
-                               options);
+  return quadrics::reconstruction::reconstruct(
+      quadrics::mesh::sample_mesh(quadrics::io::read_mesh(mesh_path), sampling), options);
 }
 
 TEST(BunnyEmbreeVsKdTree, PrimaryAndShadowRays512) {
@@ -32,10 +32,11 @@ TEST(BunnyEmbreeVsKdTree, PrimaryAndShadowRays512) {
   for (std::optional<double> level : {std::optional<double>(), std::optional<double>(0.01)}) {
     const plugin_test::Agreement a = plugin_test::compare_with_reference(model, level, 512);
     plugin_test::expect_agreement(a);
-    std::printf("level %s: %zu rays, %zu both hit, %zu hit/miss mismatches, %zu primID "
-                "mismatches, %zu shadow mismatches of %zu\n",
-                level ? std::to_string(*level).c_str() : "leaves", a.rays, a.both_hit,
-                a.hit_mismatch, a.prim_mismatch, a.shadow_mismatch, a.shadow_rays);
+    std::printf(
+        "level %s: %zu rays, %zu both hit, %zu hit/miss mismatches, %zu primID "
+        "mismatches, %zu shadow mismatches of %zu\n",
+        level ? std::to_string(*level).c_str() : "leaves", a.rays, a.both_hit, a.hit_mismatch,
+        a.prim_mismatch, a.shadow_mismatch, a.shadow_rays);
   }
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // Small conversions shared by the file readers and writers.
-#include <cfloat>
 #include <cctype>
+#include <cfloat>
 #include <filesystem>
 #include <limits>
 #include <string>

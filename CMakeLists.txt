@@ -48,15 +48,12 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(tinyobjloader REQUIRED)
 
-add_subdirectory(util)
-add_subdirectory(quadric_core)
-add_subdirectory(io)
-add_subdirectory(mesh)
-add_subdirectory(reconstruct)
-add_subdirectory(embree_quadrics)
-add_subdirectory(renderer)
-add_subdirectory(image_io)
-add_subdirectory(cli)
+include(cmake/QuadricsLibrary.cmake)
+
+# The libraries, each depending only on those before it (docs/architecture.md), and the CLI.
+foreach(folder util quadric_core io mesh reconstruct embree_quadrics renderer image_io cli)
+  add_subdirectory(${folder})
+endforeach()
 
 if(QUADRICS_BUILD_TESTS)
   enable_testing()

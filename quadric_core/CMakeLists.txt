@@ -1,10 +1,4 @@
-# Sources are globbed so several authors can add files without editing a shared list.
-file(GLOB QUADRIC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(quadric_core STATIC ${QUADRIC_CORE_SOURCES})
-add_library(quadrics::core ALIAS quadric_core)
-target_include_directories(quadric_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+quadrics_add_library(quadric_core quadrics::core)
 target_link_libraries(quadric_core PUBLIC Eigen3::Eigen quadrics_util)
 # The packet kernel, one object per instruction set (intersect_packet.cpp checks the CPU for
 # exactly these flags). -fno-math-errno lets the compiler emit vector square roots (no errno to

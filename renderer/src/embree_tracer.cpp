@@ -23,6 +23,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "util/error.hpp"
 
@@ -274,57 +275,97 @@ bool occluded_single(const WorldRayPacket& p, int lane, RTCScene scene, RTCInter
   return r.tfar == -std::numeric_limits<float>::infinity();
 }
 
-}  // namespace
+// The ray types and the rtcIntersectN / rtcOccludedN of packet width N (4, 8 or 16).
+template <int N>
+struct EmbreePacket {
+  static_assert(N == 4 || N == 8 || N == 16);
+  template <typename T4, typename T8, typename T16>
+  using Pick = std::conditional_t<N == 4, T4, std::conditional_t<N == 8, T8, T16>>;
+  using RayHit = Pick<RTCRayHit4, RTCRayHit8, RTCRayHit16>;
+  using Ray = Pick<RTCRay4, RTCRay8, RTCRay16>;
+  static constexpr auto intersect() {
+    if constexpr (N == 4)
+      return &rtcIntersect4;
+    else if constexpr (N == 8)
+      return &rtcIntersect8;
+    else
+      return &rtcIntersect16;
+  }
+  static constexpr auto occluded() {
+    if constexpr (N == 4)
+      return &rtcOccluded4;
+    else if constexpr (N == 8)
+      return &rtcOccluded8;
+    else
+      return &rtcOccluded16;
+  }
+};
 
 // The 16 lanes go to Embree in chunks of the packet width: one rtcIntersect16, two 8s, four 4s
-// or sixteen single rays. A chunk with no valid lane (past the image's edge) is not traced.
-void EmbreeTracer::intersect(const WorldRayPacket& p, WorldHitPacket& h) const {
-  RTCIntersectContext ctx = context(p.coherent);
-  auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u,
-                 float v, unsigned prim) { resolve(h, lane, g, inst, t, x, y, z, u, v, prim); };
-  for (int first = 0; first < kLanes; first += width_) {
-    if (!any_valid(p, first, width_)) {
-      for (int i = first; i < first + width_; ++i) h.hit[std::size_t(i)] = false;
+// or sixteen single rays. trace(first, width) runs on each chunk [first, first + N) holding a
+// valid lane, with width = std::integral_constant<int, N>; clear(first, N) on the others (past
+// the image's edge: nothing to trace).
+template <typename Trace, typename Clear>
+void for_each_chunk(const WorldRayPacket& p, int width, Trace&& trace, Clear&& clear) {
+  for (int first = 0; first < kLanes; first += width) {
+    if (!any_valid(p, first, width)) {
+      clear(first, width);
       continue;
     }
-    switch (width_) {
+    switch (width) {
       case 16:
-        intersect_chunk<16, RTCRayHit16>(p, first, scene_, ctx, rtcIntersect16, res);
+        trace(first, std::integral_constant<int, 16>{});
         break;
       case 8:
-        intersect_chunk<8, RTCRayHit8>(p, first, scene_, ctx, rtcIntersect8, res);
+        trace(first, std::integral_constant<int, 8>{});
         break;
       case 4:
-        intersect_chunk<4, RTCRayHit4>(p, first, scene_, ctx, rtcIntersect4, res);
+        trace(first, std::integral_constant<int, 4>{});
         break;
       default:
-        intersect_single(p, first, scene_, ctx, res);
+        trace(first, std::integral_constant<int, 1>{});
     }
   }
 }
 
-// As intersect(): chunks of the packet width, empty chunks skipped.
+}  // namespace
+
+void EmbreeTracer::intersect(const WorldRayPacket& p, WorldHitPacket& h) const {
+  RTCIntersectContext ctx = context(p.coherent);
+  auto res = [&](int lane, unsigned g, unsigned inst, float t, float x, float y, float z, float u,
+                 float v, unsigned prim) { resolve(h, lane, g, inst, t, x, y, z, u, v, prim); };
+  for_each_chunk(
+      p, width_,
+      [&](int first, auto width) {
+        constexpr int N = decltype(width)::value;
+        if constexpr (N == 1) {
+          intersect_single(p, first, scene_, ctx, res);
+        } else {
+          using E = EmbreePacket<N>;
+          intersect_chunk<N, typename E::RayHit>(p, first, scene_, ctx, E::intersect(), res);
+        }
+      },
+      [&](int first, int n) {
+        for (int i = first; i < first + n; ++i) h.hit[std::size_t(i)] = false;
+      });
+}
+
 void EmbreeTracer::occluded(const WorldRayPacket& p, std::array<bool, kLanes>& blocked) const {
   RTCIntersectContext ctx = context(p.coherent);
-  for (int first = 0; first < kLanes; first += width_) {
-    if (!any_valid(p, first, width_)) {
-      for (int i = first; i < first + width_; ++i) blocked[std::size_t(i)] = false;
-      continue;
-    }
-    switch (width_) {
-      case 16:
-        occluded_chunk<16, RTCRay16>(p, first, scene_, ctx, rtcOccluded16, blocked);
-        break;
-      case 8:
-        occluded_chunk<8, RTCRay8>(p, first, scene_, ctx, rtcOccluded8, blocked);
-        break;
-      case 4:
-        occluded_chunk<4, RTCRay4>(p, first, scene_, ctx, rtcOccluded4, blocked);
-        break;
-      default:
-        blocked[std::size_t(first)] = occluded_single(p, first, scene_, ctx);
-    }
-  }
+  for_each_chunk(
+      p, width_,
+      [&](int first, auto width) {
+        constexpr int N = decltype(width)::value;
+        if constexpr (N == 1) {
+          blocked[std::size_t(first)] = occluded_single(p, first, scene_, ctx);
+        } else {
+          using E = EmbreePacket<N>;
+          occluded_chunk<N, typename E::Ray>(p, first, scene_, ctx, E::occluded(), blocked);
+        }
+      },
+      [&](int first, int n) {
+        for (int i = first; i < first + n; ++i) blocked[std::size_t(i)] = false;
+      });
 }
 
 }  // namespace quadrics::renderer

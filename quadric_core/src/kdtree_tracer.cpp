@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "quadric_core/intersect.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::core {
 namespace {
@@ -19,8 +20,8 @@ constexpr int kMaxDepth = 255;  // TreeNode::depth is 8 bits: deeper trees are m
 // [tnear, best t] range and clips to the cell itself).
 constexpr double kSlack = 1e-9;
 
-std::runtime_error malformed(const std::string& what) {
-  return std::runtime_error("kdtree tracer: malformed model tree: " + what);
+Error malformed(const std::string& what) {
+  return Error("kdtree tracer", "malformed model tree: " + what);
 }
 
 }  // namespace

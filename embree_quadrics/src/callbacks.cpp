@@ -97,9 +97,9 @@ struct Lanes {
       at(&P::ox, i) = t.to_normalized(double(RTCRayN_org_x(rays, N, i)), 0);
       at(&P::oy, i) = t.to_normalized(double(RTCRayN_org_y(rays, N, i)), 1);
       at(&P::oz, i) = t.to_normalized(double(RTCRayN_org_z(rays, N, i)), 2);
-      at(&P::dx, i) = double(RTCRayN_dir_x(rays, N, i)) * t.inv_scale();
-      at(&P::dy, i) = double(RTCRayN_dir_y(rays, N, i)) * t.inv_scale();
-      at(&P::dz, i) = double(RTCRayN_dir_z(rays, N, i)) * t.inv_scale();
+      at(&P::dx, i) = t.direction_to_normalized(double(RTCRayN_dir_x(rays, N, i)));
+      at(&P::dy, i) = t.direction_to_normalized(double(RTCRayN_dir_y(rays, N, i)));
+      at(&P::dz, i) = t.direction_to_normalized(double(RTCRayN_dir_z(rays, N, i)));
       at(&P::tnear, i) = RTCRayN_tnear(rays, N, i);
       at(&P::tfar, i) = RTCRayN_tfar(rays, N, i);
     }

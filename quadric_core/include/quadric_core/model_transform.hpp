@@ -33,6 +33,7 @@ class ModelTransform {
   double to_input(double x, int axis) const { return x * scale_ + offset_[axis]; }
   Vec3 to_normalized(const Vec3& p) const { return (p - offset_) * inv_scale_; }
   Vec3 to_input(const Vec3& p) const { return p * scale_ + offset_; }
+  double direction_to_normalized(double d) const { return d * inv_scale_; }
   Vec3 direction_to_normalized(const Vec3& d) const { return d * inv_scale_; }
   Ray to_normalized(const Ray& r) const {
     return {to_normalized(r.origin), direction_to_normalized(r.direction)};

@@ -26,6 +26,13 @@ void add_helper_command(CLI::App& app, const std::string& name, const std::strin
                         char** argv);
 
 inline int run(CLI::App& app, int argc, char** argv) {
+  // A first word that is no command is a mistyped one: name it (CLI11 would only say that a
+  // subcommand is required).
+  if (argc > 1 && argv[1][0] != '-' &&
+      app.get_subcommands([&](const CLI::App* s) { return s->get_name() == argv[1]; }).empty()) {
+    std::cerr << "quadrics: error: " << argv[1] << ": unknown command (see quadrics --help)\n";
+    return 1;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -25,6 +25,10 @@ struct CompareArgs {
 void run(const CompareArgs& args) {
   const renderer::ImageFile a = image_io::read_image(args.a);
   const renderer::ImageFile b = image_io::read_image(args.b);
+  if (a.fb.width != b.fb.width || a.fb.height != b.fb.height)
+    fail("compare: " + args.a + " vs " + args.b,
+         "image sizes differ (" + std::to_string(a.fb.width) + "x" + std::to_string(a.fb.height) +
+             " vs " + std::to_string(b.fb.width) + "x" + std::to_string(b.fb.height) + ")");
   const renderer::CompareResult r = compare_images(a, b);
   std::printf("pixels: %zu (%dx%d)\n", r.pixels, a.fb.width, a.fb.height);
   if (r.has_coverage) {

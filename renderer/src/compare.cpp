@@ -36,14 +36,12 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
     r.holes += cb && !ca;
     r.extras += ca && !cb;
     if (!(ca && cb && r.has_normals)) continue;
-    const float* na = &a.fb.normal[3 * i];
-    const float* nb = &b.fb.normal[3 * i];
-    const double la = std::sqrt(na[0] * na[0] + na[1] * na[1] + na[2] * na[2]);
-    const double lb = std::sqrt(nb[0] * nb[0] + nb[1] * nb[1] + nb[2] * nb[2]);
-    if (la < 0.5 || lb < 0.5) continue;
-    const double cosine =
-        std::clamp((na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]) / (la * lb), -1.0, 1.0);
-    const double angle = std::acos(cosine) * 180 / M_PI;
+    const Vec3 na = Eigen::Vector3f(&a.fb.normal[3 * i]).cast<double>();
+    const Vec3 nb = Eigen::Vector3f(&b.fb.normal[3 * i]).cast<double>();
+    if (na.norm() < 0.5 || nb.norm() < 0.5) continue;
+    // atan2 of |a x b| and a.b: exactly 0 for equal normals, and accurate at small angles, where
+    // acos of a rounded cosine is not.
+    const double angle = std::atan2(na.cross(nb).norm(), na.dot(nb)) * 180 / M_PI;
     angle_sum += angle;
     r.max_normal_angle = std::max(r.max_normal_angle, angle);
     ++r.normal_pixels;

@@ -394,9 +394,8 @@ TEST_F(CommandLine, UnknownSubcommandFails) {
   EXPECT_FALSE(r.err.empty()) << r;
 }
 
-// BUG: an unknown subcommand is reported as "A subcommand is required" (exit 106, no
-// "quadrics: error: " prefix); the word the user typed is never named.
-TEST_F(CommandLine, DISABLED_UnknownSubcommandIsNamedInTheError) {
+// An unknown subcommand is named (it used to be reported as "A subcommand is required").
+TEST_F(CommandLine, UnknownSubcommandIsNamedInTheError) {
   EXPECT_TRUE(FailedNaming(run({"frobnicate"}), "frobnicate"));
 }
 
@@ -883,10 +882,9 @@ TEST_F(Compare, ImageWithItselfPassesStrictThresholds) {
   EXPECT_GT(number_after(r.out, "covered: A "), 50) << r;  // the torus is in view
 }
 
-// BUG: an EXR compared with itself reports a non-zero mean normal angle (compare.cpp takes
-// acos of float dot products that round just below 1), so `--max-normal-angle 0` fails with
-// "quadrics: error: compare: a.exr vs a.exr: mean normal angle 0.000000 > 0.000000".
-TEST_F(Compare, DISABLED_ImageWithItselfHasZeroNormalAngle) {
+// An EXR compared with itself has a zero normal angle (compare.cpp used to take acos of float dot
+// products that round just below 1, failing `--max-normal-angle 0`).
+TEST_F(Compare, ImageWithItselfHasZeroNormalAngle) {
   ASSERT_TRUE(Succeeded(run({"render", torus_model(), "-o", path("a.exr"), "--width", "64",
                              "--height", "48", "--spp", "1", "-q"})));
   EXPECT_TRUE(Succeeded(run({"compare", path("a.exr"), path("a.exr"), "--max-normal-angle", "0"})));
@@ -936,9 +934,8 @@ TEST_F(Compare, ImagesOfDifferentSizesFail) {
                            "image sizes differ (16x12 vs 20x12)"));
 }
 
-// BUG: the size mismatch is reported as "quadrics: error: compare: image sizes differ (16x12 vs
-// 20x12)", naming neither file (README: errors name the file).
-TEST_F(Compare, DISABLED_ImagesOfDifferentSizesNamesTheFiles) {
+// The size mismatch names both files (README: errors name the file).
+TEST_F(Compare, ImagesOfDifferentSizesNamesTheFiles) {
   const std::string model = square_mesh();
   for (const char* width : {"16", "20"})
     ASSERT_TRUE(Succeeded(run({"render", model, "-o", path(std::string("w") + width + ".exr"),

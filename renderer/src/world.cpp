@@ -157,13 +157,18 @@ class Loader {
       case ShapeType::Quadrics: {
         p.model = model(o.shape.file);
         p.error = o.shape.error ? o.shape.error : options_.default_error;
-        p.cells = core::CellSet::cut(*p.model, p.error);
-        p.bounds = p.cells->input_bounds();
-        w.geometry_bytes += p.cells->memory_bytes();
-        if (o.shape.smooth) {
-          p.blender = std::make_shared<const core::NormalBlender>(p.cells);
-          w.geometry_bytes += p.blender->memory_bytes();
+        Cut& cut = cuts_[{o.shape.file.string(), p.error}];
+        if (!cut.cells) {
+          cut.cells = core::CellSet::cut(*p.model, p.error);
+          w.geometry_bytes += cut.cells->memory_bytes();
         }
+        if (o.shape.smooth && !cut.blender) {
+          cut.blender = std::make_shared<const core::NormalBlender>(cut.cells);
+          w.geometry_bytes += cut.blender->memory_bytes();
+        }
+        p.cells = cut.cells;
+        if (o.shape.smooth) p.blender = cut.blender;
+        p.bounds = p.cells->input_bounds();
         break;
       }
       case ShapeType::Mesh: {
@@ -186,8 +191,16 @@ class Loader {
     }
   }
 
+  // A model file cut at one level, shared by every object naming both (its cells and blender
+  // then exist once, however many objects use them).
+  struct Cut {
+    std::shared_ptr<const core::CellSet> cells;
+    std::shared_ptr<const core::NormalBlender> blender;
+  };
+
   const WorldOptions& options_;
   std::map<std::string, std::shared_ptr<const core::Model>> models_;
+  std::map<std::pair<std::string, std::optional<double>>, Cut> cuts_;
   std::map<std::string, std::shared_ptr<const io::TriangleMesh>> meshes_;
 };
 

@@ -68,10 +68,10 @@ void place_plane(const Prototype& p, KdTreeSceneTracer::Placed& pl) {
 
 }  // namespace
 
-// One KdTreeTracer per quadrics prototype (it builds its own node array), shared by the
-// prototype's surfaces.
+// One KdTreeTracer per cell set (it builds its own node array), shared by the surfaces of every
+// prototype that holds that set.
 KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
-  std::map<std::uint32_t, std::shared_ptr<const core::KdTreeTracer>> tracers;
+  std::map<const core::CellSet*, std::shared_ptr<const core::KdTreeTracer>> tracers;
   for (std::uint32_t si = 0; si < world.surfaces.size(); ++si) {
     const Surface& s = world.surfaces[si];
     const Prototype& p = world.prototypes[s.prototype];
@@ -83,7 +83,7 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
     pl->surface = si;
     pl->type = p.type;
     if (p.type == ShapeType::Quadrics) {
-      auto& tracer = tracers[s.prototype];
+      auto& tracer = tracers[p.cells.get()];
       if (!tracer) tracer = std::make_shared<const core::KdTreeTracer>(*p.model, p.cells);
       pl->kdtree = tracer;
       pl->to_object = s.to_world.inverse();

@@ -30,7 +30,7 @@ struct RenderArgs {
   std::vector<double> eye, look_at, up;
   int threads = 0, packet = 16, orbit = 0;
   std::uint64_t seed = 0;
-  bool stats = false, quiet = false, ground = false;
+  bool stats = false, quiet = false, ground = false, no_blend = false;
 };
 
 Vec3 vec3_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
@@ -99,6 +99,7 @@ void run(const RenderArgs& a) {
   renderer::WorldOptions wo;
   wo.default_error = a.error;
   wo.ground = a.ground;
+  wo.blend = !a.no_blend;
   wo.up = scene.camera.up;
   const renderer::World world = load_world(scene, wo);
   const Box3 framing = a.frame.empty() ? world.bounds : renderer::file_bounds(a.frame, a.error);
@@ -175,6 +176,9 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args->seed, "Sampling seed");
   cmd->add_flag("--ground", args->ground, "Add a ground plane under the objects");
+  cmd->add_flag("--no-blend", args->no_blend,
+                "Trace each cell's quadric clipped to its box (the thesis's surface, with cracks "
+                "between cells) instead of the continuous blended surface");
   cmd->add_flag("--stats", args->stats,
                 "Print rays traced, Mrays/s, BVH build time and geometry memory");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress bar or messages");

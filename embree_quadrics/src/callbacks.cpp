@@ -109,32 +109,43 @@ struct Lanes {
         at(field, i) = 0;
   }
 
-  // Lane 0 alone through the scalar form of the kernel: the same arithmetic without the
-  // vector set-up, for rtcIntersect1 / rtcOccluded1.
-  bool intersect_single(const quadrics::Box3& box, const quadrics::core::ClippedQuadric& cell) {
-    const quadrics::core::RayPacket8& r = ray[0];
+  // Lane i alone through the scalar form of the surface's kernel (CellSet::intersect): single
+  // rays (rtcIntersect1 / rtcOccluded1) and every lane of a blended surface, whose band search
+  // walks a different number of pieces per lane. The same arithmetic as the packet kernel on a
+  // clipped cell, so lanes agree bit for bit whichever path they take.
+  bool intersect_lane(const quadrics::core::CellSet& set, unsigned prim_id, unsigned i) {
+    using P = quadrics::core::RayPacket8;
+    using H = quadrics::core::HitPacket8;
     quadrics::core::LaneHit<double> h;
-    if (!quadrics::core::intersect_lanes(
-            box, cell,
-            quadrics::core::LaneRay<double>{r.ox[0], r.oy[0], r.oz[0], r.dx[0], r.dy[0], r.dz[0],
-                                            r.tnear[0], r.tfar[0]},
-            h))
+    if (!set.intersect(prim_id,
+                       quadrics::core::LaneRay<double>{at(&P::ox, i), at(&P::oy, i), at(&P::oz, i),
+                                                       at(&P::dx, i), at(&P::dy, i), at(&P::dz, i),
+                                                       at(&P::tnear, i), at(&P::tfar, i)},
+                       h))
       return false;
-    quadrics::core::HitPacket8& out = hit[0];
-    out.t[0] = h.t, out.gx[0] = h.gx, out.gy[0] = h.gy, out.gz[0] = h.gz;
-    out.u[0] = h.u, out.v[0] = h.v;
+    H& out = hit[i / 8];
+    const unsigned l = i % 8;
+    out.t[l] = h.t, out.gx[l] = h.gx, out.gy[l] = h.gy, out.gz[l] = h.gz;
+    out.u[l] = h.u, out.v[l] = h.v;
     return true;
   }
 
   // Runs the kernel on the pending lanes (a lane that misses stops pending), then offers their
   // hits to the filters. Returns whether any lane has a candidate; its t is the ray's tfar
   // while the filters look at it (Embree's convention).
-  bool offer(const quadrics::Box3& box, const quadrics::core::ClippedQuadric& cell, RTCRayN* rays,
-             unsigned N, unsigned prim_id, unsigned geom_id, const RTCIntersectContext* context) {
+  bool offer(const GeometryData& g, RTCRayN* rays, unsigned N, unsigned prim_id, unsigned geom_id,
+             const RTCIntersectContext* context) {
     using H = quadrics::core::HitPacket8;
-    if (N == 1) {
-      pending = pending != 0 && intersect_single(box, cell) ? 1u : 0u;
+    const quadrics::core::CellSet& set = *g.cell_set;
+    if (N == 1 || set.blend()) {
+      unsigned found = 0;
+      for_each_lane(pending, [&](unsigned i) {
+        if (intersect_lane(set, prim_id, i)) found |= 1u << i;
+      });
+      pending = found;
     } else {
+      const quadrics::Box3& box = g.padded_boxes[prim_id];
+      const quadrics::core::ClippedQuadric& cell = g.cells[prim_id].surface;
       unsigned found = 0;
       for (unsigned p = 0; p < packets; ++p) {
         const unsigned active = (pending >> (8 * p)) & 0xFFu;
@@ -176,11 +187,10 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
                      unsigned N, const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::core::ClippedQuadric& cell = g.cells[args->primID].surface;
-  const quadrics::Box3& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   bool accepted = false;
-  while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
+  while (lanes.offer(g, rays, N, args->primID, args->geomID, args->context)) {
     RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr,  args->context,
                                        rays,          lanes.candidates.get(), N};
     rtcFilterIntersection(args, &filter);
@@ -201,10 +211,9 @@ void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, un
                     const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::core::ClippedQuadric& cell = g.cells[args->primID].surface;
-  const quadrics::Box3& box = g.padded_boxes[args->primID];
   Lanes lanes;
   lanes.load(g, rays, N, valid);
-  while (lanes.offer(box, cell, rays, N, args->primID, args->geomID, args->context)) {
+  while (lanes.offer(g, rays, N, args->primID, args->geomID, args->context)) {
     RTCFilterFunctionNArguments filter{lanes.offered, args->geometryUserPtr,  args->context,
                                        rays,          lanes.candidates.get(), N};
     rtcFilterOcclusion(args, &filter);

@@ -11,56 +11,79 @@
 namespace embree_quadrics {
 namespace {
 
-// Where a cell's quadric can vanish: a conservative test on sub-boxes of its padded box. On a
+// Where the surface can lie in cell k: a conservative test on octree sub-boxes of the box the
+// kernel searches (the padded box for a clipped cell, the box itself for a blended one). On a
 // box with center x and half-extents h (local coordinates), F(x + e) = F(x) + grad F(x).e +
 // e^T M3 e exactly, so |F(x + e) - F(x)| <= sum |g_a| h_a + sum |M_ab| h_a h_b; the bound is
-// widened for rounding (in the box's size and in F's terms).
+// widened for rounding (in the box's size and in F's terms). A clipped cell may vanish on a
+// sub-box where its F may; the blend f = sum w_j G_j / sum w_j (weights >= 0) only where the
+// quadrics weighing on the sub-box do not all keep one strict sign on it.
 class SurfaceBounder {
  public:
-  explicit SurfaceBounder(const quadrics::core::ClippedQuadric& cell) : cell_(cell) {
-    const auto& c = cell.quadric.c;
-    const double m[3][3] = {{c[0], c[1], c[2]}, {c[1], c[4], c[5]}, {c[2], c[5], c[7]}};
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) abs_m_[a][b] = std::abs(m[a][b]);
-  }
+  SurfaceBounder(const quadrics::core::CellSet& set, std::uint32_t k) : set_(set), k_(k) {}
 
-  // The union of the depth-`depth` octree sub-boxes of the cell's padded box on which F may
-  // reach 0 (refining only those that may), or a point box when F != 0 on all of it.
+  // The union of the depth-`depth` sub-boxes on which the surface may lie (refining only those
+  // that may), or a point box when it cannot lie anywhere in the cell.
   quadrics::Box3 surface_box(int depth) {
     constexpr double inf = std::numeric_limits<double>::infinity();
     out_.lo = {inf, inf, inf};
     out_.hi = {-inf, -inf, -inf};
-    const quadrics::Box3 pb = quadrics::core::padded_box(cell_.box);
-    refine(pb.lo, pb.hi, depth);
+    const quadrics::Box3& box = set_[k_].surface.box;
+    const quadrics::Box3 searched = set_.blend() ? box : set_.padded_boxes()[k_];
+    refine(searched.lo, searched.hi, depth);
     if (out_.lo[0] > out_.hi[0])  // no hit is possible; any valid box will do
-      for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = cell_.box.center(a);
+      for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = box.center(a);
     return out_;
   }
 
  private:
   using Vec = quadrics::Vec3;
 
-  bool may_vanish(const Vec& lo, const Vec& hi) const {
-    const quadrics::core::Quadric& q = cell_.quadric;
+  // +1 or -1 when cell j's F keeps that strict sign on the box, 0 when it may vanish.
+  int strict_sign(const quadrics::core::ClippedQuadric& cell, const Vec& lo, const Vec& hi) const {
+    const quadrics::core::Quadric& q = cell.quadric;
     Vec p, h;
     for (int a = 0; a < 3; ++a) {
       p[a] = 0.5 * (lo[a] + hi[a]);
-      h[a] = 0.5 * (hi[a] - lo[a]) * cell_.frame.inv_scale * (1 + 1e-6);
+      h[a] = 0.5 * (hi[a] - lo[a]) * cell.frame.inv_scale * (1 + 1e-6);
     }
-    const Vec x = cell_.frame.to_local(p);
+    const Vec x = cell.frame.to_local(p);
     const double f = q.eval(x[0], x[1], x[2]);
     const Vec g = q.gradient(x[0], x[1], x[2]);
+    const double m[3][3] = {
+        {q.c[0], q.c[1], q.c[2]}, {q.c[1], q.c[4], q.c[5]}, {q.c[2], q.c[5], q.c[7]}};
     double reach = 0, terms = std::abs(q.c[9]);
     const double lin[3] = {q.c[3], q.c[6], q.c[8]};
     for (int a = 0; a < 3; ++a) {
       reach += std::abs(g[a]) * h[a];
       terms += 2 * std::abs(lin[a] * x[a]);
       for (int b = 0; b < 3; ++b) {
-        reach += abs_m_[a][b] * h[a] * h[b];
-        terms += abs_m_[a][b] * std::abs(x[a] * x[b]);
+        reach += std::abs(m[a][b]) * h[a] * h[b];
+        terms += std::abs(m[a][b]) * std::abs(x[a] * x[b]);
       }
     }
-    return std::abs(f) <= reach * (1 + 1e-6) + 1e-9 * terms;
+    const double bound = reach * (1 + 1e-6) + 1e-9 * terms;
+    return f > bound ? 1 : f < -bound ? -1 : 0;
+  }
+
+  bool may_vanish(const Vec& lo, const Vec& hi) const {
+    const quadrics::core::Blend* blend = set_.blend();
+    if (!blend) return strict_sign(set_[k_].surface, lo, hi) == 0;
+    int common = 0;
+    bool any = false;
+    auto visit = [&](std::uint32_t j) {
+      const quadrics::Box3& g = blend->grown_box(j);
+      for (int a = 0; a < 3; ++a)
+        if (!(g.lo[a] < hi[a] && g.hi[a] > lo[a])) return true;  // no weight on the sub-box
+      const int sign = strict_sign(set_[j].surface, lo, hi);
+      if (sign == 0 || (any && sign != common)) return false;
+      common = sign, any = true;
+      return true;
+    };
+    if (!visit(k_)) return true;
+    for (const std::uint32_t j : blend->neighbors(k_))
+      if (!visit(j)) return true;
+    return false;
   }
 
   bool inside_out(const Vec& lo, const Vec& hi) const {
@@ -89,19 +112,15 @@ class SurfaceBounder {
     }
   }
 
-  const quadrics::core::ClippedQuadric& cell_;
-  double abs_m_[3][3];
+  const quadrics::core::CellSet& set_;
+  std::uint32_t k_;
   quadrics::Box3 out_;
 };
 
-// Octree depth of the surface test: 2^-6 of the cell per axis. Every root the kernel accepts
-// lies on F = 0 inside the padded box, hence inside this box, which is usually a thin slab of
-// the cell: Embree then culls most rays that cross the cell but not its surface.
+// Octree depth of the surface test: 2^-6 of the cell per axis. Every hit the kernel accepts
+// lies on the surface inside the searched box, hence inside this box, which is usually a thin
+// slab of the cell: Embree then culls most rays that cross the cell but not its surface.
 constexpr int kSurfaceBoxDepth = 6;
-
-quadrics::Box3 surface_box(const quadrics::core::ClippedQuadric& cell) {
-  return SurfaceBounder(cell).surface_box(kSurfaceBoxDepth);
-}
 
 void throw_if_embree_failed(RTCDevice device, const char* what) {
   const RTCError code = rtcGetDeviceError(device);
@@ -123,8 +142,8 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
   data_->cells = set.cells().data();
   data_->padded_boxes = set.padded_boxes().data();
   data_->surface_boxes.reserve(set.size());
-  for (const quadrics::core::LeafCell& c : set.cells())
-    data_->surface_boxes.push_back(surface_box(c.surface));
+  for (std::uint32_t k = 0; k < set.size(); ++k)
+    data_->surface_boxes.push_back(SurfaceBounder(set, k).surface_box(kSurfaceBoxDepth));
   create(device);
 }
 

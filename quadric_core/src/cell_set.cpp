@@ -7,17 +7,35 @@
 
 namespace quadrics::core {
 
-CellSet::CellSet(std::vector<LeafCell> cells, const ModelTransform& transform)
+CellSet::CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend)
     : cells_(std::move(cells)), transform_(transform) {
   std::erase_if(cells_, [](const LeafCell& c) { return c.surface.kind == CellKind::Empty; });
   cells_.shrink_to_fit();
   padded_boxes_.reserve(cells_.size());
   for (const LeafCell& c : cells_) padded_boxes_.push_back(padded_box(c.surface.box));
+  if (blend) blend_ = std::make_shared<const Blend>(cells_);
+}
+
+std::optional<QuadricHit> CellSet::intersect(std::uint32_t k, const Ray& ray, double tnear,
+                                             double tfar) const {
+  const LaneRay<double> r{ray.origin[0],    ray.origin[1],    ray.origin[2], ray.direction[0],
+                          ray.direction[1], ray.direction[2], tnear,         tfar};
+  LaneHit<double> h;
+  if (!intersect(k, r, h)) return std::nullopt;
+  return QuadricHit{h.t, {h.gx, h.gy, h.gz}, h.u, h.v};
+}
+
+double CellSet::value(std::uint32_t k, const Vec3& p) const {
+  return blend_ ? blend_->value(cells_, k, p) : cells_[k].surface.eval(p);
+}
+
+Vec3 CellSet::gradient(std::uint32_t k, const Vec3& p) const {
+  return blend_ ? blend_->gradient(cells_, k, p) : cells_[k].surface.gradient(p);
 }
 
 std::shared_ptr<const CellSet> CellSet::cut(const Model& model,
-                                            std::optional<double> error_fraction) {
-  return std::make_shared<const CellSet>(model.cells(error_fraction), model.transform);
+                                            std::optional<double> error_fraction, bool blend) {
+  return std::make_shared<const CellSet>(model.cells(error_fraction), model.transform, blend);
 }
 
 Box3 CellSet::input_bounds() const {
@@ -28,7 +46,7 @@ Box3 CellSet::input_bounds() const {
 
 std::size_t CellSet::memory_bytes() const {
   return sizeof(*this) + cells_.capacity() * sizeof(LeafCell) +
-         padded_boxes_.capacity() * sizeof(Box3);
+         padded_boxes_.capacity() * sizeof(Box3) + (blend_ ? blend_->memory_bytes() : 0);
 }
 
 }  // namespace quadrics::core

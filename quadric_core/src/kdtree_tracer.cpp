@@ -115,8 +115,7 @@ std::optional<TracerHit> KdTreeTracer::trace(const Ray& input_ray, double tnear,
       const Node& n = nodes_[e.node];
       if (n.kind == kNothing) break;
       if (n.kind == kCell) {
-        const auto hit = intersect_ray(cells_->padded_boxes()[n.index], (*cells_)[n.index].surface,
-                                       ray, tnear, best_t);
+        const auto hit = cells_->intersect(n.index, ray, tnear, best_t);
         if (hit) {
           best = hit;
           best_cell = n.index;

@@ -249,20 +249,6 @@ class Integrator {
     return any;
   }
 
-  // The quadrics' shading normal at world point pw on cell `prim`: the blend of the
-  // neighbouring cells' normals (NormalBlender), in world space, on the side of `ng`. The
-  // blender works in the model's normalized frame, which differs from the input (object) frame
-  // by a uniform scale and an offset, so its normal's direction holds in object space too.
-  static V3f blended_normal(const Prototype& p, const Surface& s, std::uint32_t prim, const V3f& pw,
-                            const V3f& ng) {
-    const Vec3 input = s.from_world * pw.cast<double>();
-    const Vec3 n = p.blender->normal(prim, p.cells->transform().to_normalized(input));
-    const Vec3 nw = s.normal_to_world * n;
-    if (!(nw.norm() > 0)) return ng;
-    V3f ns = nw.normalized().cast<float>();
-    return ns.dot(ng) < 0 ? V3f(-ns) : ns;
-  }
-
   // A smooth mesh's shading normal on triangle `prim` at barycentric (u, v): its vertex normals
   // interpolated, in world space (a baked mesh's normals already are), on the side of ng; ng
   // itself where the interpolation cancels.
@@ -299,7 +285,6 @@ class Integrator {
     if (p.type == ShapeType::Mesh && !p.mesh.normals.empty() && h.prim[l] < p.mesh.triangles.size())
       sp.ns = mesh_normal(p, s, h.prim[l], h.u[l], h.v[l], sp.ng);
     if (p.type == ShapeType::Quadrics && h.prim[l] < p.cells->size()) {
-      if (p.blender) sp.ns = blended_normal(p, s, h.prim[l], sp.p, sp.ng);
       const core::CellKind k = (*p.cells)[h.prim[l]].surface.kind;
       sp.cell = float(h.prim[l]);
       sp.kind = float(static_cast<std::uint32_t>(k));

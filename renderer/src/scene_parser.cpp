@@ -236,7 +236,7 @@ class Parser {
     s.type = shape_type(j["type"], join(path, "type"));
     switch (s.type) {
       case ShapeType::Quadrics:
-        check_object(j, path, {"type", "file", "error", "smooth", "material", "transform"});
+        check_object(j, path, {"type", "file", "error", "blend", "material", "transform"});
         break;
       case ShapeType::Mesh:
         check_object(j, path, {"type", "file", "smooth", "material", "transform"});
@@ -259,6 +259,7 @@ class Parser {
              "expected a fraction of the diagonal in [0, 1], got " + j["error"].dump());
     }
     if (j.contains("smooth")) s.smooth = boolean(j["smooth"], join(path, "smooth"));
+    if (j.contains("blend")) s.blend = boolean(j["blend"], join(path, "blend"));
     if (j.contains("size")) s.size = positive(j["size"], join(path, "size"));
     if (j.contains("center")) s.center = vec3(j["center"], join(path, "center"));
     if (j.contains("radius")) s.radius = positive(j["radius"], join(path, "radius"));

@@ -10,6 +10,7 @@
 #include "renderer/world.hpp"
 
 #include <map>
+#include <tuple>
 
 #include "util/error.hpp"
 #include "util/text.hpp"
@@ -150,24 +151,20 @@ class Loader {
 
  private:
   // The shape of o in its object space: a quadrics model cut at the object's error level (or the
-  // default one) with its normal blender, a mesh with vertex normals unless shaded flat, a plane
-  // sized from the bounds so far, a sphere.
+  // default one), blended unless the object or the options say not, a mesh with vertex normals
+  // unless shaded flat, a plane sized from the bounds so far, a sphere.
   void load_shape(World& w, const ObjectDesc& o, Prototype& p) {
     switch (p.type) {
       case ShapeType::Quadrics: {
         p.model = model(o.shape.file);
         p.error = o.shape.error ? o.shape.error : options_.default_error;
-        Cut& cut = cuts_[{o.shape.file.string(), p.error}];
-        if (!cut.cells) {
-          cut.cells = core::CellSet::cut(*p.model, p.error);
-          w.geometry_bytes += cut.cells->memory_bytes();
+        const bool blend = o.shape.blend && options_.blend;
+        auto& cells = cuts_[{o.shape.file.string(), p.error, blend}];
+        if (!cells) {
+          cells = core::CellSet::cut(*p.model, p.error, blend);
+          w.geometry_bytes += cells->memory_bytes();
         }
-        if (o.shape.smooth && !cut.blender) {
-          cut.blender = std::make_shared<const core::NormalBlender>(cut.cells);
-          w.geometry_bytes += cut.blender->memory_bytes();
-        }
-        p.cells = cut.cells;
-        if (o.shape.smooth) p.blender = cut.blender;
+        p.cells = cells;
         p.bounds = p.cells->input_bounds();
         break;
       }
@@ -191,16 +188,13 @@ class Loader {
     }
   }
 
-  // A model file cut at one level, shared by every object naming both (its cells and blender
-  // then exist once, however many objects use them).
-  struct Cut {
-    std::shared_ptr<const core::CellSet> cells;
-    std::shared_ptr<const core::NormalBlender> blender;
-  };
-
   const WorldOptions& options_;
   std::map<std::string, std::shared_ptr<const core::Model>> models_;
-  std::map<std::pair<std::string, std::optional<double>>, Cut> cuts_;
+  // A model file cut at one level, blended or not, shared by every object naming the three (its
+  // cells and blend then exist once, however many objects use them).
+  std::map<std::tuple<std::string, std::optional<double>, bool>,
+           std::shared_ptr<const core::CellSet>>
+      cuts_;
   std::map<std::string, std::shared_ptr<const io::TriangleMesh>> meshes_;
 };
 
@@ -230,7 +224,7 @@ World load_world(const SceneDesc& scene, const WorldOptions& options) {
 
 Box3 file_bounds(const std::filesystem::path& file, std::optional<double> error) {
   if (util::lower_extension(file) == ".qsm")
-    return core::CellSet::cut(core::load_model(file), error)->input_bounds();
+    return core::CellSet::cut(core::load_model(file), error, /*blend=*/false)->input_bounds();
   return mesh_bounds(io::read_mesh(file));
 }
 

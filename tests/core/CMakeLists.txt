@@ -1,4 +1,4 @@
-# tests/core: the intersection kernel, the .qsm model file and cuts, the normal blender.
+# tests/core: the intersection kernel, the .qsm model file and cuts, the blended surface.
 file(GLOB CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(test_core ${CORE_TEST_SOURCES})
 target_link_libraries(test_core PRIVATE quadric_core quadrics_test_support GTest::gtest_main)

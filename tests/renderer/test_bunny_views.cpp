@@ -37,11 +37,13 @@ renderer::ImageFile draw(const renderer::World& world, const renderer::CameraDes
   return f;
 }
 
-renderer::World world_of(const core::Model& model, const std::string& tag) {
+renderer::World world_of(const core::Model& model, const std::string& tag, bool blend = true) {
   const auto qsm = std::filesystem::temp_directory_path() /
                    ("quadrics_bunny_views_" + tag + std::to_string(::getpid()) + ".qsm");
   core::save_model(qsm, model);
-  renderer::World world = renderer::load_world(renderer::scene_for_input(qsm), {});
+  renderer::WorldOptions options;
+  options.blend = blend;
+  renderer::World world = renderer::load_world(renderer::scene_for_input(qsm), options);
   std::filesystem::remove(qsm);
   return world;
 }
@@ -100,12 +102,11 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
   so.seed = 1;
   core::ReconstructOptions ro;
   ro.error = kError;
-  const renderer::World quadrics =
-      world_of(reconstruction::reconstruct(sample_mesh(mesh, so), ro), "");
+  const core::Model model = reconstruction::reconstruct(sample_mesh(mesh, so), ro);
+  const renderer::World quadrics = world_of(model, "blended");
   const renderer::World truth = renderer::load_world(renderer::scene_for_input(kMesh), {});
-  renderer::World flat =
-      quadrics;  // shaded with each cell's own gradient, no blending across faces
-  for (renderer::Prototype& p : flat.prototypes) p.blender.reset();
+  // Each cell's quadric clipped to its box, shaded with its own gradient (--no-blend).
+  const renderer::World flat = world_of(model, "clipped", /*blend=*/false);
   const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
   for (int v = 0; v < 6; ++v) {
     const renderer::CameraDesc c = axis_view(truth.bounds, v);

@@ -1,11 +1,14 @@
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
 #include <vector>
 
+#include "quadric_core/blend.hpp"
 #include "quadric_core/clipped_quadric.hpp"
+#include "quadric_core/intersect.hpp"
 #include "quadric_core/model_transform.hpp"
 
 namespace quadrics::core {
@@ -13,17 +16,37 @@ namespace quadrics::core {
 struct Model;
 
 // The cells one model contributes to a render: a cut of its tree in primID order, the model's
-// transform, and each cell's padded box (what the ray kernel tests). Immutable after
+// transform, each cell's padded box (what the clipped kernel tests) and, unless the set is made
+// with `blend = false`, the Blend that joins the cells into one continuous surface. Every
+// consumer traces and evaluates the surface through intersect / value / gradient below, so the
+// blended and the raw clipped surfaces are one switch away everywhere. Immutable after
 // construction and shared through std::shared_ptr<const CellSet> by everything that reads the
 // cells at render time (the Embree plugin's callbacks through the geometry's user pointer, the
 // kD-tree tracer, the normal blender, the renderer's scene), so they exist once in memory.
 class CellSet {
  public:
-  // Keeps the non-empty cells, in order.
-  CellSet(std::vector<LeafCell> cells, const ModelTransform& transform);
+  // Keeps the non-empty cells, in order. `blend`: one continuous surface (Blend), or each
+  // cell's quadric clipped to its box (the thesis's surface, for comparison).
+  CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend = true);
   // Model::cells(error_fraction) of `model`.
   static std::shared_ptr<const CellSet> cut(const Model& model,
-                                            std::optional<double> error_fraction = std::nullopt);
+                                            std::optional<double> error_fraction = std::nullopt,
+                                            bool blend = true);
+
+  // The surface's nearest hit in cell k's box with t in [ray.tnear, ray.tfar] (normalized
+  // frame): Blend::intersect, or the clipped kernel on the padded box.
+  bool intersect(std::uint32_t k, const LaneRay<double>& ray, LaneHit<double>& hit) const {
+    if (blend_) return blend_->intersect(cells_, k, ray, hit);
+    return intersect_lanes(padded_boxes_[k], cells_[k].surface, ray, hit);
+  }
+  std::optional<QuadricHit> intersect(std::uint32_t k, const Ray& ray, double tnear,
+                                      double tfar) const;
+  // The surface's function at p in cell k's box (its sign: inside < 0 < outside) and its
+  // gradient: the blend's numerator and grad f, or the cell's own F and grad F.
+  double value(std::uint32_t k, const Vec3& p) const;
+  Vec3 gradient(std::uint32_t k, const Vec3& p) const;
+  // Null for a clipped (unblended) set.
+  const Blend* blend() const { return blend_.get(); }
 
   std::size_t size() const { return cells_.size(); }
   bool empty() const { return cells_.empty(); }
@@ -41,6 +64,7 @@ class CellSet {
   std::vector<LeafCell> cells_;
   std::vector<Box3> padded_boxes_;
   ModelTransform transform_;
+  std::shared_ptr<const Blend> blend_;
 };
 
 }  // namespace quadrics::core

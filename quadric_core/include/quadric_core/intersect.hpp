@@ -97,6 +97,21 @@ template <class V>
   return lanes::min(lanes::max(x, lanes::broadcast<V>(0.0)), lanes::broadcast<V>(1.0));
 }
 
+// QuadricHit::u, v of the point p with gradient g in `box`.
+template <class V>
+[[gnu::always_inline]] inline void box_uv(const Box3& box, V px, V py, V pz, V gx, V gy, V gz, V& u,
+                                          V& v) {
+  using lanes::select;
+  const V b0 = unit_coordinate(px, box.lo[0], box.extent(0));
+  const V b1 = unit_coordinate(py, box.lo[1], box.extent(1));
+  const V b2 = unit_coordinate(pz, box.lo[2], box.extent(2));
+  const V ax = lanes::abs(gx), ay = lanes::abs(gy), az = lanes::abs(gz);
+  const auto x_dominant = (ax >= ay) & (ax >= az);
+  const auto y_dominant = ay >= az;  // consulted only where x is not dominant
+  u = select(x_dominant, b1, select(y_dominant, b2, b0));
+  v = select(x_dominant, b2, select(y_dominant, b0, b1));
+}
+
 }  // namespace detail
 
 // First half of the kernel, cheap (no quadric work): clips [tnear, tfar] to the padded box
@@ -166,18 +181,10 @@ template <class V>
   const V gy = 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]);
   const V gz = 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]);
 
-  const Box3& box = cell.box;
-  const V b0 = detail::unit_coordinate(mx + dt * r.dx, box.lo[0], box.extent(0));
-  const V b1 = detail::unit_coordinate(my + dt * r.dy, box.lo[1], box.extent(1));
-  const V b2 = detail::unit_coordinate(mz + dt * r.dz, box.lo[2], box.extent(2));
-  const V ax = lanes::abs(gx), ay = lanes::abs(gy), az = lanes::abs(gz);
-  const auto x_dominant = (ax >= ay) & (ax >= az);
-  const auto y_dominant = ay >= az;  // consulted only where x is not dominant
-
   hit.t = tm + dt;
   hit.gx = gx, hit.gy = gy, hit.gz = gz;
-  hit.u = select(x_dominant, b1, select(y_dominant, b2, b0));
-  hit.v = select(x_dominant, b2, select(y_dominant, b0, b1));
+  detail::box_uv(cell.box, mx + dt * r.dx, my + dt * r.dy, mz + dt * r.dz, gx, gy, gz, hit.u,
+                 hit.v);
   return live;
 }
 

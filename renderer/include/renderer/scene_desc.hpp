@@ -54,7 +54,8 @@ struct ShapeDesc {
   ShapeType type = ShapeType::Mesh;
   std::filesystem::path file;   // quadrics, mesh (resolved against the scene's directory)
   std::optional<double> error;  // quadrics: error level to cut the hierarchy at
-  bool smooth = true;           // mesh: interpolate vertex normals; quadrics: blended normals
+  bool smooth = true;           // mesh: interpolate vertex normals
+  bool blend = true;            // quadrics: one continuous surface (core::Blend), or clipped
   Vec3 center{0, 0, 0};         // sphere
   double radius = 1;            // sphere
   std::optional<double> size;   // plane: side of the square (default: 50 x scene diagonal)

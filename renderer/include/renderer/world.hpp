@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "io/triangle_mesh.hpp"
-#include "quadric_core/blended_normal.hpp"
 #include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
 #include "renderer/camera.hpp"
@@ -21,13 +20,11 @@ struct Prototype {
   ShapeType type = ShapeType::Mesh;
   std::string path;  // JSON path of the object, for messages
   // Quadrics: the model (shared between objects naming the same file) and its cut, in primID
-  // order, shared with the tracers (one copy of the cells); the cut's leaf boxes, mapped to
-  // input coordinates, bound the shape.
+  // order, blended or clipped, shared with the tracers (one copy of the cells); the cut's leaf
+  // boxes, mapped to input coordinates, bound the shape.
   std::shared_ptr<const core::Model> model;
   std::optional<double> error;
   std::shared_ptr<const core::CellSet> cells;
-  // Quadrics shaded with normals blended across cell faces (null: the quadric's own gradient).
-  std::shared_ptr<const core::NormalBlender> blender;
   // Mesh and plane: triangles and unit vertex normals (empty when the mesh is shaded flat).
   io::TriangleMesh mesh;
   // Sphere.
@@ -60,6 +57,7 @@ struct World {
 
 struct WorldOptions {
   std::optional<double> default_error;  // quadrics objects without their own "error"
+  bool blend = true;                    // false: every quadrics object clipped (--no-blend)
   bool ground = false;                  // add a ground plane under the bounds
   Vec3 up{0, 1, 0};                     // the ground's normal
 };

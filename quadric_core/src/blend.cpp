@@ -1,0 +1,535 @@
+#include "quadric_core/blend.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace quadrics::core {
+namespace {
+
+constexpr int kMaxDegree = 11;         // quadric (2) times a cubic ramp on each of three axes
+constexpr int kMaxCandidates = 256;    // cells weighing on one ray's span in one cell
+constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket is taken as is
+constexpr int kIllinoisSteps = 40;
+constexpr int kBisectionSteps = 80;
+
+// A polynomial in the piece parameter s in [0, 1], power basis, degree `n`.
+struct Poly {
+  double a[kMaxDegree + 1];
+  int n = 0;
+};
+
+Poly multiply(const Poly& p, const Poly& q) {
+  Poly r;
+  r.n = p.n + q.n;
+  for (int k = 0; k <= r.n; ++k) r.a[k] = 0;
+  for (int i = 0; i <= p.n; ++i)
+    for (int j = 0; j <= q.n; ++j) r.a[i + j] += p.a[i] * q.a[j];
+  return r;
+}
+
+double horner(const Poly& p, double s) {
+  double v = p.a[p.n];
+  for (int k = p.n - 1; k >= 0; --k) v = v * s + p.a[k];
+  return v;
+}
+
+// Bernstein coefficients on [0, 1] of the power-basis polynomial:
+// b_k = sum_{i <= k} C(k, i) / C(n, i) a_i.
+void to_bernstein(const Poly& p, double* b) {
+  for (int k = 0; k <= p.n; ++k) {
+    double sum = 0;
+    double ratio = 1;  // C(k, i) / C(n, i), updated as i grows
+    for (int i = 0; i <= k; ++i) {
+      sum += ratio * p.a[i];
+      ratio *= double(k - i) / double(p.n - i);
+    }
+    b[k] = sum;
+  }
+}
+
+// Cell j's weight factor along one axis at coordinate x, and its derivative: smoothstep from
+// the grown box's face (0) to the inner box's face (1).
+struct Ramp {
+  double value, slope;
+};
+Ramp axis_ramp(const Box3& grown, const Box3& inner, int a, double x) {
+  if (!(x > grown.lo[a] && x < grown.hi[a])) return {0, 0};
+  if (x < inner.lo[a]) {
+    const double width = inner.lo[a] - grown.lo[a];
+    const double u = (x - grown.lo[a]) / width;
+    return {u * u * (3 - 2 * u), 6 * u * (1 - u) / width};
+  }
+  if (x > inner.hi[a]) {
+    const double width = grown.hi[a] - inner.hi[a];
+    const double u = (grown.hi[a] - x) / width;
+    return {u * u * (3 - 2 * u), -6 * u * (1 - u) / width};
+  }
+  return {1, 0};
+}
+
+// G = F / inv_scale: the cell's function in normalized length units.
+double scaled_value(const ClippedQuadric& q, const Vec3& p) {
+  return q.eval(p) / q.frame.inv_scale;
+}
+// grad G in the normalized frame: the local gradient (the inv_scale factors cancel).
+Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
+  return q.quadric.gradient(q.frame.to_local(p));
+}
+
+// G along the ray from t = start over a length h of t, as a power-basis quadratic in s.
+Poly ray_quadratic(const ClippedQuadric& q, const LaneRay<double>& r, double start, double h) {
+  const double s = q.frame.inv_scale;
+  const double lx = (r.ox + start * r.dx - q.frame.center[0]) * s;
+  const double ly = (r.oy + start * r.dy - q.frame.center[1]) * s;
+  const double lz = (r.oz + start * r.dz - q.frame.center[2]) * s;
+  const double ux = r.dx * h * s, uy = r.dy * h * s, uz = r.dz * h * s;
+  const auto& c = q.quadric.c;
+  const double hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
+  const double hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
+  const double hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
+  const double scale = 1 / s;
+  Poly p;
+  p.n = 2;
+  p.a[2] = scale * (ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) +
+                    uy * (c[4] * uy + 2 * (c[5] * uz)) + uz * (c[7] * uz));
+  p.a[1] = scale * (2 * (ux * hx + uy * hy + uz * hz));
+  p.a[0] = scale * ((lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]));
+  return p;
+}
+
+// Whether the quadratic's Bernstein coefficients are all >= tau (sign +1), all <= -tau (-1),
+// or neither (0): then the quadratic cannot vanish on [0, 1] in the first two cases.
+int strict_sign(const Poly& q, double tau) {
+  const double b0 = q.a[0], b1 = q.a[0] + 0.5 * q.a[1], b2 = q.a[0] + q.a[1] + q.a[2];
+  if (b0 >= tau && b1 >= tau && b2 >= tau) return 1;
+  if (b0 <= -tau && b1 <= -tau && b2 <= -tau) return -1;
+  return 0;
+}
+
+// Far above G's rounding (~1e-16 of the cell), far below anything visible.
+double sign_tolerance(const ClippedQuadric& q) { return 1e-9 / q.frame.inv_scale; }
+
+// The first s in [0, 1] where p vanishes, from its Bernstein coefficients: sub-intervals whose
+// coefficients have one sign are dropped (convex hull), one with a single sign change holds
+// exactly one root, which Illinois steps on the polynomial find. Front to back, fixed depth.
+bool first_root(const Poly& p, double& root) {
+  struct Node {
+    double b[kMaxDegree + 1];
+    double lo, hi;
+    int depth;
+  };
+  Node stack[kSubdivisionDepth + 2];
+  int size = 1;
+  to_bernstein(p, stack[0].b);
+  stack[0].lo = 0, stack[0].hi = 1, stack[0].depth = 0;
+  const int n = p.n;
+  while (size > 0) {
+    const Node node = stack[--size];
+    const double* b = node.b;
+    if (b[0] == 0) {
+      root = node.lo;
+      return true;
+    }
+    int changes = 0;
+    double last = b[0];
+    for (int k = 1; k <= n; ++k) {
+      if (b[k] == 0) continue;
+      if ((b[k] > 0) != (last > 0)) ++changes;
+      last = b[k];
+    }
+    if (changes == 0) continue;
+    const bool bracket = b[n] != 0 && ((b[0] > 0) != (b[n] > 0));
+    if (changes == 1 || node.depth == kSubdivisionDepth) {
+      if (!bracket) continue;  // a touching pair of roots closer than 2^-depth, or noise
+      double a = node.lo, c = node.hi, fa = b[0], fc = b[n];
+      double x = 0.5 * (a + c);
+      int side = 0;
+      for (int i = 0; i < kIllinoisSteps && c - a > 0; ++i) {
+        x = (a * fc - c * fa) / (fc - fa);
+        if (!(x > a && x < c)) x = 0.5 * (a + c);
+        const double fx = horner(p, x);
+        if (fx == 0) break;
+        if ((fx > 0) == (fc > 0)) {
+          c = x, fc = fx;
+          if (side == -1) fa *= 0.5;
+          side = -1;
+        } else {
+          a = x, fa = fx;
+          if (side == 1) fc *= 0.5;
+          side = 1;
+        }
+      }
+      root = x;
+      return true;
+    }
+    // Halve by de Casteljau: the left half's coefficients are the first column of the
+    // triangle, the right half's the last diagonal.
+    Node left, right;
+    double tri[kMaxDegree + 1];
+    std::copy(b, b + n + 1, tri);
+    for (int r = 0; r <= n; ++r) {
+      left.b[r] = tri[0];
+      right.b[n - r] = tri[n - r];
+      for (int k = 0; k < n - r; ++k) tri[k] = 0.5 * (tri[k] + tri[k + 1]);
+    }
+    const double mid = 0.5 * (node.lo + node.hi);
+    left.lo = node.lo, left.hi = mid, right.lo = mid, right.hi = node.hi;
+    left.depth = right.depth = node.depth + 1;
+    stack[size++] = right;
+    stack[size++] = left;
+  }
+  return false;
+}
+
+// Cells whose weight may be non-zero on a span of one ray in one cell, ascending, with the
+// part [a, b] of the span inside each one's grown box.
+struct Candidate {
+  std::uint32_t cell;
+  double a, b;
+};
+
+// The blended sums over `ids` (ascending) at p.
+struct Sums {
+  int count = 0;
+  std::uint32_t only = 0;
+  double numerator = 0, denominator = 0;
+  Vec3 d_numerator = Vec3::Zero(), d_denominator = Vec3::Zero();
+};
+
+}  // namespace
+
+Blend::Blend(std::span<const LeafCell> cells)
+    : grown_(cells.size()), inner_(cells.size()), core_(cells.size()), first_(cells.size() + 1, 0) {
+  const std::size_t n = cells.size();
+  auto box = [&](std::size_t i) -> const Box3& { return cells[i].surface.box; };
+  // margin[i][a][side]: side 0 the lo face, 1 the hi face.
+  std::vector<std::array<std::array<double, 2>, 3>> margin(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) margin[i][a] = {kMarginFraction * box(i).extent(a),
+                                                kMarginFraction * box(i).extent(a)};
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return box(a).lo[0] < box(b).lo[0] || (box(a).lo[0] == box(b).lo[0] && a < b);
+  });
+  // Faces: boxes touching across a plane and overlapping (open) in the other two axes.
+  auto overlap_open = [&](const Box3& p, const Box3& q, int skip) {
+    for (int a = 0; a < 3; ++a)
+      if (a != skip && !(p.lo[a] < q.hi[a] && q.lo[a] < p.hi[a])) return false;
+    return true;
+  };
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::uint32_t i = order[s];
+    for (std::size_t t = s + 1; t < n && box(order[t]).lo[0] <= box(i).hi[0]; ++t) {
+      const std::uint32_t j = order[t];
+      for (int a = 0; a < 3; ++a) {
+        if (!overlap_open(box(i), box(j), a)) continue;
+        auto touch = [&](std::uint32_t lo_cell, std::uint32_t hi_cell) {
+          // lo_cell's hi face is hi_cell's lo face.
+          margin[lo_cell][a][1] =
+              std::min(margin[lo_cell][a][1], kMarginFraction * box(hi_cell).extent(a));
+          margin[hi_cell][a][0] =
+              std::min(margin[hi_cell][a][0], kMarginFraction * box(lo_cell).extent(a));
+        };
+        if (box(i).hi[a] == box(j).lo[a]) touch(i, j);
+        if (box(j).hi[a] == box(i).lo[a]) touch(j, i);
+      }
+    }
+  }
+  double max_margin = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      grown_[i].lo[a] = box(i).lo[a] - margin[i][a][0];
+      grown_[i].hi[a] = box(i).hi[a] + margin[i][a][1];
+      inner_[i].lo[a] = box(i).lo[a] + margin[i][a][0];
+      inner_[i].hi[a] = box(i).hi[a] - margin[i][a][1];
+      max_margin = std::max({max_margin, margin[i][a][0], margin[i][a][1]});
+    }
+  }
+  // Neighbours: j weighs on k's points when j's grown box meets k's box (open).
+  auto weighs_on = [&](std::uint32_t j, std::uint32_t k) {
+    for (int a = 0; a < 3; ++a)
+      if (!(grown_[j].lo[a] < box(k).hi[a] && grown_[j].hi[a] > box(k).lo[a])) return false;
+    return true;
+  };
+  std::vector<std::vector<std::uint32_t>> lists(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::uint32_t i = order[s];
+    const double reach = box(i).hi[0] + max_margin;
+    for (std::size_t t = s + 1; t < n && box(order[t]).lo[0] < reach; ++t) {
+      const std::uint32_t j = order[t];
+      if (weighs_on(j, i)) lists[i].push_back(j);
+      if (weighs_on(i, j)) lists[j].push_back(i);
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    std::sort(lists[k].begin(), lists[k].end());  // a fixed summation order
+    first_[k + 1] = first_[k] + std::uint32_t(lists[k].size());
+    // The core: k's box with each neighbour's grown box cut off along the axis where that
+    // costs the least (a neighbour lies beyond k's box along at least one axis).
+    Box3 core = box(k);
+    for (const std::uint32_t j : lists[k]) {
+      int best_axis = -1, best_side = 0;
+      double best_cost = std::numeric_limits<double>::infinity();
+      for (int a = 0; a < 3; ++a) {
+        const double extent = std::max(box(k).extent(a), 1e-300);
+        if (box(j).lo[a] >= box(k).hi[a]) {
+          const double cost = (core.hi[a] - std::min(core.hi[a], grown_[j].lo[a])) / extent;
+          if (cost < best_cost) best_cost = cost, best_axis = a, best_side = 1;
+        }
+        if (box(j).hi[a] <= box(k).lo[a]) {
+          const double cost = (std::max(core.lo[a], grown_[j].hi[a]) - core.lo[a]) / extent;
+          if (cost < best_cost) best_cost = cost, best_axis = a, best_side = 0;
+        }
+      }
+      if (best_axis < 0) {
+        core = Box3{};  // overlapping cells: no core
+        break;
+      }
+      if (best_side == 1)
+        core.hi[best_axis] = std::min(core.hi[best_axis], grown_[j].lo[best_axis]);
+      else
+        core.lo[best_axis] = std::max(core.lo[best_axis], grown_[j].hi[best_axis]);
+    }
+    core_[k] = core;
+  }
+  ids_.reserve(first_[n]);
+  for (const auto& l : lists) ids_.insert(ids_.end(), l.begin(), l.end());
+}
+
+std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
+  return std::span<const std::uint32_t>(ids_).subspan(first_[k], first_[k + 1] - first_[k]);
+}
+
+std::size_t Blend::memory_bytes() const {
+  return (grown_.capacity() + inner_.capacity() + core_.capacity()) * sizeof(Box3) +
+         (first_.capacity() + ids_.capacity()) * sizeof(std::uint32_t);
+}
+
+namespace {
+
+// Visits k and its neighbours in ascending index order.
+template <class Fn>
+void for_each_cell(std::span<const std::uint32_t> neighbors, std::uint32_t k, Fn fn) {
+  bool own_done = false;
+  for (const std::uint32_t j : neighbors) {
+    if (!own_done && j > k) fn(k), own_done = true;
+    fn(j);
+  }
+  if (!own_done) fn(k);
+}
+
+}  // namespace
+
+// The sums at p over the cells `visit` hands out, ascending; with `derivatives`, their gradients.
+template <bool kDerivatives, class Visit>
+static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>& grown,
+                       const std::vector<Box3>& inner, const Vec3& p, Visit visit) {
+  Sums s;
+  visit([&](std::uint32_t j) {
+    Ramp r[3];
+    for (int a = 0; a < 3; ++a) {
+      r[a] = axis_ramp(grown[j], inner[j], a, p[a]);
+      if (r[a].value == 0) return;
+    }
+    const double w = r[0].value * r[1].value * r[2].value;
+    const ClippedQuadric& q = cells[j].surface;
+    const double g = scaled_value(q, p);
+    ++s.count;
+    s.only = j;
+    s.numerator += w * g;
+    s.denominator += w;
+    if constexpr (kDerivatives) {
+      const Vec3 dg = scaled_gradient(q, p);
+      const Vec3 dw{r[0].slope * r[1].value * r[2].value, r[0].value * r[1].slope * r[2].value,
+                    r[0].value * r[1].value * r[2].slope};
+      for (int a = 0; a < 3; ++a) {
+        s.d_numerator[a] += dw[a] * g + w * dg[a];
+        s.d_denominator[a] += dw[a];
+      }
+    }
+  });
+  return s;
+}
+
+static double numerator_of(std::span<const LeafCell> cells, const Sums& s, const Vec3& p) {
+  if (s.count == 0) return std::numeric_limits<double>::quiet_NaN();
+  if (s.count == 1) return scaled_value(cells[s.only].surface, p);
+  return s.numerator;
+}
+
+static Vec3 gradient_of(std::span<const LeafCell> cells, const Sums& s, const Vec3& p) {
+  if (s.count == 0) return Vec3::Zero();
+  if (s.count == 1) return scaled_gradient(cells[s.only].surface, p);
+  const double f = s.numerator / s.denominator;
+  Vec3 g;
+  for (int a = 0; a < 3; ++a) g[a] = (s.d_numerator[a] - f * s.d_denominator[a]) / s.denominator;
+  return g;
+}
+
+double Blend::value(std::span<const LeafCell> cells, std::uint32_t k, const Vec3& p) const {
+  const Sums s = blend_sums<false>(cells, grown_, inner_, p,
+                                   [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
+  return numerator_of(cells, s, p);
+}
+
+Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec3& p) const {
+  const Sums s = blend_sums<true>(cells, grown_, inner_, p,
+                                  [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
+  return gradient_of(cells, s, p);
+}
+
+bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& r,
+                      LaneHit<double>& hit) const {
+  const Box3& box = cells[k].surface.box;
+  double t0, t1;
+  if (!clip_to_padded_box(box, r, t0, t1)) return false;  // the exact box: no padding here
+
+  Candidate cand[kMaxCandidates];
+  int count = 0;
+  for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
+    double a = t0, b = t1;
+    detail::clip_slab(r.ox, r.dx, grown_[j].lo[0], grown_[j].hi[0], a, b);
+    detail::clip_slab(r.oy, r.dy, grown_[j].lo[1], grown_[j].hi[1], a, b);
+    detail::clip_slab(r.oz, r.dz, grown_[j].lo[2], grown_[j].hi[2], a, b);
+    if (a <= b && count < kMaxCandidates) cand[count++] = {j, a, b};
+  });
+  // No root when every candidate's quadric keeps one sign (beyond rounding) on its span:
+  // g is then a positive combination of same-signed terms.
+  int common = 0;
+  for (int c = 0; c < count; ++c) {
+    const ClippedQuadric& q = cells[cand[c].cell].surface;
+    const int sign = strict_sign(ray_quadratic(q, r, cand[c].a, cand[c].b - cand[c].a),
+                                 sign_tolerance(q));
+    if (sign == 0 || (c > 0 && sign != common)) {
+      common = 0;
+      break;
+    }
+    common = sign;
+  }
+  if (common != 0) return false;
+
+  auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
+  auto visit = [&](auto fn) {
+    for (int c = 0; c < count; ++c) fn(cand[c].cell);
+  };
+  auto canonical = [&](double t) {
+    const Vec3 p = point(t);
+    return numerator_of(cells, blend_sums<false>(cells, grown_, inner_, p, visit), p);
+  };
+  // The next plane after t where some candidate's weight changes form (or t1).
+  const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
+  auto next_break = [&](double t) {
+    double next = t1;
+    for (int a = 0; a < 3; ++a) {
+      if (dir[a] == 0) continue;
+      const double inv = 1.0 / dir[a];
+      for (int c = 0; c < count; ++c) {
+        const std::uint32_t j = cand[c].cell;
+        for (const double plane :
+             {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]}) {
+          const double tp = (plane - org[a]) * inv;
+          if (tp > t && tp < next) next = tp;
+        }
+      }
+    }
+    return next;
+  };
+  // g on the piece [ta, tb] as a polynomial in s; false when it cannot vanish there.
+  auto piece_polynomial = [&](double ta, double tb, Poly& g) {
+    const double h = tb - ta;
+    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
+    const Vec3 pa = point(ta);
+    int active = 0, common_sign = 0;
+    bool mixed = false;
+    g.n = 0;
+    g.a[0] = 0;
+    Poly single;
+    for (int c = 0; c < count; ++c) {
+      const std::uint32_t j = cand[c].cell;
+      Poly w;
+      w.n = 0, w.a[0] = 1;
+      bool inside = true;
+      for (int a = 0; a < 3 && inside; ++a) {
+        const double x = pm[a];
+        if (!(x > grown_[j].lo[a] && x < grown_[j].hi[a])) {
+          inside = false;
+        } else if (x < inner_[j].lo[a] || x > inner_[j].hi[a]) {
+          const bool low = x < inner_[j].lo[a];
+          const double width =
+              low ? inner_[j].lo[a] - grown_[j].lo[a] : grown_[j].hi[a] - inner_[j].hi[a];
+          const double u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
+          const double du = (low ? h * dir[a] : -h * dir[a]) / width;
+          // smoothstep(u0 + du s) = 3u^2 - 2u^3
+          Poly ramp;
+          ramp.n = 3;
+          ramp.a[0] = u0 * u0 * (3 - 2 * u0);
+          ramp.a[1] = 6 * u0 * du * (1 - u0);
+          ramp.a[2] = 3 * du * du * (1 - 2 * u0);
+          ramp.a[3] = -2 * du * du * du;
+          w = multiply(w, ramp);
+        }
+      }
+      if (!inside) continue;
+      const ClippedQuadric& q = cells[j].surface;
+      const Poly quadratic = ray_quadratic(q, r, ta, h);
+      const int sign = strict_sign(quadratic, sign_tolerance(q));
+      if (sign == 0 || (active > 0 && sign != common_sign)) mixed = true;
+      common_sign = sign;
+      ++active;
+      single = quadratic;
+      const Poly term = multiply(w, quadratic);
+      for (int d = g.n + 1; d <= term.n; ++d) g.a[d] = 0;
+      g.n = std::max(g.n, term.n);
+      for (int d = 0; d <= term.n; ++d) g.a[d] += term.a[d];
+    }
+    if (active == 1) g = single;
+    return active > 0 && mixed;
+  };
+
+  double ta = t0;
+  double ga = canonical(ta);
+  double t_hit = 0;
+  bool found = false;
+  while (!found) {
+    if (ga == 0) {
+      t_hit = ta, found = true;
+      break;
+    }
+    if (!(ta < t1)) break;
+    const double tb = next_break(ta);
+    const double gb = canonical(tb);
+    Poly g;
+    double s = 0;
+    if (piece_polynomial(ta, tb, g) && first_root(g, s)) {
+      t_hit = ta + s * (tb - ta), found = true;
+    } else if (gb == gb && ga == ga && gb != 0 && (ga > 0) != (gb > 0)) {
+      // The polynomial missed a sign change that the point values show (rounding at a
+      // root on the piece's end): bisect f itself, so no crack can open between pieces.
+      double lo = ta, hi = tb;
+      for (int i = 0; i < kBisectionSteps && hi - lo > 0; ++i) {
+        const double mid = 0.5 * lo + 0.5 * hi;
+        if (!(mid > lo && mid < hi)) break;
+        const double gm = canonical(mid);
+        if ((gm > 0) == (ga > 0) && gm != 0)
+          lo = mid;
+        else
+          hi = mid;
+      }
+      t_hit = hi, found = true;
+    }
+    ta = tb, ga = gb;
+  }
+  if (!found) return false;
+
+  const Vec3 p = point(t_hit);
+  const Vec3 grad = gradient_of(cells, blend_sums<true>(cells, grown_, inner_, p, visit), p);
+  hit.t = t_hit;
+  hit.gx = grad[0], hit.gy = grad[1], hit.gz = grad[2];
+  detail::box_uv(box, p[0], p[1], p[2], grad[0], grad[1], grad[2], hit.u, hit.v);
+  return true;
+}
+
+}  // namespace quadrics::core

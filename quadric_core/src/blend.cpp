@@ -8,16 +8,18 @@
 namespace quadrics::core {
 namespace {
 
-constexpr int kMaxDegree = 11;         // quadric (2) times a cubic ramp on each of three axes
-constexpr int kMaxCandidates = 256;    // cells weighing on one ray's span in one cell
+constexpr int kMaxDegree = 11;      // quadric (2) times a cubic ramp on each of three axes
+constexpr int kMaxCandidates = 64;  // cells weighing on one ray's span in one cell
+constexpr int kMaxBreaks = 4 * 3 * kMaxCandidates + 2;
 constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket is taken as is
 constexpr int kIllinoisSteps = 40;
 constexpr int kBisectionSteps = 80;
+constexpr double kRootWidth = 1e-15;  // of a piece: where the Illinois steps stop
 
 // A polynomial in the piece parameter s in [0, 1], power basis, degree `n`.
 struct Poly {
   double a[kMaxDegree + 1];
-  int n = 0;
+  int n;  // no initializer: arrays of these live on the hot path's stack
 };
 
 Poly multiply(const Poly& p, const Poly& q) {
@@ -78,7 +80,9 @@ Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
   return q.quadric.gradient(q.frame.to_local(p));
 }
 
-// G along the ray from t = start over a length h of t, as a power-basis quadratic in s.
+// F (the cell's local function) along the ray from t = start over a length h of t, as a
+// power-basis quadratic in s. G = F / inv_scale: the blend multiplies by 1 / inv_scale where it
+// sums cells; a sign needs no scaling.
 Poly ray_quadratic(const ClippedQuadric& q, const LaneRay<double>& r, double start, double h) {
   const double s = q.frame.inv_scale;
   const double lx = (r.ox + start * r.dx - q.frame.center[0]) * s;
@@ -89,13 +93,12 @@ Poly ray_quadratic(const ClippedQuadric& q, const LaneRay<double>& r, double sta
   const double hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
   const double hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
   const double hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
-  const double scale = 1 / s;
   Poly p;
   p.n = 2;
-  p.a[2] = scale * (ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) +
-                    uy * (c[4] * uy + 2 * (c[5] * uz)) + uz * (c[7] * uz));
-  p.a[1] = scale * (2 * (ux * hx + uy * hy + uz * hz));
-  p.a[0] = scale * ((lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]));
+  p.a[2] = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
+           uz * (c[7] * uz);
+  p.a[1] = 2 * (ux * hx + uy * hy + uz * hz);
+  p.a[0] = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
   return p;
 }
 
@@ -108,8 +111,25 @@ int strict_sign(const Poly& q, double tau) {
   return 0;
 }
 
-// Far above G's rounding (~1e-16 of the cell), far below anything visible.
-double sign_tolerance(const ClippedQuadric& q) { return 1e-9 / q.frame.inv_scale; }
+// On F in local units (O(1) in its cell): far above its rounding (~1e-16), far below anything
+// visible (1e-9 of the cell).
+constexpr double kSignTolerance = 1e-9;
+
+// Narrows [t0, t1] to the ray's span in the box, as detail::clip_slab does (closed slabs; a ray
+// parallel to a slab is inside it for all t or for none), with the inverse direction given.
+bool clip_box(const Box3& b, const double org[3], const double dir[3], const double inv[3],
+              double& t0, double& t1) {
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] == 0) {
+      if (!(org[a] >= b.lo[a] && org[a] <= b.hi[a])) return false;
+      continue;
+    }
+    const double ta = (b.lo[a] - org[a]) * inv[a], tb = (b.hi[a] - org[a]) * inv[a];
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+  }
+  return t0 <= t1;
+}
 
 // The first s in [0, 1] where p vanishes, from its Bernstein coefficients: sub-intervals whose
 // coefficients have one sign are dropped (convex hull), one with a single sign change holds
@@ -146,7 +166,7 @@ bool first_root(const Poly& p, double& root) {
       double a = node.lo, c = node.hi, fa = b[0], fc = b[n];
       double x = 0.5 * (a + c);
       int side = 0;
-      for (int i = 0; i < kIllinoisSteps && c - a > 0; ++i) {
+      for (int i = 0; i < kIllinoisSteps && c - a > kRootWidth; ++i) {
         x = (a * fc - c * fa) / (fc - fa);
         if (!(x > a && x < c)) x = 0.5 * (a + c);
         const double fx = horner(p, x);
@@ -207,8 +227,8 @@ Blend::Blend(std::span<const LeafCell> cells)
   // margin[i][a][side]: side 0 the lo face, 1 the hi face.
   std::vector<std::array<std::array<double, 2>, 3>> margin(n);
   for (std::size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a) margin[i][a] = {kMarginFraction * box(i).extent(a),
-                                                kMarginFraction * box(i).extent(a)};
+    for (int a = 0; a < 3; ++a)
+      margin[i][a] = {kMarginFraction * box(i).extent(a), kMarginFraction * box(i).extent(a)};
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
@@ -384,25 +404,27 @@ Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec
 bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& r,
                       LaneHit<double>& hit) const {
   const Box3& box = cells[k].surface.box;
-  double t0, t1;
-  if (!clip_to_padded_box(box, r, t0, t1)) return false;  // the exact box: no padding here
+  const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
+  if (dir[0] == 0 && dir[1] == 0 && dir[2] == 0) return false;
+  const double inv[3] = {dir[0] != 0 ? 1.0 / dir[0] : 0.0, dir[1] != 0 ? 1.0 / dir[1] : 0.0,
+                         dir[2] != 0 ? 1.0 / dir[2] : 0.0};
+  double t0 = r.tnear, t1 = r.tfar;
+  if (!clip_box(box, org, dir, inv, t0, t1)) return false;  // the exact box: no padding here
 
   Candidate cand[kMaxCandidates];
   int count = 0;
   for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
     double a = t0, b = t1;
-    detail::clip_slab(r.ox, r.dx, grown_[j].lo[0], grown_[j].hi[0], a, b);
-    detail::clip_slab(r.oy, r.dy, grown_[j].lo[1], grown_[j].hi[1], a, b);
-    detail::clip_slab(r.oz, r.dz, grown_[j].lo[2], grown_[j].hi[2], a, b);
-    if (a <= b && count < kMaxCandidates) cand[count++] = {j, a, b};
+    if (clip_box(grown_[j], org, dir, inv, a, b) && count < kMaxCandidates)
+      cand[count++] = {j, a, b};
   });
   // No root when every candidate's quadric keeps one sign (beyond rounding) on its span:
   // g is then a positive combination of same-signed terms.
   int common = 0;
   for (int c = 0; c < count; ++c) {
     const ClippedQuadric& q = cells[cand[c].cell].surface;
-    const int sign = strict_sign(ray_quadratic(q, r, cand[c].a, cand[c].b - cand[c].a),
-                                 sign_tolerance(q));
+    const int sign =
+        strict_sign(ray_quadratic(q, r, cand[c].a, cand[c].b - cand[c].a), kSignTolerance);
     if (sign == 0 || (c > 0 && sign != common)) {
       common = 0;
       break;
@@ -419,97 +441,121 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
     const Vec3 p = point(t);
     return numerator_of(cells, blend_sums<false>(cells, grown_, inner_, p, visit), p);
   };
-  // The next plane after t where some candidate's weight changes form (or t1).
-  const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
-  auto next_break = [&](double t) {
-    double next = t1;
-    for (int a = 0; a < 3; ++a) {
-      if (dir[a] == 0) continue;
-      const double inv = 1.0 / dir[a];
-      for (int c = 0; c < count; ++c) {
-        const std::uint32_t j = cand[c].cell;
-        for (const double plane :
-             {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]}) {
-          const double tp = (plane - org[a]) * inv;
-          if (tp > t && tp < next) next = tp;
-        }
-      }
-    }
-    return next;
-  };
-  // g on the piece [ta, tb] as a polynomial in s; false when it cannot vanish there.
-  auto piece_polynomial = [&](double ta, double tb, Poly& g) {
-    const double h = tb - ta;
-    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
-    const Vec3 pa = point(ta);
-    int active = 0, common_sign = 0;
-    bool mixed = false;
-    g.n = 0;
-    g.a[0] = 0;
-    Poly single;
+  // The planes inside (t0, t1) where some candidate's weight changes form, ascending: the
+  // pieces' ends. Each is computed as clip_slab computes a face, so a plane shared with a
+  // neighbouring cell's box gives the same t in both cells.
+  double breaks[kMaxBreaks];
+  int break_count = 0;
+  breaks[break_count++] = t0;
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] == 0) continue;
     for (int c = 0; c < count; ++c) {
       const std::uint32_t j = cand[c].cell;
-      Poly w;
-      w.n = 0, w.a[0] = 1;
-      bool inside = true;
-      for (int a = 0; a < 3 && inside; ++a) {
-        const double x = pm[a];
-        if (!(x > grown_[j].lo[a] && x < grown_[j].hi[a])) {
-          inside = false;
-        } else if (x < inner_[j].lo[a] || x > inner_[j].hi[a]) {
-          const bool low = x < inner_[j].lo[a];
-          const double width =
-              low ? inner_[j].lo[a] - grown_[j].lo[a] : grown_[j].hi[a] - inner_[j].hi[a];
-          const double u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
-          const double du = (low ? h * dir[a] : -h * dir[a]) / width;
-          // smoothstep(u0 + du s) = 3u^2 - 2u^3
-          Poly ramp;
-          ramp.n = 3;
-          ramp.a[0] = u0 * u0 * (3 - 2 * u0);
-          ramp.a[1] = 6 * u0 * du * (1 - u0);
-          ramp.a[2] = 3 * du * du * (1 - 2 * u0);
-          ramp.a[3] = -2 * du * du * du;
-          w = multiply(w, ramp);
-        }
+      for (const double plane :
+           {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]}) {
+        const double tp = (plane - org[a]) * inv[a];
+        if (tp > t0 && tp < t1 && break_count < kMaxBreaks - 1) breaks[break_count++] = tp;
       }
+    }
+  }
+  std::sort(breaks + 1, breaks + break_count);
+  break_count = int(std::unique(breaks, breaks + break_count) - breaks);
+  breaks[break_count++] = t1;
+
+  // What g is on the piece [ta, tb]: kNoRoot when it cannot vanish there (every cell weighing on
+  // the piece keeps one strict sign on it), kOneCell when one cell alone weighs on it (f is that
+  // cell's quadric: `only`), else kBlend with g as a polynomial in s.
+  enum Piece { kNoRoot, kOneCell, kBlend };
+  auto piece_polynomial = [&](double ta, double tb, Poly& g, std::uint32_t& only) {
+    const double h = tb - ta;
+    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
+    int active[kMaxCandidates];
+    Poly quadratic[kMaxCandidates];
+    int n_active = 0, common_sign = 0;
+    bool mixed = false;
+    for (int c = 0; c < count; ++c) {
+      const std::uint32_t j = cand[c].cell;
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) inside &= pm[a] > grown_[j].lo[a] && pm[a] < grown_[j].hi[a];
       if (!inside) continue;
       const ClippedQuadric& q = cells[j].surface;
-      const Poly quadratic = ray_quadratic(q, r, ta, h);
-      const int sign = strict_sign(quadratic, sign_tolerance(q));
-      if (sign == 0 || (active > 0 && sign != common_sign)) mixed = true;
+      quadratic[n_active] = ray_quadratic(q, r, ta, h);
+      const int sign = strict_sign(quadratic[n_active], kSignTolerance);
+      if (sign == 0 || (n_active > 0 && sign != common_sign)) mixed = true;
       common_sign = sign;
-      ++active;
-      single = quadratic;
-      const Poly term = multiply(w, quadratic);
+      active[n_active++] = c;
+    }
+    if (!mixed) return kNoRoot;
+    if (n_active == 1) {
+      only = cand[active[0]].cell;
+      return kOneCell;
+    }
+    const Vec3 pa = point(ta);
+    g.n = 0;
+    g.a[0] = 0;
+    for (int i = 0; i < n_active; ++i) {
+      const std::uint32_t j = cand[active[i]].cell;
+      Poly w;
+      w.n = 0, w.a[0] = 1;
+      for (int a = 0; a < 3; ++a) {
+        const double x = pm[a];
+        if (!(x < inner_[j].lo[a] || x > inner_[j].hi[a])) continue;  // factor 1
+        const bool low = x < inner_[j].lo[a];
+        const double width =
+            low ? inner_[j].lo[a] - grown_[j].lo[a] : grown_[j].hi[a] - inner_[j].hi[a];
+        const double u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
+        const double du = (low ? h * dir[a] : -h * dir[a]) / width;
+        // smoothstep(u0 + du s) = 3u^2 - 2u^3
+        Poly ramp;
+        ramp.n = 3;
+        ramp.a[0] = u0 * u0 * (3 - 2 * u0);
+        ramp.a[1] = 6 * u0 * du * (1 - u0);
+        ramp.a[2] = 3 * du * du * (1 - 2 * u0);
+        ramp.a[3] = -2 * du * du * du;
+        w = multiply(w, ramp);
+      }
+      Poly scaled = quadratic[i];  // G = F / inv_scale
+      const double scale = 1 / cells[j].surface.frame.inv_scale;
+      for (int d = 0; d <= 2; ++d) scaled.a[d] *= scale;
+      const Poly term = multiply(w, scaled);
       for (int d = g.n + 1; d <= term.n; ++d) g.a[d] = 0;
       g.n = std::max(g.n, term.n);
       for (int d = 0; d <= term.n; ++d) g.a[d] += term.a[d];
     }
-    if (active == 1) g = single;
-    return active > 0 && mixed;
+    return kBlend;
   };
 
-  double ta = t0;
-  double ga = canonical(ta);
+  // Pieces front to back. A piece whose cells keep one strict sign has no root and the same
+  // sign at both ends (the tolerance is far above rounding); on another one the polynomial's
+  // roots are searched, and if it shows none while the point values at the piece's ends differ
+  // in sign (a root within rounding of an end), f itself is bisected: a sign change between
+  // consecutive breakpoints, seen the same from both cells at a shared face, is never lost.
   double t_hit = 0;
   bool found = false;
-  while (!found) {
-    if (ga == 0) {
-      t_hit = ta, found = true;
-      break;
-    }
-    if (!(ta < t1)) break;
-    const double tb = next_break(ta);
-    const double gb = canonical(tb);
+  for (int i = 0; i + 1 < break_count && !found; ++i) {
+    const double ta = breaks[i], tb = breaks[i + 1];
     Poly g;
     double s = 0;
-    if (piece_polynomial(ta, tb, g) && first_root(g, s)) {
+    std::uint32_t only = 0;
+    const Piece piece = piece_polynomial(ta, tb, g, only);
+    if (piece == kNoRoot) continue;
+    if (piece == kOneCell) {
+      // Today's clipped kernel on the piece: the quadratic formula.
+      LaneHit<double> h;
+      if (intersect_quadric_on_span(cells[only].surface, r, ta, tb, true, h)) {
+        t_hit = h.t, found = true;
+        break;
+      }
+    } else if (first_root(g, s)) {
       t_hit = ta + s * (tb - ta), found = true;
-    } else if (gb == gb && ga == ga && gb != 0 && (ga > 0) != (gb > 0)) {
-      // The polynomial missed a sign change that the point values show (rounding at a
-      // root on the piece's end): bisect f itself, so no crack can open between pieces.
+      break;
+    }
+    const double ga = canonical(ta), gb = canonical(tb);
+    if (ga == 0) {
+      t_hit = ta, found = true;
+    } else if (gb == gb && ga == ga && (ga > 0) != (gb > 0)) {
       double lo = ta, hi = tb;
-      for (int i = 0; i < kBisectionSteps && hi - lo > 0; ++i) {
+      for (int step = 0; step < kBisectionSteps; ++step) {
         const double mid = 0.5 * lo + 0.5 * hi;
         if (!(mid > lo && mid < hi)) break;
         const double gm = canonical(mid);
@@ -520,7 +566,6 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
       }
       t_hit = hi, found = true;
     }
-    ta = tb, ga = gb;
   }
   if (!found) return false;
 

@@ -37,7 +37,7 @@ namespace quadrics::core {
 
 class Blend {
  public:
-  static constexpr double kMarginFraction = 0.25;
+  static constexpr double kMarginFraction = 0.4;
 
   // Margins, grown, inner and core boxes and neighbour lists of `cells` (all non-empty).
   explicit Blend(std::span<const LeafCell> cells);

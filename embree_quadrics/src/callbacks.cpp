@@ -137,11 +137,20 @@ struct Lanes {
              const RTCIntersectContext* context) {
     using H = quadrics::core::HitPacket8;
     const quadrics::core::CellSet& set = *g.cell_set;
-    if (N == 1 || set.blend()) {
+    if (N == 1) {
+      pending = pending != 0 && intersect_lane(set, prim_id, 0) ? 1u : 0u;
+    } else if (const quadrics::core::Blend* blend = set.blend()) {
+      // Eight lanes at a time through the blend's first test, which most lanes fail; the rest
+      // one by one through the band search.
       unsigned found = 0;
-      for_each_lane(pending, [&](unsigned i) {
-        if (intersect_lane(set, prim_id, i)) found |= 1u << i;
-      });
+      for (unsigned p = 0; p < packets; ++p) {
+        const unsigned active = (pending >> (8 * p)) & 0xFFu;
+        if (active == 0) continue;
+        const unsigned may = g.blend_may_hit(*blend, g.cells, prim_id, ray[p], active) << (8 * p);
+        for_each_lane(may, [&](unsigned i) {
+          if (intersect_lane(set, prim_id, i)) found |= 1u << i;
+        });
+      }
       pending = found;
     } else {
       const quadrics::Box3& box = g.padded_boxes[prim_id];

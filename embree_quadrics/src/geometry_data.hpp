@@ -25,6 +25,7 @@ struct GeometryData {
   unsigned mask = 0xFFFFFFFFu;  // geometry mask, tested by the callbacks
   // The packet kernel for this CPU's widest vectors, chosen once when the geometry is made.
   quadrics::core::PacketKernelFn packet_kernel = quadrics::core::best_packet_kernel().intersect;
+  quadrics::core::BlendMayHitFn blend_may_hit = quadrics::core::best_packet_kernel().blend_may_hit;
 };
 
 namespace callbacks {

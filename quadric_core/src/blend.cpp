@@ -22,13 +22,18 @@ struct Poly {
   int n;  // no initializer: arrays of these live on the hot path's stack
 };
 
-Poly multiply(const Poly& p, const Poly& q) {
-  Poly r;
-  r.n = p.n + q.n;
-  for (int k = 0; k <= r.n; ++k) r.a[k] = 0;
-  for (int i = 0; i <= p.n; ++i)
-    for (int j = 0; j <= q.n; ++j) r.a[i + j] += p.a[i] * q.a[j];
-  return r;
+// p times the cubic q, in place. p's coefficients beyond its degree are zero (Poly::padded) and
+// its degree is at most kMaxDegree - 3: fixed loop bounds, so the compiler unrolls them.
+void multiply_by_cubic(Poly& p, const double q[4]) {
+  double r[kMaxDegree + 1];
+  for (int k = 0; k <= kMaxDegree; ++k) {
+    double sum = 0;
+    for (int i = 0; i < 4; ++i)
+      if (k - i >= 0) sum += q[i] * p.a[k - i];
+    r[k] = sum;
+  }
+  std::copy(r, r + kMaxDegree + 1, p.a);
+  p.n += 3;
 }
 
 double horner(const Poly& p, double s) {
@@ -80,25 +85,11 @@ Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
   return q.quadric.gradient(q.frame.to_local(p));
 }
 
-// F (the cell's local function) along the ray from t = start over a length h of t, as a
-// power-basis quadratic in s. G = F / inv_scale: the blend multiplies by 1 / inv_scale where it
-// sums cells; a sign needs no scaling.
+// F along the ray (detail::ray_quadratic) as a Poly.
 Poly ray_quadratic(const ClippedQuadric& q, const LaneRay<double>& r, double start, double h) {
-  const double s = q.frame.inv_scale;
-  const double lx = (r.ox + start * r.dx - q.frame.center[0]) * s;
-  const double ly = (r.oy + start * r.dy - q.frame.center[1]) * s;
-  const double lz = (r.oz + start * r.dz - q.frame.center[2]) * s;
-  const double ux = r.dx * h * s, uy = r.dy * h * s, uz = r.dz * h * s;
-  const auto& c = q.quadric.c;
-  const double hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
-  const double hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
-  const double hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
   Poly p;
   p.n = 2;
-  p.a[2] = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
-           uz * (c[7] * uz);
-  p.a[1] = 2 * (ux * hx + uy * hy + uz * hz);
-  p.a[0] = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
+  detail::ray_quadratic(q, r, start, h, p.a[0], p.a[1], p.a[2]);
   return p;
 }
 
@@ -111,23 +102,12 @@ int strict_sign(const Poly& q, double tau) {
   return 0;
 }
 
-// On F in local units (O(1) in its cell): far above its rounding (~1e-16), far below anything
-// visible (1e-9 of the cell).
-constexpr double kSignTolerance = 1e-9;
-
-// Narrows [t0, t1] to the ray's span in the box, as detail::clip_slab does (closed slabs; a ray
-// parallel to a slab is inside it for all t or for none), with the inverse direction given.
-bool clip_box(const Box3& b, const double org[3], const double dir[3], const double inv[3],
-              double& t0, double& t1) {
-  for (int a = 0; a < 3; ++a) {
-    if (dir[a] == 0) {
-      if (!(org[a] >= b.lo[a] && org[a] <= b.hi[a])) return false;
-      continue;
-    }
-    const double ta = (b.lo[a] - org[a]) * inv[a], tb = (b.hi[a] - org[a]) * inv[a];
-    t0 = std::max(t0, std::min(ta, tb));
-    t1 = std::min(t1, std::max(ta, tb));
-  }
+// Narrows [t0, t1] to the ray's span in the box (closed), as blend_may_hit clips.
+bool clip_box(const Box3& b, const LaneRay<double>& r, const double inv[3], double& t0,
+              double& t1) {
+  detail::clip_slab_inv(r.ox, r.dx, inv[0], b.lo[0], b.hi[0], t0, t1);
+  detail::clip_slab_inv(r.oy, r.dy, inv[1], b.lo[1], b.hi[1], t0, t1);
+  detail::clip_slab_inv(r.oz, r.dz, inv[2], b.lo[2], b.hi[2], t0, t1);
   return t0 <= t1;
 }
 
@@ -404,34 +384,17 @@ Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec
 bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& r,
                       LaneHit<double>& hit) const {
   const Box3& box = cells[k].surface.box;
+  double t0, t1;
+  if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) return false;
   const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
-  if (dir[0] == 0 && dir[1] == 0 && dir[2] == 0) return false;
-  const double inv[3] = {dir[0] != 0 ? 1.0 / dir[0] : 0.0, dir[1] != 0 ? 1.0 / dir[1] : 0.0,
-                         dir[2] != 0 ? 1.0 / dir[2] : 0.0};
-  double t0 = r.tnear, t1 = r.tfar;
-  if (!clip_box(box, org, dir, inv, t0, t1)) return false;  // the exact box: no padding here
-
+  const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
+                         detail::inverse_direction(r.dz)};
   Candidate cand[kMaxCandidates];
   int count = 0;
   for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
     double a = t0, b = t1;
-    if (clip_box(grown_[j], org, dir, inv, a, b) && count < kMaxCandidates)
-      cand[count++] = {j, a, b};
+    if (clip_box(grown_[j], r, inv, a, b) && count < kMaxCandidates) cand[count++] = {j, a, b};
   });
-  // No root when every candidate's quadric keeps one sign (beyond rounding) on its span:
-  // g is then a positive combination of same-signed terms.
-  int common = 0;
-  for (int c = 0; c < count; ++c) {
-    const ClippedQuadric& q = cells[cand[c].cell].surface;
-    const int sign =
-        strict_sign(ray_quadratic(q, r, cand[c].a, cand[c].b - cand[c].a), kSignTolerance);
-    if (sign == 0 || (c > 0 && sign != common)) {
-      common = 0;
-      break;
-    }
-    common = sign;
-  }
-  if (common != 0) return false;
 
   auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
   auto visit = [&](auto fn) {
@@ -480,7 +443,7 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
       if (!inside) continue;
       const ClippedQuadric& q = cells[j].surface;
       quadratic[n_active] = ray_quadratic(q, r, ta, h);
-      const int sign = strict_sign(quadratic[n_active], kSignTolerance);
+      const int sign = strict_sign(quadratic[n_active], detail::kBlendSignTolerance);
       if (sign == 0 || (n_active > 0 && sign != common_sign)) mixed = true;
       common_sign = sign;
       active[n_active++] = c;
@@ -492,11 +455,16 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
     }
     const Vec3 pa = point(ta);
     g.n = 0;
-    g.a[0] = 0;
+    std::fill(g.a, g.a + kMaxDegree + 1, 0.0);
     for (int i = 0; i < n_active; ++i) {
       const std::uint32_t j = cand[active[i]].cell;
-      Poly w;
-      w.n = 0, w.a[0] = 1;
+      // The term w_j G_j: G_j (F_j / inv_scale), times the ramp of each axis where j's weight
+      // is not 1 on the piece.
+      Poly term;
+      std::fill(term.a, term.a + kMaxDegree + 1, 0.0);
+      term.n = 2;
+      const double scale = 1 / cells[j].surface.frame.inv_scale;
+      for (int d = 0; d <= 2; ++d) term.a[d] = quadratic[i].a[d] * scale;
       for (int a = 0; a < 3; ++a) {
         const double x = pm[a];
         if (!(x < inner_[j].lo[a] || x > inner_[j].hi[a])) continue;  // factor 1
@@ -506,21 +474,12 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
         const double u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
         const double du = (low ? h * dir[a] : -h * dir[a]) / width;
         // smoothstep(u0 + du s) = 3u^2 - 2u^3
-        Poly ramp;
-        ramp.n = 3;
-        ramp.a[0] = u0 * u0 * (3 - 2 * u0);
-        ramp.a[1] = 6 * u0 * du * (1 - u0);
-        ramp.a[2] = 3 * du * du * (1 - 2 * u0);
-        ramp.a[3] = -2 * du * du * du;
-        w = multiply(w, ramp);
+        const double ramp[4] = {u0 * u0 * (3 - 2 * u0), 6 * u0 * du * (1 - u0),
+                                3 * du * du * (1 - 2 * u0), -2 * du * du * du};
+        multiply_by_cubic(term, ramp);
       }
-      Poly scaled = quadratic[i];  // G = F / inv_scale
-      const double scale = 1 / cells[j].surface.frame.inv_scale;
-      for (int d = 0; d <= 2; ++d) scaled.a[d] *= scale;
-      const Poly term = multiply(w, scaled);
-      for (int d = g.n + 1; d <= term.n; ++d) g.a[d] = 0;
       g.n = std::max(g.n, term.n);
-      for (int d = 0; d <= term.n; ++d) g.a[d] += term.a[d];
+      for (int d = 0; d <= kMaxDegree; ++d) g.a[d] += term.a[d];
     }
     return kBlend;
   };

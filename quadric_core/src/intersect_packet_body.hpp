@@ -1,10 +1,10 @@
 #pragma once
 // The packet kernel's body, compiled once per instruction set by intersect_packet_<isa>.cpp,
 // each with its own -m flags, QUADRICS_PACKET_ISA naming the namespace it lives in and
-// QUADRICS_PACKET_LANE the vector type that fills one register. Only the
-// function below is defined with external linkage: everything it calls is always inlined, so
-// no function compiled for one instruction set can be picked by the linker for another (the
-// test PacketKernelObjects checks the objects' symbols).
+// QUADRICS_PACKET_LANE the vector type that fills one register. Only the two kernels below are
+// defined with external linkage: everything they call is always inlined (Blend::neighbors is an
+// ordinary call into baseline code), so no function compiled for one instruction set can be
+// picked by the linker for another (the test PacketKernelObjects checks the objects' symbols).
 #include <cstring>
 
 #include "quadric_core/intersect_packet.hpp"
@@ -41,6 +41,22 @@ static_assert(8 % kWidth == 0);
   store(hits.gx + k, hit.gx), store(hits.gy + k, hit.gy), store(hits.gz + k, hit.gz);
   store(hits.u + k, hit.u), store(hits.v + k, hit.v);
   return found;
+}
+
+unsigned blend_may_hit8(const Blend& blend, const LeafCell* cells, std::uint32_t k,
+                        const RayPacket8& rays, unsigned active) {
+  constexpr unsigned chunk_mask = (1u << kWidth) - 1;
+  unsigned may = 0;
+  for (int c = 0; c < 8; c += kWidth) {
+    const unsigned a = (active >> c) & chunk_mask;
+    if (a == 0) continue;
+    const LaneRay<Lane> ray{load(rays.ox + c),    load(rays.oy + c),  load(rays.oz + c),
+                            load(rays.dx + c),    load(rays.dy + c),  load(rays.dz + c),
+                            load(rays.tnear + c), load(rays.tfar + c)};
+    Lane t0, t1;
+    may |= lanes::bits(blend_may_hit(blend, cells, k, ray, lanes::from_bits<Lane>(a), t0, t1)) << c;
+  }
+  return may;
 }
 
 unsigned intersect_packet8(const Box3& box, const ClippedQuadric& cell, const RayPacket8& rays,

@@ -27,6 +27,7 @@
 // both sides and a ray crossing the surface at a face is hit by one of them.
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -72,5 +73,125 @@ class Blend {
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
   std::vector<std::uint32_t> ids_;
 };
+
+namespace detail {
+
+// Narrows [t0, t1] to the ray's span in the slab lo <= x <= hi (closed), given inv = 1 / d where
+// d != 0 (any number where d == 0: a parallel ray is inside for all t or for none).
+template <class V>
+[[gnu::always_inline]] inline void clip_slab_inv(V o, V d, V inv, double lo, double hi, V& t0,
+                                                 V& t1) {
+  const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
+  const auto parallel = d == 0.0;
+  const auto inside = (o >= lo) & (o <= hi);
+  const V ta = (lo - o) * inv, tb = (hi - o) * inv;
+  t0 =
+      lanes::max(t0, lanes::select(parallel, lanes::select(inside, -inf, inf), lanes::min(ta, tb)));
+  t1 =
+      lanes::min(t1, lanes::select(parallel, lanes::select(inside, inf, -inf), lanes::max(ta, tb)));
+}
+
+template <class V>
+[[gnu::always_inline]] inline V inverse_direction(V d) {
+  return 1.0 / lanes::select(d == 0.0, lanes::broadcast<V>(1.0), d);
+}
+
+// The cell's local F along the ray from t = start over a length h of t, as a0 + a1 s + a2 s^2
+// for s in [0, 1] (re-centred at `start`, so the coefficients stay O(1) in the cell).
+template <class V>
+[[gnu::always_inline]] inline void ray_quadratic(const ClippedQuadric& q, const LaneRay<V>& r,
+                                                 V start, V h, V& a0, V& a1, V& a2) {
+  const double s = q.frame.inv_scale;
+  const V lx = (r.ox + start * r.dx - q.frame.center[0]) * s;
+  const V ly = (r.oy + start * r.dy - q.frame.center[1]) * s;
+  const V lz = (r.oz + start * r.dz - q.frame.center[2]) * s;
+  const V ux = r.dx * h * s, uy = r.dy * h * s, uz = r.dz * h * s;
+  const auto& c = q.quadric.c;
+  const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
+  const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
+  const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
+  a2 = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
+       uz * (c[7] * uz);
+  a1 = 2 * (ux * hx + uy * hy + uz * hz);
+  a0 = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
+}
+
+// On F in local units (O(1) in its cell): far above its rounding (~1e-16), far below anything
+// visible (1e-9 of the cell). A quadratic whose Bernstein coefficients all exceed it cannot
+// vanish, and its sign at every point is certain.
+inline constexpr double kBlendSignTolerance = 1e-9;
+
+}  // namespace detail
+
+// The first test of Blend::intersect, written once over the lane type (one ray, or the lanes of
+// a packet, bit-identical): clips the lanes' [tnear, tfar] to cell k's box into [t0, t1] and
+// returns the lanes on which f may vanish there. A lane is cleared when it misses the box, or
+// when every cell whose grown box its span meets has a quadric whose Bernstein coefficients on
+// that part of the span all exceed kBlendSignTolerance with one common sign: f, a positive
+// combination of them, then keeps that sign (most rays that reach a cell pass it this way).
+namespace detail {
+
+template <class V>
+[[gnu::always_inline]] inline void clip_box_inv(const LaneRay<V>& r, const V inv[3], const Box3& b,
+                                                V& t0, V& t1) {
+  clip_slab_inv(r.ox, r.dx, inv[0], b.lo[0], b.hi[0], t0, t1);
+  clip_slab_inv(r.oy, r.dy, inv[1], b.lo[1], b.hi[1], t0, t1);
+  clip_slab_inv(r.oz, r.dz, inv[2], b.lo[2], b.hi[2], t0, t1);
+}
+
+// One cell j of blend_may_hit: clears from `positive` / `negative` the lanes whose span meets
+// j's grown box where j's quadric is not strictly of that sign.
+template <class V>
+[[gnu::always_inline]] inline void strict_sign_of_cell(const Box3& grown, const ClippedQuadric& q,
+                                                       const LaneRay<V>& r, const V inv[3], V t0,
+                                                       V t1, lanes::Mask<V> live,
+                                                       lanes::Mask<V>& positive,
+                                                       lanes::Mask<V>& negative) {
+  V a = t0, c = t1;
+  clip_box_inv(r, inv, grown, a, c);
+  const lanes::Mask<V> meets = live & (a <= c);
+  if (!lanes::any(meets)) return;
+  V a0, a1, a2;
+  ray_quadratic(q, r, a, c - a, a0, a1, a2);
+  const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
+  constexpr double tau = kBlendSignTolerance;
+  const lanes::Mask<V> above = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
+  const lanes::Mask<V> below = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
+  positive = positive & (lanes::negate(meets) | above);
+  negative = negative & (lanes::negate(meets) | below);
+}
+
+}  // namespace detail
+
+// The first test of Blend::intersect, written once over the lane type (one ray, or the lanes of
+// a packet, bit-identical): clips the lanes' [tnear, tfar] to cell k's box into [t0, t1] and
+// returns the lanes on which f may vanish there. A lane is cleared when it misses the box, or
+// when every cell whose grown box its span meets has a quadric whose Bernstein coefficients on
+// that part of the span all exceed kBlendSignTolerance with one common sign: f, a positive
+// combination of them, then keeps that sign (most rays that reach a cell pass it this way).
+template <class V>
+[[gnu::always_inline]] inline lanes::Mask<V> blend_may_hit(const Blend& blend,
+                                                           const LeafCell* cells, std::uint32_t k,
+                                                           const LaneRay<V>& r, lanes::Mask<V> live,
+                                                           V& t0, V& t1) {
+  const V inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
+                    detail::inverse_direction(r.dz)};
+  t0 = r.tnear, t1 = r.tfar;
+  detail::clip_box_inv(r, inv, cells[k].surface.box, t0, t1);
+  const lanes::Mask<V> moving = (r.dx != 0.0) | (r.dy != 0.0) | (r.dz != 0.0);
+  live = live & moving & (t0 <= t1);
+  if (!lanes::any(live)) return live;
+  // Lanes on which every cell met so far is strictly of that sign.
+  lanes::Mask<V> positive = live, negative = live;
+  detail::strict_sign_of_cell(blend.grown_box(k), cells[k].surface, r, inv, t0, t1, live, positive,
+                              negative);
+  const std::span<const std::uint32_t> ids = blend.neighbors(k);
+  const std::uint32_t* id = ids.data();
+  const std::size_t count = ids.size();
+  for (std::size_t i = 0; i < count && lanes::any(positive | negative); ++i)
+    detail::strict_sign_of_cell(blend.grown_box(id[i]), cells[id[i]].surface, r, inv, t0, t1, live,
+                                positive, negative);
+  return live & lanes::negate(positive | negative);
+}
 
 }  // namespace quadrics::core

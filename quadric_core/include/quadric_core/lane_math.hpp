@@ -112,6 +112,16 @@ template <class M>
 }
 }  // namespace detail
 
+// The complement of a mask (lane by lane).
+template <class M>
+[[gnu::always_inline]] inline M negate(M m) {
+  if constexpr (std::is_integral_v<M>) {
+    return !m;
+  } else {
+    return ~m;
+  }
+}
+
 // Whether any lane of the mask is set.
 template <class M>
 [[gnu::always_inline]] inline bool any(M m) {

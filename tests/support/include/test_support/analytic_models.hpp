@@ -2,10 +2,11 @@
 // Hand-built models of analytic quadric surfaces, independent of the reconstruction code: a
 // surface (sphere, ellipsoid, hyperboloid...) cut into the cells of a median-split kD-tree,
 // every cell holding the surface's exact quadric expressed in the cell's own local frame, as
-// the reconstruction stores it (build_model, sphere_model, two_surface_model); the one-cell
-// unit sphere (unit_sphere_model); and the pieces to build other cells by hand (ellipsoid,
-// in_frame, crosses). Needs quadric_core only.
+// the reconstruction stores it (build_model, sphere_model, jittered_sphere_model,
+// two_surface_model); the one-cell unit sphere (unit_sphere_model); and the pieces to build
+// other cells by hand (ellipsoid, in_frame, crosses). Needs quadric_core only.
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -142,6 +143,30 @@ inline quadrics::core::Model sphere_model(int depth = 9, quadrics::core::ModelTr
   const AnalyticQuadric s = ellipsoid({0.5, 0.5, 0.5}, {0.35, 0.35, 0.35});
   return build_model(
       depth, [s](const quadrics::Box3&) { return s; }, t);
+}
+
+// sphere_model with every node's sphere of its own radius, 0.35 + jitter * u with u in
+// [-1, 1] a hash of the node's box: neighbouring cells disagree by up to 2 jitter (as fits of
+// one surface do), so their clipped quadrics leave cracks at the faces. Every cell's sphere is
+// within `jitter` of the radius-0.35 one.
+inline quadrics::core::Model jittered_sphere_model(int depth, double jitter,
+                                                   quadrics::core::ModelTransform t = {}) {
+  return build_model(
+      depth,
+      [jitter](const quadrics::Box3& box) {
+        std::uint64_t h = 0x9E3779B97F4A7C15ull;
+        for (int a = 0; a < 3; ++a) {  // splitmix64 over the box's corner coordinates
+          h ^= std::bit_cast<std::uint64_t>(box.lo[a]) + 0x9E3779B97F4A7C15ull * (a + 1);
+          h ^= std::bit_cast<std::uint64_t>(box.hi[a]) * 0xBF58476D1CE4E5B9ull;
+          h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+          h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+          h ^= h >> 31;
+        }
+        const double u = double(h >> 11) / double(1ull << 53) * 2 - 1;
+        const double r = 0.35 + jitter * u;
+        return ellipsoid({0.5, 0.5, 0.5}, {r, r, r});
+      },
+      t);
 }
 
 // Two different surfaces clipped to halves of the cube (x < 0.5: a sphere, else an

@@ -1,5 +1,5 @@
-// quadrics mesh model.qsm -o out.ply: polygonize a model's clipped quadrics (marching
-// tetrahedra per leaf) for viewers and mesh tools.
+// quadrics mesh model.qsm -o out.ply: polygonize a model's blended surface (marching tetrahedra
+// on one grid) or, with --no-blend, its clipped quadrics (per leaf) for viewers and mesh tools.
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -20,14 +20,17 @@ struct MeshArgs {
   std::optional<double> error;
   mesh::PolygonizeOptions options;
   bool stats = false;
+  bool no_blend = false;
 };
 
 // Without --error the model's own level, i.e. its finest leaves.
 void run_mesh(const MeshArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const core::Model model = core::load_model(args.model);
+  mesh::PolygonizeOptions options = args.options;
+  options.blend = !args.no_blend;
   const double level = args.error.value_or(model.options.error);
-  const io::TriangleMesh mesh = polygonize_model(model, level, args.options);
+  const io::TriangleMesh mesh = polygonize_model(model, level, options);
   write_mesh(args.output, mesh);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -41,9 +44,11 @@ void run_mesh(const MeshArgs& args) {
         "boundary edges %zu, non-manifold edges %zu, inconsistently oriented edges %zu: "
         "%s\n",
         t.boundary_edges, t.non_manifold_edges, t.inconsistent_edges,
-        t.watertight() ? "watertight"
-                       : "not watertight (clipped quadrics of neighbouring cells need not "
-                         "meet on their shared faces)");
+        t.watertight()  ? "watertight"
+        : options.blend ? "not watertight (the surface runs into empty cells or out of the "
+                          "root box, where it is not defined)"
+                        : "not watertight (clipped quadrics of neighbouring cells need not "
+                          "meet on their shared faces)");
   }
 }
 
@@ -53,20 +58,27 @@ void add_mesh_command(CLI::App& app) {
   auto args = std::make_shared<MeshArgs>();
   CLI::App* sub = app.add_subcommand(
       "mesh",
-      "Polygonize a model (.qsm): marching tetrahedra of each leaf's quadric inside its box, "
-      "vertices exactly on the quadric, normals from its gradient, faces wound outward. Writes "
-      "PLY (binary), OFF or OBJ by extension, in the input cloud's coordinates.");
+      "Polygonize a model (.qsm): marching tetrahedra of the blended surface (the leaves' "
+      "quadrics joined into one continuous function, as rendered) on one grid over the root "
+      "box, closed wherever the surface stays inside non-empty cells; with --no-blend, of each "
+      "leaf's clipped quadric inside its box. Vertices on the surface, normals from its "
+      "gradient, faces wound outward. Writes PLY (binary), OFF or OBJ by extension, in the "
+      "input cloud's coordinates.");
   sub->add_option("model", args->model, "Model file (.qsm)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output mesh (.ply, .off, .obj)")->required();
   sub->add_option("--resolution", args->options.resolution,
-                  "Grid cells along the model's longest axis (each leaf gets that spacing, at "
-                  "least 2 cells per axis)")
+                  "Grid cells along the model's longest axis, the same spacing on every axis "
+                  "(--no-blend: each leaf gets that spacing, at least 2 cells per axis)")
       ->capture_default_str()
       ->check(CLI::Range(1, 65536));
   sub->add_option("--error", args->error,
                   "Error level to cut the hierarchy at, a fraction of the bounding-box diagonal "
                   "(default: the model's own)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_flag(
+      "--no-blend", args->no_blend,
+      "Each leaf's quadric clipped to its box (the unblended surface; open where neighbours "
+      "disagree)");
   sub->add_flag("--stats", args->stats,
                 "Report the mesh's boundary, non-manifold and inconsistently oriented edges");
   sub->callback([args] { run_mesh(*args); });

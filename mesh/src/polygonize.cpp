@@ -1,4 +1,5 @@
-// Marching tetrahedra of clipped quadrics (mesh export).
+// Marching tetrahedra of clipped quadrics per leaf (mesh export); the blended surface's global
+// grid is in blended_polygonize.cpp.
 #include "mesh/polygonize.hpp"
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "blended_polygonize.hpp"
 #include "quadric_core/intersect.hpp"
 #include "util/error.hpp"
 
@@ -188,12 +190,16 @@ class CellPolygonizer {
   std::unordered_map<std::uint64_t, std::uint32_t> edges_;
 };
 
-io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const Box3& root,
-                                   const PolygonizeOptions& options,
-                                   const core::ModelTransform& transform) {
+void check(const PolygonizeOptions& options) {
   if (options.resolution < 1 || options.min_cells_per_leaf < 1 ||
       options.max_cells_per_leaf < options.min_cells_per_leaf)
     quadrics::fail("polygonize", "resolution and cells per leaf must be >= 1");
+}
+
+io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const Box3& root,
+                                   const PolygonizeOptions& options,
+                                   const core::ModelTransform& transform) {
+  check(options);
   const double longest = root.extent(root.longest_axis());
   const double step = longest > 0 ? longest / options.resolution : 1.0;
   io::TriangleMesh mesh;
@@ -210,13 +216,28 @@ io::TriangleMesh polygonize_mapped(std::span<const core::LeafCell> cells, const 
 
 io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& root,
                             const PolygonizeOptions& options) {
-  return polygonize_mapped(cells, root, options, core::ModelTransform());
+  if (!options.blend) return polygonize_mapped(cells, root, options, core::ModelTransform());
+  check(options);
+  const core::CellSet set({cells.begin(), cells.end()}, core::ModelTransform(), true);
+  return detail::polygonize_blended(set, root, options);
+}
+
+io::TriangleMesh polygonize(const core::CellSet& set, const Box3& root,
+                            const PolygonizeOptions& options) {
+  if (!set.blend()) return polygonize_mapped(set.cells(), root, options, set.transform());
+  check(options);
+  return detail::polygonize_blended(set, root, options);
 }
 
 io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double> error_fraction,
                                   const PolygonizeOptions& options) {
   if (model.nodes.empty()) quadrics::fail("polygonize", "the model has no tree");
-  return polygonize_mapped(model.cells(error_fraction), model.root_box(), options, model.transform);
+  if (!options.blend)
+    return polygonize_mapped(model.cells(error_fraction), model.root_box(), options,
+                             model.transform);
+  check(options);
+  const core::CellSet set(model.cells(error_fraction), model.transform, true);
+  return detail::polygonize_blended(set, model.root_box(), options);
 }
 
 MeshTopology mesh_topology(const io::TriangleMesh& mesh) {

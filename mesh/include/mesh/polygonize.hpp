@@ -5,28 +5,56 @@
 #include <optional>
 
 #include "io/triangle_mesh.hpp"
+#include "quadric_core/cell_set.hpp"
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model.hpp"
 
 namespace quadrics::mesh {
 
 struct PolygonizeOptions {
-  // Grid cells along the root box's longest axis; each leaf gets a grid of that spacing over its
-  // own box (at least `min_cells_per_leaf` cells per axis, so tiny leaves still show their
-  // curvature), whose outer vertices lie exactly on the leaf's faces.
+  // Grid cells along the root box's longest axis: the grid spacing is the root's longest extent
+  // / resolution, the same on every axis. Blended: one grid of that spacing over the root box.
+  // Clipped: each leaf gets a grid of that spacing over its own box (at least
+  // `min_cells_per_leaf` cells per axis, so tiny leaves still show their curvature, at most
+  // `max_cells_per_leaf`), whose outer vertices lie exactly on the leaf's faces.
   int resolution = 256;
-  int min_cells_per_leaf = 2;
-  int max_cells_per_leaf = 256;  // per axis, bounds the work of one huge leaf
+  int min_cells_per_leaf = 2;    // clipped only
+  int max_cells_per_leaf = 256;  // clipped only: per axis, bounds the work of one huge leaf
+  // The blended surface (core::Blend: one continuous f over the cells, what the renderer
+  // traces by default), or each leaf's quadric clipped to its box (the thesis's surface).
+  bool blend = true;
 };
 
-// Marching tetrahedra (each grid cube split into the 6 Kuhn tetrahedra along its main diagonal,
-// so the triangulation of a face is the same seen from both sides) of every cell's quadric
-// inside its box. Vertices are exact roots of F on the grid edges (the edge is a ray segment:
-// the ray kernel solves it), normals are grad F normalized, triangles wind counter-clockwise
-// seen from outside (grad F side). Vertices with bit-identical positions are merged, also
-// across cells, so a model whose neighbouring quadrics agree on shared faces is watertight.
+// Marching tetrahedra: each grid cube split into the 6 Kuhn tetrahedra along its main
+// diagonal, so the triangulation of a face is the same seen from both sides; triangles wind
+// counter-clockwise seen from outside (the f > 0 / grad side), normals are the gradient
+// normalized. Two surfaces:
+//
+// Blended (options.blend, the default): ONE grid over `root` (vertex i on axis a at
+// root.lo[a] + i * step), f evaluated once per grid vertex through a cell whose closed box holds
+// it (CellSet::value: the same bits through any of them). Grid vertices inside no non-empty
+// cell's box are undefined and every tetrahedron touching one is skipped, so the mesh ends
+// within a grid step of where the surface runs into an empty cell or out of the root box (the
+// tracer has no surface there either; it ends on the cell's face). A vertex is the root of f on
+// its grid edge (oriented from the lower grid vertex to the higher) after a fixed number of
+// Illinois steps: a function of the edge alone, shared by every tetrahedron using the edge, so
+// the mesh is exactly closed (watertight) wherever the surface stays inside defined
+// tetrahedra. Only the blocks of the grid that meet a cell's box are visited (memory
+// proportional to the visited region and the output, never the whole grid); blocks run in
+// parallel (TBB) and are joined in a fixed order: the output is identical for any thread count.
+//
+// Clipped (!options.blend): every cell's quadric inside its own box, on its own grid. Vertices
+// are exact roots of F on the grid edges (the edge is a ray segment: the ray kernel solves
+// it), normals grad F. Vertices with bit-identical positions are merged, also across cells, so
+// only a model whose neighbouring quadrics agree on shared faces is watertight.
+//
 // Coordinates stay in the cells' (normalized) frame.
 io::TriangleMesh polygonize(std::span<const core::LeafCell> cells, const Box3& root,
+                            const PolygonizeOptions& options = {});
+
+// A cell set's surface (blended unless set.blend() is null; options.blend is not read), mapped
+// to input coordinates by set.transform().
+io::TriangleMesh polygonize(const core::CellSet& set, const Box3& root,
                             const PolygonizeOptions& options = {});
 
 // The model's cut at `error_fraction` (Model::cells), polygonized and mapped to input

@@ -1,0 +1,391 @@
+// Marching tetrahedra of the blended surface (core::Blend through CellSet) on one global grid.
+//
+// The grid: spacing step = the root box's longest extent / resolution on every axis, vertex i
+// on axis a at root.lo[a] + i * step. It is never allocated whole: it is cut into blocks of
+// kBlock^3 cubes, and only the blocks meeting a (non-empty) cell's box are visited, each with
+// the list of cells meeting it (the point location of its vertices and edge points). A block
+// evaluates f once at each of its vertices inside some cell's box (vertices on a face shared
+// by two blocks are evaluated by both, with identical bits), splits every cube into the 6 Kuhn
+// tetrahedra and triangulates the tetrahedra whose four vertices are defined. Blocks run in
+// parallel, each into its own vertex and triangle lists, and are concatenated in block order;
+// a vertex on an edge lying in a block face is looked up by the edge's global key, so a block
+// reuses the vertex an earlier block made for it. Every vertex is a function of its grid edge
+// alone, so the output does not depend on the thread count.
+//
+// Limits: time is proportional to the grid vertices inside the cells' boxes plus the surface
+// vertices; memory to the visited blocks (a (block, cell) pair per block a cell's box meets),
+// the output, a map of the edges on block faces and O(kBlock^3) scratch per running block.
+#include "blended_polygonize.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace quadrics::mesh::detail {
+namespace {
+
+// Kuhn triangulation of the unit cube (as the per-leaf polygonizer's): for each permutation
+// (a, b, c) of the axes the tetrahedron 0 -> e_a -> e_a + e_b -> (1,1,1). Corner index =
+// x + 2y + 4z. The corners of one tetrahedron form a chain (each corner's bits contain the
+// previous one's), so each of its edges runs from a lower grid vertex by a direction in
+// {0, 1}^3: the bits the two corners differ in.
+constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
+                             {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
+constexpr int kBlock = 32;      // grid cubes per block along each axis
+constexpr int kRootSteps = 32;  // Illinois steps on an edge (fewer when the bracket stops moving)
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint64_t kNotShared = std::numeric_limits<std::uint64_t>::max();
+
+struct Grid {
+  Vec3 lo;
+  double step = 1;
+  std::int64_t cubes[3] = {1, 1, 1};   // vertices 0 .. cubes[a] on axis a
+  std::int64_t blocks[3] = {1, 1, 1};  // ceil(cubes / kBlock)
+
+  double coord(int a, std::int64_t i) const { return lo[a] + double(i) * step; }
+  // The first vertex index on axis a whose coordinate is >= x (cubes + 1 when none).
+  std::int64_t first_at_or_above(int a, double x) const {
+    const double g = std::ceil((x - lo[a]) / step);
+    std::int64_t i = std::int64_t(std::clamp(g, 0.0, double(cubes[a] + 1)));
+    while (i > 0 && coord(a, i - 1) >= x) --i;
+    while (i <= cubes[a] && coord(a, i) < x) ++i;
+    return i;
+  }
+  // The last vertex index on axis a whose coordinate is <= x (-1 when none).
+  std::int64_t last_at_or_below(int a, double x) const {
+    const double g = std::floor((x - lo[a]) / step);
+    std::int64_t i = std::int64_t(std::clamp(g, -1.0, double(cubes[a])));
+    while (i < cubes[a] && coord(a, i + 1) <= x) ++i;
+    while (i >= 0 && coord(a, i) > x) --i;
+    return i;
+  }
+  std::uint64_t block_id(const std::int64_t (&b)[3]) const {
+    return std::uint64_t((b[2] * blocks[1] + b[1]) * blocks[0] + b[0]);
+  }
+  // Global key of the grid edge from vertex (i, j, k) along direction bits d (1..7).
+  std::uint64_t edge_key(std::int64_t i, std::int64_t j, std::int64_t k, int d) const {
+    const std::uint64_t v = std::uint64_t((k * (cubes[1] + 1) + j) * (cubes[0] + 1) + i);
+    return v * 8 + std::uint64_t(d);
+  }
+};
+
+Grid make_grid(const Box3& root, int resolution) {
+  Grid g;
+  g.lo = root.lo;
+  const double longest = root.extent(root.longest_axis());
+  g.step = longest > 0 ? longest / resolution : 1.0;
+  for (int a = 0; a < 3; ++a) {
+    std::int64_t n = std::max<std::int64_t>(1, std::int64_t(std::ceil(root.extent(a) / g.step)));
+    while (g.coord(a, n) < root.hi[a]) ++n;  // the last vertex at or beyond the root's face
+    g.cubes[a] = n;
+    g.blocks[a] = (n + kBlock - 1) / kBlock;
+  }
+  return g;
+}
+
+// One block's part of the mesh: vertices in the normalized frame, unit normals, for vertices on
+// an edge in a block face the edge's global key (else kNotShared), triangles in local indices.
+struct BlockMesh {
+  std::vector<Vec3> positions, normals;
+  std::vector<std::uint64_t> keys;
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+};
+
+class BlockMesher {
+ public:
+  // `cells`: ascending indices of every cell whose box meets one of the block's cubes.
+  BlockMesher(const core::CellSet& set, const Grid& grid, const std::int64_t (&block)[3],
+              std::span<const std::uint32_t> cells)
+      : set_(set), grid_(grid), cells_(cells) {
+    for (int a = 0; a < 3; ++a) {
+      o_[a] = block[a] * kBlock;
+      m_[a] = int(std::min<std::int64_t>(kBlock, grid.cubes[a] - o_[a])) + 1;
+    }
+  }
+
+  BlockMesh run() {
+    sample();
+    edges_.assign(std::size_t(m_[0]) * m_[1] * m_[2] * 7, kNone);
+    for (int k = 0; k + 1 < m_[2]; ++k)
+      for (int j = 0; j + 1 < m_[1]; ++j)
+        for (int i = 0; i + 1 < m_[0]; ++i) cube(i, j, k);
+    return std::move(out_);
+  }
+
+ private:
+  std::size_t index(int i, int j, int k) const {
+    return (std::size_t(k) * m_[1] + j) * m_[0] + std::size_t(i);
+  }
+  void coords(std::size_t idx, int (&c)[3]) const {
+    c[0] = int(idx % m_[0]);
+    c[1] = int((idx / m_[0]) % m_[1]);
+    c[2] = int(idx / (std::size_t(m_[0]) * m_[1]));
+  }
+  Vec3 position(const int (&c)[3]) const {
+    return {grid_.coord(0, o_[0] + c[0]), grid_.coord(1, o_[1] + c[1]),
+            grid_.coord(2, o_[2] + c[2])};
+  }
+
+  // Each vertex's first cell (in index order) whose closed box holds it, then f there.
+  void sample() {
+    const std::size_t n = std::size_t(m_[0]) * m_[1] * m_[2];
+    owner_.assign(n, kNone);
+    values_.assign(n, std::numeric_limits<double>::quiet_NaN());
+    for (const std::uint32_t c : cells_) {
+      const Box3& box = set_[c].surface.box;
+      int lo[3], hi[3];
+      bool any = true;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = int(std::max<std::int64_t>(grid_.first_at_or_above(a, box.lo[a]) - o_[a], 0));
+        hi[a] =
+            int(std::min<std::int64_t>(grid_.last_at_or_below(a, box.hi[a]) - o_[a], m_[a] - 1));
+        any = any && lo[a] <= hi[a];
+      }
+      if (!any) continue;
+      for (int k = lo[2]; k <= hi[2]; ++k)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+          for (int i = lo[0]; i <= hi[0]; ++i) {
+            std::uint32_t& o = owner_[index(i, j, k)];
+            if (o == kNone) o = c;
+          }
+    }
+    for (std::size_t idx = 0; idx < n; ++idx) {
+      if (owner_[idx] == kNone) continue;
+      int c[3];
+      coords(idx, c);
+      values_[idx] = set_.value(owner_[idx], position(c));
+    }
+  }
+
+  // A cell whose closed box holds p: one of the hints, else the first of the block's cells;
+  // kNone where no cell covers p.
+  std::uint32_t locate(const Vec3& p, std::uint32_t hint_a, std::uint32_t hint_b) const {
+    if (hint_a != kNone && set_[hint_a].surface.box.contains(p)) return hint_a;
+    if (hint_b != kNone && set_[hint_b].surface.box.contains(p)) return hint_b;
+    for (const std::uint32_t c : cells_)
+      if (set_[c].surface.box.contains(p)) return c;
+    return kNone;
+  }
+
+  // The surface vertex on the grid edge from local vertex `a` (corner code ca) to `b` (cb),
+  // whose values have opposite signs.
+  std::uint32_t edge_vertex(std::size_t a, int ca, std::size_t b, int cb) {
+    if (a > b) std::swap(a, b), std::swap(ca, cb);  // from the lower grid vertex
+    const int d = ca ^ cb;
+    std::uint32_t& slot = edges_[a * 7 + std::size_t(d - 1)];
+    if (slot != kNone) return slot;
+    int c[3];
+    coords(a, c);
+    const Vec3 pa = position(c);
+    const int cu[3] = {c[0] + (d & 1), c[1] + ((d >> 1) & 1), c[2] + (d >> 2)};
+    const Vec3 pb = position(cu);
+    auto point = [&](double t) {
+      return Vec3{pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1]),
+                  pa[2] + t * (pb[2] - pa[2])};
+    };
+    // Illinois (regula falsi, halving the value kept twice) on [0, 1]: a function of the
+    // edge's end points alone, as f is of the point alone.
+    double t0 = 0, f0 = values_[a], t1 = 1, f1 = values_[b], t = 0;
+    int kept = 0;  // -1: t0 kept last step, +1: t1 kept
+    bool exact = false;
+    for (int step = 0; step < kRootSteps; ++step) {
+      t = (t0 * f1 - t1 * f0) / (f1 - f0);
+      if (!(t > t0 && t < t1)) break;  // the bracket no longer moves
+      const Vec3 p = point(t);
+      const std::uint32_t cell = locate(p, owner_[a], owner_[b]);
+      if (cell == kNone) break;  // a gap between cells: keep the bracket
+      const double ft = set_.value(cell, p);
+      if (ft == 0) {
+        exact = true;
+        break;
+      }
+      if ((ft < 0) == (f0 < 0)) {
+        t0 = t, f0 = ft;
+        if (kept == 1) f1 *= 0.5;
+        kept = 1;
+      } else {
+        t1 = t, f1 = ft;
+        if (kept == -1) f0 *= 0.5;
+        kept = -1;
+      }
+    }
+    if (!exact) {
+      t = (t0 * f1 - t1 * f0) / (f1 - f0);
+      if (!(t >= t0 && t <= t1)) t = 0.5 * (t0 + t1);
+    }
+    const Vec3 p = point(t);
+    const std::uint32_t cell = locate(p, owner_[a], owner_[b]);
+    const Vec3 g = cell != kNone ? set_.gradient(cell, p) : set_.gradient(owner_[a], pa);
+    const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const double inv = len > 0 ? 1 / len : 0;
+    // On a block face: other blocks may hold the edge too.
+    bool shared = false;
+    for (int ax = 0; ax < 3; ++ax)
+      shared = shared || (((d >> ax) & 1) == 0 && (c[ax] == 0 || c[ax] == m_[ax] - 1));
+    slot = std::uint32_t(out_.positions.size());
+    out_.positions.push_back(p);
+    out_.normals.push_back({g[0] * inv, g[1] * inv, g[2] * inv});
+    out_.keys.push_back(shared ? grid_.edge_key(o_[0] + c[0], o_[1] + c[1], o_[2] + c[2], d)
+                               : kNotShared);
+    return slot;
+  }
+
+  void cube(int i, int j, int k) {
+    std::size_t corner[8];
+    int defined = 0, inside = 0;
+    for (int c = 0; c < 8; ++c) {
+      corner[c] = index(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2));
+      const double v = values_[corner[c]];
+      defined += !std::isnan(v);
+      inside += v < 0;
+    }
+    if (defined == 8 && (inside == 0 || inside == 8)) return;
+    for (const auto& tet : kTets) {
+      bool ok = true;
+      for (int t = 0; t < 4; ++t) ok = ok && !std::isnan(values_[corner[tet[t]]]);
+      if (ok) tetrahedron(corner, tet);  // tetrahedra touching an undefined vertex: no surface
+    }
+  }
+
+  // As the per-leaf polygonizer's: winding from the orientation of the grid corners.
+  void tetrahedron(const std::size_t (&corner)[8], const int (&tet)[4]) {
+    int in[4], out[4];  // corner codes
+    int ni = 0, no = 0;
+    for (const int c : tet) (values_[corner[c]] < 0 ? in[ni++] : out[no++]) = c;
+    if (ni == 0 || no == 0) return;
+    auto vertex = [&](int a, int b) { return edge_vertex(corner[a], a, corner[b], b); };
+    if (ni == 1 || no == 1) {
+      const int apex = ni == 1 ? in[0] : out[0];
+      const int* o = ni == 1 ? out : in;
+      const bool away_is_out = ni == 1;
+      const bool positive = orientation(apex, o[0], o[1], o[2]) > 0;
+      triangle(vertex(apex, o[0]), vertex(apex, o[1]), vertex(apex, o[2]), positive != away_is_out);
+      return;
+    }
+    const int p = in[0], q = in[1], r = out[0], s = out[1];
+    const bool flip = orientation(p, q, r, s) < 0;
+    const std::uint32_t pr = vertex(p, r), ps = vertex(p, s), qs = vertex(q, s), qr = vertex(q, r);
+    triangle(pr, ps, qs, flip);
+    triangle(pr, qs, qr, flip);
+  }
+
+  void triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c, bool flip) {
+    if (flip) std::swap(b, c);
+    out_.triangles.push_back({a, b, c});
+  }
+
+  // det(b - a, c - a, d - a) of unit-cube corners (codes): the sign of the grid corners' one.
+  static int orientation(int a, int b, int c, int d) {
+    auto axis = [](int code, int ax) { return (code >> ax) & 1; };
+    int u[3], v[3], w[3];
+    for (int ax = 0; ax < 3; ++ax) {
+      u[ax] = axis(b, ax) - axis(a, ax);
+      v[ax] = axis(c, ax) - axis(a, ax);
+      w[ax] = axis(d, ax) - axis(a, ax);
+    }
+    return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
+           u[2] * (v[0] * w[1] - v[1] * w[0]);
+  }
+
+  const core::CellSet& set_;
+  const Grid& grid_;
+  std::span<const std::uint32_t> cells_;
+  std::int64_t o_[3];  // global index of the block's first vertex
+  int m_[3];           // vertices along each axis
+  std::vector<std::uint32_t> owner_;
+  std::vector<double> values_;
+  std::vector<std::uint32_t> edges_;  // (lower vertex, direction - 1) -> local vertex
+  BlockMesh out_;
+};
+
+}  // namespace
+
+io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
+                                    const PolygonizeOptions& options) {
+  const Grid grid = make_grid(root, options.resolution);
+  // (block, cell) for every block holding a cube that meets the cell's closed box.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs;
+  for (std::uint32_t c = 0; c < set.size(); ++c) {
+    const Box3& box = set[c].surface.box;
+    std::int64_t lo[3], hi[3];
+    bool any = true;
+    for (int a = 0; a < 3; ++a) {
+      // Cubes [v - 1, v] meet the box for v from its first vertex to its last (a box between
+      // two grid planes meets the one cube between them).
+      const std::int64_t first =
+          std::max<std::int64_t>(grid.first_at_or_above(a, box.lo[a]) - 1, 0);
+      const std::int64_t last =
+          std::min<std::int64_t>(grid.last_at_or_below(a, box.hi[a]), grid.cubes[a] - 1);
+      lo[a] = first / kBlock;
+      hi[a] = last / kBlock;
+      any = any && first <= last;
+    }
+    if (!any) continue;
+    std::int64_t b[3];
+    for (b[2] = lo[2]; b[2] <= hi[2]; ++b[2])
+      for (b[1] = lo[1]; b[1] <= hi[1]; ++b[1])
+        for (b[0] = lo[0]; b[0] <= hi[0]; ++b[0]) pairs.emplace_back(grid.block_id(b), c);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<std::uint32_t> cell_ids(pairs.size());
+  std::vector<std::pair<std::uint64_t, std::size_t>> blocks;  // block id, first pair
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    cell_ids[i] = pairs[i].second;
+    if (i == 0 || pairs[i].first != pairs[i - 1].first) blocks.emplace_back(pairs[i].first, i);
+  }
+  pairs = {};
+  blocks.emplace_back(0, cell_ids.size());  // sentinel
+
+  std::vector<BlockMesh> parts(blocks.size() - 1);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      std::uint64_t id = blocks[i].first;
+      std::int64_t b[3];
+      for (int a = 0; a < 3; ++a) {
+        b[a] = std::int64_t(id % std::uint64_t(grid.blocks[a]));
+        id /= std::uint64_t(grid.blocks[a]);
+      }
+      const std::span<const std::uint32_t> cells(cell_ids.data() + blocks[i].second,
+                                                 blocks[i + 1].second - blocks[i].second);
+      parts[i] = BlockMesher(set, grid, b, cells).run();
+    }
+  });
+
+  // Concatenate in block order; a shared edge's vertex is the first block's.
+  io::TriangleMesh mesh;
+  std::unordered_map<std::uint64_t, std::uint32_t> shared;
+  std::vector<std::uint32_t> remap;
+  for (BlockMesh& part : parts) {
+    remap.resize(part.positions.size());
+    for (std::size_t v = 0; v < part.positions.size(); ++v) {
+      const auto id = std::uint32_t(mesh.vertices.size());
+      if (part.keys[v] != kNotShared) {
+        const auto [it, inserted] = shared.try_emplace(part.keys[v], id);
+        if (!inserted) {
+          remap[v] = it->second;
+          continue;
+        }
+      }
+      remap[v] = id;
+      const Vec3 p = set.transform().to_input(part.positions[v]);
+      mesh.vertices.push_back({float(p[0]), float(p[1]), float(p[2])});
+      const Vec3& n = part.normals[v];
+      mesh.normals.push_back({float(n[0]), float(n[1]), float(n[2])});
+    }
+    for (const auto& t : part.triangles)
+      mesh.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+    part = {};
+  }
+  return mesh;
+}
+
+}  // namespace quadrics::mesh::detail

@@ -3,18 +3,24 @@
 // The grid: spacing step = the root box's longest extent / resolution on every axis, vertex i
 // on axis a at root.lo[a] + i * step. It is never allocated whole: it is cut into blocks of
 // kBlock^3 cubes, and only the blocks meeting a (non-empty) cell's box are visited, each with
-// the list of cells meeting it (the point location of its vertices and edge points). A block
-// evaluates f once at each of its vertices inside some cell's box (vertices on a face shared
-// by two blocks are evaluated by both, with identical bits), splits every cube into the 6 Kuhn
-// tetrahedra and triangulates the tetrahedra whose four vertices are defined. Blocks run in
-// parallel, each into its own vertex and triangle lists, and are concatenated in block order;
-// a vertex on an edge lying in a block face is looked up by the edge's global key, so a block
-// reuses the vertex an earlier block made for it. Every vertex is a function of its grid edge
-// alone, so the output does not depend on the thread count.
+// the list of cells within a step of it (the point location of its vertices and edge points).
+// A block evaluates f once at each of its vertices inside some cell's box (vertices on a face
+// shared by two blocks are evaluated by both, with identical bits), and at the vertices in no
+// box but within a step of one the extension (f at the nearest point of the nearest box: a
+// function of the point alone, as the nearest box is among the block's cells in every block),
+// splits every cube into the 6 Kuhn tetrahedra and triangulates the tetrahedra whose four
+// vertices are defined. Blocks run in parallel, each into its own vertex and triangle lists,
+// and are concatenated in block order; a vertex on an edge lying in a block face is looked up
+// by the edge's global key, so a block reuses the vertex an earlier block made for it. Every
+// vertex is a function of its grid edge alone, so the output does not depend on the thread
+// count.
 //
-// Limits: time is proportional to the grid vertices inside the cells' boxes plus the surface
-// vertices; memory to the visited blocks (a (block, cell) pair per block a cell's box meets),
-// the output, a map of the edges on block faces and O(kBlock^3) scratch per running block.
+// Limits: time is proportional to the grid vertices within a step of the cells' boxes plus
+// the surface vertices (each root: up to kRootSteps evaluations); memory to the visited blocks
+// (a (block, cell) pair per block near a cell's box: a huge cell on a fine grid costs
+// (its extent / (kBlock * step))^3 pairs), the output, a map of the vertices on block faces
+// and O(kBlock^3) scratch per running block (about 1.5 MB). Indices are 64-bit: any
+// resolution the options allow fits.
 #include "blended_polygonize.hpp"
 
 #include <tbb/blocked_range.h>
@@ -102,7 +108,8 @@ struct BlockMesh {
 
 class BlockMesher {
  public:
-  // `cells`: ascending indices of every cell whose box meets one of the block's cubes.
+  // `cells`: ascending indices of every cell whose box is within a step of one of the block's
+  // cubes.
   BlockMesher(const core::CellSet& set, const Grid& grid, const std::int64_t (&block)[3],
               std::span<const std::uint32_t> cells)
       : set_(set), grid_(grid), cells_(cells) {
@@ -135,22 +142,28 @@ class BlockMesher {
             grid_.coord(2, o_[2] + c[2])};
   }
 
-  // Each vertex's first cell (in index order) whose closed box holds it, then f there.
+  // The grid vertex range [lo, hi] (local indices, clamped to the block; empty when lo > hi)
+  // of the vertices in `box`, grown by `grow` vertices on each side.
+  bool vertex_range(const Box3& box, int grow, int (&lo)[3], int (&hi)[3]) const {
+    bool any = true;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = int(std::max<std::int64_t>(grid_.first_at_or_above(a, box.lo[a]) - grow - o_[a], 0));
+      hi[a] = int(
+          std::min<std::int64_t>(grid_.last_at_or_below(a, box.hi[a]) + grow - o_[a], m_[a] - 1));
+      any = any && lo[a] <= hi[a];
+    }
+    return any;
+  }
+
+  // Each vertex's first cell (in index order) whose closed box holds it, then f there. A
+  // vertex in no cell's box gets the extension (near) when some cell is within a step.
   void sample() {
     const std::size_t n = std::size_t(m_[0]) * m_[1] * m_[2];
     owner_.assign(n, kNone);
     values_.assign(n, std::numeric_limits<double>::quiet_NaN());
+    int lo[3], hi[3];
     for (const std::uint32_t c : cells_) {
-      const Box3& box = set_[c].surface.box;
-      int lo[3], hi[3];
-      bool any = true;
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = int(std::max<std::int64_t>(grid_.first_at_or_above(a, box.lo[a]) - o_[a], 0));
-        hi[a] =
-            int(std::min<std::int64_t>(grid_.last_at_or_below(a, box.hi[a]) - o_[a], m_[a] - 1));
-        any = any && lo[a] <= hi[a];
-      }
-      if (!any) continue;
+      if (!vertex_range(set_[c].surface.box, 0, lo, hi)) continue;
       for (int k = lo[2]; k <= hi[2]; ++k)
         for (int j = lo[1]; j <= hi[1]; ++j)
           for (int i = lo[0]; i <= hi[0]; ++i) {
@@ -158,22 +171,71 @@ class BlockMesher {
             if (o == kNone) o = c;
           }
     }
+    // The nearest cell of the vertices in no box: every cell within a step of such a vertex
+    // has it in its vertex range grown by 2 (1, and 1 for rounding).
+    std::vector<std::uint32_t> near(n, kNone);
+    std::vector<double> distance(n, std::numeric_limits<double>::infinity());
+    for (const std::uint32_t c : cells_) {
+      const Box3& box = set_[c].surface.box;
+      if (!vertex_range(box, 2, lo, hi)) continue;
+      for (int k = lo[2]; k <= hi[2]; ++k)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+          for (int i = lo[0]; i <= hi[0]; ++i) {
+            const std::size_t idx = index(i, j, k);
+            if (owner_[idx] != kNone) continue;
+            const int v[3] = {i, j, k};
+            const double d = near_distance(box, position(v));
+            if (d < distance[idx]) distance[idx] = d, near[idx] = c;  // ties: the lowest index
+          }
+    }
     for (std::size_t idx = 0; idx < n; ++idx) {
-      if (owner_[idx] == kNone) continue;
-      int c[3];
-      coords(idx, c);
-      values_[idx] = set_.value(owner_[idx], position(c));
+      int v[3];
+      coords(idx, v);
+      const Vec3 p = position(v);
+      if (owner_[idx] != kNone)
+        values_[idx] = set_.value(owner_[idx], p);
+      else if (near[idx] != kNone)
+        values_[idx] = set_.value(near[idx], clamp(set_[near[idx]].surface.box, p));
     }
   }
 
-  // A cell whose closed box holds p: one of the hints, else the first of the block's cells;
-  // kNone where no cell covers p.
-  std::uint32_t locate(const Vec3& p, std::uint32_t hint_a, std::uint32_t hint_b) const {
-    if (hint_a != kNone && set_[hint_a].surface.box.contains(p)) return hint_a;
-    if (hint_b != kNone && set_[hint_b].surface.box.contains(p)) return hint_b;
+  // The squared distance from p to the box when the box meets the cube [p - step, p + step]
+  // (per axis), else infinity.
+  double near_distance(const Box3& box, const Vec3& p) const {
+    double d = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (box.lo[a] > p[a] + grid_.step || box.hi[a] < p[a] - grid_.step)
+        return std::numeric_limits<double>::infinity();
+      const double x = std::clamp(p[a], box.lo[a], box.hi[a]) - p[a];
+      d += x * x;
+    }
+    return d;
+  }
+  static Vec3 clamp(const Box3& box, const Vec3& p) {
+    return {std::clamp(p[0], box.lo[0], box.hi[0]), std::clamp(p[1], box.lo[1], box.hi[1]),
+            std::clamp(p[2], box.lo[2], box.hi[2])};
+  }
+
+  // Where f (or its extension) at p is evaluated: a cell whose closed box holds p (one of the
+  // hints, else the first of the block's cells) and p; else the nearest cell within a step
+  // (lowest index on ties) and p clamped to its box; cell kNone when there is none.
+  struct Where {
+    std::uint32_t cell = kNone;
+    Vec3 at = Vec3::Zero();
+  };
+  Where locate(const Vec3& p, std::uint32_t hint_a, std::uint32_t hint_b) const {
+    if (hint_a != kNone && set_[hint_a].surface.box.contains(p)) return {hint_a, p};
+    if (hint_b != kNone && set_[hint_b].surface.box.contains(p)) return {hint_b, p};
     for (const std::uint32_t c : cells_)
-      if (set_[c].surface.box.contains(p)) return c;
-    return kNone;
+      if (set_[c].surface.box.contains(p)) return {c, p};
+    Where w;
+    double best = std::numeric_limits<double>::infinity();
+    for (const std::uint32_t c : cells_) {
+      const double d = near_distance(set_[c].surface.box, p);
+      if (d < best) best = d, w.cell = c;
+    }
+    if (w.cell != kNone) w.at = clamp(set_[w.cell].surface.box, p);
+    return w;
   }
 
   // The surface vertex on the grid edge from local vertex `a` (corner code ca) to `b` (cb),
@@ -201,9 +263,9 @@ class BlockMesher {
       t = (t0 * f1 - t1 * f0) / (f1 - f0);
       if (!(t > t0 && t < t1)) break;  // the bracket no longer moves
       const Vec3 p = point(t);
-      const std::uint32_t cell = locate(p, owner_[a], owner_[b]);
-      if (cell == kNone) break;  // a gap between cells: keep the bracket
-      const double ft = set_.value(cell, p);
+      const Where w = locate(p, owner_[a], owner_[b]);
+      if (w.cell == kNone) break;  // a gap between cells: keep the bracket
+      const double ft = set_.value(w.cell, w.at);
       if (ft == 0) {
         exact = true;
         break;
@@ -218,13 +280,13 @@ class BlockMesher {
         kept = -1;
       }
     }
-    if (!exact) {
-      t = (t0 * f1 - t1 * f0) / (f1 - f0);
-      if (!(t >= t0 && t <= t1)) t = 0.5 * (t0 + t1);
-    }
+    // The last interpolation, kept in the bracket (it stops moving when one end has converged
+    // to the root while the other lags behind: that end is the root).
+    if (!exact) t = std::clamp((t0 * f1 - t1 * f0) / (f1 - f0), t0, t1);
     const Vec3 p = point(t);
-    const std::uint32_t cell = locate(p, owner_[a], owner_[b]);
-    const Vec3 g = cell != kNone ? set_.gradient(cell, p) : set_.gradient(owner_[a], pa);
+    Where w = locate(p, owner_[a], owner_[b]);
+    if (w.cell == kNone) w = locate(pa, owner_[a], kNone);  // defined: a has a value
+    const Vec3 g = set_.gradient(w.cell, w.at);
     const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     const double inv = len > 0 ? 1 / len : 0;
     // On a block face: other blocks may hold the edge too.
@@ -312,7 +374,7 @@ class BlockMesher {
 io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
                                     const PolygonizeOptions& options) {
   const Grid grid = make_grid(root, options.resolution);
-  // (block, cell) for every block holding a cube that meets the cell's closed box.
+  // (block, cell) for every block holding a cube within a step of the cell's closed box.
   std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs;
   for (std::uint32_t c = 0; c < set.size(); ++c) {
     const Box3& box = set[c].surface.box;

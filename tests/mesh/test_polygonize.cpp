@@ -1,6 +1,8 @@
-// Mesh export (mesh/src/polygonize.cpp): marching tetrahedra of clipped quadrics, on analytic
-// sphere cells (tests/support), and mesh topology.
+// Mesh export (mesh/src/polygonize.cpp, blended_polygonize.cpp): marching tetrahedra of the
+// blended surface on one grid and of clipped quadrics per leaf, on analytic sphere cells
+// (tests/support), and mesh topology.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 
@@ -25,6 +27,7 @@ double signed_volume(const io::TriangleMesh& m) {
 }
 
 void expect_sphere(const io::TriangleMesh& m, const Vec3& c, double r) {
+  SCOPED_TRACE("expect_sphere");
   ASSERT_GT(m.triangles.size(), 100u);
   ASSERT_EQ(m.normals.size(), m.vertices.size());
   for (std::size_t i = 0; i < m.vertices.size(); ++i) {
@@ -51,14 +54,18 @@ TEST(Polygonize, SphereInOneLeafIsWatertight) {
   cell.surface.kind = core::CellKind::General;
   cell.surface.quadric =
       test::in_frame(test::ellipsoid({0.5, 0.5, 0.5}, {0.3, 0.3, 0.3}), cell.surface.frame);
-  mesh::PolygonizeOptions o;
-  o.resolution = 40;
-  const io::TriangleMesh m = polygonize(std::span(&cell, 1), cell.surface.box, o);
-  expect_sphere(m, {0.5, 0.5, 0.5}, 0.3);
-  const mesh::MeshTopology t = mesh::mesh_topology(m);
-  EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
-                              << t.inconsistent_edges;
-  EXPECT_EQ(t.vertices - t.triangles / 2, 2u);  // Euler characteristic of a sphere: V - E + F
+  for (const bool blend : {true, false}) {
+    SCOPED_TRACE(blend ? "blended" : "clipped");
+    mesh::PolygonizeOptions o;
+    o.resolution = 40;
+    o.blend = blend;
+    const io::TriangleMesh m = polygonize(std::span(&cell, 1), cell.surface.box, o);
+    expect_sphere(m, {0.5, 0.5, 0.5}, 0.3);
+    const mesh::MeshTopology t = mesh::mesh_topology(m);
+    EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
+                                << t.inconsistent_edges;
+    EXPECT_EQ(t.vertices - t.triangles / 2, 2u);  // Euler characteristic of a sphere: V - E + F
+  }
 }
 
 TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
@@ -96,24 +103,144 @@ TEST(Polygonize, SphereAcrossEightLeavesIsWatertightAndClipped) {
     }
     level = next;
   }
-  mesh::PolygonizeOptions o;
-  o.resolution = 32;
-  const io::TriangleMesh m = polygonize_model(model, 0.001, o);
-  expect_sphere(m, {11, 1, -4}, 0.7);  // input coordinates: 0.5 * 2 + offset, radius 0.35 * 2
-  const mesh::MeshTopology t = mesh::mesh_topology(m);
-  EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
-                              << t.inconsistent_edges;
+  for (const bool blend : {true, false}) {
+    SCOPED_TRACE(blend ? "blended" : "clipped");
+    mesh::PolygonizeOptions o;
+    o.resolution = 32;
+    o.blend = blend;
+    const io::TriangleMesh m = polygonize_model(model, 0.001, o);
+    expect_sphere(m, {11, 1, -4}, 0.7);  // input coordinates: 0.5 * 2 + offset, radius 0.35 * 2
+    const mesh::MeshTopology t = mesh::mesh_topology(m);
+    EXPECT_TRUE(t.watertight()) << t.boundary_edges << " " << t.non_manifold_edges << " "
+                                << t.inconsistent_edges;
 
-  // One octant alone is an open patch: the boundary is reported.
+    // One octant alone is an open patch (blended: the grid's vertices more than a step from
+    // the cell are undefined, those within a step extend f beyond the box): the boundary is
+    // reported.
+    const auto cells = model.cells(0.001);
+    ASSERT_EQ(cells.size(), 8u);
+    const io::TriangleMesh part = polygonize(std::span(cells.data(), 1), model.root_box(), o);
+    EXPECT_GT(mesh::mesh_topology(part).boundary_edges, 10u);
+    EXPECT_GT(part.triangles.size(), 50u);
+    const double beyond = (blend ? 1.0 / o.resolution : 0) + 1e-7;
+    for (const auto& v : part.vertices)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_GE(v[k], cells[0].surface.box.lo[k] - beyond);
+        EXPECT_LE(v[k], cells[0].surface.box.hi[k] + beyond);
+      }
+  }
+}
+
+// The sphere of sphere_model cut with coarser cells for x < 0.5 (depth 6: 1/4 cubes) than
+// elsewhere (depth 9: 1/8 cubes, the ones missing the sphere empty): T-junctions on x = 0.5.
+// Every cell holds the same sphere in its own frame (G_j = F_j / inv_scale_j differ by a
+// positive factor), so the blended zero set is the exact sphere.
+core::Model t_junction_sphere_model() {
+  core::Model model = test::sphere_model(9);
+  for (core::TreeNode& node : model.nodes)
+    if (node.depth == 6 && node.box().center(0) < 0.5) node.error = 0;
+  return model;
+}
+
+void expect_closed_sphere(const io::TriangleMesh& m) {
+  expect_sphere(m, {0.5, 0.5, 0.5}, 0.35);
+  const mesh::MeshTopology t = mesh::mesh_topology(m);
+  EXPECT_EQ(t.boundary_edges, 0u);
+  EXPECT_EQ(t.non_manifold_edges, 0u);
+  EXPECT_EQ(t.inconsistent_edges, 0u);
+  EXPECT_TRUE(t.watertight());
+  EXPECT_EQ(t.vertices - t.triangles / 2, 2u);  // one closed sphere: V - E + F = 2
+}
+
+TEST(Polygonize, BlendedSphereOfManyCellsIsWatertight) {
+  const core::Model model = test::sphere_model(9);
   const auto cells = model.cells(0.001);
-  ASSERT_EQ(cells.size(), 8u);
-  const io::TriangleMesh part = polygonize(std::span(cells.data(), 1), model.root_box(), o);
-  EXPECT_GT(mesh::mesh_topology(part).boundary_edges, 10u);
-  for (const auto& v : part.vertices)
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_GE(v[k], cells[0].surface.box.lo[k] - 1e-7);
-      EXPECT_LE(v[k], cells[0].surface.box.hi[k] + 1e-7);
+  ASSERT_EQ(cells.size(), 128u);  // of 512 leaves, those the sphere crosses
+  mesh::PolygonizeOptions o;
+  o.resolution = 64;
+  expect_closed_sphere(polygonize_model(model, 0.001, o));
+  // The same through a CellSet (which decides blended or not by itself).
+  const auto set = core::CellSet::cut(model, 0.001);
+  const io::TriangleMesh m = mesh::polygonize(*set, model.root_box(), o);
+  EXPECT_EQ(m.vertices, polygonize_model(model, 0.001, o).vertices);
+  // Each clipped leaf has its own frame and grid: the pieces do not share their seams.
+  o.blend = false;
+  EXPECT_GT(mesh::mesh_topology(polygonize_model(model, 0.001, o)).boundary_edges, 100u);
+  const auto clipped = core::CellSet::cut(model, 0.001, false);
+  EXPECT_EQ(mesh::polygonize(*clipped, model.root_box(), o).vertices,
+            polygonize_model(model, 0.001, o).vertices);
+}
+
+TEST(Polygonize, BlendedSphereWithTJunctionsIsWatertight) {
+  const core::Model model = t_junction_sphere_model();
+  const auto cells = model.cells(0.001);
+  std::size_t big = 0, small = 0;
+  for (const auto& c : cells) ++(c.surface.box.extent(0) > 0.2 ? big : small);
+  ASSERT_EQ(big, 32u);  // the x < 0.5 half in 1/4 cubes, all of them non-empty
+  ASSERT_EQ(small, 64u);
+  for (const int resolution : {48, 61}) {  // 61: grid planes off the cells' faces
+    SCOPED_TRACE(resolution);
+    mesh::PolygonizeOptions o;
+    o.resolution = resolution;
+    expect_closed_sphere(polygonize_model(model, 0.001, o));
+  }
+}
+
+TEST(Polygonize, BlendedSeamOfTwoSurfacesIsOnTheSurface) {
+  // Different functions on either side of x = 0.5, meeting only through the blend; coarser
+  // cells for x < 0.5 again.
+  core::Model model = test::two_surface_model(10);
+  for (core::TreeNode& node : model.nodes)
+    if (node.depth == 7 && node.box().center(0) < 0.5) node.error = 0;
+  mesh::PolygonizeOptions o;
+  o.resolution = 80;
+  const io::TriangleMesh m = polygonize_model(model, 0.001, o);
+  ASSERT_GT(m.triangles.size(), 1000u);
+  // The two functions disagree near the seam, where the blended surface runs into cells the
+  // support marks empty (they miss the surface of their own side): open there, but manifold
+  // and consistently oriented.
+  const mesh::MeshTopology t = mesh::mesh_topology(m);
+  EXPECT_EQ(t.non_manifold_edges, 0u);
+  EXPECT_EQ(t.inconsistent_edges, 0u);
+  EXPECT_LT(t.boundary_edges, m.triangles.size() / 100);
+  EXPECT_GT(signed_volume(m), 0);  // outward
+  // Vertices on the blended surface, normals its gradient, through a cell holding the vertex.
+  // value() is f times the weights' sum (in [1/8, 8]): over |grad f| a distance to that
+  // factor.
+  const core::CellSet set(model.cells(0.001), model.transform);
+  const double step = 1.0 / o.resolution;
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    const Vec3 p{m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]};
+    for (std::uint32_t k = 0; k < set.size(); ++k) {
+      if (!set[k].surface.box.contains(p)) continue;
+      const Vec3 g = set.gradient(k, p);
+      const Vec3 n{m.normals[i][0], m.normals[i][1], m.normals[i][2]};
+      EXPECT_GT(g.normalized().dot(n), 1 - 1e-5);
+      EXPECT_LT(std::abs(set.value(k, p)) / g.norm(), 1e-4 * step) << i;
+      ++checked;
+      break;
     }
+  }
+  EXPECT_GT(checked, m.vertices.size() * 9 / 10);
+}
+
+TEST(Polygonize, BlendedOutputIsIndependentOfThreadCount) {
+  const core::Model model = t_junction_sphere_model();
+  mesh::PolygonizeOptions o;
+  o.resolution = 150;  // several blocks of the grid on each axis
+  auto run = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    return polygonize_model(model, 0.001, o);
+  };
+  const io::TriangleMesh one = run(1), two = run(2), four = run(4);
+  ASSERT_GT(one.triangles.size(), 10000u);
+  EXPECT_EQ(one.vertices, two.vertices);
+  EXPECT_EQ(one.normals, two.normals);
+  EXPECT_EQ(one.triangles, two.triangles);
+  EXPECT_EQ(one.vertices, four.vertices);
+  EXPECT_EQ(one.triangles, four.triangles);
+  expect_closed_sphere(one);
 }
 
 TEST(Polygonize, TopologyCountsDefects) {

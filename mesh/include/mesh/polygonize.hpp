@@ -32,10 +32,13 @@ struct PolygonizeOptions {
 //
 // Blended (options.blend, the default): ONE grid over `root` (vertex i on axis a at
 // root.lo[a] + i * step), f evaluated once per grid vertex through a cell whose closed box holds
-// it (CellSet::value: the same bits through any of them). Grid vertices inside no non-empty
-// cell's box are undefined and every tetrahedron touching one is skipped, so the mesh ends
-// within a grid step of where the surface runs into an empty cell or out of the root box (the
-// tracer has no surface there either; it ends on the cell's face). A vertex is the root of f on
+// it (CellSet::value: the same bits through any of them). f is not defined in empty cells nor
+// outside the root box; a grid vertex there but within a step (per axis) of a non-empty cell's
+// box takes f's value at the nearest point of the nearest such box (lowest index on ties), so a
+// surface passing within a grid step of an empty cell is not cut open. Farther vertices are
+// undefined and every tetrahedron touching one is skipped: where the surface runs into an empty
+// cell or out of the root box (the tracer ends it on that face) the mesh ends about a step
+// beyond, with boundary edges. A vertex is the root of f (or that extension) on
 // its grid edge (oriented from the lower grid vertex to the higher) after a fixed number of
 // Illinois steps: a function of the edge alone, shared by every tetrahedron using the edge, so
 // the mesh is exactly closed (watertight) wherever the surface stays inside defined

@@ -424,6 +424,34 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   std::sort(breaks + 1, breaks + break_count);
   break_count = int(std::unique(breaks, breaks + break_count) - breaks);
   breaks[break_count++] = t1;
+  // Consecutive pieces covered by one and the same cell alone are one piece: the planes between
+  // them change no weight that counts (f is that cell's quadric there), and the quadratic
+  // formula on the whole span in the cell's core is the clipped kernel's, bit for bit.
+  auto single_owner = [&](double ta, double tb) {
+    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
+    long owner = -1;
+    for (int c = 0; c < count; ++c) {
+      const Box3& g = grown_[cand[c].cell];
+      if (!(pm[0] > g.lo[0] && pm[0] < g.hi[0] && pm[1] > g.lo[1] && pm[1] < g.hi[1] &&
+            pm[2] > g.lo[2] && pm[2] < g.hi[2]))
+        continue;
+      if (owner >= 0) return -2L;
+      owner = long(cand[c].cell);
+    }
+    return owner;
+  };
+  {
+    int kept = 1;
+    long previous = single_owner(breaks[0], breaks[1]);
+    for (int i = 1; i + 1 < break_count; ++i) {
+      const long current = single_owner(breaks[i], breaks[i + 1]);
+      if (current >= 0 && current == previous) continue;  // breaks[i] joins two such pieces
+      breaks[kept++] = breaks[i];
+      previous = current;
+    }
+    breaks[kept++] = breaks[break_count - 1];
+    break_count = kept;
+  }
 
   // What g is on the piece [ta, tb]: kNoRoot when it cannot vanish there (every cell weighing on
   // the piece keeps one strict sign on it), kOneCell when one cell alone weighs on it (f is that

@@ -236,8 +236,40 @@ bool span_in(const Box3& box, const Ray& ray, double& t0, double& t1) {
   return t0 < t1;
 }
 
+// A cell holding the plane n.x = c: G = n.x - c (up to rounding).
+core::LeafCell plane_cell(const Box3& box, const Vec3& n, double c,
+                          core::CellKind kind = core::CellKind::General) {
+  core::LeafCell cell;
+  cell.surface.box = box;
+  cell.surface.kind = kind;
+  cell.surface.frame.center = box.center();
+  const double s = 1 / box.diagonal();
+  cell.surface.frame.inv_scale = s;
+  cell.surface.quadric.c = {0, 0,        0, n[0] / 2, 0,
+                            0, n[1] / 2, 0, n[2] / 2, s * (n.dot(box.center()) - c)};
+  return cell;
+}
+
+Box3 box(Vec3 lo, Vec3 hi) { return {lo, hi}; }
+
+// A sphere in cell A = [0, 1]^3 and planes in its neighbours across x = 1 and y = 1: A's core
+// box ([0, 0.6] x [0, 0.6] x [0, 1] with margins of 0.4) holds a part of the sphere, and the
+// neighbours' cores parts of their planes.
+std::shared_ptr<const CellSet> core_test_set() {
+  core::LeafCell a;
+  a.surface.box = box({0, 0, 0}, {1, 1, 1});
+  a.surface.kind = core::CellKind::General;
+  a.surface.frame.center = a.surface.box.center();
+  a.surface.frame.inv_scale = 2;
+  a.surface.quadric =
+      test::in_frame(test::ellipsoid({0.45, 0.4, 0.5}, {0.3, 0.3, 0.3}), a.surface.frame);
+  std::vector<core::LeafCell> cells{a, plane_cell(box({1, 0, 0}, {2, 1, 1}), {0, 0, 1}, 0.5),
+                                    plane_cell(box({0, 1, 0}, {1, 2, 1}), {0, 0, 1}, 0.5)};
+  return std::make_shared<const CellSet>(cells, core::ModelTransform{});
+}
+
 TEST(Blend, CoreBoxIsTheCellsOwnQuadric) {
-  const auto set = CellSet::cut(test::sphere_model(6));
+  const auto set = core_test_set();
   const core::Blend& blend = *set->blend();
   std::mt19937_64 rng(11);
   int cores = 0, values = 0, hits = 0, t_bitwise = 0;
@@ -272,18 +304,17 @@ TEST(Blend, CoreBoxIsTheCellsOwnQuadric) {
       "%d core boxes, %d values, %d hits (%d with bitwise equal t), worst |dt| %.3g, "
       "worst normal difference %.3g\n",
       cores, values, hits, t_bitwise, worst_dt, worst_normal);
-  EXPECT_GT(cores, 10);
+  EXPECT_EQ(cores, 3);
   EXPECT_GT(hits, 1000);
   EXPECT_LT(worst_dt, 1e-12);
   EXPECT_LT(worst_normal, 1e-12);
 }
 
 // blend.hpp: "Deep inside a cell (its core box ...) f is that cell's own quadric and is traced
-// by the quadratic formula". Then a ray span inside the core box gives the clipped kernel's hit
-// bit for bit. (Blend::intersect has no core-box path: a single-cell piece goes through the
-// Bernstein subdivision and Illinois steps, within ~1 ulp of the kernel; this test fails.)
+// by the quadratic formula". Then a ray span inside the core box (one piece, covered by the
+// cell alone) gives the clipped kernel's hit bit for bit.
 TEST(Blend, CoreBoxHitsAreTheClippedKernelsBitwise) {
-  const auto set = CellSet::cut(test::sphere_model(6));
+  const auto set = core_test_set();
   std::mt19937_64 rng(12);
   int hits = 0, differ = 0;
   for (std::uint32_t k = 0; k < set->size(); ++k) {
@@ -465,22 +496,6 @@ TEST(Blend, HitsLieOnTheAnalyticSurface) {
 // ---------------------------------------------------------------------------------------------
 // Hand-built sets: T-junctions, missing neighbours, two planes.
 
-// A cell holding the plane n.x = c: G = n.x - c (up to rounding).
-core::LeafCell plane_cell(const Box3& box, const Vec3& n, double c,
-                          core::CellKind kind = core::CellKind::General) {
-  core::LeafCell cell;
-  cell.surface.box = box;
-  cell.surface.kind = kind;
-  cell.surface.frame.center = box.center();
-  const double s = 1 / box.diagonal();
-  cell.surface.frame.inv_scale = s;
-  cell.surface.quadric.c = {0, 0,        0, n[0] / 2, 0,
-                            0, n[1] / 2, 0, n[2] / 2, s * (n.dot(box.center()) - c)};
-  return cell;
-}
-
-Box3 box(Vec3 lo, Vec3 hi) { return {lo, hi}; }
-
 TEST(Blend, TJunctionReproducesAPlaneWithPerFaceMargins) {
   const Vec3 n{0.1, 0.05, 1.0};
   const double c = 0.35;  // z from 0.15 to 0.35 over the cells: below z = 0.5
@@ -615,11 +630,13 @@ double smoothstep(double u) {
 
 TEST(Blend, TwoPlanesJoinContinuouslyAcrossTheBand) {
   // z = 0.5 in A, z = 0.52 in B, equal cells: the ramps are mirror images, their weights sum to
-  // 1 in the band x in [0.75, 1.25], so the blended surface is z = 0.5 + 0.02 S((x - 0.75) / 0.5).
+  // 1 in the band x in [1 - m, 1 + m] (m the margin), so the blended surface is
+  // z = 0.5 + 0.02 S((x - 1 + m) / 2m).
   const std::vector<core::LeafCell> cells{plane_cell(box({0, 0, 0}, {1, 1, 1}), {0, 0, 1}, 0.5),
                                           plane_cell(box({1, 0, 0}, {2, 1, 1}), {0, 0, 1}, 0.52)};
   const CellSet set(cells, {});
-  auto surface_z = [](double x) { return 0.5 + 0.02 * smoothstep((x - 0.75) / 0.5); };
+  constexpr double m = core::Blend::kMarginFraction;
+  auto surface_z = [](double x) { return 0.5 + 0.02 * smoothstep((x - 1 + m) / (2 * m)); };
   // A dense fan in the plane y = 0.4 from above the seam.
   const Vec3 eye{1.0, 0.4, 1.5};
   int misses = 0;

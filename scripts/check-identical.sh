@@ -4,6 +4,8 @@
 # tracer, AOV, packet width and shipped scene) and `info` output. Used to show that a refactor
 # changes no behaviour: scripts/check-identical.sh OLD/bin/quadrics NEW/bin/quadrics [WORK_DIR]
 # Needs scenes/fetch-data.sh to have run. Exits 1 listing the files that differ.
+# CHECK_IDENTICAL_NEW_ARGS (e.g. --no-blend) is appended to the new build's mesh and render
+# commands only: a new default compared with the old one's behaviour under a new flag.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 old=$(realpath "$1")
@@ -15,6 +17,8 @@ meshes=$top/scenes/data/meshes
 # One run of every command into $1 with binary $2. Timings go to stdout/stderr, not to files.
 run_all() {
   local out=$1 q=$2
+  local -a x
+  read -r -a x <<< "${3:-}"
   mkdir -p "$out/data"
   ln -sfn "$meshes" "$out/data/meshes"
   cd "$out"
@@ -27,9 +31,9 @@ run_all() {
   "$q" reconstruct arma_normals.ply -o arma.qsm --error 0.002 --no-progress
   "$q" info data/bunny.qsm > info.txt
   "$q" info bunny_pm.qsm --levels 0.3,0.1,0.01 > info_pm.txt
-  "$q" mesh data/bunny.qsm -o bunny_mesh.ply --resolution 128
-  "$q" mesh arma.qsm -o arma_mesh.off --resolution 96 --error 0.01
-  local r=(--width 160 --height 120 --spp 2 -q)
+  "$q" mesh data/bunny.qsm -o bunny_mesh.ply --resolution 128 "${x[@]}"
+  "$q" mesh arma.qsm -o arma_mesh.off --resolution 96 --error 0.01 "${x[@]}"
+  local r=(--width 160 --height 120 --spp 2 -q "${x[@]}")
   "$q" render data/bunny.qsm -o r_default.png "${r[@]}" --ground
   "$q" render data/bunny.qsm -o r_default.exr "${r[@]}"
   "$q" render data/bunny.qsm -o r_kdtree.exr "${r[@]}" --tracer kdtree
@@ -46,7 +50,7 @@ run_all() {
   "$q" render data/meshes/bunny00.off -o r_mesh.png "${r[@]}"
   for s in bunny bunny_armadillo bunny_field bunny_error_levels; do
     cp "$top/scenes/$s.json" "$s.json"
-    "$q" render "$s.json" -o "s_$s.png" --width 200 --height 150 --spp 1 -q
+    "$q" render "$s.json" -o "s_$s.png" --width 200 --height 150 --spp 1 -q "${x[@]}"
   done
   "$q" distance bunny_mesh.ply data/meshes/bunny00.off --samples 20000 > distance.txt
   "$q" compare r_default.exr r_kdtree.exr > compare.txt || true
@@ -54,7 +58,7 @@ run_all() {
 }
 
 ( run_all "$work/old" "$old" ) >"$work/old.log" 2>&1 || { cat "$work/old.log"; exit 2; }
-( run_all "$work/new" "$new" ) >"$work/new.log" 2>&1 || { cat "$work/new.log"; exit 2; }
+( run_all "$work/new" "$new" "${CHECK_IDENTICAL_NEW_ARGS:-}" ) >"$work/new.log" 2>&1 || { cat "$work/new.log"; exit 2; }
 
 # Byte comparison; EXR headers carry the time they were written (capDate), which is blanked.
 same() {

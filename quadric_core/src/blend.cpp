@@ -9,7 +9,7 @@ namespace quadrics::core {
 namespace {
 
 constexpr int kMaxDegree = 11;      // quadric (2) times a cubic ramp on each of three axes
-constexpr int kMaxCandidates = 64;  // cells weighing on one ray's span in one cell
+constexpr int kMaxCandidates = 64;  // cells weighing on one ray's span in one cell: a 64-bit mask
 constexpr int kMaxBreaks = 4 * 3 * kMaxCandidates + 2;
 constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket is taken as is
 constexpr int kIllinoisSteps = 40;
@@ -42,16 +42,29 @@ double horner(const Poly& p, double s) {
   return v;
 }
 
+// C(k, i) / C(n, i) for 0 <= i <= k <= n <= kMaxDegree: the power-to-Bernstein weights.
+struct BernsteinTable {
+  double w[kMaxDegree + 1][kMaxDegree + 1][kMaxDegree + 1];
+  constexpr BernsteinTable() : w{} {
+    for (int n = 0; n <= kMaxDegree; ++n)
+      for (int k = 0; k <= n; ++k) {
+        double ratio = 1;
+        for (int i = 0; i <= k; ++i) {
+          w[n][k][i] = ratio;
+          if (i < k) ratio *= double(k - i) / double(n - i);
+        }
+      }
+  }
+};
+constexpr BernsteinTable kBernstein;
+
 // Bernstein coefficients on [0, 1] of the power-basis polynomial:
 // b_k = sum_{i <= k} C(k, i) / C(n, i) a_i.
 void to_bernstein(const Poly& p, double* b) {
+  const auto& w = kBernstein.w[p.n];
   for (int k = 0; k <= p.n; ++k) {
     double sum = 0;
-    double ratio = 1;  // C(k, i) / C(n, i), updated as i grows
-    for (int i = 0; i <= k; ++i) {
-      sum += ratio * p.a[i];
-      ratio *= double(k - i) / double(p.n - i);
-    }
+    for (int i = 0; i <= k; ++i) sum += w[k][i] * p.a[i];
     b[k] = sum;
   }
 }
@@ -83,14 +96,6 @@ double scaled_value(const ClippedQuadric& q, const Vec3& p) {
 // grad G in the normalized frame: the local gradient (the inv_scale factors cancel).
 Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
   return q.quadric.gradient(q.frame.to_local(p));
-}
-
-// F along the ray (detail::ray_quadratic) as a Poly.
-Poly ray_quadratic(const ClippedQuadric& q, const LaneRay<double>& r, double start, double h) {
-  Poly p;
-  p.n = 2;
-  detail::ray_quadratic(q, r, start, h, p.a[0], p.a[1], p.a[2]);
-  return p;
 }
 
 // Whether the quadratic's Bernstein coefficients are all >= tau (sign +1), all <= -tau (-1),
@@ -188,6 +193,7 @@ bool first_root(const Poly& p, double& root) {
 struct Candidate {
   std::uint32_t cell;
   double a, b;
+  double f[3];  // the cell's F at t = a + x: f[0] + f[1] x + f[2] x^2
 };
 
 // The blended sums over `ids` (ascending) at p.
@@ -389,11 +395,16 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
   const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
                          detail::inverse_direction(r.dz)};
+  // The cells weighing on the span (ascending), each with its part [a, b] of it and its F
+  // along the ray as a quadratic in t - a, computed once.
   Candidate cand[kMaxCandidates];
   int count = 0;
   for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
     double a = t0, b = t1;
-    if (clip_box(grown_[j], r, inv, a, b) && count < kMaxCandidates) cand[count++] = {j, a, b};
+    if (!clip_box(grown_[j], r, inv, a, b) || count == kMaxCandidates) return;
+    Candidate& c = cand[count++];
+    c.cell = j, c.a = a, c.b = b;
+    detail::ray_quadratic(cells[j].surface, r, a, 1.0, c.f[0], c.f[1], c.f[2]);
   });
 
   auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
@@ -424,68 +435,73 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   std::sort(breaks + 1, breaks + break_count);
   break_count = int(std::unique(breaks, breaks + break_count) - breaks);
   breaks[break_count++] = t1;
-  // Consecutive pieces covered by one and the same cell alone are one piece: the planes between
-  // them change no weight that counts (f is that cell's quadric there), and the quadratic
-  // formula on the whole span in the cell's core is the clipped kernel's, bit for bit.
-  auto single_owner = [&](double ta, double tb) {
+  // Which candidates weigh on each piece (bit c: cand[c]), from the piece's middle. Consecutive
+  // pieces covered by one and the same cell alone are one piece: the planes between them change
+  // no weight that counts (f is that cell's quadric there), and the quadratic formula on the
+  // whole span in a cell's core is the clipped kernel's, bit for bit.
+  std::uint64_t active[kMaxBreaks];
+  auto active_on = [&](double ta, double tb) {
     const Vec3 pm = point(0.5 * ta + 0.5 * tb);
-    long owner = -1;
+    std::uint64_t mask = 0;
     for (int c = 0; c < count; ++c) {
       const Box3& g = grown_[cand[c].cell];
-      if (!(pm[0] > g.lo[0] && pm[0] < g.hi[0] && pm[1] > g.lo[1] && pm[1] < g.hi[1] &&
-            pm[2] > g.lo[2] && pm[2] < g.hi[2]))
-        continue;
-      if (owner >= 0) return -2L;
-      owner = long(cand[c].cell);
+      if (pm[0] > g.lo[0] && pm[0] < g.hi[0] && pm[1] > g.lo[1] && pm[1] < g.hi[1] &&
+          pm[2] > g.lo[2] && pm[2] < g.hi[2])
+        mask |= std::uint64_t(1) << c;
     }
-    return owner;
+    return mask;
   };
   {
+    auto single = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
     int kept = 1;
-    long previous = single_owner(breaks[0], breaks[1]);
+    active[0] = active_on(breaks[0], breaks[1]);
     for (int i = 1; i + 1 < break_count; ++i) {
-      const long current = single_owner(breaks[i], breaks[i + 1]);
-      if (current >= 0 && current == previous) continue;  // breaks[i] joins two such pieces
+      const std::uint64_t current = active_on(breaks[i], breaks[i + 1]);
+      if (single(current) && current == active[kept - 1]) continue;  // joins two such pieces
+      active[kept] = current;
       breaks[kept++] = breaks[i];
-      previous = current;
     }
     breaks[kept++] = breaks[break_count - 1];
     break_count = kept;
   }
 
-  // What g is on the piece [ta, tb]: kNoRoot when it cannot vanish there (every cell weighing on
-  // the piece keeps one strict sign on it), kOneCell when one cell alone weighs on it (f is that
-  // cell's quadric: `only`), else kBlend with g as a polynomial in s.
+  // What g is on the piece [ta, tb] (whose candidates are `mask`): kNoRoot when it cannot vanish
+  // there (every cell weighing on it keeps one strict sign on it), kOneCell when one cell alone
+  // weighs on it (f is that cell's quadric: `only`), else kBlend with g as a polynomial in s.
   enum Piece { kNoRoot, kOneCell, kBlend };
-  auto piece_polynomial = [&](double ta, double tb, Poly& g, std::uint32_t& only) {
+  auto piece_polynomial = [&](double ta, double tb, std::uint64_t mask, Poly& g,
+                              std::uint32_t& only) {
     const double h = tb - ta;
-    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
-    int active[kMaxCandidates];
+    int ids[kMaxCandidates];
     Poly quadratic[kMaxCandidates];
     int n_active = 0, common_sign = 0;
     bool mixed = false;
-    for (int c = 0; c < count; ++c) {
-      const std::uint32_t j = cand[c].cell;
-      bool inside = true;
-      for (int a = 0; a < 3; ++a) inside &= pm[a] > grown_[j].lo[a] && pm[a] < grown_[j].hi[a];
-      if (!inside) continue;
-      const ClippedQuadric& q = cells[j].surface;
-      quadratic[n_active] = ray_quadratic(q, r, ta, h);
-      const int sign = strict_sign(quadratic[n_active], detail::kBlendSignTolerance);
+    for (std::uint64_t m = mask; m != 0; m &= m - 1) {
+      const int c = __builtin_ctzll(m);
+      // F on the piece in s: the candidate's quadratic in t - a, moved to ta and scaled by h.
+      const double* f = cand[c].f;
+      const double u = ta - cand[c].a;
+      Poly& q = quadratic[n_active];
+      q.n = 2;
+      q.a[0] = f[0] + u * (f[1] + u * f[2]);
+      q.a[1] = h * (f[1] + 2 * u * f[2]);
+      q.a[2] = h * h * f[2];
+      const int sign = strict_sign(q, detail::kBlendSignTolerance);
       if (sign == 0 || (n_active > 0 && sign != common_sign)) mixed = true;
       common_sign = sign;
-      active[n_active++] = c;
+      ids[n_active++] = c;
     }
     if (!mixed) return kNoRoot;
     if (n_active == 1) {
-      only = cand[active[0]].cell;
+      only = cand[ids[0]].cell;
       return kOneCell;
     }
+    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
     const Vec3 pa = point(ta);
     g.n = 0;
     std::fill(g.a, g.a + kMaxDegree + 1, 0.0);
     for (int i = 0; i < n_active; ++i) {
-      const std::uint32_t j = cand[active[i]].cell;
+      const std::uint32_t j = cand[ids[i]].cell;
       // The term w_j G_j: G_j (F_j / inv_scale), times the ramp of each axis where j's weight
       // is not 1 on the piece.
       Poly term;
@@ -524,7 +540,7 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
     Poly g;
     double s = 0;
     std::uint32_t only = 0;
-    const Piece piece = piece_polynomial(ta, tb, g, only);
+    const Piece piece = piece_polynomial(ta, tb, active[i], g, only);
     if (piece == kNoRoot) continue;
     if (piece == kOneCell) {
       // Today's clipped kernel on the piece: the quadratic formula.

@@ -1,7 +1,9 @@
 // Render throughput, 1024x1024, 2 threads (TBB over 16x16 tiles), on a reconstructed model:
-//  - primary rays: Embree quadrics with single rays and 8/16-wide packets, the kD-tree reference
-//    tracer, and the same view as Embree triangles on the ground-truth mesh and on the mesh
-//    exported from the model (quadrics::mesh::polygonize_model at the CLI's default resolution);
+//  - primary rays: Embree quadrics (the blended surface) with single rays and 8/16-wide packets,
+//    the same cells clipped (--no-blend, the thesis's surface) with 16-wide packets, the kD-tree
+//    reference tracer, and the same view as Embree triangles on the ground-truth mesh and on the
+//    mesh exported from the model (quadrics::mesh::polygonize_model at the CLI's default
+//    resolution);
 //  - shadow rays toward a directional light from every primary hit (each geometry its own), with
 //    rtcOccluded16 / rtcOccluded1 and the kD-tree tracer's any-hit query;
 //  - the memory each render geometry takes (application buffers plus Embree's BVH).
@@ -28,6 +30,7 @@
 #include "io/triangle_mesh.hpp"
 #include "mesh/polygonize.hpp"
 #include "mesh/sampler.hpp"
+#include "quadric_core/cell_set.hpp"
 #include "quadric_core/intersect_packet.hpp"
 #include "quadric_core/kdtree_tracer.hpp"
 #include "quadric_core/model.hpp"
@@ -83,8 +86,8 @@ struct Setup {
   embree_quadrics::Device device{"threads=2"};
   quadrics::core::Model model;
   quadrics::io::TriangleMesh truth_mesh, export_mesh;
-  std::unique_ptr<embree_quadrics::QuadricGeometry> geometry;
-  Target quadrics, truth, exported;
+  std::unique_ptr<embree_quadrics::QuadricGeometry> geometry, clipped_geometry;
+  Target quadrics, clipped, truth, exported;
   std::unique_ptr<quadrics::core::KdTreeTracer> tracer;
   std::unique_ptr<Camera> camera;
   float light[3] = {0.4f, 0.8f, 0.45f};  // toward the directional light, unit length
@@ -140,6 +143,15 @@ Setup& setup() {
     s.quadrics.app_bytes =
         double(s.geometry->memory_bytes() + s.geometry->cell_set()->memory_bytes());
     s.tracer = std::make_unique<quadrics::core::KdTreeTracer>(s.model, s.model.options.error);
+    const long long before_clipped = s.embree_bytes.current;
+    s.clipped_geometry = std::make_unique<embree_quadrics::QuadricGeometry>(
+        s.device.get(), quadrics::core::CellSet::cut(s.model, s.model.options.error, false));
+    s.clipped.scene = std::make_unique<embree_quadrics::Scene>(s.device.get());
+    s.clipped_geometry->attach(s.clipped.scene->get());
+    s.clipped.scene->commit();
+    s.clipped.bvh_bytes = double(s.embree_bytes.current - before_clipped);
+    s.clipped.app_bytes =
+        double(s.clipped_geometry->memory_bytes() + s.clipped_geometry->cell_set()->memory_bytes());
 
     s.export_mesh = quadrics::mesh::polygonize_model(s.model, s.model.options.error);
     attach_mesh(s, s.truth, s.truth_mesh);
@@ -301,7 +313,7 @@ long long trace_kdtree(const Target* shadow_of) {
 // Each geometry's primary hits, the origins of its shadow rays.
 void record_primary_hits() {
   Setup& s = setup();
-  for (Target* t : {&s.quadrics, &s.truth, &s.exported}) {
+  for (Target* t : {&s.quadrics, &s.clipped, &s.truth, &s.exported}) {
     if (!t->hit_t.empty()) continue;
     t->hit_t.assign(std::size_t(kWidth) * kWidth, -1.0f);
     t->shadow_rays = trace_single(t->scene->get(), nullptr, t);
@@ -320,6 +332,7 @@ struct Case {
 long long q_single(const Target* t) { return trace_single(setup().quadrics.scene->get(), t); }
 long long q_p8(const Target* t) { return trace_p8(setup().quadrics.scene->get(), t); }
 long long q_p16(const Target* t) { return trace_p16(setup().quadrics.scene->get(), t); }
+long long clipped_p16(const Target* t) { return trace_p16(setup().clipped.scene->get(), t); }
 long long kdtree(const Target* t) { return trace_kdtree(t); }
 long long truth_single(const Target* t) { return trace_single(setup().truth.scene->get(), t); }
 long long truth_p16(const Target* t) { return trace_p16(setup().truth.scene->get(), t); }
@@ -371,14 +384,18 @@ void print_summary(const Results& r) {
     const double exported = std::max(get((k + "/exported_mesh/embree_single").c_str()),
                                      get((k + "/exported_mesh/embree_packet16").c_str()));
     const double kd = get((k + "/quadrics/kdtree").c_str());
-    if (packets > 0 && truth > 0 && exported > 0 && kd > 0)
+    const double clipped = get((k + "/clipped/embree_packet16").c_str());
+    if (packets > 0 && truth > 0 && exported > 0 && kd > 0 && clipped > 0)
       std::printf(
-          "summary: %s rays: quadric packets %.2f Mrays/s = %.2fx ground-truth triangles "
-          "(floor 0.75), %.2fx exported triangles, %.2fx kD-tree (floor 4)\n",
-          kind, packets, packets / truth, packets / exported, packets / kd);
+          "summary: %s rays: blended quadric packets %.2f Mrays/s = %.2fx ground-truth "
+          "triangles, %.2fx exported triangles, %.2fx kD-tree, %.2fx clipped quadric packets "
+          "(%.2f Mrays/s = %.2fx ground-truth triangles)\n",
+          kind, packets, packets / truth, packets / exported, packets / kd, packets / clipped,
+          clipped, clipped / truth);
   }
   const Setup& s = setup();
   for (const auto& [name, t] : {std::pair<const char*, const Target*>{"quadric cells", &s.quadrics},
+                                {"clipped quadric cells", &s.clipped},
                                 {"ground-truth mesh", &s.truth},
                                 {"exported mesh", &s.exported}})
     std::printf("memory: %s: %.2f MB (geometry %.2f MB + Embree %.2f MB)\n", name,
@@ -395,6 +412,7 @@ int main(int argc, char** argv) {
       {"primary/quadrics/embree_packet8", q_p8, &Setup::quadrics, false},
       {"primary/quadrics/embree_packet16", q_p16, &Setup::quadrics, false},
       {"primary/quadrics/kdtree", kdtree, &Setup::quadrics, false},
+      {"primary/clipped/embree_packet16", clipped_p16, &Setup::clipped, false},
       {"primary/truth_mesh/embree_single", truth_single, &Setup::truth, false},
       {"primary/truth_mesh/embree_packet16", truth_p16, &Setup::truth, false},
       {"primary/exported_mesh/embree_single", export_single, &Setup::exported, false},
@@ -402,6 +420,7 @@ int main(int argc, char** argv) {
       {"shadow/quadrics/embree_single", q_single, &Setup::quadrics, true},
       {"shadow/quadrics/embree_packet16", q_p16, &Setup::quadrics, true},
       {"shadow/quadrics/kdtree", kdtree, &Setup::quadrics, true},
+      {"shadow/clipped/embree_packet16", clipped_p16, &Setup::clipped, true},
       {"shadow/truth_mesh/embree_packet16", truth_p16, &Setup::truth, true},
       {"shadow/exported_mesh/embree_packet16", export_p16, &Setup::exported, true}};
   for (const Case& c : cases)

@@ -83,6 +83,15 @@ class SurfaceBounder {
     if (!visit(k_)) return true;
     for (const std::uint32_t j : blend->neighbors(k_))
       if (!visit(j)) return true;
+    // f < 0 on a face of the root box is a cap (Blend::root_faces).
+    if (common < 0) {
+      const quadrics::Box3& box = set_[k_].surface.box;
+      const unsigned faces = blend->root_faces(k_);
+      for (int a = 0; a < 3; ++a)
+        if (((faces >> (2 * a)) & 1 && lo[a] <= box.lo[a]) ||
+            ((faces >> (2 * a + 1)) & 1 && hi[a] >= box.hi[a]))
+          return true;
+    }
     return false;
   }
 

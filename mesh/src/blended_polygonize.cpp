@@ -51,7 +51,12 @@ constexpr int kRootSteps = 32;  // Illinois steps on an edge (fewer when the bra
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr std::uint64_t kNotShared = std::numeric_limits<std::uint64_t>::max();
 
+// f outside the root box: outside (> 0), so a sheet leaving the box closes on its face, as the
+// tracer caps it there (core::Blend).
+constexpr double kOutside = 1.0;
+
 struct Grid {
+  Box3 root;
   Vec3 lo;
   double step = 1;
   std::int64_t cubes[3] = {1, 1, 1};   // vertices 0 .. cubes[a] on axis a
@@ -84,14 +89,18 @@ struct Grid {
   }
 };
 
+// One layer of vertices beyond the root box on every side (outside: kOutside), so that the
+// surface closes where it meets the box's faces.
 Grid make_grid(const Box3& root, int resolution) {
   Grid g;
-  g.lo = root.lo;
+  g.root = root;
   const double longest = root.extent(root.longest_axis());
   g.step = longest > 0 ? longest / resolution : 1.0;
+  for (int a = 0; a < 3; ++a) g.lo[a] = root.lo[a] - g.step;
   for (int a = 0; a < 3; ++a) {
     std::int64_t n = std::max<std::int64_t>(1, std::int64_t(std::ceil(root.extent(a) / g.step)));
     while (g.coord(a, n) < root.hi[a]) ++n;  // the last vertex at or beyond the root's face
+    ++n;                                     // and one beyond it
     g.cubes[a] = n;
     g.blocks[a] = (n + kBlock - 1) / kBlock;
   }
@@ -194,6 +203,8 @@ class BlockMesher {
       const Vec3 p = position(v);
       if (owner_[idx] != kNone)
         values_[idx] = set_.value(owner_[idx], p);
+      else if (!grid_.root.contains(p))
+        values_[idx] = kOutside;
       else if (near[idx] != kNone)
         values_[idx] = set_.value(near[idx], clamp(set_[near[idx]].surface.box, p));
     }
@@ -264,8 +275,9 @@ class BlockMesher {
       if (!(t > t0 && t < t1)) break;  // the bracket no longer moves
       const Vec3 p = point(t);
       const Where w = locate(p, owner_[a], owner_[b]);
-      if (w.cell == kNone) break;  // a gap between cells: keep the bracket
-      const double ft = set_.value(w.cell, w.at);
+      const bool outside = !grid_.root.contains(p);
+      if (w.cell == kNone && !outside) break;  // a gap between cells: keep the bracket
+      const double ft = outside ? kOutside : set_.value(w.cell, w.at);
       if (ft == 0) {
         exact = true;
         break;
@@ -286,7 +298,12 @@ class BlockMesher {
     const Vec3 p = point(t);
     Where w = locate(p, owner_[a], owner_[b]);
     if (w.cell == kNone) w = locate(pa, owner_[a], kNone);  // defined: a has a value
-    const Vec3 g = set_.gradient(w.cell, w.at);
+    Vec3 g = w.cell == kNone ? Vec3::Zero() : set_.gradient(w.cell, w.at);
+    // An edge leaving the root box: its vertex is on the cap, whose normal is the face's.
+    for (int ax = 0; ax < 3; ++ax) {
+      if (pb[ax] > grid_.root.hi[ax]) g = Vec3::Zero(), g[ax] = 1;
+      if (pa[ax] < grid_.root.lo[ax]) g = Vec3::Zero(), g[ax] = -1;
+    }
     const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     const double inv = len > 0 ? 1 / len : 0;
     // On a block face: other blocks may hold the edge too.

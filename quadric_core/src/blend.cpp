@@ -89,6 +89,8 @@ Ramp axis_ramp(const Box3& grown, const Box3& inner, int a, double x) {
   return {1, 0};
 }
 
+bool is_filler(const ClippedQuadric& q) { return q.kind == CellKind::Filler; }
+
 // G = F / inv_scale: the cell's function in normalized length units.
 double scaled_value(const ClippedQuadric& q, const Vec3& p) {
   return q.eval(p) / q.frame.inv_scale;
@@ -207,7 +209,11 @@ struct Sums {
 }  // namespace
 
 Blend::Blend(std::span<const LeafCell> cells)
-    : grown_(cells.size()), inner_(cells.size()), core_(cells.size()), first_(cells.size() + 1, 0) {
+    : grown_(cells.size()),
+      inner_(cells.size()),
+      core_(cells.size()),
+      root_faces_(cells.size(), 0),
+      first_(cells.size() + 1, 0) {
   const std::size_t n = cells.size();
   auto box = [&](std::size_t i) -> const Box3& { return cells[i].surface.box; };
   // margin[i][a][side]: side 0 the lo face, 1 the hi face.
@@ -232,18 +238,30 @@ Blend::Blend(std::span<const LeafCell> cells)
       const std::uint32_t j = order[t];
       for (int a = 0; a < 3; ++a) {
         if (!overlap_open(box(i), box(j), a)) continue;
+        // lo_cell's hi face is hi_cell's lo face. A filler narrows only fillers' margins: the
+        // fitted cells blend among themselves as if the empty leaves were not there.
         auto touch = [&](std::uint32_t lo_cell, std::uint32_t hi_cell) {
-          // lo_cell's hi face is hi_cell's lo face.
-          margin[lo_cell][a][1] =
-              std::min(margin[lo_cell][a][1], kMarginFraction * box(hi_cell).extent(a));
-          margin[hi_cell][a][0] =
-              std::min(margin[hi_cell][a][0], kMarginFraction * box(lo_cell).extent(a));
+          const bool lo_filler = is_filler(cells[lo_cell].surface);
+          const bool hi_filler = is_filler(cells[hi_cell].surface);
+          if (lo_filler || !hi_filler)
+            margin[lo_cell][a][1] =
+                std::min(margin[lo_cell][a][1], kMarginFraction * box(hi_cell).extent(a));
+          if (hi_filler || !lo_filler)
+            margin[hi_cell][a][0] =
+                std::min(margin[hi_cell][a][0], kMarginFraction * box(lo_cell).extent(a));
         };
         if (box(i).hi[a] == box(j).lo[a]) touch(i, j);
         if (box(j).hi[a] == box(i).lo[a]) touch(j, i);
       }
     }
   }
+  Box3 root;
+  for (std::size_t i = 0; i < n; ++i) root.extend(box(i));
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      if (box(i).lo[a] <= root.lo[a]) root_faces_[i] |= std::uint8_t(1u << (2 * a));
+      if (box(i).hi[a] >= root.hi[a]) root_faces_[i] |= std::uint8_t(1u << (2 * a + 1));
+    }
   double max_margin = 0;
   for (std::size_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
@@ -333,7 +351,8 @@ void for_each_cell(std::span<const std::uint32_t> neighbors, std::uint32_t k, Fn
 template <bool kDerivatives, class Visit>
 static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>& grown,
                        const std::vector<Box3>& inner, const Vec3& p, Visit visit) {
-  Sums s;
+  // Fitted cells and fillers summed apart: fillers count only where no fitted cell weighs.
+  Sums fitted, fillers;
   visit([&](std::uint32_t j) {
     Ramp r[3];
     for (int a = 0; a < 3; ++a) {
@@ -342,6 +361,7 @@ static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>&
     }
     const double w = r[0].value * r[1].value * r[2].value;
     const ClippedQuadric& q = cells[j].surface;
+    Sums& s = is_filler(q) ? fillers : fitted;
     const double g = scaled_value(q, p);
     ++s.count;
     s.only = j;
@@ -357,7 +377,7 @@ static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>&
       }
     }
   });
-  return s;
+  return fitted.count > 0 ? fitted : fillers;
 }
 
 static double numerator_of(std::span<const LeafCell> cells, const Sums& s, const Vec3& p) {
@@ -419,8 +439,10 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   // pieces' ends. Each is computed as clip_slab computes a face, so a plane shared with a
   // neighbouring cell's box gives the same t in both cells.
   double breaks[kMaxBreaks];
+  int break_axis[kMaxBreaks];  // the axis of the plane each break lies on (-1: the span's ends)
   int break_count = 0;
-  breaks[break_count++] = t0;
+  std::pair<double, int> planes[kMaxBreaks];
+  int plane_count = 0;
   for (int a = 0; a < 3; ++a) {
     if (dir[a] == 0) continue;
     for (int c = 0; c < count; ++c) {
@@ -428,28 +450,32 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
       for (const double plane :
            {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]}) {
         const double tp = (plane - org[a]) * inv[a];
-        if (tp > t0 && tp < t1 && break_count < kMaxBreaks - 1) breaks[break_count++] = tp;
+        if (tp > t0 && tp < t1 && plane_count < kMaxBreaks - 2) planes[plane_count++] = {tp, a};
       }
     }
   }
-  std::sort(breaks + 1, breaks + break_count);
-  break_count = int(std::unique(breaks, breaks + break_count) - breaks);
-  breaks[break_count++] = t1;
+  std::sort(planes, planes + plane_count);
+  breaks[break_count] = t0, break_axis[break_count++] = -1;
+  for (int i = 0; i < plane_count; ++i)
+    if (planes[i].first != breaks[break_count - 1])
+      breaks[break_count] = planes[i].first, break_axis[break_count++] = planes[i].second;
+  breaks[break_count] = t1, break_axis[break_count++] = -1;
   // Which candidates weigh on each piece (bit c: cand[c]), from the piece's middle. Consecutive
   // pieces covered by one and the same cell alone are one piece: the planes between them change
   // no weight that counts (f is that cell's quadric there), and the quadratic formula on the
   // whole span in a cell's core is the clipped kernel's, bit for bit.
   std::uint64_t active[kMaxBreaks];
+  // Fillers weigh only where no fitted cell does (blend_sums).
   auto active_on = [&](double ta, double tb) {
     const Vec3 pm = point(0.5 * ta + 0.5 * tb);
-    std::uint64_t mask = 0;
+    std::uint64_t fitted = 0, fillers = 0;
     for (int c = 0; c < count; ++c) {
       const Box3& g = grown_[cand[c].cell];
       if (pm[0] > g.lo[0] && pm[0] < g.hi[0] && pm[1] > g.lo[1] && pm[1] < g.hi[1] &&
           pm[2] > g.lo[2] && pm[2] < g.hi[2])
-        mask |= std::uint64_t(1) << c;
+        (is_filler(cells[cand[c].cell].surface) ? fillers : fitted) |= std::uint64_t(1) << c;
     }
-    return mask;
+    return fitted != 0 ? fitted : fillers;
   };
   {
     auto single = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
@@ -459,8 +485,10 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
       const std::uint64_t current = active_on(breaks[i], breaks[i + 1]);
       if (single(current) && current == active[kept - 1]) continue;  // joins two such pieces
       active[kept] = current;
+      break_axis[kept] = break_axis[i];
       breaks[kept++] = breaks[i];
     }
+    break_axis[kept] = break_axis[break_count - 1];
     breaks[kept++] = breaks[break_count - 1];
     break_count = kept;
   }
@@ -470,7 +498,7 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   // weighs on it (f is that cell's quadric: `only`), else kBlend with g as a polynomial in s.
   enum Piece { kNoRoot, kOneCell, kBlend };
   auto piece_polynomial = [&](double ta, double tb, std::uint64_t mask, Poly& g,
-                              std::uint32_t& only) {
+                              std::uint32_t& only, int& sign_out) {
     const double h = tb - ta;
     int ids[kMaxCandidates];
     Poly quadratic[kMaxCandidates];
@@ -491,6 +519,7 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
       common_sign = sign;
       ids[n_active++] = c;
     }
+    sign_out = common_sign;
     if (!mixed) return kNoRoot;
     if (n_active == 1) {
       only = cand[ids[0]].cell;
@@ -533,15 +562,46 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   // roots are searched, and if it shows none while the point values at the piece's ends differ
   // in sign (a root within rounding of an end), f itself is bisected: a sign change between
   // consecutive breakpoints, seen the same from both cells at a shared face, is never lost.
+  //
+  // f jumps where the last fitted cell's weight ends and a filler's sign takes over: two pieces
+  // of strict, opposite signs meet there, and the jump is the hit (a flat cap on that plane).
   double t_hit = 0;
   bool found = false;
+  int jump_axis = -1;
+  int previous_sign = 0;  // the strict sign the previous piece ended with (0: unknown)
+  // The root box's face the span enters (at t0) or leaves (at t1) through, if any.
+  auto root_face_at = [&](double t, bool entering) {
+    const unsigned faces = root_faces_[k];
+    for (int a = 0; a < 3 && faces != 0; ++a) {
+      if (dir[a] == 0) continue;
+      const bool hi_side = (dir[a] < 0) == entering;  // entering through hi when moving down
+      if (!(faces & (1u << (2 * a + (hi_side ? 1 : 0))))) continue;
+      const double plane = hi_side ? box.hi[a] : box.lo[a];
+      if ((plane - org[a]) * inv[a] == t) return 2 * a + (hi_side ? 1 : 0);
+    }
+    return -1;
+  };
+  int cap_face = -1;
+  if (root_faces_[k] != 0) {
+    const int face = root_face_at(t0, true);
+    if (face >= 0 && canonical(t0) < 0) t_hit = t0, found = true, cap_face = face;
+  }
   for (int i = 0; i + 1 < break_count && !found; ++i) {
     const double ta = breaks[i], tb = breaks[i + 1];
     Poly g;
     double s = 0;
     std::uint32_t only = 0;
-    const Piece piece = piece_polynomial(ta, tb, active[i], g, only);
-    if (piece == kNoRoot) continue;
+    int sign = 0;
+    const Piece piece = piece_polynomial(ta, tb, active[i], g, only, sign);
+    if (piece == kNoRoot) {
+      if (previous_sign != 0 && sign != previous_sign) {
+        t_hit = ta, found = true, jump_axis = break_axis[i];
+        break;
+      }
+      previous_sign = sign;
+      continue;
+    }
+    previous_sign = 0;
     if (piece == kOneCell) {
       // Today's clipped kernel on the piece: the quadratic formula.
       LaneHit<double> h;
@@ -570,10 +630,23 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
       t_hit = hi, found = true;
     }
   }
+  if (!found && root_faces_[k] != 0) {
+    const int face = root_face_at(t1, false);
+    if (face >= 0 && canonical(t1) < 0) t_hit = t1, found = true, cap_face = face;
+  }
   if (!found) return false;
 
   const Vec3 p = point(t_hit);
-  const Vec3 grad = gradient_of(cells, blend_sums<true>(cells, grown_, inner_, p, visit), p);
+  Vec3 grad = gradient_of(cells, blend_sums<true>(cells, grown_, inner_, p, visit), p);
+  if (cap_face >= 0) {
+    grad = Vec3::Zero();  // the root face's outward normal
+    grad[cap_face / 2] = cap_face % 2 ? 1.0 : -1.0;
+  } else if (jump_axis >= 0) {
+    // The cap's normal: its plane's axis, toward the positive side (the ray goes from sign
+    // `previous_sign` to the other one).
+    grad = Vec3::Zero();
+    grad[jump_axis] = (dir[jump_axis] > 0) == (previous_sign < 0) ? 1.0 : -1.0;
+  }
   hit.t = t_hit;
   hit.gx = grad[0], hit.gy = grad[1], hit.gz = grad[2];
   detail::box_uv(box, p[0], p[1], p[2], grad[0], grad[1], grad[2], hit.u, hit.v);

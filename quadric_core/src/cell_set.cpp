@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "quadric_core/empty_fill.hpp"
 #include "quadric_core/intersect.hpp"
 #include "quadric_core/model.hpp"
 
@@ -35,12 +36,19 @@ Vec3 CellSet::gradient(std::uint32_t k, const Vec3& p) const {
 
 std::shared_ptr<const CellSet> CellSet::cut(const Model& model,
                                             std::optional<double> error_fraction, bool blend) {
-  return std::make_shared<const CellSet>(model.cells(error_fraction), model.transform, blend);
+  std::vector<LeafCell> cells = model.cells(error_fraction);
+  if (blend && !model.nodes.empty()) {
+    const std::vector<LeafCell> fillers =
+        filler_cells(cells, model.empty_leaves(error_fraction), model.root_box());
+    cells.insert(cells.end(), fillers.begin(), fillers.end());
+  }
+  return std::make_shared<const CellSet>(std::move(cells), model.transform, blend);
 }
 
 Box3 CellSet::input_bounds() const {
   Box3 b;
-  for (const LeafCell& c : cells_) b.extend(transform_.to_input(c.surface.box));
+  for (const LeafCell& c : cells_)
+    if (c.surface.kind != CellKind::Filler) b.extend(transform_.to_input(c.surface.box));
   return b;
 }
 

@@ -45,7 +45,9 @@ KdTreeTracer::KdTreeTracer(const Model& model, std::shared_ptr<const CellSet> ce
     if (n >= count)
       throw malformed("cell " + std::to_string(c) + " names node " + std::to_string(n));
     if (nodes_[n].kind == kCell) throw malformed("two cells name node " + std::to_string(n));
-    if (!cell.surface.same_bits(model.nodes[n].surface))
+    const bool filler_ok = cell.surface.kind == CellKind::Filler && !model.nodes[n].has_fit() &&
+                           model.nodes[n].is_leaf() && cell.surface.box == model.nodes[n].box();
+    if (!filler_ok && !cell.surface.same_bits(model.nodes[n].surface))
       throw malformed("cell " + std::to_string(c) + " differs from its node " + std::to_string(n));
     nodes_[n] = Node{0, c, kCell};
   }

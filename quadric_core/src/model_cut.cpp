@@ -15,8 +15,9 @@ namespace {
 // root-to-leaf path whose fit meets the level, or the leaf. A node without a fit (kind Empty)
 // never stops the descent: an empty leaf holds no surface and is skipped, an inner node without
 // a fit (a failed fit with points below it) is replaced by its children.
-template <typename Visit>
-void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&& visit) {
+template <typename Visit, typename VisitEmpty>
+void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&& visit,
+               VisitEmpty&& visit_empty) {
   if (model.nodes.empty()) return;
   if (error_fraction && !(*error_fraction >= 0 && std::isfinite(*error_fraction)))
     throw std::runtime_error("error level must be a finite number >= 0, got " +
@@ -33,7 +34,10 @@ void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&&
       visit(i, node);
       continue;
     }
-    if (node.is_leaf()) continue;
+    if (node.is_leaf()) {
+      visit_empty(i, node);
+      continue;
+    }
     // Models from load_model are validated; guard hand-built ones against looping.
     if (node.first_child <= i || std::size_t(node.first_child) + 1 >= model.nodes.size())
       quadrics::fail("cut", "malformed tree: node " + std::to_string(i) + " has child index " +
@@ -48,17 +52,34 @@ void visit_cut(const Model& model, std::optional<double> error_fraction, Visit&&
 
 std::vector<LeafCell> Model::cells(std::optional<double> error_fraction) const {
   std::vector<LeafCell> cells;
-  visit_cut(*this, error_fraction, [&](std::uint32_t i, const TreeNode& node) {
-    cells.push_back({node.surface, i});
-  });
+  visit_cut(
+      *this, error_fraction,
+      [&](std::uint32_t i, const TreeNode& node) {
+        cells.push_back({node.surface, i});
+      },
+      [](std::uint32_t, const TreeNode&) {});
   return cells;
+}
+
+std::vector<std::pair<std::uint32_t, Box3>> Model::empty_leaves(
+    std::optional<double> error_fraction) const {
+  std::vector<std::pair<std::uint32_t, Box3>> leaves;
+  visit_cut(
+      *this, error_fraction, [](std::uint32_t, const TreeNode&) {},
+      [&](std::uint32_t i, const TreeNode& node) {
+        leaves.push_back({i, node.box()});
+      });
+  return leaves;
 }
 
 CutCounts Model::counts(std::optional<double> error_fraction) const {
   CutCounts counts;
-  visit_cut(*this, error_fraction, [&](std::uint32_t, const TreeNode& node) {
-    ++(node.surface.kind == CellKind::General ? counts.general : counts.bivariate);
-  });
+  visit_cut(
+      *this, error_fraction,
+      [&](std::uint32_t, const TreeNode& node) {
+        ++(node.surface.kind == CellKind::General ? counts.general : counts.bivariate);
+      },
+      [](std::uint32_t, const TreeNode&) {});
   return counts;
 }
 

@@ -49,6 +49,8 @@ Vec3 kind_color(core::CellKind kind) {
       return {0.20, 0.45, 0.85};  // blue, as height fields
     case core::CellKind::General:
       return {0.85, 0.30, 0.20};  // red, as general quadrics
+    case core::CellKind::Filler:
+      return {0.30, 0.75, 0.30};  // green: the blend closing the surface at an empty cell
     case core::CellKind::Empty:
       break;
   }

@@ -209,7 +209,7 @@ int run(const Options& opt) {
 
   // Where an escaped ray crosses the ground truth: in a leaf of the model without a fit (a
   // hole of the reconstruction, which no blend closes) or in a fitted one (a crack).
-  std::size_t escaped = 0, through_empty = 0;
+  std::size_t escaped = 0, through_empty = 0, near_root_faces = 0, kinds[3] = {0, 0, 0};
   std::vector<std::size_t> hits;
   for (std::size_t i = 0; i < count; ++i) {
     if (hit[i]) {
@@ -227,7 +227,22 @@ int run(const Options& opt) {
     quadrics::Vec3 p;
     for (int a = 0; a < 3; ++a)
       p[a] = double((&rh.ray.org_x)[a]) + double(rh.ray.tfar) * double((&rh.ray.dir_x)[a]);
-    through_empty += empty_leaf_at(model, model.transform.to_normalized(p));
+    const quadrics::Vec3 q = model.transform.to_normalized(p);
+    through_empty += empty_leaf_at(model, q);
+    // Within 1% of the root box's extent of one of its faces: the surface may leave the box.
+    const quadrics::Box3 root = model.root_box();
+    bool near = false;
+    for (int a = 0; a < 3; ++a)
+      near |= std::min(q[a] - root.lo[a], root.hi[a] - q[a]) < 0.01 * root.extent(a);
+    near_root_faces += near;
+    if (!empty_leaf_at(model, q)) {
+      std::uint32_t n = 0;
+      while (!model.nodes[n].is_leaf()) {
+        const quadrics::core::TreeNode& node = model.nodes[n];
+        n = node.first_child + (q[node.split_axis] >= node.split ? 1 : 0);
+      }
+      ++kinds[std::min<std::uint32_t>(2, std::uint32_t(model.nodes[n].surface.kind))];
+    }
   }
   // Ghosts on an even subsample of the hits.
   const std::size_t step = std::max<std::size_t>(1, hits.size() / kGhostSamples);
@@ -251,6 +266,10 @@ int run(const Options& opt) {
               100.0 * double(escaped) / double(count), seconds);
   std::printf("escaped through leaves without a fit %zu (where they cross the mesh)\n",
               through_empty);
+  std::printf(
+      "escaped near the root box's faces %zu (crossing the mesh within 1%% of its extent); "
+      "through fitted leaves: %zu bivariate, %zu general\n",
+      near_root_faces, kinds[1], kinds[2]);
   std::printf(
       "ghost hits %zu of %zu sampled (> %g of the diagonal from the mesh), worst %.3g of "
       "the diagonal\n",

@@ -741,12 +741,20 @@ TEST_F(Mesh, SphereModelLiesOnTheSphere) {
   in >> magic >> vertices >> faces >> zero;
   ASSERT_EQ(magic, "NOFF");  // with normals
   ASSERT_GT(faces, 1000u);
+  std::size_t capped = 0;
   for (std::size_t i = 0; i < vertices; ++i) {
     double p[3], n[3];
     in >> p[0] >> p[1] >> p[2] >> n[0] >> n[1] >> n[2];
+    // The fitted sphere pokes out of the root box (the points' bounding box, [-1, 1]^3) by its
+    // fit error at the six poles, where the box's faces cap it.
+    if (std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])}) > 0.999) {
+      ++capped;
+      continue;
+    }
     ASSERT_NEAR(std::hypot(p[0], p[1], p[2]), 1.0, 1e-5) << "vertex " << i;
     ASSERT_GT(p[0] * n[0] + p[1] * n[1] + p[2] * n[2], 0.99) << "vertex " << i;  // outward
   }
+  EXPECT_LT(capped, vertices / 50);
 }
 
 TEST_F(Mesh, GarbageModelFailsNamingTheFile) {

@@ -187,6 +187,11 @@ Jumps face_jumps(const CellSet& set, std::uint64_t seed) {
     const auto below = containing(set, off(-kLarge)), above = containing(set, off(kLarge));
     if (below.size() != 1 || above.size() != 1 || below[0] == above[0]) continue;
     const std::uint32_t lo = below[0], hi = above[0];
+    // A filler's box holds no data: f is the fitted cells' blend as far as they weigh, and the
+    // filler's constant (gradient 0) beyond; the measure is about faces between fitted cells.
+    if (set[lo].surface.kind == core::CellKind::Filler ||
+        set[hi].surface.kind == core::CellKind::Filler)
+      continue;
     ++j.points;
     const Vec3 g_large = set.gradient(hi, off(kLarge)) - set.gradient(lo, off(-kLarge));
     const Vec3 g_small = set.gradient(hi, off(kSmall)) - set.gradient(lo, off(-kSmall));
@@ -252,6 +257,16 @@ core::LeafCell plane_cell(const Box3& box, const Vec3& n, double c,
 
 Box3 box(Vec3 lo, Vec3 hi) { return {lo, hi}; }
 
+// Whether q lies on a face of the union of the set's boxes (the root box): where the blend caps
+// f < 0 (Blend::root_faces), so a sheet that runs out of the boxes stays closed.
+bool on_root_face(const CellSet& set, const Vec3& q) {
+  Box3 root;
+  for (const core::LeafCell& c : set.cells()) root.extend(c.surface.box);
+  for (int a = 0; a < 3; ++a)
+    if (std::abs(q[a] - root.lo[a]) < 1e-12 || std::abs(q[a] - root.hi[a]) < 1e-12) return true;
+  return false;
+}
+
 // A sphere in cell A = [0, 1]^3 and planes in its neighbours across x = 1 and y = 1: A's core
 // box ([0, 0.6] x [0, 0.6] x [0, 1] with margins of 0.4) holds a part of the sphere, and the
 // neighbours' cores parts of their planes.
@@ -289,6 +304,8 @@ TEST(Blend, CoreBoxIsTheCellsOwnQuadric) {
       const Ray ray{p, random_unit(rng)};
       double t0, t1;
       if (!span_in(core, ray, t0, t1)) continue;
+      // Off the core's ends, which may lie on the root box's faces (where f < 0 is a cap).
+      t0 = std::nextafter(t0, t1), t1 = std::nextafter(t1, t0);
       const auto own = core::intersect_ray(set->padded_boxes()[k], q, ray, t0, t1);
       const auto blended = set->intersect(k, ray, t0, t1);
       ASSERT_EQ(own.has_value(), blended.has_value()) << "cell " << k << " ray " << n;
@@ -326,6 +343,8 @@ TEST(Blend, CoreBoxHitsAreTheClippedKernelsBitwise) {
       const Ray ray{p, random_unit(rng)};
       double t0, t1;
       if (!span_in(core, ray, t0, t1)) continue;
+      // Off the core's ends, which may lie on the root box's faces (where f < 0 is a cap).
+      t0 = std::nextafter(t0, t1), t1 = std::nextafter(t1, t0);
       const auto own =
           core::intersect_ray(set->padded_boxes()[k], set->cells()[k].surface, ray, t0, t1);
       const auto blended = set->intersect(k, ray, t0, t1);
@@ -545,6 +564,11 @@ TEST(Blend, TJunctionReproducesAPlaneWithPerFaceMargins) {
       misses += on[0] >= 0 && on[0] <= 1.5 && on[1] >= 0 && on[1] <= 1;
       continue;
     }
+    if (on_root_face(set, q)) {
+      // A slanted ray entering the boxes through a side below the plane: the cap.
+      EXPECT_LT(n.dot(q) - c, 0);
+      continue;
+    }
     EXPECT_TRUE(inside_union);
     const double distance = std::abs(n.dot(q) - c) / n.norm();
     worst = std::max(worst, distance);
@@ -603,7 +627,8 @@ TEST(Blend, SurfaceEndsAtTheFaceOfAMissingNeighbour) {
     if (hit) {
       const Vec3 q = ray.origin + hit->t * d;
       hits_in_missing += q[1] > 1 + 1e-12;
-      off_plane += std::abs(q[2] - 0.5) > 1e-9;
+      // Slanted rays entering the boxes through a side below the plane hit its cap.
+      off_plane += std::abs(q[2] - 0.5) > 1e-9 && !(on_root_face(set, q) && q[2] < 0.5);
     } else {
       // Must hit where the ray meets the plane inside the non-empty boxes: on the missing
       // cell's face for vertical rays (exact), a rounding away from it for slanted ones (their

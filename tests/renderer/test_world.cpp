@@ -1,6 +1,7 @@
 // Loading a scene's geometry (renderer/src/world.cpp): what is shared between objects.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -35,7 +36,14 @@ TEST(World, ObjectsOfOneModelAndLevelShareTheirCells) {
   EXPECT_GT(a.cells->size(), c.cells->size());
   EXPECT_NE(a.cells.get(), d.cells.get());
   EXPECT_EQ(d.cells->blend(), nullptr);
-  EXPECT_EQ(d.cells->size(), a.cells->size());
+  // The same fitted cells; the blended set adds a filler per empty leaf.
+  auto fitted = [](const core::CellSet& s) {
+    return std::count_if(s.cells().begin(), s.cells().end(), [](const core::LeafCell& c) {
+      return c.surface.kind != core::CellKind::Filler;
+    });
+  };
+  EXPECT_EQ(std::size_t(fitted(*d.cells)), d.cells->size());
+  EXPECT_EQ(fitted(*d.cells), fitted(*a.cells));
   // Counted once: the geometry bytes are those of the three distinct cuts (blends included).
   EXPECT_EQ(w.geometry_bytes,
             a.cells->memory_bytes() + c.cells->memory_bytes() + d.cells->memory_bytes());

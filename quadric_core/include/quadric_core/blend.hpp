@@ -65,11 +65,16 @@ class Blend {
   // Where f is cell k's own quadric: k's box minus every neighbour's grown box (a box inside
   // it; empty when the bands cover the cell).
   const Box3& core_box(std::uint32_t k) const { return core_[k]; }
+  // Bit 2a (lo) / 2a + 1 (hi): cell k's face on axis a lies on the root box's (the union of the
+  // cells' boxes). Where the surface runs out of the root box, that face caps it: f < 0 on the
+  // face is a hit (Blend::intersect), so the surface stays closed.
+  unsigned root_faces(std::uint32_t k) const { return root_faces_[k]; }
 
   std::size_t memory_bytes() const;
 
  private:
   std::vector<Box3> grown_, inner_, core_;
+  std::vector<std::uint8_t> root_faces_;
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
   std::vector<std::uint32_t> ids_;
 };
@@ -191,6 +196,8 @@ template <class V>
   for (std::size_t i = 0; i < count && lanes::any(positive | negative); ++i)
     detail::strict_sign_of_cell(blend.grown_box(id[i]), cells[id[i]].surface, r, inv, t0, t1, live,
                                 positive, negative);
+  // A cell on the root box's boundary caps f < 0 on its root faces: a negative span may hit.
+  if (blend.root_faces(k) != 0) return live & lanes::negate(positive);
   return live & lanes::negate(positive | negative);
 }
 

@@ -28,7 +28,8 @@ class CellSet {
   // Keeps the non-empty cells, in order. `blend`: one continuous surface (Blend), or each
   // cell's quadric clipped to its box (the thesis's surface, for comparison).
   CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend = true);
-  // Model::cells(error_fraction) of `model`.
+  // Model::cells(error_fraction) of `model`; blended, followed by a filler cell per empty leaf of
+  // the cut (empty_fill.hpp), so that f is defined on the whole root box.
   static std::shared_ptr<const CellSet> cut(const Model& model,
                                             std::optional<double> error_fraction = std::nullopt,
                                             bool blend = true);
@@ -55,7 +56,9 @@ class CellSet {
   // padded_box(cells()[i].surface.box), precomputed.
   std::span<const Box3> padded_boxes() const { return padded_boxes_; }
   const ModelTransform& transform() const { return transform_; }
-  // Union of the cells' boxes, in input coordinates (empty when there are no cells).
+  // Union of the fitted cells' boxes (not the fillers': they hold no data), in input
+  // coordinates (empty when there are none). The blended surface stays inside it but for caps
+  // where it meets empty space, at most a margin beyond it.
   Box3 input_bounds() const;
   // Bytes of the cells and their padded boxes.
   std::size_t memory_bytes() const;

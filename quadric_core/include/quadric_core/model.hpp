@@ -53,6 +53,10 @@ struct Model {
   // malformed tree (hand-built models; loaded ones are validated).
   std::vector<LeafCell> cells(std::optional<double> error_fraction = std::nullopt) const;
   CutCounts counts(std::optional<double> error_fraction = std::nullopt) const;
+  // The leaves without a fit that the same cut passes (node index and box, in cut order): with
+  // cells() they tile the root box.
+  std::vector<std::pair<std::uint32_t, Box3>> empty_leaves(
+      std::optional<double> error_fraction = std::nullopt) const;
   const Box3& root_box() const { return nodes.front().surface.box; }
 };
 

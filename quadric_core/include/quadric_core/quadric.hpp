@@ -51,8 +51,10 @@ struct LocalFrame {
 
 // What a cell's function is. Bivariate quadrics are stored expanded into the same general
 // 10-coefficient form (a height field composed with the frame's rotation is a quadric), so one
-// intersection routine serves both; the kind is kept for statistics and the `kind` AOV.
-enum class CellKind : std::uint32_t { Empty = 0, Bivariate = 1, General = 2 };
+// intersection routine serves both; the kind is kept for statistics and the `kind` AOV. Filler
+// cells are never stored: a blended CellSet makes them from the cut's empty leaves
+// (empty_fill.hpp).
+enum class CellKind : std::uint32_t { Empty = 0, Bivariate = 1, General = 2, Filler = 3 };
 
 inline const char* to_string(CellKind k) {
   switch (k) {
@@ -62,6 +64,8 @@ inline const char* to_string(CellKind k) {
       return "bivariate";
     case CellKind::General:
       return "general";
+    case CellKind::Filler:
+      return "filler";
   }
   return "unknown";
 }

@@ -439,12 +439,13 @@ INSTANTIATE_TEST_SUITE_P(
             {"cloud", "-o,--output", "--error", "--max-depth", "--min-points", "--alpha",
              "--kernel", "--split", "--threads", "--stats", "--estimate-normals", "--no-progress"}},
         HelpCase{"info", {"model", "--levels"}},
-        HelpCase{"mesh", {"model", "-o,--output", "--resolution", "--error", "--stats"}},
+        HelpCase{"mesh",
+                 {"model", "-o,--output", "--resolution", "--error", "--stats", "--no-blend"}},
         HelpCase{"render",
-                 {"input",    "-o,--output", "--width", "--height",  "--spp", "--threads",
-                  "--tracer", "--packet",    "--aov",   "--error",   "--eye", "--look-at",
-                  "--up",     "--fov",       "--frame", "--orbit",   "--ao",  "--ao-distance",
-                  "--seed",   "--ground",    "--stats", "-q,--quiet"}},
+                 {"input",    "-o,--output", "--width", "--height",   "--spp",     "--threads",
+                  "--tracer", "--packet",    "--aov",   "--error",    "--eye",     "--look-at",
+                  "--up",     "--fov",       "--frame", "--orbit",    "--ao",      "--ao-distance",
+                  "--seed",   "--ground",    "--stats", "-q,--quiet", "--no-blend"}},
         HelpCase{"compare",
                  {"--max-holes", "--max-extras", "--max-disagreement", "--max-normal-angle",
                   "--min-psnr"}},
@@ -757,6 +758,20 @@ TEST_F(Mesh, SphereModelLiesOnTheSphere) {
   EXPECT_LT(capped, vertices / 50);
 }
 
+// The blended surface meshes closed; the clipped quadrics (--no-blend) do not meet at faces.
+TEST_F(Mesh, BlendedMeshIsWatertightClippedIsNot) {
+  const std::string model = torus_model();
+  const Outcome blended =
+      run({"mesh", model, "-o", path("b.ply"), "--resolution", "48", "--stats"});
+  ASSERT_TRUE(Succeeded(blended));
+  EXPECT_TRUE(contains(blended.out, "boundary edges 0, non-manifold edges 0")) << blended;
+  EXPECT_TRUE(contains(blended.out, ": watertight")) << blended;
+  const Outcome clipped =
+      run({"mesh", model, "-o", path("c.ply"), "--resolution", "48", "--stats", "--no-blend"});
+  ASSERT_TRUE(Succeeded(clipped));
+  EXPECT_TRUE(contains(clipped.out, "not watertight")) << clipped;
+}
+
 TEST_F(Mesh, GarbageModelFailsNamingTheFile) {
   const std::string model = write("garbage.qsm", std::string(200, 'x'));
   EXPECT_TRUE(FailedNaming(run({"mesh", model, "-o", path("m.off")}), "garbage.qsm"));
@@ -833,6 +848,28 @@ TEST_F(Render, KdTreeTracerMatchesEmbreeTracer) {
                          "0", "--min-psnr", "60"});
   EXPECT_TRUE(Succeeded(r));
   EXPECT_TRUE(contains(r.out, "holes: 0 ")) << r;
+}
+
+// README: the continuous (blended) surface by default; `--no-blend` and a scene object's
+// "blend": false trace the clipped quadrics, and give the same image.
+TEST_F(Render, NoBlendTracesTheClippedQuadricsLikeTheSceneKey) {
+  const std::string model = torus_model();
+  const std::vector<std::string> size{"--width", "64", "--height", "48", "--spp", "1", "-q"};
+  auto render = [&](std::vector<std::string> args) {
+    args.insert(args.end(), size.begin(), size.end());
+    ASSERT_TRUE(Succeeded(run(args)));
+  };
+  render({"render", model, "-o", path("blended.png")});
+  render({"render", model, "-o", path("clipped.png"), "--no-blend"});
+  const std::string scene = write("clipped.json", R"({"objects": [
+    {"type": "quadrics", "file": ")" + model + R"(", "blend": false}]})");
+  render({"render", scene, "-o", path("scene.png")});
+  EXPECT_EQ(read("clipped.png"), read("scene.png"));
+  EXPECT_NE(read("clipped.png"), read("blended.png"));
+  EXPECT_TRUE(FailedNaming(run({"render", write("bad.json", R"({"objects": [
+    {"type": "quadrics", "file": ")" + model + R"(", "blend": 3}]})"),
+                                "-o", path("x.png")}),
+                           "objects[0].blend"));
 }
 
 TEST_F(Render, MissingInputFailsNamingTheFile) {

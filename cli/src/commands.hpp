@@ -2,9 +2,12 @@
 // The subcommands' registration functions and the one entry point both executables share.
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
 #include <exception>
 #include <iostream>
 #include <string>
+
+#include "util/error.hpp"
 
 // Each subcommand lives in its own file and registers itself here. Callbacks throw
 // std::exception on failure; run() catches once, prints "quadrics: error: ..." and exits 1.
@@ -17,6 +20,15 @@ void add_render_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_mesh_command(CLI::App& app);
 void add_distance_command(CLI::App& app);
+
+// --blend-margin of render and mesh: a fraction in (0, 0.5) (core::Blend), else
+// "--blend-margin: expected a fraction in (0, 0.5), got X".
+inline void check_blend_margin(double margin) {
+  if (margin > 0 && margin < 0.5) return;
+  char got[32];
+  std::snprintf(got, sizeof got, "%g", margin);
+  fail("--blend-margin", std::string("expected a fraction in (0, 0.5), got ") + got);
+}
 
 // render and compare (render_command.cpp, compare_command.cpp) are linked into the helper
 // executable kImageHelper, not into `quadrics`, which registers for each a stub that execs the

@@ -12,6 +12,7 @@
 #include "quadric_core/model.hpp"
 
 namespace quadrics::cli {
+
 namespace {
 
 struct MeshArgs {
@@ -29,6 +30,7 @@ void run_mesh(const MeshArgs& args) {
   const core::Model model = core::load_model(args.model);
   mesh::PolygonizeOptions options = args.options;
   options.blend = !args.no_blend;
+  check_blend_margin(options.blend_margin);
   const double level = args.error.value_or(model.options.error);
   const io::TriangleMesh mesh = polygonize_model(model, level, options);
   write_mesh(args.output, mesh);
@@ -60,7 +62,7 @@ void add_mesh_command(CLI::App& app) {
       "mesh",
       "Polygonize a model (.qsm): marching tetrahedra of the blended surface (the leaves' "
       "quadrics joined into one continuous function, as rendered) on one grid over the root "
-      "box, closed wherever the surface stays inside non-empty cells; with --no-blend, of each "
+      "box, closed (empty leaves and the root box's faces cap it); with --no-blend, of each "
       "leaf's clipped quadric inside its box. Vertices on the surface, normals from its "
       "gradient, faces wound outward. Writes PLY (binary), OFF or OBJ by extension, in the "
       "input cloud's coordinates.");
@@ -79,6 +81,10 @@ void add_mesh_command(CLI::App& app) {
       "--no-blend", args->no_blend,
       "Each leaf's quadric clipped to its box (the unblended surface; open where neighbours "
       "disagree)");
+  sub->add_option("--blend-margin", args->options.blend_margin,
+                  "Width of the bands where neighbouring cells blend, as a fraction of the cells' "
+                  "extents, in (0, 0.5): wider is smoother, narrower faster")
+      ->capture_default_str();
   sub->add_flag("--stats", args->stats,
                 "Report the mesh's boundary, non-manifold and inconsistently oriented edges");
   sub->callback([args] { run_mesh(*args); });

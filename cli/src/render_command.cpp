@@ -31,6 +31,7 @@ struct RenderArgs {
   int threads = 0, packet = 16, orbit = 0;
   std::uint64_t seed = 0;
   bool stats = false, quiet = false, ground = false, no_blend = false;
+  double blend_margin = core::Blend::kMarginFraction;
 };
 
 Vec3 vec3_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
@@ -95,11 +96,13 @@ renderer::SceneDesc scene_with_overrides(const RenderArgs& a) {
 void run(const RenderArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   renderer::check_image_path(a.output);
+  check_blend_margin(a.blend_margin);
   const renderer::SceneDesc scene = scene_with_overrides(a);
   renderer::WorldOptions wo;
   wo.default_error = a.error;
   wo.ground = a.ground;
   wo.blend = !a.no_blend;
+  wo.blend_margin = a.blend_margin;
   wo.up = scene.camera.up;
   const renderer::World world = load_world(scene, wo);
   const Box3 framing = a.frame.empty() ? world.bounds : renderer::file_bounds(a.frame, a.error);
@@ -179,6 +182,10 @@ void add_render_command(CLI::App& app) {
   cmd->add_flag("--no-blend", args->no_blend,
                 "Trace each cell's quadric clipped to its box (the thesis's surface, with cracks "
                 "between cells) instead of the continuous blended surface");
+  cmd->add_option("--blend-margin", args->blend_margin,
+                  "Width of the bands where neighbouring cells blend, as a fraction of the cells' "
+                  "extents, in (0, 0.5): wider is smoother, narrower traces faster")
+      ->capture_default_str();
   cmd->add_flag("--stats", args->stats,
                 "Print rays traced, Mrays/s, BVH build time and geometry memory");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress bar or messages");

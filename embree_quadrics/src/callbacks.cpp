@@ -1,7 +1,8 @@
 // The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. The lanes of a
 // packet run the vector kernel eight at a time (quadrics::core::intersect_packet8, with the
-// cell's padded box precomputed in GeometryData), single rays the scalar form of the same
-// kernel; both compute the same IEEE operations per lane on the same float inputs, so single
+// cell's padded box precomputed in GeometryData; for a blended set, the blend's first test
+// blend_may_hit8, then the band search lane by lane), single rays the scalar form of the same
+// kernels; both compute the same IEEE operations per lane on the same float inputs, so single
 // rays, packets and streams give bit-identical hits whatever the packet width Embree chooses.
 #include <cmath>
 #include <limits>

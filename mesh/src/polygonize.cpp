@@ -236,7 +236,8 @@ io::TriangleMesh polygonize_model(const core::Model& model, std::optional<double
     return polygonize_mapped(model.cells(error_fraction), model.root_box(), options,
                              model.transform);
   check(options);
-  const std::shared_ptr<const core::CellSet> set = core::CellSet::cut(model, error_fraction, true);
+  const std::shared_ptr<const core::CellSet> set =
+      core::CellSet::cut(model, error_fraction, true, options.blend_margin);
   return detail::polygonize_blended(*set, model.root_box(), options);
 }
 

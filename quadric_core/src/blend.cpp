@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 namespace quadrics::core {
 namespace {
@@ -208,19 +210,23 @@ struct Sums {
 
 }  // namespace
 
-Blend::Blend(std::span<const LeafCell> cells)
+Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
     : grown_(cells.size()),
       inner_(cells.size()),
       core_(cells.size()),
       root_faces_(cells.size(), 0),
+      margin_fraction_(margin_fraction),
       first_(cells.size() + 1, 0) {
+  if (!(margin_fraction > 0 && margin_fraction < 0.5))
+    throw std::invalid_argument("blend margin must be a fraction in (0, 0.5), got " +
+                                std::to_string(margin_fraction));
   const std::size_t n = cells.size();
   auto box = [&](std::size_t i) -> const Box3& { return cells[i].surface.box; };
   // margin[i][a][side]: side 0 the lo face, 1 the hi face.
   std::vector<std::array<std::array<double, 2>, 3>> margin(n);
   for (std::size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a)
-      margin[i][a] = {kMarginFraction * box(i).extent(a), kMarginFraction * box(i).extent(a)};
+      margin[i][a] = {margin_fraction * box(i).extent(a), margin_fraction * box(i).extent(a)};
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
@@ -245,10 +251,10 @@ Blend::Blend(std::span<const LeafCell> cells)
           const bool hi_filler = is_filler(cells[hi_cell].surface);
           if (lo_filler || !hi_filler)
             margin[lo_cell][a][1] =
-                std::min(margin[lo_cell][a][1], kMarginFraction * box(hi_cell).extent(a));
+                std::min(margin[lo_cell][a][1], margin_fraction * box(hi_cell).extent(a));
           if (hi_filler || !lo_filler)
             margin[hi_cell][a][0] =
-                std::min(margin[hi_cell][a][0], kMarginFraction * box(lo_cell).extent(a));
+                std::min(margin[hi_cell][a][0], margin_fraction * box(lo_cell).extent(a));
         };
         if (box(i).hi[a] == box(j).lo[a]) touch(i, j);
         if (box(j).hi[a] == box(i).lo[a]) touch(j, i);

@@ -8,13 +8,14 @@
 
 namespace quadrics::core {
 
-CellSet::CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend)
+CellSet::CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend,
+                 double margin)
     : cells_(std::move(cells)), transform_(transform) {
   std::erase_if(cells_, [](const LeafCell& c) { return c.surface.kind == CellKind::Empty; });
   cells_.shrink_to_fit();
   padded_boxes_.reserve(cells_.size());
   for (const LeafCell& c : cells_) padded_boxes_.push_back(padded_box(c.surface.box));
-  if (blend) blend_ = std::make_shared<const Blend>(cells_);
+  if (blend) blend_ = std::make_shared<const Blend>(cells_, margin);
 }
 
 std::optional<QuadricHit> CellSet::intersect(std::uint32_t k, const Ray& ray, double tnear,
@@ -35,14 +36,15 @@ Vec3 CellSet::gradient(std::uint32_t k, const Vec3& p) const {
 }
 
 std::shared_ptr<const CellSet> CellSet::cut(const Model& model,
-                                            std::optional<double> error_fraction, bool blend) {
+                                            std::optional<double> error_fraction, bool blend,
+                                            double margin) {
   std::vector<LeafCell> cells = model.cells(error_fraction);
   if (blend && !model.nodes.empty()) {
     const std::vector<LeafCell> fillers =
         filler_cells(cells, model.empty_leaves(error_fraction), model.root_box());
     cells.insert(cells.end(), fillers.begin(), fillers.end());
   }
-  return std::make_shared<const CellSet>(std::move(cells), model.transform, blend);
+  return std::make_shared<const CellSet>(std::move(cells), model.transform, blend, margin);
 }
 
 Box3 CellSet::input_bounds() const {

@@ -161,7 +161,7 @@ class Loader {
         const bool blend = o.shape.blend && options_.blend;
         auto& cells = cuts_[{o.shape.file.string(), p.error, blend}];
         if (!cells) {
-          cells = core::CellSet::cut(*p.model, p.error, blend);
+          cells = core::CellSet::cut(*p.model, p.error, blend, options_.blend_margin);
           w.geometry_bytes += cells->memory_bytes();
         }
         p.cells = cells;

@@ -2,7 +2,9 @@
 # The benchmark suite behind the README's table. Builds Release, then runs the Google Benchmarks
 # (3 repetitions, medians reported) and, for bunny00 at 100k and 1M points and the 5M-point
 # statue: reconstruction at 1 and 2 threads, functions and peak memory, the exported mesh's
-# accuracy against the ground truth, and bench_render (primary and shadow rays, memory).
+# accuracy against the ground truth, and bench_render (primary and shadow rays, memory); and
+# for the continuous surface, bunny00 and armadillo at 1M: bench_leaks (rays escaping from
+# inside, blended and --no-blend) and the meshes' boundary edges.
 # Everything lands in out/bench/ (raw logs); run on an otherwise idle machine.
 # Usage: tests/bench/run.sh [--quick]   (--quick skips the 5M-point statue)
 set -euo pipefail
@@ -46,6 +48,17 @@ model_figures() {  # name cloud.ply truth-mesh
 for n in 100000 1000000; do
   "$q" sample "$data/meshes/bunny00.off" -n $n --seed 1 -o "$out/bunny$n.ply" >/dev/null
   model_figures "bunny$n" "$out/bunny$n.ply" "$data/meshes/bunny00.off"
+done
+# The continuous surface: leaks from inside and mesh topology, blended and clipped.
+: > "$out/leaks.txt"
+for m in bunny00 armadillo; do
+  "$q" sample "$data/meshes/$m.off" -n 1000000 --seed 1 -o "$out/$m-1M.ply" >/dev/null
+  "$q" reconstruct "$out/$m-1M.ply" -o "$out/$m-1M.qsm" --error 0.001 --no-progress >/dev/null
+  for flag in "" --no-blend; do
+    echo "== $m ${flag:-blended}" >> "$out/leaks.txt"
+    build/bin/bench_leaks "$out/$m-1M.qsm" "$data/meshes/$m.off" $flag >> "$out/leaks.txt" 2>&1
+    "$q" mesh "$out/$m-1M.qsm" -o "$out/$m-1M-mesh.ply" --stats $flag >> "$out/leaks.txt" 2>&1
+  done
 done
 if [ "$quick" != "--quick" ]; then
   scenes/statue.sh > "$out/statue.txt" 2>&1

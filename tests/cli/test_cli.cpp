@@ -440,12 +440,14 @@ INSTANTIATE_TEST_SUITE_P(
              "--kernel", "--split", "--threads", "--stats", "--estimate-normals", "--no-progress"}},
         HelpCase{"info", {"model", "--levels"}},
         HelpCase{"mesh",
-                 {"model", "-o,--output", "--resolution", "--error", "--stats", "--no-blend"}},
-        HelpCase{"render",
-                 {"input",    "-o,--output", "--width", "--height",   "--spp",     "--threads",
-                  "--tracer", "--packet",    "--aov",   "--error",    "--eye",     "--look-at",
-                  "--up",     "--fov",       "--frame", "--orbit",    "--ao",      "--ao-distance",
-                  "--seed",   "--ground",    "--stats", "-q,--quiet", "--no-blend"}},
+                 {"model", "-o,--output", "--resolution", "--error", "--stats", "--no-blend",
+                  "--blend-margin"}},
+        HelpCase{
+            "render",
+            {"input",    "-o,--output", "--width", "--height",   "--spp",      "--threads",
+             "--tracer", "--packet",    "--aov",   "--error",    "--eye",      "--look-at",
+             "--up",     "--fov",       "--frame", "--orbit",    "--ao",       "--ao-distance",
+             "--seed",   "--ground",    "--stats", "-q,--quiet", "--no-blend", "--blend-margin"}},
         HelpCase{"compare",
                  {"--max-holes", "--max-extras", "--max-disagreement", "--max-normal-angle",
                   "--min-psnr"}},
@@ -770,6 +772,23 @@ TEST_F(Mesh, BlendedMeshIsWatertightClippedIsNot) {
       run({"mesh", model, "-o", path("c.ply"), "--resolution", "48", "--stats", "--no-blend"});
   ASSERT_TRUE(Succeeded(clipped));
   EXPECT_TRUE(contains(clipped.out, "not watertight")) << clipped;
+}
+
+// --blend-margin is a fraction in (0, 0.5): a cell's two ramps on one axis must not overlap.
+TEST_F(Mesh, BlendMarginOutOfRangeFailsNamingTheOption) {
+  const std::string model = torus_model();
+  for (const char* bad : {"0", "0.5", "-1", "nan"})
+    EXPECT_TRUE(FailedNaming(run({"mesh", model, "-o", path("m.ply"), "--blend-margin", bad}),
+                             "--blend-margin: expected a fraction in (0, 0.5), got"))
+        << bad;
+  EXPECT_FALSE(exists("m.ply"));
+  EXPECT_TRUE(FailedNaming(run({"render", model, "-o", path("r.png"), "--blend-margin", "0.7"}),
+                           "--blend-margin: expected a fraction in (0, 0.5), got 0.7"));
+  // A narrower band is another surface, still closed.
+  const Outcome narrow = run({"mesh", model, "-o", path("n.ply"), "--resolution", "48",
+                              "--blend-margin", "0.1", "--stats"});
+  ASSERT_TRUE(Succeeded(narrow));
+  EXPECT_TRUE(contains(narrow.out, ": watertight")) << narrow;
 }
 
 TEST_F(Mesh, GarbageModelFailsNamingTheFile) {

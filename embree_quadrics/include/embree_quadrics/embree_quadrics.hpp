@@ -17,8 +17,13 @@
 ///
 /// Hits reported by the geometry (RTCHit fields):
 /// - `geomID`: the ID under which the geometry is attached to the scene being traced;
-/// - `primID`: index of the leaf cell in QuadricGeometry::cells();
-/// - `Ng`: the unit-length gradient of the cell's implicit function F at the hit, in the
+/// The surface traced is the CellSet's: by default the continuous blend of the cells' quadrics
+/// (quadrics::core::Blend; closed, filler cells for the empty leaves), or each cell's quadric
+/// clipped to its box (a CellSet made with blend = false).
+///
+/// - `primID`: index of the cell in QuadricGeometry::cells() (fitted cells, then fillers);
+/// - `Ng`: the unit-length gradient of the implicit function (the blend's f, or the cell's F) at
+/// the hit, in the
 ///   geometry's object space (the model's input coordinates; like Embree's own geometries, not
 ///   transformed by instances and not flipped toward the ray). F < 0 is the model's inside when
 ///   the reconstruction oriented its normals, so Ng is then the outward normal;
@@ -111,9 +116,9 @@ class Scene {
 /// heap at a fixed address for the whole life of its QuadricGeometry.
 struct GeometryData;
 
-/// A clipped-quadric model as one RTC_GEOMETRY_TYPE_USER geometry: one primitive per
-/// non-empty leaf cell, placed in the model's input coordinates (input = normalized * scale +
-/// offset, quadrics::core::ModelTransform).
+/// A clipped-quadric model as one RTC_GEOMETRY_TYPE_USER geometry: one primitive per cell of
+/// its CellSet (each reports the surface's hits inside its box), placed in the model's input
+/// coordinates (input = normalized * scale + offset, quadrics::core::ModelTransform).
 ///
 /// Lifetimes: the callbacks read the cells of a quadrics::core::CellSet, which the geometry shares
 /// (std::shared_ptr: the application's own cells, never copied, when it passes a CellSet; a
@@ -136,7 +141,8 @@ class QuadricGeometry {
   QuadricGeometry(RTCDevice device, std::span<const quadrics::core::LeafCell> cells,
                   const quadrics::core::ModelTransform& transform);
   /// The model cut at `error_level` (a fraction of the model's diagonal, see
-  /// quadrics::core::Model::cells), or its finest leaves when no level is given.
+  /// quadrics::core::Model::cells), or its finest leaves when no level is given; blended
+  /// (quadrics::core::CellSet::cut; pass a CellSet made with blend = false for the clipped cells).
   QuadricGeometry(RTCDevice device, const quadrics::core::Model& model,
                   std::optional<double> error_level = std::nullopt);
   /// Loads a .qsm file (quadrics::core::load_model; its errors name the file) and cuts it as above.

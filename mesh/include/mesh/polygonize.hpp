@@ -23,6 +23,7 @@ struct PolygonizeOptions {
   // The blended surface (core::Blend: one continuous f over the cells, what the renderer
   // traces by default), or each leaf's quadric clipped to its box (the thesis's surface).
   bool blend = true;
+  double blend_margin = core::Blend::kMarginFraction;  // the blend's margin fraction
 };
 
 // Marching tetrahedra: each grid cube split into the 6 Kuhn tetrahedra along its main

@@ -8,9 +8,10 @@
 // signed distances, so they blend on one scale. The weight w_j is a product over the axes of a
 // C1 ramp (smoothstep): 1 on the cell's box shrunk by its margins (the inner box), 1/2 on its
 // faces, 0 at and beyond its box grown by them (the grown box). A cell's margin on one face is
-// kMarginFraction of the smallest extent, along that axis, of the cell and of every non-empty
-// cell touching that face, so a big cell against several small ones (a T-junction) reaches no
-// farther into them than they reach into it, and opposite ramps of a cell never overlap.
+// a fraction (kMarginFraction by default) of the smallest extent, along that axis, of the cell and
+// of every non-empty cell touching that face, so a big cell against several small ones (a
+// T-junction) reaches no farther into them than they reach into it, and opposite ramps of a cell
+// never overlap.
 //
 // Where f is defined: on every point of a non-empty cell's box (its own weight is >= 1/8 there,
 // so the denominator is positive and f is C1). Empty cells have no function and no weight: in
@@ -38,10 +39,16 @@ namespace quadrics::core {
 
 class Blend {
  public:
+  // The default margin fraction. Wider bands blend more smoothly (bunny 1M, mean normal angle
+  // to the mesh 2.4-2.7 deg at 0.4, 2.7-3.2 at 0.25); narrower ones leave more of each cell to
+  // the quadratic formula and trace faster. Must lie in (0, 0.5): a cell's two ramps on one
+  // axis never overlap.
   static constexpr double kMarginFraction = 0.4;
 
   // Margins, grown, inner and core boxes and neighbour lists of `cells` (all non-empty).
-  explicit Blend(std::span<const LeafCell> cells);
+  // Throws std::invalid_argument when margin_fraction is not in (0, 0.5).
+  explicit Blend(std::span<const LeafCell> cells, double margin_fraction = kMarginFraction);
+  double margin_fraction() const { return margin_fraction_; }
 
   // The numerator g at p (normalized frame) over the cells covering p, which must lie in cell
   // k's box (so that k's neighbour list holds every cell covering it): sign(g) = sign(f), and
@@ -75,6 +82,7 @@ class Blend {
  private:
   std::vector<Box3> grown_, inner_, core_;
   std::vector<std::uint8_t> root_faces_;
+  double margin_fraction_ = kMarginFraction;
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
   std::vector<std::uint32_t> ids_;
 };

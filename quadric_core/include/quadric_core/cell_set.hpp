@@ -27,12 +27,15 @@ class CellSet {
  public:
   // Keeps the non-empty cells, in order. `blend`: one continuous surface (Blend), or each
   // cell's quadric clipped to its box (the thesis's surface, for comparison).
-  CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend = true);
+  // `margin`: the blend's margin fraction (Blend::kMarginFraction by default).
+  CellSet(std::vector<LeafCell> cells, const ModelTransform& transform, bool blend = true,
+          double margin = Blend::kMarginFraction);
   // Model::cells(error_fraction) of `model`; blended, followed by a filler cell per empty leaf of
   // the cut (empty_fill.hpp), so that f is defined on the whole root box.
   static std::shared_ptr<const CellSet> cut(const Model& model,
                                             std::optional<double> error_fraction = std::nullopt,
-                                            bool blend = true);
+                                            bool blend = true,
+                                            double margin = Blend::kMarginFraction);
 
   // The surface's nearest hit in cell k's box with t in [ray.tnear, ray.tfar] (normalized
   // frame): Blend::intersect, or the clipped kernel on the padded box.

@@ -58,8 +58,9 @@ struct World {
 struct WorldOptions {
   std::optional<double> default_error;  // quadrics objects without their own "error"
   bool blend = true;                    // false: every quadrics object clipped (--no-blend)
-  bool ground = false;                  // add a ground plane under the bounds
-  Vec3 up{0, 1, 0};                     // the ground's normal
+  double blend_margin = core::Blend::kMarginFraction;  // --blend-margin
+  bool ground = false;                                 // add a ground plane under the bounds
+  Vec3 up{0, 1, 0};                                    // the ground's normal
 };
 
 // Loads every file of the scene (models and meshes once per file). Throws quadrics::Error naming

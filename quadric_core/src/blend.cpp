@@ -10,8 +10,12 @@
 namespace quadrics::core {
 namespace {
 
-constexpr int kMaxDegree = 11;      // quadric (2) times a cubic ramp on each of three axes
-constexpr int kMaxCandidates = 64;  // cells weighing on one ray's span in one cell: a 64-bit mask
+constexpr int kMaxDegree = 11;  // quadric (2) times a cubic ramp on each of three axes
+// Cells weighing on one ray's span in one cell (a 64-bit mask per piece; ~7 on real models).
+// More: the span is halved, up to kMaxSplits times (then the cells past the 64th in index
+// order are left out of the search).
+constexpr int kMaxCandidates = 64;
+constexpr int kMaxSplits = 10;
 constexpr int kMaxBreaks = 4 * 3 * kMaxCandidates + 2;
 constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket is taken as is
 constexpr int kIllinoisSteps = 40;
@@ -24,8 +28,8 @@ struct Poly {
   int n;  // no initializer: arrays of these live on the hot path's stack
 };
 
-// p times the cubic q, in place. p's coefficients beyond its degree are zero (Poly::padded) and
-// its degree is at most kMaxDegree - 3: fixed loop bounds, so the compiler unrolls them.
+// p times the cubic q, in place. p's coefficients beyond its degree must be zero and its degree
+// at most kMaxDegree - 3: fixed loop bounds, so the compiler unrolls them.
 void multiply_by_cubic(Poly& p, const double q[4]) {
   double r[kMaxDegree + 1];
   for (int k = 0; k <= kMaxDegree; ++k) {
@@ -114,9 +118,7 @@ int strict_sign(const Poly& q, double tau) {
 // Narrows [t0, t1] to the ray's span in the box (closed), as blend_may_hit clips.
 bool clip_box(const Box3& b, const LaneRay<double>& r, const double inv[3], double& t0,
               double& t1) {
-  detail::clip_slab_inv(r.ox, r.dx, inv[0], b.lo[0], b.hi[0], t0, t1);
-  detail::clip_slab_inv(r.oy, r.dy, inv[1], b.lo[1], b.hi[1], t0, t1);
-  detail::clip_slab_inv(r.oz, r.dz, inv[2], b.lo[2], b.hi[2], t0, t1);
+  detail::clip_box_inv(r, inv, b, t0, t1);
   return t0 <= t1;
 }
 
@@ -415,6 +417,11 @@ Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec
 
 bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& r,
                       LaneHit<double>& hit) const {
+  return intersect_span(cells, k, r, hit, 0);
+}
+
+bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
+                           const LaneRay<double>& r, LaneHit<double>& hit, int depth) const {
   const Box3& box = cells[k].surface.box;
   double t0, t1;
   if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) return false;
@@ -425,13 +432,28 @@ bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const La
   // along the ray as a quadratic in t - a, computed once.
   Candidate cand[kMaxCandidates];
   int count = 0;
+  bool overflow = false;
   for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
     double a = t0, b = t1;
-    if (!clip_box(grown_[j], r, inv, a, b) || count == kMaxCandidates) return;
+    if (!clip_box(grown_[j], r, inv, a, b)) return;
+    if (count == kMaxCandidates) {
+      overflow = true;
+      return;
+    }
     Candidate& c = cand[count++];
     c.cell = j, c.a = a, c.b = b;
     detail::ray_quadratic(cells[j].surface, r, a, 1.0, c.f[0], c.f[1], c.f[2]);
   });
+  if (overflow && depth < kMaxSplits) {
+    // More cells weigh on the span than one search holds (a big cell's face against many
+    // small ones): each half of the span meets fewer of them. Front half first.
+    const double tm = 0.5 * t0 + 0.5 * t1;
+    LaneRay<double> half = r;
+    half.tnear = t0, half.tfar = tm;
+    if (intersect_span(cells, k, half, hit, depth + 1)) return true;
+    half.tnear = tm, half.tfar = t1;
+    return intersect_span(cells, k, half, hit, depth + 1);
+  }
 
   auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
   auto visit = [&](auto fn) {

@@ -582,6 +582,52 @@ TEST(Blend, TJunctionReproducesAPlaneWithPerFaceMargins) {
   EXPECT_EQ(tilted, 0);
 }
 
+// A big cell's face against 200 thin cells holding another plane: a ray along the face, in the
+// band, meets more cells than one search holds (64), and the span is halved until it does not.
+// Its hit is f's first zero found by marching and bisecting f itself (CellSet::value, which sums
+// every neighbour).
+TEST(Blend, RayAlongAFaceOfManySmallCellsFindsTheBlendedZero) {
+  const Vec3 n{0, 0.05, 1};
+  std::vector<core::LeafCell> cells{plane_cell(box({0, 0, 0}, {1, 1, 1}), n, 0.5)};
+  for (int i = 0; i < 200; ++i)
+    cells.push_back(plane_cell(box({1, i / 200.0, 0}, {1.02, (i + 1) / 200.0, 1}), n, 0.53));
+  const CellSet set(cells, {});
+  ASSERT_GT(set.blend()->neighbors(0).size(), 64u);
+  std::mt19937_64 rng(5);
+  int misses = 0, compared = 0;
+  double worst = 0;
+  for (int i = 0; i < 100; ++i) {
+    // Along y (across the small cells), inside the big cell near its face, slightly downward.
+    const Vec3 o{1 - uniform(rng, 0, 0.004), 0.001, uniform(rng, 0.52, 0.6)};
+    const Vec3 d = Vec3{0, 1, -uniform(rng, 0.05, 0.3)}.normalized();
+    const Ray ray{o, d};
+    // The reference: march f (in cell 0, whose box holds the whole path until x or y leaves it).
+    auto f = [&](double t) { return set.value(0, o + t * d); };
+    double t_ref = -1;
+    for (double t = 0, step = 2.5e-4; o[1] + (t + step) * d[1] < 1 && o[2] + t * d[2] > 0;
+         t += step) {
+      if ((f(t) > 0) == (f(t + step) > 0)) continue;
+      double lo = t, hi = t + step;
+      for (int k = 0; k < 60; ++k)
+        ((f(0.5 * (lo + hi)) > 0) == (f(lo) > 0) ? lo : hi) = 0.5 * (lo + hi);
+      t_ref = 0.5 * (lo + hi);
+      break;
+    }
+    if (t_ref < 0) continue;
+    const auto hit = set.intersect(0, ray, 0, kInf);
+    if (!hit) {
+      ++misses;
+      continue;
+    }
+    ++compared;
+    worst = std::max(worst, std::abs(hit->t - t_ref));
+  }
+  std::printf("many small cells: %d hits compared, worst |t - t_ref| %.3g\n", compared, worst);
+  EXPECT_GT(compared, 60);
+  EXPECT_EQ(misses, 0);
+  EXPECT_LT(worst, 1e-9);
+}
+
 TEST(Blend, MarginIsTheSmallestOfAllNeighboursOnAFace) {
   // The big cell against small cells of two sizes: one margin for the whole face.
   const Vec3 n{0, 0, 1};

@@ -13,11 +13,13 @@
 // T-junction) reaches no farther into them than they reach into it, and opposite ramps of a cell
 // never overlap.
 //
-// Where f is defined: on every point of a non-empty cell's box (its own weight is >= 1/8 there,
-// so the denominator is positive and f is C1). Empty cells have no function and no weight: in
-// their boxes f is defined only within the neighbours' margins, and the surface is traced only
-// inside non-empty boxes, so a sheet reaching an empty cell ends at its face (as every clipped
-// quadric does today). Deep inside a cell (its core box: no other cell's weight reaches there)
+// Where f is defined: on every point of a cell's box (its own weight is >= 1/8 there, so the
+// denominator is positive and f is C1 where the fitted cells weigh). A CellSet cut from a model
+// adds a filler cell for each empty leaf (empty_fill.hpp): a tiny constant that weighs only
+// where no fitted cell does, so f is defined on the whole root box; where the fitted weights
+// end inside a filler, f jumps to the filler's sign and the surface closes there (a flat cap).
+// The root box's own faces cap f < 0 the same way (root_faces). Deep inside a cell (its core
+// box: no other cell's weight reaches there)
 // f is that cell's own quadric and is traced by the quadratic formula; elsewhere the numerator
 // g = sum_j w_j G_j (whose zeros are f's) is a polynomial of degree <= 11 along a ray between
 // the planes where some weight changes form, and its roots are found exactly from its Bernstein
@@ -80,6 +82,9 @@ class Blend {
   std::size_t memory_bytes() const;
 
  private:
+  bool intersect_span(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
+                      LaneHit<double>& hit, int depth) const;
+
   std::vector<Box3> grown_, inner_, core_;
   std::vector<std::uint8_t> root_faces_;
   double margin_fraction_ = kMarginFraction;

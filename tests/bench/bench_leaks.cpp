@@ -186,6 +186,7 @@ int run(const Options& opt) {
   const std::size_t per_face = std::size_t(side) * side, count = 6 * per_face;
   std::vector<unsigned char> hit(count, 0);
   std::vector<std::array<float, 3>> points(count);
+  std::vector<unsigned> prim(count, 0);
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, kThreads);
   const auto start = std::chrono::steady_clock::now();
   tbb::parallel_for(std::size_t(0), std::size_t(6 * side), [&](std::size_t row) {
@@ -198,6 +199,7 @@ int run(const Options& opt) {
       rtcIntersect1(scene.get(), &ctx, &rh);
       if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
       hit[i] = 1;
+      prim[i] = rh.hit.primID;
       for (int a = 0; a < 3; ++a)
         points[i][a] =
             float(double((&rh.ray.org_x)[a]) + double(rh.ray.tfar) * double((&rh.ray.dir_x)[a]));
@@ -244,6 +246,31 @@ int run(const Options& opt) {
       ++kinds[std::min<std::uint32_t>(2, std::uint32_t(model.nodes[n].surface.kind))];
     }
   }
+  // Where the hits lie: how many fitted cells weigh there (one: the cell's own quadric, by the
+  // quadratic formula; more: a band, by the Bernstein search), or in a filler (a cap).
+  std::size_t one_cell = 0, in_band = 0, on_caps = 0;
+  if (const quadrics::core::Blend* blend = cells->blend()) {
+    for (const std::size_t i : hits) {
+      const quadrics::Vec3 q =
+          model.transform.to_normalized(quadrics::Vec3{points[i][0], points[i][1], points[i][2]});
+      const std::uint32_t k = prim[i];
+      if ((*cells)[k].surface.kind == quadrics::core::CellKind::Filler) {
+        ++on_caps;
+        continue;
+      }
+      int weighing = 0;
+      auto count_cell = [&](std::uint32_t j) {
+        if ((*cells)[j].surface.kind == quadrics::core::CellKind::Filler) return;
+        const quadrics::Box3& g = blend->grown_box(j);
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) inside &= q[a] > g.lo[a] && q[a] < g.hi[a];
+        weighing += inside;
+      };
+      count_cell(k);
+      for (const std::uint32_t j : blend->neighbors(k)) count_cell(j);
+      ++(weighing > 1 ? in_band : one_cell);
+    }
+  }
   // Ghosts on an even subsample of the hits.
   const std::size_t step = std::max<std::size_t>(1, hits.size() / kGhostSamples);
   std::size_t sampled = 0, ghosts = 0;
@@ -266,6 +293,11 @@ int run(const Options& opt) {
               100.0 * double(escaped) / double(count), seconds);
   std::printf("escaped through leaves without a fit %zu (where they cross the mesh)\n",
               through_empty);
+  if (cells->blend())
+    std::printf(
+        "hits where one fitted cell weighs %zu (%.1f%%), in bands %zu (%.1f%%), in fillers %zu\n",
+        one_cell, 100.0 * double(one_cell) / double(std::max<std::size_t>(1, hits.size())), in_band,
+        100.0 * double(in_band) / double(std::max<std::size_t>(1, hits.size())), on_caps);
   std::printf(
       "escaped near the root box's faces %zu (crossing the mesh within 1%% of its extent); "
       "through fitted leaves: %zu bivariate, %zu general\n",

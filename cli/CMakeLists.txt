@@ -10,6 +10,8 @@ target_link_libraries(quadrics PRIVATE quadrics_reconstruct quadrics_mesh quadri
 add_executable(quadrics-render ${CLI_IMAGE_SOURCES})
 target_link_libraries(quadrics-render PRIVATE quadrics_image_io quadrics_renderer embree_quadrics quadric_core CLI11::CLI11
   TBB::tbb)
+# `quadrics --version` and the first line of `quadrics --help`: the project's version.
+target_compile_definitions(quadrics PRIVATE QUADRICS_VERSION="${PROJECT_VERSION}")
 # Building `quadrics` builds a whole CLI, render included.
 add_dependencies(quadrics quadrics-render)
 

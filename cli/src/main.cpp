@@ -3,7 +3,9 @@
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"quadrics: point clouds to clipped-quadric implicit surfaces, ray traced in Embree"};
+  CLI::App app{"quadrics " QUADRICS_VERSION
+               ": point clouds to clipped-quadric implicit surfaces, ray traced in Embree"};
+  app.set_version_flag("--version", "quadrics " QUADRICS_VERSION);
   app.require_subcommand(1);
   quadrics::cli::add_sample_command(app);
   quadrics::cli::add_normals_command(app);

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -405,6 +406,18 @@ TEST_F(CommandLine, TopLevelHelpListsEverySubcommand) {
   for (const char* sub :
        {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare", "distance"})
     EXPECT_TRUE(contains(r.out, std::string("  ") + sub + " ")) << sub << "\n" << r;
+}
+
+// `quadrics --version` prints the project's version (CMake's project(VERSION)) and exits 0; the
+// top-level help starts with it.
+TEST_F(CommandLine, VersionIsPrintedAndInTheHelp) {
+  const Outcome v = run({"--version"});
+  ASSERT_EQ(v.status, 0) << v;
+  const std::regex version(R"(^quadrics [0-9]+\.[0-9]+\.[0-9]+\n$)");
+  EXPECT_TRUE(std::regex_match(v.out, version)) << v;
+  const Outcome help = run({"--help"});
+  ASSERT_EQ(help.status, 0) << help;
+  EXPECT_EQ(help.out.rfind(v.out.substr(0, v.out.size() - 1) + ":", 0), 0u) << help;
 }
 
 // `SUB --help` exits 0 and documents every option (README: "Every subcommand documents every

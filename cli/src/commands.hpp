@@ -23,6 +23,28 @@ void add_distance_command(CLI::App& app);
 
 // --blend-margin of render and mesh: a fraction in (0, 0.5) (core::Blend), else
 // "--blend-margin: expected a fraction in (0, 0.5), got X".
+// Option checks with plain messages ("--threads: expected 0 (all cores) or a positive count,
+// got -1"), instead of CLI11's range checks, which print DBL_MAX digit by digit.
+inline CLI::Validator integer_at_least(long long least, const std::string& what) {
+  return CLI::Validator(
+      [least, what](std::string& text) -> std::string {
+        std::size_t used = 0;
+        long long value = 0;
+        try {
+          value = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == text.size() && used > 0 && value >= least) return "";
+        return "expected " + what + ", got " + text;
+      },
+      what);
+}
+inline CLI::Validator positive_count() { return integer_at_least(1, "a count > 0"); }
+inline CLI::Validator thread_count() {
+  return integer_at_least(0, "0 (all cores) or a positive count");
+}
+
 inline void check_blend_margin(double margin) {
   if (margin > 0 && margin < 0.5) return;
   char got[32];

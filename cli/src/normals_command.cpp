@@ -103,7 +103,8 @@ void add_normals_command(CLI::App& app) {
       ->delimiter(',')
       ->expected(3);
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(thread_count());
   sub->add_flag("--stats", args->stats, "Print timings, peak memory and neighbourhood counts");
   sub->callback([args] { run_normals(*args); });
 }

@@ -133,7 +133,8 @@ void add_reconstruct_command(CLI::App& app) {
       ->transform(CLI::CheckedTransformer(splits, CLI::ignore_case))
       ->default_str("median");
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(thread_count());
   sub->add_flag("--stats", args->stats,
                 "Print the thesis's table row and the tree's statistics (depth, nodes, memory)");
   sub->add_flag("--estimate-normals", args->estimate_normals,

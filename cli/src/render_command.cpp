@@ -148,7 +148,7 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--spp", args->spp, "Samples per pixel, stratified (default 4)")
       ->check(CLI::Range(1, 4096));
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(thread_count());
   cmd->add_option("--tracer", args->tracer,
                   "embree (default) or kdtree (reference: quadrics and planes only)")
       ->check(CLI::IsMember({"embree", "kdtree"}));

@@ -76,7 +76,9 @@ void add_sample_command(CLI::App& app) {
       "with their exact face normals, optionally displaced along the normal by Gaussian noise. "
       "Deterministic for a seed, whatever the thread count.");
   sub->add_option("mesh", args->mesh, "Input triangle mesh (.off, .ply, .obj)")->required();
-  sub->add_option("-n,--count", args->count, "Number of points (> 0)")->required();
+  sub->add_option("-n,--count", args->count, "Number of points (> 0)")
+      ->required()
+      ->check(positive_count());
   sub->add_option("--noise", args->noise,
                   "Gaussian noise sigma as a fraction of the mesh's bounding-box diagonal, "
                   "applied along each point's normal")

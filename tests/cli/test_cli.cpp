@@ -408,6 +408,20 @@ TEST_F(CommandLine, TopLevelHelpListsEverySubcommand) {
     EXPECT_TRUE(contains(r.out, std::string("  ") + sub + " ")) << sub << "\n" << r;
 }
 
+// Negative counts are refused by name before any work (they used to wrap around to huge
+// unsigned values: "vector::reserve", "std::bad_alloc").
+TEST_F(CommandLine, NegativeCountsAndThreadsFailNamingTheOption) {
+  const std::string mesh = square_mesh();
+  const Outcome n = run({"sample", mesh, "-n", "-5", "-o", path("s.ply")});
+  EXPECT_TRUE(FailedNaming(n, "--count: expected a count > 0, got -5")) << n;
+  const std::string cloud = write("c.xyz", "0 0 0\n1 0 0\n0 1 0\n");
+  for (const char* sub : {"normals", "reconstruct"}) {
+    const Outcome t = run({sub, cloud, "-o", path(std::string(sub) + ".out"), "--threads", "-1"});
+    EXPECT_TRUE(FailedNaming(t, "--threads: expected 0 (all cores) or a positive count, got -1"))
+        << sub << " " << t;
+  }
+}
+
 // `quadrics --version` prints the project's version (CMake's project(VERSION)) and exits 0; the
 // top-level help starts with it.
 TEST_F(CommandLine, VersionIsPrintedAndInTheHelp) {

@@ -47,7 +47,8 @@ class Blend {
   // axis never overlap.
   static constexpr double kMarginFraction = 0.4;
 
-  // Margins, grown, inner and core boxes and neighbour lists of `cells` (all non-empty).
+  // Margins, grown, inner and core boxes and neighbour lists of `cells` (fitted and filler
+  // cells; none of kind Empty).
   // Throws std::invalid_argument when margin_fraction is not in (0, 0.5).
   explicit Blend(std::span<const LeafCell> cells, double margin_fraction = kMarginFraction);
   double margin_fraction() const { return margin_fraction_; }
@@ -62,7 +63,8 @@ class Blend {
   // The nearest zero of f on the ray inside cell k's (closed) box with t in [tnear, tfar]:
   // hit.t, hit.g* = grad f there, hit.u, v as the clipped kernel's (the position in the box).
   // Exact: every piece where g changes sign, or whose Bernstein polygon does, is searched; a
-  // sign change between two consecutive breakpoints always yields a hit.
+  // sign change between two consecutive breakpoints always yields a hit. A cap (where f jumps
+  // to a filler's sign, or f < 0 on a root face) is a hit with that plane's normal.
   bool intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
                  LaneHit<double>& hit) const;
 

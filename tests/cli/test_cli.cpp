@@ -20,7 +20,6 @@
 #include <fstream>
 #include <map>
 #include <numbers>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -427,8 +426,26 @@ TEST_F(CommandLine, NegativeCountsAndThreadsFailNamingTheOption) {
 TEST_F(CommandLine, VersionIsPrintedAndInTheHelp) {
   const Outcome v = run({"--version"});
   ASSERT_EQ(v.status, 0) << v;
-  const std::regex version(R"(^quadrics [0-9]+\.[0-9]+\.[0-9]+\n$)");
-  EXPECT_TRUE(std::regex_match(v.out, version)) << v;
+  // "quadrics MAJOR.MINOR.PATCH\n" (no std::regex: GCC 12 warns inside it under the sanitizers).
+  auto is_version = [](const std::string& out) {
+    const std::string prefix = "quadrics ";
+    if (out.rfind(prefix, 0) != 0 || out.empty() || out.back() != '\n') return false;
+    const std::string number = out.substr(prefix.size(), out.size() - prefix.size() - 1);
+    int dots = 0;
+    bool digit_before = false;
+    for (const char ch : number) {
+      if (ch == '.') {
+        if (!digit_before) return false;
+        ++dots, digit_before = false;
+      } else if (ch >= '0' && ch <= '9') {
+        digit_before = true;
+      } else {
+        return false;
+      }
+    }
+    return dots == 2 && digit_before;
+  };
+  EXPECT_TRUE(is_version(v.out)) << v;
   const Outcome help = run({"--help"});
   ASSERT_EQ(help.status, 0) << help;
   EXPECT_EQ(help.out.rfind(v.out.substr(0, v.out.size() - 1) + ":", 0), 0u) << help;

@@ -1,5 +1,7 @@
 #include "quadric_core/blend.hpp"
 
+#include "quadric_core/face_contacts.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -234,35 +236,18 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
     return box(a).lo[0] < box(b).lo[0] || (box(a).lo[0] == box(b).lo[0] && a < b);
   });
-  // Faces: boxes touching across a plane and overlapping (open) in the other two axes.
-  auto overlap_open = [&](const Box3& p, const Box3& q, int skip) {
-    for (int a = 0; a < 3; ++a)
-      if (a != skip && !(p.lo[a] < q.hi[a] && q.lo[a] < p.hi[a])) return false;
-    return true;
-  };
-  for (std::size_t s = 0; s < n; ++s) {
-    const std::uint32_t i = order[s];
-    for (std::size_t t = s + 1; t < n && box(order[t]).lo[0] <= box(i).hi[0]; ++t) {
-      const std::uint32_t j = order[t];
-      for (int a = 0; a < 3; ++a) {
-        if (!overlap_open(box(i), box(j), a)) continue;
-        // lo_cell's hi face is hi_cell's lo face. A filler narrows only fillers' margins: the
-        // fitted cells blend among themselves as if the empty leaves were not there.
-        auto touch = [&](std::uint32_t lo_cell, std::uint32_t hi_cell) {
-          const bool lo_filler = is_filler(cells[lo_cell].surface);
-          const bool hi_filler = is_filler(cells[hi_cell].surface);
-          if (lo_filler || !hi_filler)
-            margin[lo_cell][a][1] =
-                std::min(margin[lo_cell][a][1], margin_fraction * box(hi_cell).extent(a));
-          if (hi_filler || !lo_filler)
-            margin[hi_cell][a][0] =
-                std::min(margin[hi_cell][a][0], margin_fraction * box(lo_cell).extent(a));
-        };
-        if (box(i).hi[a] == box(j).lo[a]) touch(i, j);
-        if (box(j).hi[a] == box(i).lo[a]) touch(j, i);
-      }
-    }
-  }
+  // lo_cell's hi face is hi_cell's lo face. A filler narrows only fillers' margins: the fitted
+  // cells blend among themselves as if the empty leaves were not there.
+  for_each_face_contact(n, box, [&](std::uint32_t lo_cell, std::uint32_t hi_cell, int a) {
+    const bool lo_filler = is_filler(cells[lo_cell].surface);
+    const bool hi_filler = is_filler(cells[hi_cell].surface);
+    if (lo_filler || !hi_filler)
+      margin[lo_cell][a][1] =
+          std::min(margin[lo_cell][a][1], margin_fraction * box(hi_cell).extent(a));
+    if (hi_filler || !lo_filler)
+      margin[hi_cell][a][0] =
+          std::min(margin[hi_cell][a][0], margin_fraction * box(lo_cell).extent(a));
+  });
   Box3 root;
   for (std::size_t i = 0; i < n; ++i) root.extend(box(i));
   for (std::size_t i = 0; i < n; ++i)

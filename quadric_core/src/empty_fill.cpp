@@ -1,5 +1,7 @@
 #include "quadric_core/empty_fill.hpp"
 
+#include "quadric_core/face_contacts.hpp"
+
 #include <algorithm>
 #include <numeric>
 
@@ -20,8 +22,7 @@ struct Regions {
   }
 };
 
-// The rectangle two boxes share on the plane x_axis = plane: its centre and area (0 when they
-// only touch along an edge).
+// The rectangle two face-sharing boxes share on the plane x_axis = plane: its centre and area.
 double shared_face(const Box3& p, const Box3& q, int axis, double plane, Vec3& centre) {
   double area = 1;
   for (int a = 0; a < 3; ++a) {
@@ -30,7 +31,6 @@ double shared_face(const Box3& p, const Box3& q, int axis, double plane, Vec3& c
       continue;
     }
     const double lo = std::max(p.lo[a], q.lo[a]), hi = std::min(p.hi[a], q.hi[a]);
-    if (!(hi > lo)) return 0;
     centre[a] = 0.5 * (lo + hi);
     area *= hi - lo;
   }
@@ -52,38 +52,18 @@ std::vector<LeafCell> filler_cells(std::span<const LeafCell> fitted,
   for (std::size_t e = 0; e < ne; ++e)
     for (int a = 0; a < 3; ++a)
       if (box(nf + e).lo[a] <= root.lo[a] || box(nf + e).hi[a] >= root.hi[a]) on_boundary[e] = 1;
-  // Boxes sharing a face, by a sweep along x.
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return box(a).lo[0] < box(b).lo[0] || (box(a).lo[0] == box(b).lo[0] && a < b);
-  });
-  for (std::size_t s = 0; s < n; ++s) {
-    const std::uint32_t i = order[s];
-    for (std::size_t t = s + 1; t < n && box(order[t]).lo[0] <= box(i).hi[0]; ++t) {
-      const std::uint32_t j = order[t];
-      if (i < nf && j < nf) continue;
-      for (int a = 0; a < 3; ++a) {
-        double plane;
-        if (box(i).hi[a] == box(j).lo[a])
-          plane = box(i).hi[a];
-        else if (box(j).hi[a] == box(i).lo[a])
-          plane = box(j).hi[a];
-        else
-          continue;
-        Vec3 centre;
-        const double area = shared_face(box(i), box(j), a, plane, centre);
-        if (area == 0) continue;
-        if (i >= nf && j >= nf) {
-          regions.join(std::uint32_t(i - nf), std::uint32_t(j - nf));
-        } else {
-          const std::size_t f = i < nf ? i : j, e = (i < nf ? j : i) - nf;
-          const double g = fitted[f].surface.eval(centre);
-          vote[e] += g > 0 ? area : g < 0 ? -area : 0;
-        }
-      }
+  for_each_face_contact(n, box, [&](std::uint32_t lo, std::uint32_t hi, int a) {
+    if (lo < nf && hi < nf) return;
+    Vec3 centre;
+    const double area = shared_face(box(lo), box(hi), a, box(lo).hi[a], centre);
+    if (lo >= nf && hi >= nf) {
+      regions.join(std::uint32_t(lo - nf), std::uint32_t(hi - nf));
+    } else {
+      const std::size_t f = lo < nf ? lo : hi, e = (lo < nf ? hi : lo) - nf;
+      const double g = fitted[f].surface.eval(centre);
+      vote[e] += g > 0 ? area : g < 0 ? -area : 0;
     }
-  }
+  });
   std::vector<char> region_outside(ne, 0);
   std::vector<double> region_vote(ne, 0);
   for (std::size_t e = 0; e < ne; ++e) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <string>
 
 #include "image_io/image_io.hpp"
 #include "renderer/sampling.hpp"
@@ -30,12 +31,19 @@ renderer::Framebuffer random_framebuffer(int w, int h) {
   return fb;
 }
 
+// fb written to a temporary file `name` over `background`, read back, the file removed.
+renderer::ImageFile round_trip(const renderer::Framebuffer& fb, const std::string& name,
+                               const Vec3& background) {
+  const auto path = temp_file(name);
+  image_io::write_image(path, fb, background);
+  renderer::ImageFile back = image_io::read_image(path);
+  std::filesystem::remove(path);
+  return back;
+}
+
 TEST(ImageIo, ExrRoundTripKeepsEveryAovChannelExactly) {
   const renderer::Framebuffer fb = random_framebuffer(37, 23);
-  const auto path = temp_file("aov.exr");
-  image_io::write_image(path, fb, Vec3(1, 1, 1));
-  const renderer::ImageFile back = image_io::read_image(path);
-  std::filesystem::remove(path);
+  const renderer::ImageFile back = round_trip(fb, "aov.exr", Vec3(1, 1, 1));
   ASSERT_TRUE(back.has_alpha);
   ASSERT_TRUE(back.has_normal);
   ASSERT_TRUE(back.has_aovs);
@@ -57,10 +65,7 @@ TEST(ImageIo, PngIsCompositedOverTheBackgroundInSrgb) {
     fb.rgb[6 + std::size_t(c)] = 0.5f;
   }
   fb.alpha = {0.f, 1.f, 0.5f, 1.f};
-  const auto path = temp_file("c.png");
-  image_io::write_image(path, fb, Vec3(1, 0, 0));
-  const renderer::ImageFile back = image_io::read_image(path);
-  std::filesystem::remove(path);
+  const renderer::ImageFile back = round_trip(fb, "c.png", Vec3(1, 0, 0));
   EXPECT_FALSE(back.has_alpha);
   EXPECT_FALSE(back.has_normal);
   EXPECT_NEAR(back.fb.rgb[0], 1.f, 1e-6);  // red background

@@ -84,13 +84,19 @@ void expect_unit_and_finite(const io::PointCloud& c) {
   }
 }
 
+// Normals estimated with the default options, each checked unit length and finite.
+reconstruction::NormalReport estimate_and_check(io::PointCloud& cloud) {
+  reconstruction::NormalReport report;
+  reconstruction::estimate_normals(cloud, {}, &report);
+  expect_unit_and_finite(cloud);
+  return report;
+}
+
 TEST(Normals, SphereAllOutward) {
   io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_sphere(cloud, truth, 20000, {0.3, -0.2, 0.1}, 2.0, 1);
-  reconstruction::NormalReport report;
-  reconstruction::estimate_normals(cloud, {}, &report);
-  expect_unit_and_finite(cloud);
+  const reconstruction::NormalReport report = estimate_and_check(cloud);
   const Agreement a = compare(cloud, truth);
   EXPECT_EQ(a.flipped, 0u);
   EXPECT_LT(a.mean_degrees, 1.0);
@@ -105,9 +111,7 @@ TEST(Normals, TorusAllOutward) {
   io::PointCloud cloud;
   std::vector<Vec> truth;
   sample_torus(cloud, truth, 30000, 1.0, 0.3, 2);
-  reconstruction::NormalReport report;
-  reconstruction::estimate_normals(cloud, {}, &report);
-  expect_unit_and_finite(cloud);
+  const reconstruction::NormalReport report = estimate_and_check(cloud);
   const Agreement a = compare(cloud, truth);
   EXPECT_EQ(a.flipped, 0u);
   EXPECT_LT(a.mean_degrees, 1.5);
@@ -200,9 +204,7 @@ TEST(Normals, NeighbourGraphListsSelfFirstEvenAmongManyCopies) {
 TEST(Normals, CollinearPointsGetAPerpendicularNormal) {
   io::PointCloud cloud;
   for (int i = 0; i < 200; ++i) add(cloud, {0.01 * i, 0.02 * i, -0.005 * i});
-  reconstruction::NormalReport report;
-  reconstruction::estimate_normals(cloud, {}, &report);
-  expect_unit_and_finite(cloud);
+  const reconstruction::NormalReport report = estimate_and_check(cloud);
   EXPECT_EQ(report.degenerate, cloud.size());
   const double l = std::sqrt(1.0 + 4.0 + 0.25);
   for (std::size_t i = 0; i < cloud.size(); ++i)
@@ -212,9 +214,7 @@ TEST(Normals, CollinearPointsGetAPerpendicularNormal) {
 TEST(Normals, CoincidentPointsGetADefinedNormal) {
   io::PointCloud cloud;
   for (int i = 0; i < 30; ++i) add(cloud, {2, 3, 4});
-  reconstruction::NormalReport report;
-  reconstruction::estimate_normals(cloud, {}, &report);
-  expect_unit_and_finite(cloud);
+  const reconstruction::NormalReport report = estimate_and_check(cloud);
   EXPECT_EQ(report.degenerate, cloud.size());
 }
 
@@ -222,9 +222,7 @@ TEST(Normals, TinyCloudsWork) {
   for (std::size_t n : {1, 2, 3, 5}) {
     io::PointCloud cloud;
     for (std::size_t i = 0; i < n; ++i) add(cloud, {double(i), double(i * i), 0.0});
-    reconstruction::NormalReport report;
-    reconstruction::estimate_normals(cloud, {}, &report);
-    expect_unit_and_finite(cloud);
+    const reconstruction::NormalReport report = estimate_and_check(cloud);
     EXPECT_EQ(report.k, n);
   }
 }
@@ -235,9 +233,7 @@ TEST(Normals, DuplicatedSurfacePointsWidenTheirNeighbourhood) {
   for (int i = 0; i < 30; ++i)
     for (int j = 0; j < 30; ++j)
       for (int copy = 0; copy < 20; ++copy) add(cloud, {0.1 * i, 0.1 * j, 0.02 * i});
-  reconstruction::NormalReport report;
-  reconstruction::estimate_normals(cloud, {}, &report);
-  expect_unit_and_finite(cloud);
+  const reconstruction::NormalReport report = estimate_and_check(cloud);
   EXPECT_EQ(report.degenerate, 0u);
   EXPECT_EQ(report.widened, cloud.size());
   const double l = std::sqrt(1.0 + 0.04);

@@ -31,16 +31,13 @@ struct Poly {
 };
 
 // p times the cubic q, in place. p's coefficients beyond its degree must be zero and its degree
-// at most kMaxDegree - 3: fixed loop bounds, so the compiler unrolls them.
+// at most kMaxDegree - 3 (they stay zero beyond the new degree).
 void multiply_by_cubic(Poly& p, const double q[4]) {
-  double r[kMaxDegree + 1];
-  for (int k = 0; k <= kMaxDegree; ++k) {
+  for (int k = p.n + 3; k >= 0; --k) {
     double sum = 0;
-    for (int i = 0; i < 4; ++i)
-      if (k - i >= 0) sum += q[i] * p.a[k - i];
-    r[k] = sum;
+    for (int i = std::max(0, k - p.n); i <= std::min(3, k); ++i) sum += q[i] * p.a[k - i];
+    p.a[k] = sum;  // reads only p.a[<= k], written later
   }
-  std::copy(r, r + kMaxDegree + 1, p.a);
   p.n += 3;
 }
 
@@ -194,6 +191,15 @@ bool first_root(const Poly& p, double& root) {
     stack[size++] = left;
   }
   return false;
+}
+
+// Whether g keeps one sign at both ends of its piece with a margin far above the rounding of
+// its terms (whose coefficients' magnitudes sum to `magnitude`): f's own values there, summed
+// from the points (Blend::value), then have that sign too, and need not be computed.
+bool decisive_ends(const Poly& g, double magnitude) {
+  const double tol = 1e-9 * magnitude;
+  const double g0 = g.a[0], g1 = horner(g, 1.0);
+  return (g0 > tol && g1 > tol) || (g0 < -tol && g1 < -tol);
 }
 
 // Cells whose weight may be non-zero on a span of one ray in one cell, ascending, with the
@@ -421,6 +427,10 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
     double a = t0, b = t1;
     if (!clip_box(grown_[j], r, inv, a, b)) return;
+    // Along an axis the ray is parallel to, j weighs only strictly inside its grown box.
+    for (int axis = 0; axis < 3; ++axis)
+      if (dir[axis] == 0 && !(org[axis] > grown_[j].lo[axis] && org[axis] < grown_[j].hi[axis]))
+        return;
     if (count == kMaxCandidates) {
       overflow = true;
       return;
@@ -467,7 +477,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
       }
     }
   }
-  std::sort(planes, planes + plane_count);
+  // Insertion sort: a few dozen planes, most in order already (each cell's four per axis are).
+  for (int i = 1; i < plane_count; ++i)
+    for (int j = i; j > 0 && planes[j] < planes[j - 1]; --j) std::swap(planes[j], planes[j - 1]);
   breaks[break_count] = t0, break_axis[break_count++] = -1;
   for (int i = 0; i < plane_count; ++i)
     if (planes[i].first != breaks[break_count - 1])
@@ -478,17 +490,18 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   // no weight that counts (f is that cell's quadric there), and the quadratic formula on the
   // whole span in a cell's core is the clipped kernel's, bit for bit.
   std::uint64_t active[kMaxBreaks];
-  // Fillers weigh only where no fitted cell does (blend_sums).
+  // A candidate's span [a, b] in its grown box ends on breaks (its faces' planes, or t0, t1), so
+  // a piece lies either inside it or outside it. Fillers weigh only where no fitted cell does
+  // (blend_sums).
+  std::uint64_t filler_mask = 0;
+  for (int c = 0; c < count; ++c)
+    if (is_filler(cells[cand[c].cell].surface)) filler_mask |= std::uint64_t(1) << c;
   auto active_on = [&](double ta, double tb) {
-    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
-    std::uint64_t fitted = 0, fillers = 0;
-    for (int c = 0; c < count; ++c) {
-      const Box3& g = grown_[cand[c].cell];
-      if (pm[0] > g.lo[0] && pm[0] < g.hi[0] && pm[1] > g.lo[1] && pm[1] < g.hi[1] &&
-          pm[2] > g.lo[2] && pm[2] < g.hi[2])
-        (is_filler(cells[cand[c].cell].surface) ? fillers : fitted) |= std::uint64_t(1) << c;
-    }
-    return fitted != 0 ? fitted : fillers;
+    std::uint64_t inside = 0;
+    for (int c = 0; c < count; ++c)
+      if (ta >= cand[c].a && tb <= cand[c].b) inside |= std::uint64_t(1) << c;
+    const std::uint64_t fitted = inside & ~filler_mask;
+    return fitted != 0 ? fitted : inside;
   };
   {
     auto single = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
@@ -511,7 +524,7 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   // weighs on it (f is that cell's quadric: `only`), else kBlend with g as a polynomial in s.
   enum Piece { kNoRoot, kOneCell, kBlend };
   auto piece_polynomial = [&](double ta, double tb, std::uint64_t mask, Poly& g,
-                              std::uint32_t& only, int& sign_out) {
+                              std::uint32_t& only, int& sign_out, double& magnitude) {
     const double h = tb - ta;
     int ids[kMaxCandidates];
     Poly quadratic[kMaxCandidates];
@@ -542,6 +555,7 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     const Vec3 pa = point(ta);
     g.n = 0;
     std::fill(g.a, g.a + kMaxDegree + 1, 0.0);
+    magnitude = 0;
     for (int i = 0; i < n_active; ++i) {
       const std::uint32_t j = cand[ids[i]].cell;
       // The term w_j G_j: G_j (F_j / inv_scale), times the ramp of each axis where j's weight
@@ -565,7 +579,10 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
         multiply_by_cubic(term, ramp);
       }
       g.n = std::max(g.n, term.n);
-      for (int d = 0; d <= kMaxDegree; ++d) g.a[d] += term.a[d];
+      for (int d = 0; d <= kMaxDegree; ++d) {
+        g.a[d] += term.a[d];
+        magnitude += std::abs(term.a[d]);
+      }
     }
     return kBlend;
   };
@@ -602,10 +619,10 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   for (int i = 0; i + 1 < break_count && !found; ++i) {
     const double ta = breaks[i], tb = breaks[i + 1];
     Poly g;
-    double s = 0;
+    double s = 0, magnitude = 0;
     std::uint32_t only = 0;
     int sign = 0;
-    const Piece piece = piece_polynomial(ta, tb, active[i], g, only, sign);
+    const Piece piece = piece_polynomial(ta, tb, active[i], g, only, sign, magnitude);
     if (piece == kNoRoot) {
       if (previous_sign != 0 && sign != previous_sign) {
         t_hit = ta, found = true, jump_axis = break_axis[i];
@@ -625,6 +642,8 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     } else if (first_root(g, s)) {
       t_hit = ta + s * (tb - ta), found = true;
       break;
+    } else if (decisive_ends(g, magnitude)) {
+      continue;  // no root, and f's values at the ends cannot differ in sign
     }
     const double ga = canonical(ta), gb = canonical(tb);
     if (ga == 0) {

@@ -39,10 +39,11 @@ void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructS
               s.leaves, s.seconds);
   std::printf(
       "points %zu, depth reached %zu (max %u), nodes %zu, empty leaves %zu, leaves at max depth "
-      "over the error %zu, single-point leaves over the error %zu, max leaf error %.3g of the "
-      "diagonal, peak memory %.1f MB, total with I/O %.2f s\n",
+      "over the error %zu, single-point leaves over the error %zu, fits rejected for a surface "
+      "away from the points %zu, max leaf error %.3g of the diagonal, peak memory %.1f MB, "
+      "total with I/O %.2f s\n",
       s.points, s.depth_reached, args.options.max_depth, s.nodes, s.empty_leaves,
-      s.leaves_at_max_depth, s.leaves_few_points, s.max_leaf_error,
+      s.leaves_at_max_depth, s.leaves_few_points, s.rejected_fits, s.max_leaf_error,
       double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
 }
 

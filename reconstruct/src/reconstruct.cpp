@@ -6,6 +6,7 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -15,11 +16,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "quadric_core/blend.hpp"
 #include "reconstruct/fit.hpp"
 #include "reconstruct/morton.hpp"
 #include "reconstruct/subdivision.hpp"
 #include "reconstruct/support_pyramid.hpp"
 #include "reconstruct/weights.hpp"
+#include "reconstruct/zero_set.hpp"
 #include "util/error.hpp"
 #include "util/memory.hpp"
 #include "util/progress.hpp"
@@ -38,6 +41,13 @@ constexpr std::size_t kAuxNeighbours = 6;  // MPU's k for the auxiliary points' 
 constexpr double kSupportGrowth = 1.5;
 // A support radius this large covers the unit cube from any cell center inside it.
 constexpr double kCoverAllRadius = 2.0;
+// The two-sided error (surface_error): lines per axis of the zero-set sampling, cell points
+// whose nearest neighbour gives the spacing, and the spacing a surface sample may lie from
+// the nearest point without counting as error.
+constexpr int kZeroSetLines = 5;
+constexpr std::size_t kSpacingProbes = 8;
+constexpr double kSpacingAllowance = 1.5;
+constexpr int kSideProbes = 3;  // per axis, for wrong_side
 
 // Normalizes the cloud into the unit cube in place (uniform scale, centered) and unit-normalizes
 // its normals; fills the transform and the bounding-box diagonal in normalized units.
@@ -179,9 +189,21 @@ class TreeBuilder {
     node.surface = *fit;
     node.surface.box = box;
     node.error = max_error(*fit, points);
-    if (!(node.error > eps_) || depth >= int(options_.max_depth) || points.size() < 2) {
-      progress_.advance(points.size());
-      return;
+    // A node whose one point is off its surface stays a leaf (splitting cannot help it); one
+    // whose surface strays from its points splits whatever its count, down to max_depth.
+    const bool below_limit = depth < int(options_.max_depth);
+    const bool can_split = below_limit && (points.size() >= 2 || !(node.error > eps_));
+    if (!(node.error > eps_) || !can_split) {
+      // A leaf, if its surface is near the points too: that needs level 0's index (phase 2).
+      if (frontier) {
+        frontier->add({&out, box, points, depth, parent_support});
+        return;
+      }
+      accept_surface(node, points, parent_support, can_split);
+      if (!(node.error > eps_) || !can_split) {
+        progress_.advance(points.size());
+        return;
+      }
     }
     const SplitPlane plane = choose_split(options_.split, box, cloud_, points);
     node.split_axis = std::uint8_t(plane.axis);
@@ -280,9 +302,10 @@ class TreeBuilder {
     return aux;
   }
 
+  // With `bivariate_only`, the bivariate fit even where the normals fold.
   std::optional<reconstruction::QuadricFit> fit_cell(const Box3& box, std::size_t cell_points,
-                                                     double& expected_support,
-                                                     bool allow_base) const {
+                                                     double& expected_support, bool allow_base,
+                                                     bool bivariate_only = false) const {
     FitSample sample;
     std::size_t support = 0;
     const std::optional<int> level =
@@ -290,11 +313,109 @@ class TreeBuilder {
     if (!level) return std::nullopt;
     const WeightedMoments moments = weighted_moments(sample);
     const bool folds = moments.min_normal_cos <= 0;  // max normal angle >= pi/2
-    if (support > options_.min_points && folds) {
+    if (support > options_.min_points && folds && !bivariate_only) {
       const std::vector<AuxPoint> aux = aux_points(box, *level);
       if (auto general = fit_general(sample, moments.center, aux)) return *general;
     }
     return fit_bivariate(sample, moments.center, moments.normal);
+  }
+
+  // The two-sided error of a node about to become a leaf (node.error holds the points' side):
+  // its surface in the cell must lie near the points as well (surface_error). A general fit
+  // that fails there is replaced by the bivariate one when that one meets the error, or is
+  // the better of the two on a node that cannot split.
+  void accept_surface(core::TreeNode& node, std::span<const std::uint32_t> points,
+                      double expected_support, bool can_split) const {
+    const Box3& box = node.surface.box;
+    const double one_sided = node.error;
+    node.error = std::max(one_sided, surface_error(node.surface, points));
+    if (!(node.error > eps_)) return;
+    if (!(one_sided > eps_)) ++rejected_;
+    if (node.surface.kind != core::CellKind::General) return;
+    std::optional<reconstruction::QuadricFit> bivariate =
+        fit_cell(box, points.size(), expected_support, true, true);
+    if (!bivariate) return;
+    bivariate->box = box;
+    const double error = std::max(max_error(*bivariate, points), surface_error(*bivariate, points));
+    if (error < node.error && (!(error > eps_) || !can_split)) {
+      node.surface = *bivariate;
+      node.error = error;
+    }
+  }
+
+  // How far the fit's surface inside its cell strays from the points, beyond their spacing:
+  // the largest distance from a sample of its zero set (sample_zero_set) to the nearest input
+  // point, less kSpacingAllowance times the cell's mean nearest-neighbour spacing. A quadric
+  // sheet with no points near it (a spurious branch of a general quadric, a height field
+  // running past the data) makes it large; a surface through the points keeps it near 0.
+  double surface_error(const reconstruction::QuadricFit& fit,
+                       std::span<const std::uint32_t> points) const {
+    const PointIndex& index = pyramid_.index(0);
+    std::vector<std::uint32_t> ids;
+    std::vector<float> d2;
+    double spacing = 0;
+    const std::size_t probes = std::min<std::size_t>(points.size(), kSpacingProbes);
+    for (std::size_t i = 0; i < probes; ++i) {
+      index.nearest(cloud_.point(points[i * points.size() / probes]), 2, ids, d2);
+      if (d2.size() == 2) spacing += std::sqrt(double(d2[1]));
+    }
+    spacing /= double(probes);
+    // The blend weighs the quadric up to a margin beyond its box (at most the default's, a
+    // fraction of the cell's own extent): its surface there counts too. A sample outside the
+    // box may lie as far again from the points as from the box (a surface running past the
+    // data's edge, as an open scan's border, is not an error).
+    Box3 reach = fit.box;
+    for (int a = 0; a < 3; ++a) {
+      const double margin = core::Blend::kMarginFraction * fit.box.extent(a);
+      reach.lo[a] -= margin, reach.hi[a] += margin;
+    }
+    std::vector<Vec3> samples;
+    sample_zero_set(fit, reach, kZeroSetLines, samples);
+    double worst = 0;
+    for (const Vec3& s : samples) {
+      index.nearest(s, 1, ids, d2);
+      if (d2.empty()) continue;
+      double outside = 0;
+      for (int a = 0; a < 3; ++a)
+        outside = std::max({outside, fit.box.lo[a] - s[a], s[a] - fit.box.hi[a]});
+      worst = std::max(worst, std::sqrt(double(d2[0])) - outside);
+    }
+    const double allowance = kSpacingAllowance * spacing;
+    return std::max({0.0, worst - allowance, wrong_side(fit, reach, allowance)});
+  }
+
+  // The quadric must also tell inside from outside where the blend weighs it: on a grid of
+  // probes over `reach`, where the nearest points agree on the side (make_aux_point) and the
+  // probe lies farther than `allowance` from them, F must have that sign. Returns the largest
+  // such distance at a probe where it has not (0 when none): a height field curving away from
+  // the data, or a general quadric's other branch, claims space the points say is outside.
+  double wrong_side(const reconstruction::QuadricFit& fit, const Box3& reach,
+                    double allowance) const {
+    const PointIndex& index = pyramid_.index(0);
+    const io::PointCloud& cloud = pyramid_.cloud(0);
+    std::vector<std::uint32_t> ids;
+    std::vector<float> d2;
+    std::vector<Vec3> points, normals;
+    double worst = 0;
+    for (int i = 0; i < kSideProbes; ++i)
+      for (int j = 0; j < kSideProbes; ++j)
+        for (int k = 0; k < kSideProbes; ++k) {
+          const int cell[3] = {i, j, k};
+          Vec3 q;
+          for (int a = 0; a < 3; ++a)
+            q[a] = reach.lo[a] + (cell[a] + 0.5) / kSideProbes * (reach.hi[a] - reach.lo[a]);
+          index.nearest(q, kAuxNeighbours, ids, d2);
+          points.clear(), normals.clear();
+          for (const std::uint32_t id : ids) {
+            points.push_back(cloud.point(id));
+            normals.push_back(cloud.normal(id));
+          }
+          const std::optional<AuxPoint> side = make_aux_point(q, points, normals);
+          if (!side || !(std::abs(side->distance) > allowance)) continue;
+          if ((fit.eval(q) > 0) != (side->distance > 0))
+            worst = std::max(worst, std::abs(side->distance));
+        }
+    return worst;
   }
 
   double max_error(const reconstruction::QuadricFit& fit,
@@ -319,6 +440,11 @@ class TreeBuilder {
   const core::ReconstructOptions& options_;
   double eps_;
   util::ProgressBar& progress_;
+  mutable std::atomic<std::size_t> rejected_{0};
+
+ public:
+  // Nodes whose points met the error but whose surface did not (surface_error).
+  std::size_t rejected_fits() const { return rejected_; }
 };
 
 // Depth-first layout: a node's two children are adjacent (first_child, first_child + 1) and
@@ -413,6 +539,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   if (stats) {
     *stats = ReconstructStats{};
     fill_stats(model, eps, *stats);
+    stats->rejected_fits = builder.rejected_fits();
     stats->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats->peak_memory_bytes = util::peak_memory_bytes();

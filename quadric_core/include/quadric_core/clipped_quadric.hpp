@@ -63,7 +63,8 @@ struct ClippedQuadric {
 struct TreeNode {
   ClippedQuadric surface;  // box: the node's cell; kind Empty: no fit (no points, or failed)
   // Max Taubin distance of the node's points to its quadric, in normalized model units
-  // (not a fraction of the diagonal). 0 for empty nodes.
+  // (not a fraction of the diagonal); on a leaf, at least the distance by which its surface in
+  // the box strays from the points (the two-sided error). 0 for empty nodes.
   double error = 0;
   std::uint32_t point_count = 0;  // points inside the box (not the support)
   // Index of the first child; the second is first_child + 1. 0 means leaf (the root is node 0

@@ -16,6 +16,8 @@ struct ReconstructStats {
   std::size_t empty_leaves = 0;
   std::size_t leaves_at_max_depth = 0;  // leaves that stopped on depth, not on error
   std::size_t leaves_few_points = 0;    // leaves over the error that held a single point
+  // Fits whose points met the error but whose surface strayed from them (two-sided error).
+  std::size_t rejected_fits = 0;
   std::size_t depth_reached = 0;
   double max_leaf_error = 0;  // largest leaf error, as a fraction of the diagonal
   double seconds = 0;
@@ -30,6 +32,9 @@ struct ReconstructStats {
 // Policies (see the README):
 // - A node is split while its error exceeds options.error * diagonal, its depth is below
 //   max_depth and it holds at least 2 points. A node without points is Empty (no surface).
+// - A leaf's error is two-sided: its surface near its box must lie near the points and keep
+//   their side (README, "Two-sided error"); a node failing only that splits even with one
+//   point, and a general fit failing it falls back to the bivariate one where that passes.
 // - The support of a cell is grown (x1.5) until it holds min_points points, or the whole cloud;
 //   so a cell with too few points, or a tiny cloud, is fitted from its nearest points anyway.
 // - Supports of more than a few thousand points are gathered from a nested deterministic

@@ -1,0 +1,47 @@
+// The reconstruction's accuracy against the ground truth, both ways (issue 13's floors): 1M
+// area-uniform samples of bunny00, default options, the blended surface polygonized and
+// compared with the mesh by exact point-to-triangle distances. A quadric sheet with no data
+// near it (what the two-sided error rejects) shows in the mesh -> truth maximum.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "io/triangle_mesh.hpp"
+#include "mesh/mesh_distance.hpp"
+#include "mesh/polygonize.hpp"
+#include "mesh/sampler.hpp"
+#include "reconstruct/reconstruct.hpp"
+
+namespace quadrics {
+namespace {
+
+double diagonal_of(const io::TriangleMesh& mesh) {
+  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  for (const auto& v : mesh.vertices)
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
+  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+}
+
+mesh::DistanceSummary one_way(const io::TriangleMesh& from, const io::TriangleMesh& to) {
+  const mesh::MeshDistance distance(to);
+  const io::PointCloud samples = mesh::sample_mesh(from, {200000, 0.0, 7});
+  return mesh::summarize_distances(distance, samples.x, samples.y, samples.z);
+}
+
+TEST(AccuracyBunny, DefaultsStayCloseToTheTruthBothWays) {
+  const io::TriangleMesh truth = io::read_mesh(QUADRICS_DATA_DIR "/meshes/bunny00.off");
+  const core::Model model =
+      reconstruction::reconstruct(mesh::sample_mesh(truth, {1000000, 0.0, 1}), {});
+  const io::TriangleMesh surface = mesh::polygonize_model(model, std::nullopt);
+  const double diagonal = diagonal_of(truth);
+  const mesh::DistanceSummary forward = one_way(surface, truth);
+  const mesh::DistanceSummary backward = one_way(truth, surface);
+  // Before the two-sided error: 1.9e-2 mesh -> truth (quadric sheets away from the data).
+  EXPECT_LT(forward.max / diagonal, 1.5e-3);
+  EXPECT_LT(backward.max / diagonal, 1.5e-3);
+  EXPECT_LT(0.5 * (forward.mean + backward.mean) / diagonal, 2.5e-4);
+}
+
+}  // namespace
+}  // namespace quadrics

@@ -40,11 +40,12 @@ void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructS
   std::printf(
       "points %zu, depth reached %zu (max %u), nodes %zu, empty leaves %zu, leaves at max depth "
       "over the error %zu, single-point leaves over the error %zu, fits rejected for a surface "
-      "away from the points %zu, max leaf error %.3g of the diagonal, peak memory %.1f MB, "
-      "total with I/O %.2f s\n",
+      "away from the points %zu, estimated noise %.3g of the diagonal, leaves stopped at the "
+      "noise floor %zu, max leaf error %.3g of the diagonal, peak memory %.1f MB, total with "
+      "I/O %.2f s\n",
       s.points, s.depth_reached, args.options.max_depth, s.nodes, s.empty_leaves,
-      s.leaves_at_max_depth, s.leaves_few_points, s.rejected_fits, s.max_leaf_error,
-      double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
+      s.leaves_at_max_depth, s.leaves_few_points, s.rejected_fits, s.noise, s.noise_floor_leaves,
+      s.max_leaf_error, double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
 }
 
 // Options are validated before the cloud is read, so a bad option costs no loading. --threads

@@ -6,6 +6,7 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -19,6 +20,7 @@
 #include "quadric_core/blend.hpp"
 #include "reconstruct/fit.hpp"
 #include "reconstruct/morton.hpp"
+#include "reconstruct/noise.hpp"
 #include "reconstruct/subdivision.hpp"
 #include "reconstruct/support_pyramid.hpp"
 #include "reconstruct/weights.hpp"
@@ -46,8 +48,14 @@ constexpr double kCoverAllRadius = 2.0;
 // the nearest point without counting as error.
 constexpr int kZeroSetLines = 5;
 constexpr std::size_t kSpacingProbes = 8;
-constexpr double kSpacingAllowance = 1.5;
-constexpr int kSideProbes = 3;  // per axis, for wrong_side
+constexpr double kSpacingAllowance = 3;
+constexpr int kSideProbes = 3;             // per axis, for wrong_side
+constexpr double kMinCheckedSpacings = 8;  // cells narrower than this many spacings pass
+// The noise floor (at_noise_floor): RMS distance within this many times the cloud's noise
+// estimate (estimate_noise), octant means over at least this many points.
+constexpr double kNoiseFloor = 1.5;
+constexpr std::size_t kMinOctantPoints = 8;
+constexpr std::size_t kNoiseLevelMinPoints = 100000;
 
 // Normalizes the cloud into the unit cube in place (uniform scale, centered) and unit-normalizes
 // its normals; fills the transform and the bounding-box diagonal in normalized units.
@@ -167,8 +175,14 @@ class Frontier {
 class TreeBuilder {
  public:
   TreeBuilder(const io::PointCloud& cloud, const SupportPyramid& pyramid,
-              const core::ReconstructOptions& options, double eps, util::ProgressBar& progress)
-      : cloud_(cloud), pyramid_(pyramid), options_(options), eps_(eps), progress_(progress) {}
+              const core::ReconstructOptions& options, double eps, double noise,
+              util::ProgressBar& progress)
+      : cloud_(cloud),
+        pyramid_(pyramid),
+        options_(options),
+        eps_(eps),
+        noise_(noise),
+        progress_(progress) {}
 
   // `expected_support`: the parent's full-support size, a guess for this cell's. With a
   // frontier (phase 1), nodes whose support needs level 0 of the pyramid are deferred to it.
@@ -188,19 +202,21 @@ class TreeBuilder {
     }
     node.surface = *fit;
     node.surface.box = box;
-    node.error = max_error(*fit, points);
-    // A node whose one point is off its surface stays a leaf (splitting cannot help it); one
-    // whose surface strays from its points splits whatever its count, down to max_depth.
+    const PointErrors errors = point_errors(*fit, box, points);
+    node.error = errors.max;
+    // The points say stop when they meet the error, or when nothing but noise is left to fit
+    // (at_noise_floor). A node whose one point is off its surface cannot be helped by a split.
+    const bool points_fit = !(node.error > eps_) || at_noise_floor(errors, points.size());
     const bool below_limit = depth < int(options_.max_depth);
-    const bool can_split = below_limit && (points.size() >= 2 || !(node.error > eps_));
-    if (!(node.error > eps_) || !can_split) {
+    if (points_fit || !below_limit || points.size() < 2) {
       // A leaf, if its surface is near the points too: that needs level 0's index (phase 2).
       if (frontier) {
         frontier->add({&out, box, points, depth, parent_support});
         return;
       }
-      accept_surface(node, points, parent_support, can_split);
-      if (!(node.error > eps_) || !can_split) {
+      const bool surface_fits = accept_surface(node, points, parent_support, below_limit);
+      // One whose surface strays from its points splits whatever its count, to max_depth.
+      if (surface_fits || !below_limit || !points_fit) {
         progress_.advance(points.size());
         return;
       }
@@ -321,26 +337,33 @@ class TreeBuilder {
   }
 
   // The two-sided error of a node about to become a leaf (node.error holds the points' side):
-  // its surface in the cell must lie near the points as well (surface_error). A general fit
-  // that fails there is replaced by the bivariate one when that one meets the error, or is
-  // the better of the two on a node that cannot split.
-  void accept_surface(core::TreeNode& node, std::span<const std::uint32_t> points,
+  // its surface near the cell must lie near the points as well (surface_error); node.error
+  // becomes the larger of the two. A general fit that fails there is replaced by the bivariate
+  // one when that one passes and fits the points no worse, or is the better of the two on a
+  // node that cannot split. Returns whether the surface (as kept) passes.
+  bool accept_surface(core::TreeNode& node, std::span<const std::uint32_t> points,
                       double expected_support, bool can_split) const {
     const Box3& box = node.surface.box;
-    const double one_sided = node.error;
-    node.error = std::max(one_sided, surface_error(node.surface, points));
-    if (!(node.error > eps_)) return;
-    if (!(one_sided > eps_)) ++rejected_;
-    if (node.surface.kind != core::CellKind::General) return;
+    const double points_error = node.error;
+    const double surface = surface_error(node.surface, points);
+    node.error = std::max(points_error, surface);
+    if (!(surface > eps_)) return true;
+    ++rejected_;
+    if (node.surface.kind != core::CellKind::General) return false;
     std::optional<reconstruction::QuadricFit> bivariate =
         fit_cell(box, points.size(), expected_support, true, true);
-    if (!bivariate) return;
+    if (!bivariate) return false;
     bivariate->box = box;
-    const double error = std::max(max_error(*bivariate, points), surface_error(*bivariate, points));
-    if (error < node.error && (!(error > eps_) || !can_split)) {
+    const double bivariate_points = max_error(*bivariate, points);
+    const double bivariate_surface = surface_error(*bivariate, points);
+    const bool passes =
+        !(bivariate_surface > eps_) && !(bivariate_points > std::max(eps_, points_error));
+    const double error = std::max(bivariate_points, bivariate_surface);
+    if (passes || (!can_split && error < node.error)) {
       node.surface = *bivariate;
       node.error = error;
     }
+    return passes;
   }
 
   // How far the fit's surface inside its cell strays from the points, beyond their spacing:
@@ -360,6 +383,11 @@ class TreeBuilder {
       if (d2.size() == 2) spacing += std::sqrt(double(d2[1]));
     }
     spacing /= double(probes);
+    // A cell a few spacings wide cannot hold a sheet far from its points, and its fit, from a
+    // handful of neighbours, is not worth refining on its extrapolation.
+    double extent = 0;
+    for (int a = 0; a < 3; ++a) extent = std::max(extent, fit.box.extent(a));
+    if (extent < kMinCheckedSpacings * spacing) return 0;
     // The blend weighs the quadric up to a margin beyond its box (at most the default's, a
     // fraction of the cell's own extent): its surface there counts too. A sample outside the
     // box may lie as far again from the points as from the box (a surface running past the
@@ -418,27 +446,71 @@ class TreeBuilder {
     return worst;
   }
 
+  // The Taubin distances of the node's points to the fit: max, root mean square, and the mean
+  // signed distance in each octant of the box (a misfit shows there; noise averages out).
+  struct PointErrors {
+    double max = 0, sum_squares = 0;
+    std::array<double, 8> octant_sum{};
+    std::array<std::size_t, 8> octant_count{};
+    double rms(std::size_t n) const { return n ? std::sqrt(sum_squares / double(n)) : 0.0; }
+    PointErrors& operator+=(const PointErrors& o) {
+      max = std::max(max, o.max);
+      sum_squares += o.sum_squares;
+      for (std::size_t b = 0; b < 8; ++b)
+        octant_sum[b] += o.octant_sum[b], octant_count[b] += o.octant_count[b];
+      return *this;
+    }
+  };
+  PointErrors point_errors(const reconstruction::QuadricFit& fit, const Box3& box,
+                           std::span<const std::uint32_t> points) const {
+    const Vec3 mid = box.center();
+    auto range = [&](std::size_t begin, std::size_t end, PointErrors e) {
+      for (std::size_t k = begin; k < end; ++k) {
+        const Vec3 p = cloud_.point(points[k]);
+        const double d = fit.taubin_distance(p);
+        e.max = std::max(e.max, d);
+        e.sum_squares += d * d;
+        const std::size_t octant = (p[0] >= mid[0]) | (p[1] >= mid[1]) << 1 | (p[2] >= mid[2]) << 2;
+        e.octant_sum[octant] += fit.eval(p) > 0 ? d : -d;
+        ++e.octant_count[octant];
+      }
+      return e;
+    };
+    if (points.size() <= kParallelErrorGrain) return range(0, points.size(), {});
+    // Fixed chunks combined in a fixed tree: the sums are the same for any thread count.
+    return tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<std::size_t>(0, points.size(), 4096), PointErrors{},
+        [&](const tbb::blocked_range<std::size_t>& r, PointErrors e) {
+          return range(r.begin(), r.end(), e);
+        },
+        [](PointErrors x, const PointErrors& y) { return x += y; }, tbb::simple_partitioner());
+  }
+  // Whether a node over the error has nothing left to fit but noise: its points' RMS distance
+  // is within kNoiseFloor of the cloud's noise, and the mean signed distance in each octant
+  // (with kMinOctantPoints or more) is within eps / 2, or within 3 standard errors of the noise
+  // where that is larger. A max distance never falls below the noise; a systematic misfit
+  // still shows in the octants' means, which the noise barely moves.
+  bool at_noise_floor(const PointErrors& e, std::size_t n) const {
+    if (!(noise_ > 0) || e.rms(n) > kNoiseFloor * noise_) return false;
+    for (std::size_t b = 0; b < 8; ++b) {
+      const std::size_t count = e.octant_count[b];
+      if (count < kMinOctantPoints) continue;
+      const double mean = e.octant_sum[b] / double(count);
+      const double tolerance = std::max(0.5 * eps_, 3 * noise_ / std::sqrt(double(count)));
+      if (std::abs(mean) > tolerance) return false;
+    }
+    return true;
+  }
   double max_error(const reconstruction::QuadricFit& fit,
                    std::span<const std::uint32_t> points) const {
-    auto range_max = [&](std::size_t begin, std::size_t end, double m) {
-      for (std::size_t k = begin; k < end; ++k)
-        m = std::max(m, fit.taubin_distance(cloud_.point(points[k])));
-      return m;
-    };
-    if (points.size() <= kParallelErrorGrain) return range_max(0, points.size(), 0.0);
-    // max is exact and order-independent, so the parallel reduction is deterministic.
-    return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, points.size(), 4096), 0.0,
-        [&](const tbb::blocked_range<std::size_t>& r, double m) {
-          return range_max(r.begin(), r.end(), m);
-        },
-        [](double a, double b) { return std::max(a, b); });
+    return point_errors(fit, fit.box, points).max;
   }
 
   const io::PointCloud& cloud_;
   const SupportPyramid& pyramid_;
   const core::ReconstructOptions& options_;
   double eps_;
+  double noise_;  // estimate_noise of the cloud
   util::ProgressBar& progress_;
   mutable std::atomic<std::size_t> rejected_{0};
 
@@ -478,8 +550,10 @@ void fill_stats(const core::Model& model, double eps, ReconstructStats& stats) {
     if (!(node.error > eps)) continue;
     if (node.depth >= model.options.max_depth)
       ++stats.leaves_at_max_depth;
-    else
+    else if (node.point_count < 2)
       ++stats.leaves_few_points;
+    else
+      ++stats.noise_floor_leaves;  // the only other reason a node over the error stops
   }
 }
 
@@ -515,18 +589,28 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   const double eps = options.error * model.diagonal;
 
   SupportPyramid pyramid(cloud, kFitTarget);
+  // The noise, from the first subsample level when it is dense enough that 64 neighbours stay
+  // local (level 0's index is built alongside phase 1); a smaller cloud builds level 0's index
+  // now, cheaply, and uses it.
+  const int noise_level =
+      pyramid.levels() > 1 && pyramid.cloud(1).size() >= kNoiseLevelMinPoints ? 1 : 0;
+  if (noise_level == 0) pyramid.build_base_index();
+  const double noise = estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);
   BuildNode root;
   const Box3 unit_cube{{0, 0, 0}, {1, 1, 1}};
-  const TreeBuilder builder(cloud, pyramid, options, eps, progress);
+  const TreeBuilder builder(cloud, pyramid, options, eps, noise, progress);
   // Phase 1: the coarse nodes, whose supports come from subsample levels, while level 0's
   // index builds alongside. Phase 2: the deferred nodes that need level 0, in parallel.
   // Which phase fits a node changes nothing in its result.
   Frontier frontier;
-  tbb::parallel_invoke([&] { pyramid.build_base_index(); },
-                       [&] { builder.build(root, unit_cube, order, 0, 0, &frontier); });
+  tbb::parallel_invoke(
+      [&] {
+        if (noise_level > 0) pyramid.build_base_index();
+      },
+      [&] { builder.build(root, unit_cube, order, 0, 0, &frontier); });
   std::vector<Deferred> deferred = frontier.take();
   tbb::parallel_for(std::size_t(0), deferred.size(), std::size_t(1), [&](std::size_t k) {
     const Deferred& d = deferred[k];
@@ -540,6 +624,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
     *stats = ReconstructStats{};
     fill_stats(model, eps, *stats);
     stats->rejected_fits = builder.rejected_fits();
+    stats->noise = model.diagonal > 0 ? noise / model.diagonal : 0;
     stats->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats->peak_memory_bytes = util::peak_memory_bytes();

@@ -6,8 +6,8 @@ namespace quadrics::reconstruction {
 namespace {
 
 // F along p(s) = origin + s * step (s in [0, 1]) as a0 + a1 s + a2 s^2, in local units.
-void line_quadratic(const core::ClippedQuadric& q, const Vec3& origin, const Vec3& step,
-                    double& a0, double& a1, double& a2) {
+void line_quadratic(const core::ClippedQuadric& q, const Vec3& origin, const Vec3& step, double& a0,
+                    double& a1, double& a2) {
   const Vec3 x = q.frame.to_local(origin);
   const double s = q.frame.inv_scale;
   const Vec3 u{step[0] * s, step[1] * s, step[2] * s};

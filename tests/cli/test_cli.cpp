@@ -655,7 +655,7 @@ TEST_F(Reconstruct, StatsPrintFunctionCountsThatInfoReadsBack) {
                 total, general, bivariate);
   EXPECT_TRUE(contains(info.out, functions)) << functions << "\n" << info;
   EXPECT_TRUE(contains(info.out, "points      3000")) << info;
-  EXPECT_TRUE(contains(info.out, "--error 0.01 --max-depth 18")) << info;
+  EXPECT_TRUE(contains(info.out, "--error 0.01 --max-depth 30")) << info;
 }
 
 // README: bit-identical output for any thread count.

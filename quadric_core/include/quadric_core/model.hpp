@@ -20,8 +20,10 @@ enum class SplitRule : std::uint32_t {
 
 // The options a model was reconstructed with, stored in the file.
 struct ReconstructOptions {
-  double error = 0.001;  // fraction of the cloud's bounding-box diagonal
-  std::uint32_t max_depth = 18;
+  // Fraction of the cloud's bounding-box diagonal. 0.0003 (README, "Defaults"): bunny 1M
+  // Chamfer 2.2e-4 -> 6.5e-5 of the diagonal against 0.001, for 1.6x the time and 2.8x the size.
+  double error = 0.0003;
+  std::uint32_t max_depth = 30;  // 1/1024 of the root per axis: depth rarely limits --error
   std::uint32_t min_points = 15;
   double alpha = 0.75;
   WeightKernel kernel = WeightKernel::BSpline;

@@ -16,8 +16,11 @@ struct ReconstructStats {
   std::size_t empty_leaves = 0;
   std::size_t leaves_at_max_depth = 0;  // leaves that stopped on depth, not on error
   std::size_t leaves_few_points = 0;    // leaves over the error that held a single point
-  // Fits whose points met the error but whose surface strayed from them (two-sided error).
+  // Would-be leaves whose surface strayed from the points (the two-sided error).
   std::size_t rejected_fits = 0;
+  // Leaves over the error with nothing but noise left to fit (the noise floor, README).
+  std::size_t noise_floor_leaves = 0;
+  double noise = 0;  // the cloud's estimated noise (estimate_noise), a fraction of the diagonal
   std::size_t depth_reached = 0;
   double max_leaf_error = 0;  // largest leaf error, as a fraction of the diagonal
   double seconds = 0;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "io/triangle_mesh.hpp"
 #include "mesh/mesh_distance.hpp"
@@ -37,10 +38,14 @@ TEST(AccuracyBunny, DefaultsStayCloseToTheTruthBothWays) {
   const double diagonal = diagonal_of(truth);
   const mesh::DistanceSummary forward = one_way(surface, truth);
   const mesh::DistanceSummary backward = one_way(truth, surface);
-  // Before the two-sided error: 1.9e-2 mesh -> truth (quadric sheets away from the data).
-  EXPECT_LT(forward.max / diagonal, 1.5e-3);
-  EXPECT_LT(backward.max / diagonal, 1.5e-3);
-  EXPECT_LT(0.5 * (forward.mean + backward.mean) / diagonal, 2.5e-4);
+  // Before the two-sided error: 1.9e-2 mesh -> truth (quadric sheets away from the data);
+  // Chamfer 2.4e-4 at the former default --error 0.001. Issue 13: Hausdorff <= 1.5e-3.
+  std::printf("mesh -> truth max %.3e, truth -> mesh max %.3e, chamfer %.3e\n",
+              forward.max / diagonal, backward.max / diagonal,
+              0.5 * (forward.mean + backward.mean) / diagonal);
+  EXPECT_LT(forward.max / diagonal, 1.0e-3);
+  EXPECT_LT(backward.max / diagonal, 1.0e-3);
+  EXPECT_LT(0.5 * (forward.mean + backward.mean) / diagonal, 1.0e-4);
 }
 
 }  // namespace

@@ -1,0 +1,63 @@
+// The noise estimate and the noise floor: a noisy cloud stops refining at its noise instead of
+// running to the depth limit, and a clean one is not stopped by it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "reconstruct/noise.hpp"
+#include "reconstruct/reconstruct.hpp"
+#include "synthetic.hpp"
+
+namespace quadrics {
+namespace {
+
+// The torus of radii 0.35 and 0.12 about (0.5, 0.5, 0.5), n points, Gaussian noise of
+// standard deviation sigma along the exact normals.
+io::PointCloud noisy_torus(std::size_t n, double sigma, std::uint64_t seed) {
+  io::PointCloud cloud = test::sample_torus(0.35, 0.12, n, seed);
+  std::mt19937_64 rng(seed + 1);
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const double e = noise(rng);
+    cloud.x[i] += float(e * cloud.nx[i]), cloud.y[i] += float(e * cloud.ny[i]);
+    cloud.z[i] += float(e * cloud.nz[i]);
+  }
+  return cloud;
+}
+
+TEST(Noise, EstimateMatchesTheNoiseAndIgnoresCurvature) {
+  for (const double sigma : {0.001, 0.003}) {
+    const io::PointCloud cloud = noisy_torus(200000, sigma, 3);
+    const reconstruction::PointIndex index(cloud);
+    EXPECT_NEAR(reconstruction::estimate_noise(cloud, index), sigma, 0.2 * sigma);
+  }
+  // Clean and sparse: the tube's curvature (radius 0.12) is fitted, not taken for noise.
+  const io::PointCloud clean = test::sample_torus(0.35, 0.12, 20000, 4);
+  const reconstruction::PointIndex index(clean);
+  EXPECT_LT(reconstruction::estimate_noise(clean, index), 1e-4);
+}
+
+TEST(Noise, NoisyCloudStopsAtItsNoiseNotAtTheDepthLimit) {
+  // sigma 0.001 of the diagonal (~1.3) against --error 0.0003: no max error can get there.
+  core::ReconstructOptions options;
+  options.error = 0.0003;
+  reconstruction::ReconstructStats stats;
+  const core::Model model = reconstruction::reconstruct(noisy_torus(200000, 0.0013, 5), options,
+                                                        &stats);
+  EXPECT_NEAR(stats.noise, 0.001, 0.0002);
+  EXPECT_GT(stats.noise_floor_leaves, stats.leaves / 2);
+  EXPECT_LT(stats.leaves_at_max_depth, stats.leaves / 20);  // issue 13: < 5%
+  EXPECT_LT(stats.depth_reached, options.max_depth);
+}
+
+TEST(Noise, CleanCloudIsNotStoppedByTheFloor) {
+  core::ReconstructOptions options;
+  options.error = 0.0005;
+  reconstruction::ReconstructStats stats;
+  reconstruction::reconstruct(test::sample_torus(0.35, 0.12, 60000, 11), options, &stats);
+  EXPECT_EQ(stats.noise_floor_leaves, 0u);
+}
+
+}  // namespace
+}  // namespace quadrics

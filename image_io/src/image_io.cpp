@@ -1,5 +1,6 @@
 // Framebuffers to image files and back through OpenImageIO (framebuffer.hpp lists the channels
 // of each format). Every failure names the file, with OpenImageIO's own explanation.
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -7,11 +8,30 @@
 #include <limits>
 
 #include "image_io/image_io.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 
 namespace quadrics::image_io {
 namespace {
+
+// Encodes in memory (OpenImageIO's vector proxy), then writes the bytes through the one atomic
+// writer: a full disk fails there, checked, and never leaves a truncated image behind. The format
+// follows the path's extension.
+void encode_and_write(const std::filesystem::path& path, const OIIO::ImageSpec& spec,
+                      OIIO::TypeDesc type, const void* pixels) {
+  OIIO::Filesystem::IOVecOutput memory;
+  auto out = OIIO::ImageOutput::create(path.string(), &memory);
+  if (!out) fail(path.string(), "cannot write image: " + OIIO::geterror());
+  if (!out->supports("ioproxy"))
+    fail(path.string(),
+         std::string("cannot write image: ") + out->format_name() + " cannot be encoded in memory");
+  if (!out->open(path.string(), spec) || !out->write_image(type, pixels) || !out->close())
+    fail(path.string(), out->geterror());
+  const std::vector<unsigned char>& bytes = memory.buffer();
+  util::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
 
 // Every AOV as one float channel, interleaved per pixel as OpenImageIO takes it; zip is lossless,
 // so `compare` reads back exactly what was rendered. alpha_channel and z_channel tell readers
@@ -30,11 +50,7 @@ void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& f
     d[4] = fb.normal[3 * i], d[5] = fb.normal[3 * i + 1], d[6] = fb.normal[3 * i + 2];
     d[7] = fb.depth[i], d[8] = fb.cell[i], d[9] = fb.kind[i];
   }
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) fail(path.string(), "cannot write EXR: " + OIIO::geterror());
-  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data.data()) ||
-      !out->close())
-    fail(path.string(), out->geterror());
+  encode_and_write(path, spec, OIIO::TypeDesc::FLOAT, data.data());
 }
 
 // The color over the background (the framebuffer's color is premultiplied by coverage:
@@ -51,11 +67,7 @@ void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& 
       data[3 * i + std::size_t(c)] =
           static_cast<unsigned char>(std::lround(255 * renderer::srgb_encode(over)));
     }
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) fail(path.string(), "cannot write image: " + OIIO::geterror());
-  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, data.data()) ||
-      !out->close())
-    fail(path.string(), out->geterror());
+  encode_and_write(path, spec, OIIO::TypeDesc::UINT8, data.data());
 }
 
 }  // namespace

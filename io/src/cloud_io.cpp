@@ -11,6 +11,7 @@
 
 #include "cloud_io_finalize.hpp"
 #include "io/ply.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 
@@ -58,10 +59,6 @@ void check_not_degenerate(const PointCloud& c, const std::string& name) {
                    " points are identical (a degenerate cloud has no surface)");
 }
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-
 }  // namespace
 
 namespace detail {
@@ -107,8 +104,7 @@ void write_ply_cloud(const std::filesystem::path& path, const PointCloud& cloud)
 }
 
 void write_xyz_cloud(const std::filesystem::path& path, const PointCloud& cloud) {
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "w"));
-  if (!file) fail(path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
+  util::AtomicFile file(path);
   const bool normals = cloud.has_normals();
   std::string buffer;
   buffer.reserve(1 << 20);
@@ -122,13 +118,11 @@ void write_xyz_cloud(const std::filesystem::path& path, const PointCloud& cloud)
     put(cloud.x[i], ' '), put(cloud.y[i], ' '), put(cloud.z[i], normals ? ' ' : '\n');
     if (normals) put(cloud.nx[i], ' '), put(cloud.ny[i], ' '), put(cloud.nz[i], '\n');
     if (buffer.size() > (1 << 20) - 128 || i + 1 == cloud.size()) {
-      if (std::fwrite(buffer.data(), 1, buffer.size(), file.get()) != buffer.size())
-        fail(path.string(), std::string("write failed: ") + std::strerror(errno));
+      file.write(buffer);
       buffer.clear();
     }
   }
-  if (std::fflush(file.get()) != 0)
-    fail(path.string(), std::string("write failed: ") + std::strerror(errno));
+  file.commit();
 }
 
 void write_cloud(const std::filesystem::path& path, const PointCloud& cloud) {

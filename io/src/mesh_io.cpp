@@ -17,6 +17,7 @@
 
 #include "io/ply.hpp"
 #include "io/triangle_mesh.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 
@@ -306,54 +307,39 @@ std::optional<MeshFormat> sniff(std::string_view bytes) {
 
 // ---- writers --------------------------------------------------------------------------------
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-
-std::unique_ptr<std::FILE, FileCloser> open_for_writing(const std::filesystem::path& path) {
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "w"));
-  if (!file)
-    quadrics::fail(path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
-  return file;
-}
-
-void finish(std::FILE* file, const std::filesystem::path& path) {
-  if (std::ferror(file) || std::fflush(file) != 0)
-    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
-}
-
 void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
-  auto file = open_for_writing(path);
+  util::AtomicFile file(path);
   const bool normals = !mesh.normals.empty();
-  std::fprintf(file.get(), "%s\n%zu %zu 0\n", normals ? "NOFF" : "OFF", mesh.vertices.size(),
+  std::fprintf(file.stream(), "%s\n%zu %zu 0\n", normals ? "NOFF" : "OFF", mesh.vertices.size(),
                mesh.triangles.size());
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     const auto& v = mesh.vertices[i];
-    std::fprintf(file.get(), "%.9g %.9g %.9g", v[0], v[1], v[2]);
+    std::fprintf(file.stream(), "%.9g %.9g %.9g", v[0], v[1], v[2]);
     if (normals)
-      std::fprintf(file.get(), " %.9g %.9g %.9g", mesh.normals[i][0], mesh.normals[i][1],
+      std::fprintf(file.stream(), " %.9g %.9g %.9g", mesh.normals[i][0], mesh.normals[i][1],
                    mesh.normals[i][2]);
-    std::fputc('\n', file.get());
+    std::fputc('\n', file.stream());
   }
-  for (const auto& t : mesh.triangles) std::fprintf(file.get(), "3 %u %u %u\n", t[0], t[1], t[2]);
-  finish(file.get(), path);
+  for (const auto& t : mesh.triangles)
+    std::fprintf(file.stream(), "3 %u %u %u\n", t[0], t[1], t[2]);
+  file.commit();
 }
 
 void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh) {
-  auto file = open_for_writing(path);
+  util::AtomicFile file(path);
   const bool normals = !mesh.normals.empty();
   for (const auto& v : mesh.vertices)
-    std::fprintf(file.get(), "v %.9g %.9g %.9g\n", v[0], v[1], v[2]);
+    std::fprintf(file.stream(), "v %.9g %.9g %.9g\n", v[0], v[1], v[2]);
   for (const auto& n : mesh.normals)
-    std::fprintf(file.get(), "vn %.9g %.9g %.9g\n", n[0], n[1], n[2]);
+    std::fprintf(file.stream(), "vn %.9g %.9g %.9g\n", n[0], n[1], n[2]);
   for (const auto& t : mesh.triangles) {
     if (normals)
-      std::fprintf(file.get(), "f %u//%u %u//%u %u//%u\n", t[0] + 1, t[0] + 1, t[1] + 1, t[1] + 1,
-                   t[2] + 1, t[2] + 1);
+      std::fprintf(file.stream(), "f %u//%u %u//%u %u//%u\n", t[0] + 1, t[0] + 1, t[1] + 1,
+                   t[1] + 1, t[2] + 1, t[2] + 1);
     else
-      std::fprintf(file.get(), "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
+      std::fprintf(file.stream(), "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
   }
-  finish(file.get(), path);
+  file.commit();
 }
 
 void write_ply_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {

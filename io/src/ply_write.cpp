@@ -1,14 +1,11 @@
 #include <algorithm>
 #include <bit>
-#include <cerrno>
-#include <cstdio>
 #include <cstring>
-#include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "io/ply.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 
 namespace quadrics::io::ply {
@@ -17,24 +14,12 @@ namespace {
 static_assert(std::endian::native == std::endian::little,
               "write_binary_ply writes the host's float bytes as little endian");
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-
-void write_all(std::FILE* file, const char* data, std::size_t size,
-               const std::filesystem::path& path) {
-  if (std::fwrite(data, 1, size, file) != size)
-    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
-}
-
 }  // namespace
 
 void write_binary_ply(const std::filesystem::path& path, std::span<const FloatColumn> columns,
                       std::size_t vertex_count,
                       std::span<const std::array<std::uint32_t, 3>> faces) {
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "wb"));
-  if (!file)
-    quadrics::fail(path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
+  util::AtomicFile file(path);
   std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by quadrics\n";
   header += "element vertex " + std::to_string(vertex_count) + "\n";
   for (const FloatColumn& c : columns) header += "property float " + std::string(c.name) + "\n";
@@ -43,7 +28,7 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
     header += "property list uchar int vertex_indices\n";
   }
   header += "end_header\n";
-  write_all(file.get(), header.data(), header.size(), path);
+  file.write(header);
 
   // Interleave in blocks so memory stays small whatever the cloud size.
   const std::size_t stride = columns.size() * sizeof(float);
@@ -57,7 +42,7 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
         std::memcpy(out, &c.values[i], sizeof(float));
         out += sizeof(float);
       }
-    write_all(file.get(), buffer.data(), n * stride, path);
+    file.write(buffer.data(), n * stride);
   }
   for (std::size_t first = 0; first < faces.size(); first += kBlock) {
     const std::size_t n = std::min(kBlock, faces.size() - first);
@@ -70,10 +55,9 @@ void write_binary_ply(const std::filesystem::path& path, std::span<const FloatCo
         out += sizeof index;
       }
     }
-    write_all(file.get(), buffer.data(), n * 13, path);
+    file.write(buffer.data(), n * 13);
   }
-  if (std::fflush(file.get()) != 0)
-    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
+  file.commit();
 }
 
 }  // namespace quadrics::io::ply

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "quadric_core/model.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 
 namespace quadrics::core {
@@ -284,26 +285,8 @@ std::vector<std::byte> serialize_model(const Model& model, const std::string& na
 
 void save_model(const std::filesystem::path& path, const Model& model) {
   const std::vector<std::byte> bytes = serialize_model(model, path.string());
-  // Write a sibling temporary and rename it, so a crash never leaves a half-written model.
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) quadrics::fail(path.string(), "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      quadrics::fail(path.string(), "write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    quadrics::fail(path.string(), "cannot write: " + ec.message());
-  }
+  util::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 Model load_model(const std::filesystem::path& path) {

@@ -297,12 +297,15 @@ class Cli : public ::testing::Test {
   bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
 
   // Runs `quadrics ARGS...` in the test's directory, stdin empty, capturing stdout and stderr.
-  Outcome run(const std::vector<std::string>& args) const {
+  // `shell_setup` runs first in the same shell (e.g. a ulimit the command inherits).
+  Outcome run(const std::vector<std::string>& args, const std::string& shell_setup = "") const {
     Outcome r;
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on `" " + std::string`.
-    r.command = kCli.string();
+    r.command = shell_setup;
+    r.command.append(kCli.string());
     std::string cmd = "cd ";
-    cmd.append(shell_quote(dir_.string())).append(" && ").append(shell_quote(kCli.string()));
+    cmd.append(shell_quote(dir_.string())).append(" && ").append(shell_setup);
+    cmd.append(shell_quote(kCli.string()));
     for (const std::string& a : args) {
       r.command.append(1, ' ').append(a);
       cmd.append(1, ' ').append(shell_quote(a));
@@ -1090,6 +1093,87 @@ TEST_F(Distance, UnknownMeshFormatFailsNamingTheFile) {
   const std::string ok = write("ok.off", square_off(0));
   const std::string odd = write("mesh.dat", "12 34 56\n");
   EXPECT_TRUE(FailedNaming(run({"distance", odd, ok}), "mesh.dat: unknown mesh format"));
+}
+
+// ---- outputs replace their targets only when complete ----------------------------------------
+
+class Outputs : public Cli {
+ protected:
+  // The files of the test's directory whose names mark them as temporaries (".NAME.tmp-...").
+  std::vector<std::string> temporaries() const {
+    std::vector<std::string> found;
+    for (const auto& entry : fs::directory_iterator(dir_))
+      if (contains(entry.path().filename().string(), ".tmp")) found.push_back(entry.path());
+    return found;
+  }
+};
+
+// The file size limit (ulimit -f, in dash's 512-byte blocks) makes every write past 1 KiB fail
+// with EFBIG, as a full disk fails with ENOSPC; SIGXFSZ is ignored, so the write returns the
+// error instead of killing the process. Every output below is well over 1 KiB.
+const std::string kFileSizeLimit = "ulimit -f 2; trap '' XFSZ; ";
+
+// Each output format of each command, written over an existing file while writes fail: the
+// command fails naming the output, the old file keeps its bytes and no temporary is left. They
+// used to be replaced by the truncated start of the new file (only .qsm went through a
+// temporary). Then, without the limit, the same command replaces the file.
+TEST_F(Outputs, FailedWritesLeaveTheOldFileAndNoTemporary) {
+  const std::string cloud = bunny_cloud("cloud.ply");
+  const std::string torus = torus_model();
+  const std::vector<std::string> image = {"--width", "128", "--height", "96", "-q"};
+  struct Case {
+    std::vector<std::string> args;
+    std::string output;  // the file the command writes
+  };
+  std::vector<Case> cases = {
+      {{"sample", bunny(), "-n", "3000", "-o", "s.ply"}, "s.ply"},
+      {{"sample", bunny(), "-n", "3000", "-o", "s.xyz"}, "s.xyz"},
+      {{"normals", cloud, "-o", "n.ply"}, "n.ply"},
+      {{"normals", cloud, "-o", "n.xyz"}, "n.xyz"},
+      {{"reconstruct", write("torus.xyz", torus_xyz()), "-o", "m.qsm", "--error", "0.003",
+        "--no-progress"},
+       "m.qsm"},
+      {{"mesh", torus, "-o", "t.ply", "--resolution", "16"}, "t.ply"},
+      {{"mesh", torus, "-o", "t.off", "--resolution", "16"}, "t.off"},
+      {{"mesh", torus, "-o", "t.obj", "--resolution", "16"}, "t.obj"},
+      {{"render", torus, "-o", "r.png"}, "r.png"},
+      {{"render", torus, "-o", "r.jpg"}, "r.jpg"},
+      {{"render", torus, "-o", "r.exr"}, "r.exr"},
+      {{"render", torus, "-o", "o.png", "--orbit", "2"}, "o_0000.png"},
+  };
+  for (Case& c : cases) {
+    if (c.args[0] == "render") c.args.insert(c.args.end(), image.begin(), image.end());
+    const std::string old_bytes = "the previous " + c.output + "\n";
+    write(c.output, old_bytes);
+    const Outcome failed = run(c.args, kFileSizeLimit);
+    EXPECT_TRUE(FailedNaming(failed, c.output + ": write failed: File too large")) << failed;
+    EXPECT_EQ(read(c.output), old_bytes) << failed;
+    EXPECT_EQ(temporaries(), std::vector<std::string>{}) << failed;
+    const Outcome written = run(c.args);
+    EXPECT_TRUE(Succeeded(written)) << written;
+    EXPECT_GT(read(c.output).size(), 1024u) << written;
+    EXPECT_EQ(temporaries(), std::vector<std::string>{}) << written;
+  }
+}
+
+// An output that is a directory is refused by name before any work, and left as it was (it used
+// to be "m.qsm: cannot write: Success", the rename's error lost).
+TEST_F(Outputs, DirectoryAsOutputFailsNamingItAndIsLeftAlone) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(100, true));
+  for (const char* out : {"m.qsm", "s.ply", "r.png"}) {
+    fs::create_directories(dir_ / out);
+    write(std::string(out) + "/keep", "kept\n");
+  }
+  EXPECT_TRUE(FailedNaming(run({"reconstruct", cloud, "-o", path("m.qsm"), "--no-progress"}),
+                           "m.qsm: is a directory"));
+  EXPECT_TRUE(FailedNaming(run({"sample", square_mesh(), "-n", "10", "-o", path("s.ply")}),
+                           "s.ply: is a directory"));
+  EXPECT_TRUE(
+      FailedNaming(run({"render", square_mesh(), "-o", path("r.png"), "--width", "8", "-q"}),
+                   "r.png: is a directory"));
+  for (const char* out : {"m.qsm", "s.ply", "r.png"})
+    EXPECT_EQ(read(std::string(out) + "/keep"), "kept\n") << out;
+  EXPECT_EQ(temporaries(), std::vector<std::string>{});
 }
 
 // ---- refusals by the option parser (CLI11) --------------------------------------------------

@@ -215,7 +215,9 @@ TEST(ModelFile, RoundTripIsBitExact) {
   const auto path = std::filesystem::temp_directory_path() / "quadrics_test_roundtrip.qsm";
   core::save_model(path, m);
   EXPECT_EQ(std::filesystem::file_size(path), bytes.size());
-  EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp"));
+  for (const auto& e : std::filesystem::directory_iterator(path.parent_path()))
+    EXPECT_EQ(e.path().filename().string().find(".quadrics_test_roundtrip.qsm.tmp"),
+              std::string::npos);
   expect_identical(m, core::load_model(path));
   std::filesystem::remove(path);
 }

@@ -2,9 +2,12 @@
 // The subcommands' registration functions and the one entry point both executables share.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "util/error.hpp"
@@ -21,8 +24,6 @@ void add_compare_command(CLI::App& app);
 void add_mesh_command(CLI::App& app);
 void add_distance_command(CLI::App& app);
 
-// --blend-margin of render and mesh: a fraction in (0, 0.5) (core::Blend), else
-// "--blend-margin: expected a fraction in (0, 0.5), got X".
 // Option checks with plain messages ("--threads: expected 0 (all cores) or a positive count,
 // got -1"), instead of CLI11's range checks, which print DBL_MAX digit by digit.
 inline CLI::Validator integer_at_least(long long least, const std::string& what) {
@@ -45,11 +46,45 @@ inline CLI::Validator thread_count() {
   return integer_at_least(0, "0 (all cores) or a positive count");
 }
 
-inline void check_blend_margin(double margin) {
-  if (margin > 0 && margin < 0.5) return;
-  char got[32];
-  std::snprintf(got, sizeof got, "%g", margin);
-  fail("--blend-margin", std::string("expected a fraction in (0, 0.5), got ") + got);
+// Every floating-point option is checked by one of these: NaN and infinities are refused
+// everywhere (CLI11's ranges let NaN through, as NaN compares false both ways), and `what`
+// says the accepted range ("--noise: expected a finite number >= 0, got nan").
+inline CLI::Validator finite_number_where(const std::string& what, bool (*in_range)(double)) {
+  return CLI::Validator(
+      [what, in_range](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (!text.empty() && end == text.c_str() + text.size() && std::isfinite(value) &&
+            in_range(value))
+          return "";
+        return "expected " + what + ", got " + text;
+      },
+      what);
+}
+inline CLI::Validator finite_number() {
+  return finite_number_where("a finite number", [](double) { return true; });
+}
+inline CLI::Validator non_negative_number() {
+  return finite_number_where("a finite number >= 0", [](double v) { return v >= 0; });
+}
+inline CLI::Validator positive_number() {
+  return finite_number_where("a finite number > 0", [](double v) { return v > 0; });
+}
+// --blend-margin of render and mesh: a fraction in (0, 0.5) (core::Blend).
+inline CLI::Validator blend_margin_fraction() {
+  return finite_number_where("a fraction in (0, 0.5)", [](double v) { return v > 0 && v < 0.5; });
+}
+
+// Runs `step` with `file` put in front of its errors: the libraries' messages ("sample: the mesh
+// has no area") cannot name the file, which every error must (README). Only std::runtime_error
+// (quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
+template <class Step>
+auto naming_file(const std::string& file, Step&& step) -> decltype(step()) {
+  try {
+    return step();
+  } catch (const std::runtime_error& e) {
+    fail(file, e.what());
+  }
 }
 
 // render and compare (render_command.cpp, compare_command.cpp) are linked into the helper

@@ -81,17 +81,18 @@ void add_compare_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--max-holes", args->max_holes,
                   "Fail if holes (covered in B only) exceed this fraction of B's covered pixels")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--max-extras", args->max_extras,
                   "Fail if extras (covered in A only) exceed this fraction of B's covered pixels")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--max-disagreement", args->max_disagreement,
                   "Fail if holes + extras exceed this fraction")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--max-normal-angle", args->max_normal_angle,
                   "Fail if the mean normal angle exceeds DEG degrees")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--min-psnr", args->min_psnr, "Fail if the color PSNR is below DB");
+      ->check(non_negative_number());
+  cmd->add_option("--min-psnr", args->min_psnr, "Fail if the color PSNR is below DB")
+      ->check(finite_number());
   cmd->callback([args] { run(*args); });
 }
 

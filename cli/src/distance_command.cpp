@@ -2,11 +2,14 @@
 // the ground truth, both ways, as fractions of the reference's bounding-box diagonal.
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
 
 #include "commands.hpp"
 #include "io/triangle_mesh.hpp"
 #include "mesh/mesh_distance.hpp"
 #include "mesh/sampler.hpp"
+#include "util/error.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -28,19 +31,24 @@ double diagonal_of(const io::TriangleMesh& mesh) {
 
 // Distances from area-uniform samples on `from` to the nearest point of `to`'s surface. Both
 // directions are needed: a mesh missing a part is close to the reference one way only.
-mesh::DistanceSummary one_way(const io::TriangleMesh& from, const mesh::MeshDistance& to,
-                              const DistanceArgs& args) {
-  const io::PointCloud samples = mesh::sample_mesh(from, {args.samples, 0.0, args.seed});
+mesh::DistanceSummary one_way(const io::TriangleMesh& from, const std::string& from_name,
+                              const mesh::MeshDistance& to, const DistanceArgs& args) {
+  const io::PointCloud samples = naming_file(from_name, [&] {
+    return mesh::sample_mesh(from, {args.samples, 0.0, args.seed});
+  });
   return summarize_distances(to, samples.x, samples.y, samples.z);
 }
 
 void run(const DistanceArgs& args) {
   const io::TriangleMesh mesh = io::read_mesh(args.mesh);
   const io::TriangleMesh reference = io::read_mesh(args.reference);
-  const mesh::MeshDistance to_mesh(mesh), to_reference(reference);
+  const mesh::MeshDistance to_mesh =
+      naming_file(args.mesh, [&] { return mesh::MeshDistance(mesh); });
+  const mesh::MeshDistance to_reference =
+      naming_file(args.reference, [&] { return mesh::MeshDistance(reference); });
   const double diagonal = diagonal_of(reference);
-  const mesh::DistanceSummary forward = one_way(mesh, to_reference, args);
-  const mesh::DistanceSummary backward = one_way(reference, to_mesh, args);
+  const mesh::DistanceSummary forward = one_way(mesh, args.mesh, to_reference, args);
+  const mesh::DistanceSummary backward = one_way(reference, args.reference, to_mesh, args);
   std::printf("samples per mesh:      %zu\n", args.samples);
   std::printf("reference diagonal:    %.6g\n", diagonal);
   std::printf("mesh -> reference:     mean %.3e  max %.3e  (of the diagonal)\n",
@@ -68,7 +76,7 @@ void add_distance_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--samples", args->samples, "Samples on each mesh")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

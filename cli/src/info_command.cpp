@@ -144,7 +144,8 @@ void add_info_command(CLI::App& app) {
                   "Comma-separated error levels, fractions of the bounding-box diagonal "
                   "(default: 0.3,0.2,0.1,0.05,0.025,0.013,0.005,0.003,0.001 and the model's "
                   "own --error)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(non_negative_number());
   sub->callback([args] { run_info(*args); });
 }
 

@@ -30,7 +30,6 @@ void run_mesh(const MeshArgs& args) {
   const core::Model model = core::load_model(args.model);
   mesh::PolygonizeOptions options = args.options;
   options.blend = !args.no_blend;
-  check_blend_margin(options.blend_margin);
   const double level = args.error.value_or(model.options.error);
   const io::TriangleMesh mesh = polygonize_model(model, level, options);
   write_mesh(args.output, mesh);
@@ -76,7 +75,7 @@ void add_mesh_command(CLI::App& app) {
   sub->add_option("--error", args->error,
                   "Error level to cut the hierarchy at, a fraction of the bounding-box diagonal "
                   "(default: the model's own)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   sub->add_flag(
       "--no-blend", args->no_blend,
       "Each leaf's quadric clipped to its box (the unblended surface; open where neighbours "
@@ -84,7 +83,8 @@ void add_mesh_command(CLI::App& app) {
   sub->add_option("--blend-margin", args->options.blend_margin,
                   "Width of the bands where neighbouring cells blend, as a fraction of the cells' "
                   "extents, in (0, 0.5): wider is smoother, narrower faster")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(blend_margin_fraction());
   sub->add_flag("--stats", args->stats,
                 "Report the mesh's boundary, non-manifold and inconsistently oriented edges");
   sub->callback([args] { run_mesh(*args); });

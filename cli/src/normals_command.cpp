@@ -50,14 +50,7 @@ void run_normals(const NormalsArgs& args) {
   if (!args.sensor.empty())
     options.orient_toward = {args.sensor[0], args.sensor[1], args.sensor[2]};
   reconstruction::NormalReport report;
-  // The estimator's errors ("normals: the cloud has no points") cannot name the file, which every
-  // error must (README), so the file is put in front of them here. Only std::runtime_error (the
-  // library's quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
-  try {
-    estimate_normals(cloud, options, &report);
-  } catch (const std::runtime_error& e) {
-    fail(args.cloud, e.what());
-  }
+  naming_file(args.cloud, [&] { estimate_normals(cloud, options, &report); });
   const auto estimated = Clock::now();
   write_cloud(args.output, cloud);
   const auto written = Clock::now();
@@ -101,7 +94,8 @@ void add_normals_command(CLI::App& app) {
                   "X,Y,Z: turn every normal toward this sensor position (single-view scans) "
                   "instead of propagating an orientation")
       ->delimiter(',')
-      ->expected(3);
+      ->expected(3)
+      ->check(finite_number());
   sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)")
       ->capture_default_str()
       ->check(thread_count());

@@ -60,22 +60,17 @@ void run_reconstruct(const ReconstructArgs& args) {
                  args.cloud.c_str(), read_report.dropped_zero_normals);
   if (args.estimate_normals || !cloud.has_normals()) {
     reconstruction::NormalReport normals;
-    estimate_normals(cloud, reconstruction::NormalOptions{}, &normals);
+    naming_file(args.cloud,
+                [&] { estimate_normals(cloud, reconstruction::NormalOptions{}, &normals); });
     std::fprintf(stderr,
                  "reconstruct: estimated normals (k %zu, %zu degenerate neighbourhoods, "
                  "%zu points disagreeing with their neighbours)\n",
                  normals.k, normals.degenerate, normals.disagreeing);
   }
   reconstruction::ReconstructStats stats;
-  core::Model model;
-  // The reconstruction's errors ("reconstruct: point 12 ...") cannot name the file, which every
-  // error must (README), so the file is put in front of them here. Only std::runtime_error (the
-  // library's quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
-  try {
-    model = reconstruct(std::move(cloud), args.options, &stats, args.progress);
-  } catch (const std::runtime_error& e) {
-    fail(args.cloud, e.what());
-  }
+  const core::Model model = naming_file(args.cloud, [&] {
+    return reconstruct(std::move(cloud), args.options, &stats, args.progress);
+  });
   save_model(args.output, model);
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -105,18 +100,18 @@ void add_reconstruct_command(CLI::App& app) {
                   "Max Taubin distance of a leaf's points, as a fraction of the cloud's "
                   "bounding-box diagonal")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   sub->add_option("--max-depth", args->options.max_depth, "Maximum kD-tree depth")
       ->capture_default_str()
       ->check(CLI::Range(0, 64));
   sub->add_option("--min-points", args->options.min_points,
                   "Minimum support points of a fit (the support radius grows until reached)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   sub->add_option("--alpha", args->options.alpha,
                   "Support radius as a multiple of the cell diagonal")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   const std::map<std::string, core::WeightKernel> kernels{
       {"bspline", core::WeightKernel::BSpline},
       {"gaussian", core::WeightKernel::Gaussian},

@@ -89,6 +89,30 @@ renderer::SceneDesc scene_with_overrides(const RenderArgs& a) {
   return scene;
 }
 
+// Where the camera came from, for its errors: the options that set it, else the input (a
+// scene file's "camera").
+std::string camera_source(const RenderArgs& a) {
+  std::string options;
+  const auto add = [&](bool given, const char* name) {
+    if (given) options += (options.empty() ? "" : ", ") + std::string(name);
+  };
+  add(!a.eye.empty(), "--eye");
+  add(!a.look_at.empty(), "--look-at");
+  add(!a.up.empty(), "--up");
+  add(a.fov.has_value(), "--fov");
+  return options.empty() ? a.input : options;
+}
+
+// A degenerate view (eye on look_at, up along the view, values beyond double range) is refused
+// once, before any frame, naming its source.
+void check_camera(const RenderArgs& a, const renderer::CameraDesc& desc, int width, int height) {
+  try {
+    const renderer::Camera camera(desc, width, height);
+  } catch (const quadrics::Error& e) {
+    fail(camera_source(a), e.what());
+  }
+}
+
 // The output path is checked first, so a typo costs no loading. The world and the tracer are
 // built once for all orbit frames; "load" time in --stats includes the tracer's BVH build.
 // --frame frames the default camera on another file's bounds, so a model and its ground-truth
@@ -96,7 +120,6 @@ renderer::SceneDesc scene_with_overrides(const RenderArgs& a) {
 void run(const RenderArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   renderer::check_image_path(a.output);
-  check_blend_margin(a.blend_margin);
   const renderer::SceneDesc scene = scene_with_overrides(a);
   renderer::WorldOptions wo;
   wo.default_error = a.error;
@@ -108,6 +131,7 @@ void run(const RenderArgs& a) {
   const Box3 framing = a.frame.empty() ? world.bounds : renderer::file_bounds(a.frame, a.error);
   const double aspect = double(scene.image.width) / scene.image.height;
   const renderer::CameraDesc base = frame_bounds(scene.camera, framing, aspect);
+  check_camera(a, base, scene.image.width, scene.image.height);
   const std::unique_ptr<renderer::Tracer> tracer = make_tracer(a, world);
   const double load_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -159,14 +183,23 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::IsMember({"color", "normal", "depth", "kind", "cells"}));
   cmd->add_option("--error", args->error,
                   "Error level for quadrics objects that set none (fraction of the diagonal)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--eye", args->eye, "Camera position x,y,z")->expected(3)->delimiter(',');
-  cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")->expected(3)->delimiter(',');
+      ->check(
+          finite_number_where("a fraction in [0, 1]", [](double v) { return v >= 0 && v <= 1; }));
+  cmd->add_option("--eye", args->eye, "Camera position x,y,z")
+      ->expected(3)
+      ->delimiter(',')
+      ->check(finite_number());
+  cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")
+      ->expected(3)
+      ->delimiter(',')
+      ->check(finite_number());
   cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")
       ->expected(3)
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(finite_number());
   cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")
-      ->check(CLI::Range(0.01, 179.0));
+      ->check(finite_number_where("degrees in [0.01, 179]",
+                                  [](double v) { return v >= 0.01 && v <= 179; }));
   cmd->add_option("--frame", args->frame,
                   "Frame the default camera on this file's bounds (e.g. the ground-truth mesh)")
       ->check(CLI::ExistingFile);
@@ -176,7 +209,7 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--ao-distance", args->ao_distance,
                   "Ambient occlusion ray length (default 0.2 x diagonal)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--seed", args->seed, "Sampling seed");
   cmd->add_flag("--ground", args->ground, "Add a ground plane under the objects");
   cmd->add_flag("--no-blend", args->no_blend,
@@ -185,7 +218,8 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--blend-margin", args->blend_margin,
                   "Width of the bands where neighbouring cells blend, as a fraction of the cells' "
                   "extents, in (0, 0.5): wider is smoother, narrower traces faster")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(blend_margin_fraction());
   cmd->add_flag("--stats", args->stats,
                 "Print rays traced, Mrays/s, BVH build time and geometry memory");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress bar or messages");

@@ -26,11 +26,10 @@ struct SampleArgs {
   std::uint64_t seed = 1;
 };
 
-// Checked before any work so a typo does not cost a long sampling run.
+// Checked before any work so a typo does not cost a long sampling run (the options' values are
+// checked by their validators).
 void check_args(const SampleArgs& args) {
   if (args.count == 0) fail("sample", "-n/--count must be positive");
-  if (!(args.noise >= 0) || !std::isfinite(args.noise))
-    fail("sample", "--noise must be a finite value >= 0");
   const std::string ext = util::lower_extension(args.output);
   if (ext != ".ply" && ext != ".xyz" && ext != ".txt")
     fail(args.output, "unknown point-cloud output format (expected .ply, .xyz or .txt)");
@@ -45,15 +44,8 @@ void run_sample(const SampleArgs& args) {
   options.noise = args.noise;
   options.seed = args.seed;
   mesh::SampleStats stats;
-  io::PointCloud cloud;
-  // The sampler's errors ("sample: the mesh has no area ...") cannot name the file, which every
-  // error must (README), so the file is put in front of them here. Only std::runtime_error (the
-  // library's quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
-  try {
-    cloud = sample_mesh(mesh, options, &stats);
-  } catch (const std::runtime_error& e) {
-    fail(args.mesh, e.what());
-  }
+  const io::PointCloud cloud =
+      naming_file(args.mesh, [&] { return sample_mesh(mesh, options, &stats); });
   write_cloud(args.output, cloud);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -82,7 +74,8 @@ void add_sample_command(CLI::App& app) {
   sub->add_option("--noise", args->noise,
                   "Gaussian noise sigma as a fraction of the mesh's bounding-box diagonal, "
                   "applied along each point's normal")
-      ->default_val(0.0);
+      ->default_val(0.0)
+      ->check(non_negative_number());
   sub->add_option("--seed", args->seed, "Random seed")->default_val(1);
   sub->add_option(
          "-o,--output", args->output,

@@ -24,8 +24,8 @@ constexpr double kMinNormalLength = 1e-12;
 void check_coordinates(const PointCloud& cloud, const std::string& name) {
   for (std::size_t i = 0; i < cloud.size(); ++i)
     if (!std::isfinite(cloud.x[i]) || !std::isfinite(cloud.y[i]) || !std::isfinite(cloud.z[i]))
-      fail(name, "point " + std::to_string(i) + " has a non-finite coordinate (" +
-                     std::to_string(cloud.x[i]) + " " + std::to_string(cloud.y[i]) + " " +
+      fail(name, "point " + std::to_string(i) + " has a coordinate " + util::kNotAFiniteFloat +
+                     " (" + std::to_string(cloud.x[i]) + " " + std::to_string(cloud.y[i]) + " " +
                      std::to_string(cloud.z[i]) + ")");
 }
 
@@ -35,7 +35,7 @@ std::size_t normalize_normals(PointCloud& c, const std::string& name) {
   for (std::size_t i = 0; i < c.size(); ++i) {
     const double nx = c.nx[i], ny = c.ny[i], nz = c.nz[i];
     if (!std::isfinite(nx) || !std::isfinite(ny) || !std::isfinite(nz))
-      fail(name, "point " + std::to_string(i) + " has a non-finite normal");
+      fail(name, "point " + std::to_string(i) + " has a normal " + util::kNotAFiniteFloat);
     const double length = std::sqrt(nx * nx + ny * ny + nz * nz);
     if (length < kMinNormalLength) continue;
     c.x[kept] = c.x[i], c.y[kept] = c.y[i], c.z[kept] = c.z[i];

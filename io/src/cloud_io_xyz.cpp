@@ -85,9 +85,9 @@ PointCloud parse_xyz_cloud(std::string_view text, const std::string& name,
                                   std::to_string(first_data_line) + ", found " +
                                   (n > 7 ? std::string("more than 7") : std::to_string(n)));
     }
-    for (int k = 0; k < 3; ++k)
-      if (!std::isfinite(values[k]) || std::abs(values[k]) > FLT_MAX)
-        quadrics::fail(where(), "non-finite coordinate");
+    for (int k = 0; k < columns; ++k)
+      if (const std::string why = util::float_range_problem(values[k]); !why.empty())
+        quadrics::fail(where(), (k < 3 ? "coordinate " : "normal component ") + why);
     cloud.x.push_back(util::narrow_to_float(values[0]));
     cloud.y.push_back(util::narrow_to_float(values[1]));
     cloud.z.push_back(util::narrow_to_float(values[2]));

@@ -48,10 +48,11 @@ void validate(const TriangleMesh& mesh, const std::string& name) {
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
     for (float c : mesh.vertices[i])
       if (!std::isfinite(c))
-        fail(name, "vertex " + std::to_string(i) + " has a non-finite coordinate");
+        fail(name, "vertex " + std::to_string(i) + " has a coordinate " + util::kNotAFiniteFloat);
   for (std::size_t i = 0; i < mesh.normals.size(); ++i)
     for (float c : mesh.normals[i])
-      if (!std::isfinite(c)) fail(name, "vertex " + std::to_string(i) + " has a non-finite normal");
+      if (!std::isfinite(c))
+        fail(name, "vertex " + std::to_string(i) + " has a normal " + util::kNotAFiniteFloat);
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (std::uint32_t v : mesh.triangles[t])
       if (v >= mesh.vertices.size())
@@ -165,6 +166,10 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
       if (!parse_number(words[k], v[k]))
         at("vertex " + std::to_string(i) + ": bad number '" + std::string(words[k].substr(0, 40)) +
            "'");
+    for (std::size_t k = 0; k < values; ++k)
+      if (const std::string why = util::float_range_problem(v[k]); !why.empty())
+        at("vertex " + std::to_string(i) + ": " + (k < 3 ? "coordinate " : "normal component ") +
+           why);
     mesh.vertices.push_back(
         {util::narrow_to_float(v[0]), util::narrow_to_float(v[1]), util::narrow_to_float(v[2])});
     if (keyword.normals)

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 
 #include "io/ply.hpp"
 #include "util/error.hpp"
+#include "util/text.hpp"
 
 namespace quadrics::mesh {
 namespace {
@@ -140,6 +142,19 @@ std::size_t pick_face(const SamplingTable& table, double u) {
   return i < n ? i : table.last_positive;
 }
 
+// A noise too large for floats (sigma 1e300) would write a cloud of infinities.
+void check_noisy_points_finite(const io::PointCloud& cloud, double sigma) {
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (!std::isfinite(cloud.x[i]) || !std::isfinite(cloud.y[i]) || !std::isfinite(cloud.z[i])) {
+      char sigma_text[32];
+      std::snprintf(sigma_text, sizeof sigma_text, "%g", sigma);
+      quadrics::fail("sample", std::string("the noise (sigma ") + sigma_text +
+                                   ", the noise fraction times the diagonal) moves point " +
+                                   std::to_string(i) +
+                                   " beyond float range: the noisy points must stay finite");
+    }
+}
+
 }  // namespace
 
 io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options,
@@ -172,14 +187,15 @@ io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& op
                         Vec3 p;
                         for (int k = 0; k < 3; ++k)
                           p[k] = f.a[k] + b * f.ab[k] + c * f.ac[k] + offset * f.normal[k];
-                        cloud.x[i] = static_cast<float>(p[0]);
-                        cloud.y[i] = static_cast<float>(p[1]);
-                        cloud.z[i] = static_cast<float>(p[2]);
+                        cloud.x[i] = util::narrow_to_float(p[0]);
+                        cloud.y[i] = util::narrow_to_float(p[1]);
+                        cloud.z[i] = util::narrow_to_float(p[2]);
                         cloud.nx[i] = f.normal[0];
                         cloud.ny[i] = f.normal[1];
                         cloud.nz[i] = f.normal[2];
                       }
                     });
+  check_noisy_points_finite(cloud, sigma);
   if (stats) *stats = table.stats;
   return cloud;
 }

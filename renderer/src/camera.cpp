@@ -53,10 +53,19 @@ CameraDesc orbit(const CameraDesc& camera, double degrees) {
 Camera::Camera(const CameraDesc& desc, int width, int height) : width_(width), height_(height) {
   if (!desc.eye || !desc.look_at) throw std::logic_error("Camera: eye and look_at must be set");
   eye_ = *desc.eye;
+  if (!eye_.allFinite()) fail("camera", "eye is not finite");
+  if (!desc.look_at->allFinite()) fail("camera", "look_at is not finite");
+  if (!desc.up.allFinite()) fail("camera", "up is not finite");
   forward_ = (*desc.look_at - eye_);
-  if (!(forward_.norm() > 0)) fail("camera", "eye and look_at coincide");
-  forward_.normalize();
-  right_ = forward_.cross(desc.up);
+  if (!forward_.allFinite())
+    fail("camera", "eye and look_at are too far apart (their difference overflows a double)");
+  // stableNorm: the plain norm squares the components, which overflows from about 1e154.
+  const double distance = forward_.stableNorm();
+  if (!(distance > 0)) fail("camera", "eye and look_at coincide");
+  forward_ /= distance;
+  const double up_length = desc.up.stableNorm();
+  if (!(up_length > 0)) fail("camera", "up is the zero vector");
+  right_ = forward_.cross(desc.up / up_length);
   if (right_.norm() < 1e-9) fail("camera", "up is parallel to the view direction");
   right_.normalize();
   up_ = right_.cross(forward_);

@@ -1,6 +1,7 @@
 // Scene JSON parser: every value is checked where it is read, and every message carries the
 // file and the JSON path of the offending value. Files named by the scene are resolved and
 // checked to exist here, so a wrong path is reported at its JSON path, before anything loads.
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -90,7 +91,10 @@ class Parser {
 
   double number(const Json& j, const std::string& path) const {
     if (!j.is_number()) fail(path, std::string("expected a number, got ") + type_name(j));
-    return j.get<double>();
+    const double v = j.get<double>();
+    // JSON has no NaN or infinity, but a literal beyond double range (1e999) parses to one.
+    if (!std::isfinite(v)) fail(path, "expected a finite number (beyond double range)");
+    return v;
   }
   double positive(const Json& j, const std::string& path) const {
     const double v = number(j, path);

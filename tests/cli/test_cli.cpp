@@ -454,6 +454,72 @@ TEST_F(CommandLine, VersionIsPrintedAndInTheHelp) {
   EXPECT_EQ(help.out.rfind(v.out.substr(0, v.out.size() - 1) + ":", 0), 0u) << help;
 }
 
+// A run of `n` or more digits in `text` (CLI11's own range checks printed DBL_MAX, 309 digits).
+bool has_digit_run(const std::string& text, std::size_t n) {
+  std::size_t run = 0;
+  for (const char ch : text) {
+    run = (ch >= '0' && ch <= '9') ? run + 1 : 0;
+    if (run >= n) return true;
+  }
+  return false;
+}
+
+// Every floating-point option refuses NaN and infinities by name, through one validator. Several
+// used to accept NaN (CLI11's ranges compare false both ways): `render --error nan`, `--fov nan`,
+// `--eye nan,0,0` (then reported as "eye and look_at coincide"), `compare --max-holes nan`...
+TEST_F(CommandLine, EveryFloatOptionRefusesNanAndInfinity) {
+  const std::string mesh = square_mesh();
+  const std::string cloud = write("c.xyz", sphere_xyz(50, true));
+  const std::string model = write("not_read.qsm", "");
+  const std::vector<std::vector<std::string>> cases = {
+      {"sample", mesh, "-n", "10", "-o", "s.ply", "--noise", "@"},
+      {"normals", cloud, "-o", "n.ply", "--orient-toward", "0,@,0"},
+      {"reconstruct", cloud, "-o", "m.qsm", "--error", "@"},
+      {"reconstruct", cloud, "-o", "m.qsm", "--alpha", "@"},
+      {"info", model, "--levels", "0.1,@"},
+      {"mesh", model, "-o", "m.off", "--error", "@"},
+      {"mesh", model, "-o", "m.off", "--blend-margin", "@"},
+      {"render", mesh, "-o", "r.png", "--error", "@"},
+      {"render", mesh, "-o", "r.png", "--fov", "@"},
+      {"render", mesh, "-o", "r.png", "--eye", "@,0,0"},
+      {"render", mesh, "-o", "r.png", "--look-at", "0,0,@"},
+      {"render", mesh, "-o", "r.png", "--up", "@,1,0"},
+      {"render", mesh, "-o", "r.png", "--ao-distance", "@"},
+      {"render", mesh, "-o", "r.png", "--blend-margin", "@"},
+      {"compare", mesh, mesh, "--max-holes", "@"},
+      {"compare", mesh, mesh, "--min-psnr", "@"},
+  };
+  for (const char* bad : {"nan", "inf", "-inf", "1e999"})
+    for (std::vector<std::string> args : cases) {
+      std::string option;
+      for (std::string& a : args) {
+        if (a.rfind("--", 0) == 0) option = a;
+        if (const auto at = a.find('@'); at != std::string::npos) a.replace(at, 1, bad);
+      }
+      const Outcome r = run(args);
+      EXPECT_TRUE(FailedNaming(r, option + ": expected ")) << bad << "\n" << r;
+      EXPECT_TRUE(contains(r.err, std::string(", got ") + bad)) << r;
+    }
+}
+
+// Ranges are stated plainly: no 309-digit DBL_MAX in refusals or help (CLI11's PositiveNumber
+// and NonNegativeNumber printed it).
+TEST_F(CommandLine, RangesArePrintedWithoutDblMaxDigits) {
+  const std::string mesh = square_mesh();
+  const Outcome samples = run({"distance", mesh, mesh, "--samples", "0"});
+  EXPECT_TRUE(FailedNaming(samples, "--samples: expected a count > 0, got 0")) << samples;
+  const Outcome alpha = run({"reconstruct", mesh, "-o", "m.qsm", "--alpha", "0"});
+  EXPECT_TRUE(FailedNaming(alpha, "--alpha: expected a finite number > 0, got 0")) << alpha;
+  const Outcome holes = run({"compare", mesh, mesh, "--max-holes", "-1"});
+  EXPECT_TRUE(FailedNaming(holes, "--max-holes: expected a finite number >= 0, got -1")) << holes;
+  for (const char* sub :
+       {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare", "distance"}) {
+    const Outcome help = run({sub, "--help"});
+    EXPECT_FALSE(has_digit_run(help.out, 20)) << help;
+  }
+  EXPECT_FALSE(has_digit_run(samples.err + alpha.err + holes.err, 20));
+}
+
 // `SUB --help` exits 0 and documents every option (README: "Every subcommand documents every
 // option in quadrics SUBCOMMAND --help").
 struct HelpCase {
@@ -562,6 +628,21 @@ TEST_F(Sample, MeshWithoutAreaFailsNamingTheFile) {
 
 TEST_F(Sample, ZeroCountFailsNamingTheOption) {
   EXPECT_TRUE(FailedNaming(run({"sample", bunny(), "-n", "0", "-o", path("s.ply")}), "--count"));
+}
+
+// A finite noise too large for floats is refused (it wrote a cloud of infinities with exit 0).
+TEST_F(Sample, NoiseBeyondFloatRangeFailsAndWritesNothing) {
+  const Outcome r = run({"sample", bunny(), "-n", "100", "--noise", "1e300", "-o", path("s.ply")});
+  EXPECT_TRUE(FailedNaming(r, "beyond float range: the noisy points must stay finite")) << r;
+  EXPECT_TRUE(contains(r.err, "bunny00.off: sample: the noise (sigma ")) << r;
+  EXPECT_FALSE(exists("s.ply"));
+}
+
+// A coordinate too large for a float is not called "non-finite".
+TEST_F(Sample, CoordinateBeyondFloatRangeIsCalledThat) {
+  const std::string big = write("big.off", "OFF\n3 1 0\n0 0 0\n1e39 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_TRUE(FailedNaming(run({"sample", big, "-n", "10", "-o", path("s.ply")}),
+                           "big.off: line 4: vertex 1: coordinate 1e+39 is beyond float range"));
 }
 
 TEST_F(Sample, UnknownOutputFormatFailsNamingTheFile) {
@@ -978,6 +1059,31 @@ TEST_F(Render, ZeroUpVectorFailsNamingTheOption) {
                            "--up"));
 }
 
+// Camera errors name where the camera came from: the options that set it, or the scene file.
+// A NaN eye was "eye and look_at coincide", and an eye beyond double range from look_at too.
+TEST_F(Render, DegenerateCamerasFailNamingTheirSource) {
+  const std::string mesh = square_mesh();
+  const std::vector<std::string> small = {"--width", "8", "--height", "8", "-q"};
+  auto render = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {"render", mesh, "-o", path("r.png")});
+    args.insert(args.end(), small.begin(), small.end());
+    return run(args);
+  };
+  EXPECT_TRUE(FailedNaming(render({"--eye", "1e308,1e308,1e308", "--look-at", "-1e308,0,0"}),
+                           "--eye, --look-at: camera: eye and look_at are too far apart"));
+  EXPECT_TRUE(FailedNaming(render({"--eye", "1,2,3", "--look-at", "1,2,3"}),
+                           "--eye, --look-at: camera: eye and look_at coincide"));
+  EXPECT_TRUE(FailedNaming(render({"--eye", "0,5,0", "--look-at", "0,0,0"}),
+                           "--eye, --look-at: camera: up is parallel to the view direction"));
+  const std::string scene = write("top.json",
+                                  "{\"camera\": {\"eye\": [0, 5, 0], \"look_at\": [0, 0, 0]},"
+                                  " \"objects\": [{\"type\": \"sphere\", \"radius\": 1}]}");
+  const Outcome r =
+      run({"render", scene, "-o", path("r.png"), "--width", "8", "--height", "8", "-q"});
+  EXPECT_TRUE(FailedNaming(r, "top.json: camera: up is parallel to the view direction")) << r;
+  EXPECT_FALSE(exists("r.png"));
+}
+
 // ---- compare --------------------------------------------------------------------------------
 
 TEST_F(Compare, ImageWithItselfPassesStrictThresholds) {
@@ -1080,6 +1186,17 @@ TEST_F(Distance, BetweenParallelSquaresIsTheirGap) {
   EXPECT_NEAR(number_after(r.out, "reference diagonal:"), std::sqrt(2.0), 1e-5) << r;
   EXPECT_NEAR(number_after(r.out, "chamfer mean:"), expected, 1e-4) << r;
   EXPECT_NEAR(number_after(r.out, "hausdorff:"), expected, 1e-4) << r;
+}
+
+// The sampler's and the distance index's errors name the mesh (they said "sample: the mesh has no
+// area" and "mesh distance: the mesh has no triangles").
+TEST_F(Distance, DegenerateMeshFailsNamingTheFile) {
+  const std::string ok = square_mesh();
+  const std::string line = write("line.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
+  const std::string points = write("points.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n");
+  EXPECT_TRUE(FailedNaming(run({"distance", line, ok}), "line.off: sample: "));
+  EXPECT_TRUE(FailedNaming(run({"distance", ok, line}), "line.off: sample: "));
+  EXPECT_TRUE(FailedNaming(run({"distance", ok, points}), "points.off: mesh distance: "));
 }
 
 TEST_F(Distance, TruncatedMeshFailsNamingTheFile) {

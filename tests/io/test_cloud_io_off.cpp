@@ -63,7 +63,9 @@ TEST(OffCloudErrors, BadInput) {
   EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "x.off"),
                         "face 0: vertex index 3 out of range (3 vertices)");
   EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 0 0\n0 0 0\n1 nan 0\n0 1 0\n", "x.off"),
-                        "vertex 1 has a non-finite coordinate");
+                        "x.off: line 4: vertex 1: coordinate nan is not finite");
+  EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n3 0 0\n0 0 0\n1 -1e39 0\n0 1 0\n", "x.off"),
+                        "x.off: line 4: vertex 1: coordinate -1e+39 is beyond float range");
   EXPECT_ERROR_CONTAINS(io::parse_off_cloud("OFF\n0 0 0\n", "x.off"),
                         "x.off: mesh has no vertices");
   EXPECT_ERROR_CONTAINS(io::parse_off_cloud("PFF\n", "x.off"), "x.off: not an OFF file");

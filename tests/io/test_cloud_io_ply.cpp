@@ -301,14 +301,14 @@ TEST(PlyCloudErrors, NonFiniteCoordinates) {
   EXPECT_ERROR_CONTAINS(
       io::parse_ply_cloud(
           float_cloud_header(io::ply::Encoding::ascii, "3") + "1 2 3\n4 nan 6\n7 8 9\n", "x.ply"),
-      "x.ply: point 1 has a non-finite coordinate");
+      "x.ply: point 1 has a coordinate infinite, NaN or beyond float range");
   for (io::ply::Encoding encoding :
        {io::ply::Encoding::binary_little_endian, io::ply::Encoding::binary_big_endian}) {
     PlyBody b(encoding);
     b.put("float", 1), b.put("float", 2), b.put("float", 3);
     b.put("float", std::numeric_limits<float>::infinity()), b.put("float", 2), b.put("float", 3);
     EXPECT_ERROR_CONTAINS(io::parse_ply_cloud(float_cloud_header(encoding, "2") + b.bytes, "x.ply"),
-                          "point 1 has a non-finite coordinate");
+                          "point 1 has a coordinate infinite, NaN or beyond float range");
   }
   // A double beyond float's range is infinite once stored.
   EXPECT_ERROR_CONTAINS(
@@ -316,14 +316,14 @@ TEST(PlyCloudErrors, NonFiniteCoordinates) {
           "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
           "property double z\nend_header\n1 2 3\n1e300 0 0\n",
           "x.ply"),
-      "point 1 has a non-finite coordinate");
+      "point 1 has a coordinate infinite, NaN or beyond float range");
   EXPECT_ERROR_CONTAINS(
       io::parse_ply_cloud(
           "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
           "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
           "end_header\n1 2 3 0 0 1\n2 2 2 inf 0 0\n",
           "x.ply"),
-      "point 1 has a non-finite normal");
+      "point 1 has a normal infinite, NaN or beyond float range");
 }
 
 std::string normals_cloud(const std::vector<std::array<float, 6>>& points) {

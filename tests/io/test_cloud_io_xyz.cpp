@@ -53,13 +53,15 @@ TEST(XyzCloudErrors, ColumnsNumbersAndValues) {
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n1 2 x3\n", "x.xyz"),
                         "x.xyz:2: bad number 'x3'");
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n1 inf 3\n", "x.xyz"),
-                        "x.xyz:2: non-finite coordinate");
+                        "x.xyz:2: coordinate inf is not finite");
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\nnan 2 3\n", "x.xyz"),
-                        "x.xyz:2: non-finite coordinate");
+                        "x.xyz:2: coordinate nan is not finite");
+  // Finite, but too large for a float: not called non-finite.
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3\n1e39 2 3\n", "x.xyz"),
-                        "x.xyz:2: non-finite coordinate");
+                        "x.xyz:2: coordinate 1e+39 is beyond float range (magnitude at most "
+                        "3.40282e+38)");
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 2 3 nan 0 0\n", "x.xyz"),
-                        "x.xyz: point 0 has a non-finite normal");
+                        "x.xyz:1: normal component nan is not finite");
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("# only comments\n\n", "x.xyz"), "x.xyz: empty cloud");
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("", "x.xyz"), "x.xyz: empty cloud");
   EXPECT_ERROR_CONTAINS(io::parse_xyz_cloud("1 1 1\n1 1 1\n", "x.xyz"),

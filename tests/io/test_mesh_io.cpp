@@ -107,7 +107,7 @@ TEST(MeshIoErrors, BadInput) {
       "f.ply: face 0: vertex index 7 out of range (3 vertices)");
   EXPECT_ERROR_CONTAINS(
       io::parse_mesh("v 0 0 0\nv 1 0 0\nv 1e39 1 0\nf 1 2 3\n", io::MeshFormat::obj, "n.obj"),
-      "n.obj: vertex 2 has a non-finite coordinate");
+      "n.obj: vertex 2 has a coordinate infinite, NaN or beyond float range");
   EXPECT_ERROR_CONTAINS(
       io::parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", io::MeshFormat::obj, "i.obj"),
       "i.obj");

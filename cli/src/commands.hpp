@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "quadric_core/model.hpp"
+#include "quadric_core/surface_check.hpp"
 #include "util/error.hpp"
 
 // Each subcommand lives in its own file and registers itself here. Callbacks throw
@@ -85,6 +87,18 @@ auto naming_file(const std::string& file, Step&& step) -> decltype(step()) {
   } catch (const std::runtime_error& e) {
     fail(file, e.what());
   }
+}
+
+// info, mesh and render of a model whose cut at `level` has no zero inside any cell (e.g.
+// `reconstruct --max-depth 0` of a shape no single quadric fits) say so, instead of printing a
+// function count and writing a blank image or an empty mesh without a word.
+inline void warn_if_no_surface(const core::Model& model, double level, const std::string& file) {
+  if (core::any_cell_has_surface(model.cells(level))) return;
+  std::fprintf(stderr,
+               "quadrics: warning: %s: the model has no surface inside its box: no function of "
+               "the cut at error %g is zero inside its cell (it renders blank and meshes to "
+               "nothing; reconstruct with a larger --max-depth or a smaller --error)\n",
+               file.c_str(), level);
 }
 
 // render and compare (render_command.cpp, compare_command.cpp) are linked into the helper

@@ -43,7 +43,9 @@ void run(const CompareArgs& args) {
                 r.max_normal_angle, r.normal_pixels);
   else
     std::printf("normal angle: n/a (both images need N.x N.y N.z channels, e.g. EXR renders)\n");
-  std::printf("psnr: %.3f dB\n", r.psnr);
+  std::printf(
+      "psnr: %.3f dB (%s)\n", r.psnr,
+      r.display_colours ? "sRGB colour over the background, as PNG holds it" : "linear colour");
 
   std::string failures;
   auto over = [&](const char* what, double value, const std::optional<double>& limit) {

@@ -92,6 +92,7 @@ void run_info(const InfoArgs& args) {
   const auto bytes = std::filesystem::file_size(args.model);
   const TreeSummary s = summarize(m);
   const core::CutCounts full = m.counts();
+  warn_if_no_surface(m, m.options.error, args.model);
   const core::ReconstructOptions& o = m.options;
   std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(),
               core::qsm_format::kVersion, std::uintmax_t(bytes));

@@ -31,6 +31,7 @@ void run_mesh(const MeshArgs& args) {
   mesh::PolygonizeOptions options = args.options;
   options.blend = !args.no_blend;
   const double level = args.error.value_or(model.options.error);
+  warn_if_no_surface(model, level, args.model);
   const io::TriangleMesh mesh = polygonize_model(model, level, options);
   write_mesh(args.output, mesh);
   const double seconds =

@@ -128,6 +128,10 @@ void run(const RenderArgs& a) {
   wo.blend_margin = a.blend_margin;
   wo.up = scene.camera.up;
   const renderer::World world = load_world(scene, wo);
+  for (const renderer::Prototype& p : world.prototypes)
+    if (p.model)
+      warn_if_no_surface(*p.model, p.error.value_or(p.model->options.error),
+                         p.path.empty() ? world.name : world.name + ": " + p.path);
   const Box3 framing = a.frame.empty() ? world.bounds : renderer::file_bounds(a.frame, a.error);
   const double aspect = double(scene.image.width) / scene.image.height;
   const renderer::CameraDesc base = frame_bounds(scene.camera, framing, aspect);

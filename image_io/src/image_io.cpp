@@ -36,13 +36,20 @@ void encode_and_write(const std::filesystem::path& path, const OIIO::ImageSpec& 
 // Every AOV as one float channel, interleaved per pixel as OpenImageIO takes it; zip is lossless,
 // so `compare` reads back exactly what was rendered. alpha_channel and z_channel tell readers
 // which channels are coverage and depth.
-void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& fb) {
+// The background goes into the header (kBackgroundAttribute), so `compare` can composite the
+// EXR's colour over it like the PNG of the same render.
+constexpr const char* kBackgroundAttribute = "quadrics:background";
+
+void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& fb,
+               const Vec3& background) {
   constexpr int kChannels = 10;
   OIIO::ImageSpec spec(fb.width, fb.height, kChannels, OIIO::TypeDesc::FLOAT);
   spec.channelnames = {"R", "G", "B", "A", "N.x", "N.y", "N.z", "Z", "cell", "kind"};
   spec.alpha_channel = 3;
   spec.z_channel = 7;
   spec.attribute("compression", "zip");
+  const float bg[3] = {float(background[0]), float(background[1]), float(background[2])};
+  spec.attribute(kBackgroundAttribute, OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 3), bg);
   std::vector<float> data(fb.pixels() * kChannels);
   for (std::size_t i = 0; i < fb.pixels(); ++i) {
     float* d = &data[i * kChannels];
@@ -76,7 +83,7 @@ void write_image(const std::filesystem::path& path, const renderer::Framebuffer&
                  const Vec3& background) {
   renderer::check_image_path(path);
   const std::string ext = util::lower_extension(path);
-  if (ext == ".exr") return write_exr(path, fb);
+  if (ext == ".exr") return write_exr(path, fb, background);
   if (ext == ".png") return write_8bit(path, fb, background, false);
   if (ext == ".jpg" || ext == ".jpeg") return write_8bit(path, fb, background, true);
   fail(path.string(), "unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
@@ -107,6 +114,11 @@ renderer::ImageFile read_image(const std::filesystem::path& path) {
   f.has_alpha = a >= 0;
   f.has_normal = nx >= 0 && ny >= 0 && nz >= 0;
   f.has_aovs = z >= 0 && cell >= 0 && kind >= 0;
+  // Integer formats (PNG, JPEG) hold display colour; float ones (EXR) linear colour.
+  f.display_encoded = !spec.format.is_floating_point();
+  float bg[3];
+  if (spec.getattribute(kBackgroundAttribute, OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 3), bg))
+    f.background = Vec3(bg[0], bg[1], bg[2]);
   for (std::size_t i = 0; i < f.fb.pixels(); ++i) {
     const float* p = &data[i * std::size_t(nch)];
     f.fb.rgb[3 * i] = p[r], f.fb.rgb[3 * i + 1] = p[g], f.fb.rgb[3 * i + 2] = p[b];

@@ -61,7 +61,9 @@ class HeaderParser {
         header.encoding = parse_format(words);
         have_format = true;
       } else if (keyword == "element") {
-        header.elements.push_back(parse_element(words));
+        Element element = parse_element(words);
+        if (header.find_element(element.name)) fail("duplicate element '" + element.name + "'");
+        header.elements.push_back(std::move(element));
       } else if (keyword == "property") {
         if (header.elements.empty()) fail("property before any element");
         add_property(header.elements.back(), words);
@@ -129,6 +131,10 @@ class HeaderParser {
       if (!type) unsupported(words[1], property.name);
       property.type = *type;
     }
+    // Readers take the first property of a name: a second one would be silently ignored.
+    for (const Property& p : element.properties)
+      if (p.name == property.name)
+        fail("duplicate property '" + property.name + "' in element '" + element.name + "'");
     element.properties.push_back(std::move(property));
   }
 

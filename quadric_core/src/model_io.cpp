@@ -181,6 +181,10 @@ void validate_nodes(const Model& m, const Validator& v) {
     if (!(node.error >= 0)) v.fail(name + " error is negative");
     v.finite(node.split, name + " split");
   }
+  // Depths follow the tree (the root 0, each child its parent's + 1) and stay within the
+  // model's --max-depth: the tracers and the mesher size their per-depth state by them.
+  if (m.nodes[0].depth != 0)
+    v.fail("node 0 (the root) has depth " + std::to_string(m.nodes[0].depth) + ", expected 0");
   std::vector<std::uint8_t> has_parent(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const TreeNode& node = m.nodes[i];
@@ -195,6 +199,12 @@ void validate_nodes(const Model& m, const Validator& v) {
       has_parent[c] = 1;
       if (!node.box().contains(m.nodes[c].box()))
         v.fail(node_name(c) + " box is outside its parent " + name);
+      if (m.nodes[c].depth != node.depth + 1)
+        v.fail(node_name(c) + " has depth " + std::to_string(m.nodes[c].depth) + ", expected " +
+               std::to_string(node.depth + 1) + " (its parent " + name + "'s + 1)");
+      if (m.nodes[c].depth > m.options.max_depth)
+        v.fail(node_name(c) + " has depth " + std::to_string(m.nodes[c].depth) +
+               ", beyond the model's --max-depth " + std::to_string(m.options.max_depth));
     }
   }
   for (std::size_t i = 1; i < n; ++i)

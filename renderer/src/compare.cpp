@@ -11,6 +11,19 @@
 
 namespace quadrics::renderer {
 
+namespace {
+
+// Channel c of pixel i in [0, 1]. With `as_display`, a linear EXR value is composited over its
+// background and sRGB encoded, as the render's PNG holds it: so an EXR and a PNG of one render
+// compare in one colour space (they gave 2.7 dB, linear against encoded).
+float colour(const ImageFile& f, std::size_t i, int c, bool as_display) {
+  const float v = f.fb.rgb[3 * i + std::size_t(c)];
+  if (!as_display || f.display_encoded) return std::clamp(v, 0.f, 1.f);
+  return srgb_encode(v + (1 - f.fb.alpha[i]) * float(f.background[c]));
+}
+
+}  // namespace
+
 // A pixel is covered when at least half its samples hit (alpha >= 0.5). Normal angles are taken
 // where both cover and both normals are of length >= 0.5 (a pixel whose samples' normals cancel
 // has none). Color is clamped to [0, 1], the range whose peak of 1 PSNR assumes (EXR holds more).
@@ -23,11 +36,11 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
   r.pixels = a.fb.pixels();
   r.has_coverage = a.has_alpha && b.has_alpha;
   r.has_normals = a.has_normal && b.has_normal;
+  r.display_colours = a.display_encoded || b.display_encoded;
   double squared = 0, angle_sum = 0;
   for (std::size_t i = 0; i < r.pixels; ++i) {
     for (int c = 0; c < 3; ++c) {
-      const auto k = 3 * i + std::size_t(c);
-      const double d = std::clamp(a.fb.rgb[k], 0.f, 1.f) - std::clamp(b.fb.rgb[k], 0.f, 1.f);
+      const double d = colour(a, i, c, r.display_colours) - colour(b, i, c, r.display_colours);
       squared += d * d;
     }
     if (!r.has_coverage) continue;

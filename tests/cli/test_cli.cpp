@@ -811,6 +811,28 @@ TEST_F(Info, SphereModelHasOneGeneralFunction) {
   EXPECT_TRUE(contains(r.out, "functions   1 (1 general, 0 bivariate)")) << r;
 }
 
+// A cut with no zero inside any cell (the bunny at --max-depth 0: one quadric, positive over the
+// root box) is reported by info, mesh and render; they printed "1 functions" and wrote an empty
+// mesh and a blank image without a word.
+TEST_F(Info, ModelWithoutSurfaceInItsBoxIsReported) {
+  const std::string cloud = bunny_cloud();
+  must({"reconstruct", cloud, "-o", path("d0.qsm"), "--max-depth", "0", "--no-progress"});
+  const std::string warning = path("d0.qsm") + ": the model has no surface inside its box";
+  const Outcome info = run({"info", path("d0.qsm")});
+  EXPECT_EQ(info.status, 0) << info;
+  EXPECT_TRUE(contains(info.err, "quadrics: warning: " + warning)) << info;
+  const Outcome mesh = run({"mesh", path("d0.qsm"), "-o", path("d0.off"), "--resolution", "16"});
+  EXPECT_TRUE(contains(mesh.err, warning)) << mesh;
+  EXPECT_TRUE(contains(mesh.out, "0 triangles")) << mesh;
+  const Outcome render = run(
+      {"render", path("d0.qsm"), "-o", path("d0.png"), "--width", "16", "--height", "12", "-q"});
+  EXPECT_TRUE(contains(render.err, warning)) << render;
+  // A model with a surface gets no warning.
+  const Outcome sphere = run({"info", sphere_model()});
+  EXPECT_TRUE(Succeeded(sphere)) << sphere;
+  EXPECT_FALSE(contains(sphere.err, "warning")) << sphere;
+}
+
 TEST_F(Info, GarbageFileFailsNamingTheFile) {
   const std::string model = write("garbage.qsm", "this is not a model\n");
   EXPECT_TRUE(FailedNaming(run({"info", model}), "garbage.qsm: not a .qsm model"));
@@ -1108,6 +1130,21 @@ TEST_F(Compare, ImageWithItselfHasZeroNormalAngle) {
 }
 
 // A wider field of view shrinks the torus: holes, a lower PSNR and a large normal angle.
+// An EXR and a PNG of one render compare in one colour space (the EXR composited over its
+// background and sRGB encoded): only the PNG's 8-bit rounding differs. It gave 2.7 dB, linear
+// colour against encoded.
+TEST_F(Compare, ExrAndPngOfOneRenderAgree) {
+  const std::string model = sphere_model();
+  for (const char* out : {"r.exr", "r.png"})
+    must({"render", model, "-o", path(out), "--width", "64", "--height", "48", "-q"});
+  for (const auto& [a, b] : {std::pair{"r.exr", "r.png"}, std::pair{"r.png", "r.exr"}}) {
+    const Outcome r = run({"compare", path(a), path(b), "--min-psnr", "45"});
+    EXPECT_TRUE(Succeeded(r)) << r;
+    EXPECT_TRUE(contains(r.out, "(sRGB colour over the background, as PNG holds it)")) << r;
+    EXPECT_GT(number_after(r.out, "psnr: "), 45) << r;
+  }
+}
+
 TEST_F(Compare, DifferentRenderFailsNamingEachThreshold) {
   const std::string model = torus_model();
   for (const char* fov : {"40", "60"})

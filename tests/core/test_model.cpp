@@ -420,6 +420,13 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
        "has two parents"},
       {"orphan", [&](auto& b) { put32(b, node(4, 176), 0); }, "node 7 is not reachable"},
       {"split axis", [&](auto& b) { b[node(0, 180)] = std::byte(3); }, "node 0 splits axis 3"},
+      // Depths follow the tree and the model's --max-depth (depth 200 used to load).
+      {"depth 200", [&](auto& b) { b[node(7, 181)] = std::byte(200); },
+       "corrupt: node 7 has depth 200, expected 3 (its parent node 4's + 1)"},
+      {"root depth", [&](auto& b) { b[node(0, 181)] = std::byte(1); },
+       "corrupt: node 0 (the root) has depth 1, expected 0"},
+      {"max depth", [](auto& b) { put32(b, 92, 2); },
+       "corrupt: node 7 has depth 3, beyond the model's --max-depth 2"},
       {"split NaN", [&](auto& b) { put_f64(b, node(0, 184), kNaN); }, "node 0 split"},
       {"leaf NaN", [&](auto& b) { put_f64(b, leaf(1, 80), kNaN); }, "leaf 1 quadric"},
       // A leaf record must repeat its node bit for bit: any field that differs is refused.

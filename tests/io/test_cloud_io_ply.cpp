@@ -297,6 +297,23 @@ TEST(PlyCloudErrors, UnsupportedPropertyType) {
                         "list count type 'float' of 'vertex_indices' is not an integer type");
 }
 
+// A property or element named twice was accepted silently: readers took the first and ignored
+// the second.
+TEST(PlyCloudErrors, DuplicatePropertyOrElementIsRefusedByName) {
+  EXPECT_ERROR_CONTAINS(
+      io::parse_ply_cloud("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                          "property float y\nproperty float z\nproperty float x\nend_header\n"
+                          "1 2 3 4\n",
+                          "two.ply"),
+      "two.ply: PLY header line 7: duplicate property 'x' in element 'vertex'");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_ply_cloud("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                          "property float y\nproperty float z\nelement vertex 1\n"
+                          "property float x\nend_header\n1 2 3\n4\n",
+                          "two.ply"),
+      "two.ply: PLY header line 7: duplicate element 'vertex'");
+}
+
 TEST(PlyCloudErrors, NonFiniteCoordinates) {
   EXPECT_ERROR_CONTAINS(
       io::parse_ply_cloud(

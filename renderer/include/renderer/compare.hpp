@@ -16,6 +16,9 @@ struct CompareResult {
   std::size_t normal_pixels = 0;                       // covered in both, with a normal in both
   double mean_normal_angle = 0, max_normal_angle = 0;  // degrees
   double psnr = 0;  // dB over R, G, B clamped to [0, 1]; +inf when identical
+  // The colour space PSNR is measured in: sRGB-encoded colour over the background when either
+  // image is a PNG/JPEG (an EXR is converted to it), else the EXRs' linear colour.
+  bool display_colours = false;
 };
 
 // Throws quadrics::Error if the sizes differ.

@@ -34,6 +34,11 @@ struct ImageFile {
   bool has_alpha = false;
   bool has_normal = false;
   bool has_aovs = false;  // Z, cell, kind
+  // Colour as PNG and JPEG hold it: composited over the background and sRGB encoded. False for
+  // EXR (float channels): linear, premultiplied by coverage, to be composited over `background`
+  // (the render's, from the file's metadata, else the scene default).
+  bool display_encoded = false;
+  Vec3 background = ImageDesc{}.background;
 };
 // sRGB transfer function (IEC 61966-2-1), linear -> encoded, both in [0, 1].
 float srgb_encode(float linear);

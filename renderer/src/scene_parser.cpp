@@ -1,7 +1,6 @@
 // Scene JSON parser: every value is checked where it is read, and every message carries the
 // file and the JSON path of the offending value. Files named by the scene are resolved and
 // checked to exist here, so a wrong path is reported at its JSON path, before anything loads.
-#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -91,10 +90,7 @@ class Parser {
 
   double number(const Json& j, const std::string& path) const {
     if (!j.is_number()) fail(path, std::string("expected a number, got ") + type_name(j));
-    const double v = j.get<double>();
-    // JSON has no NaN or infinity, but a literal beyond double range (1e999) parses to one.
-    if (!std::isfinite(v)) fail(path, "expected a finite number (beyond double range)");
-    return v;
+    return j.get<double>();
   }
   double positive(const Json& j, const std::string& path) const {
     const double v = number(j, path);
@@ -446,11 +442,13 @@ SceneDesc parse_scene(std::string_view text, const std::string& name,
   Json j;
   try {
     j = Json::parse(text.begin(), text.end());
-  } catch (const Json::parse_error& e) {
-    // nlohmann's message reads "[json.exception.parse_error.101] parse error at line 3, ...".
+  } catch (const Json::exception& e) {
+    // nlohmann's message reads "[json.exception.parse_error.101] parse error at line 3, ..."; a
+    // number beyond double range (1e999) is its out_of_range.406 "number overflow parsing
+    // '1e999'", which escaped unnamed (the fuzzer found it).
     std::string what = e.what();
-    const auto pos = what.find("parse error");
-    fail(name, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+    const auto pos = what.find("] ");
+    fail(name, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
   return Parser(name, base_dir).scene(j);
 }

@@ -7,8 +7,8 @@ top=$(cd "$(dirname "$0")/../.." && pwd)
 build="$top/build-fuzz"
 CXX=clang++ cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADRICS_FUZZ=ON \
   -DQUADRICS_BUILD_BENCH=OFF >/dev/null
-cmake --build "$build" -j"$(nproc)" --target fuzz_ply fuzz_xyz fuzz_model
-for f in fuzz_ply fuzz_xyz fuzz_model; do
+cmake --build "$build" -j"$(nproc)" --target fuzz_ply fuzz_xyz fuzz_model fuzz_off fuzz_scene
+for f in fuzz_ply fuzz_xyz fuzz_model fuzz_off fuzz_scene; do
   corpus="$build/corpus-run/$f"
   rm -rf "$corpus"; mkdir -p "$corpus"
   cp "$top/tests/fuzz/corpus/${f#fuzz_}/"* "$corpus/" 2>/dev/null || true

@@ -109,6 +109,9 @@ TEST_F(SceneParser, InstancesComposeOuterPlacementAndObjectTransforms) {
 
 TEST_F(SceneParser, RejectsMalformedScenes) {
   expect_error_prefix("{\"objects\": [", "x.json: invalid JSON: parse error");
+  // A number beyond double range is nlohmann's out_of_range, which escaped unnamed (fuzz_scene).
+  expect_error_prefix("{\"objects\": [], \"ambient\": 1e999}",
+                      "x.json: invalid JSON: number overflow parsing '1e999'");
   expect_error("[]", "x.json: expected an object, got an array");
   expect_error("{}", "x.json: missing \"objects\"");
   expect_error(R"({"objects": []})", "x.json: objects: no objects");

@@ -43,7 +43,9 @@ void run(const CompareArgs& args) {
                 r.max_normal_angle, r.normal_pixels);
   else
     std::printf("normal angle: n/a (both images need N.x N.y N.z channels, e.g. EXR renders)\n");
-  std::printf("psnr: %.3f dB\n", r.psnr);
+  std::printf(
+      "psnr: %.3f dB (%s)\n", r.psnr,
+      r.display_colours ? "sRGB colour over the background, as PNG holds it" : "linear colour");
 
   std::string failures;
   auto over = [&](const char* what, double value, const std::optional<double>& limit) {
@@ -81,17 +83,18 @@ void add_compare_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--max-holes", args->max_holes,
                   "Fail if holes (covered in B only) exceed this fraction of B's covered pixels")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--max-extras", args->max_extras,
                   "Fail if extras (covered in A only) exceed this fraction of B's covered pixels")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--max-disagreement", args->max_disagreement,
                   "Fail if holes + extras exceed this fraction")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--max-normal-angle", args->max_normal_angle,
                   "Fail if the mean normal angle exceeds DEG degrees")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--min-psnr", args->min_psnr, "Fail if the color PSNR is below DB");
+      ->check(non_negative_number());
+  cmd->add_option("--min-psnr", args->min_psnr, "Fail if the color PSNR is below DB")
+      ->check(finite_number());
   cmd->callback([args] { run(*args); });
 }
 

@@ -92,6 +92,7 @@ void run_info(const InfoArgs& args) {
   const auto bytes = std::filesystem::file_size(args.model);
   const TreeSummary s = summarize(m);
   const core::CutCounts full = m.counts();
+  warn_if_no_surface(m, m.options.error, args.model);
   const core::ReconstructOptions& o = m.options;
   std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(),
               core::qsm_format::kVersion, std::uintmax_t(bytes));
@@ -144,7 +145,8 @@ void add_info_command(CLI::App& app) {
                   "Comma-separated error levels, fractions of the bounding-box diagonal "
                   "(default: 0.3,0.2,0.1,0.05,0.025,0.013,0.005,0.003,0.001 and the model's "
                   "own --error)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(non_negative_number());
   sub->callback([args] { run_info(*args); });
 }
 

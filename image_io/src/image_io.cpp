@@ -1,5 +1,6 @@
 // Framebuffers to image files and back through OpenImageIO (framebuffer.hpp lists the channels
 // of each format). Every failure names the file, with OpenImageIO's own explanation.
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -7,22 +8,48 @@
 #include <limits>
 
 #include "image_io/image_io.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 
 namespace quadrics::image_io {
 namespace {
 
+// Encodes in memory (OpenImageIO's vector proxy), then writes the bytes through the one atomic
+// writer: a full disk fails there, checked, and never leaves a truncated image behind. The format
+// follows the path's extension.
+void encode_and_write(const std::filesystem::path& path, const OIIO::ImageSpec& spec,
+                      OIIO::TypeDesc type, const void* pixels) {
+  OIIO::Filesystem::IOVecOutput memory;
+  auto out = OIIO::ImageOutput::create(path.string(), &memory);
+  if (!out) fail(path.string(), "cannot write image: " + OIIO::geterror());
+  if (!out->supports("ioproxy"))
+    fail(path.string(),
+         std::string("cannot write image: ") + out->format_name() + " cannot be encoded in memory");
+  if (!out->open(path.string(), spec) || !out->write_image(type, pixels) || !out->close())
+    fail(path.string(), out->geterror());
+  const std::vector<unsigned char>& bytes = memory.buffer();
+  util::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
 // Every AOV as one float channel, interleaved per pixel as OpenImageIO takes it; zip is lossless,
 // so `compare` reads back exactly what was rendered. alpha_channel and z_channel tell readers
 // which channels are coverage and depth.
-void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& fb) {
+// The background goes into the header (kBackgroundAttribute), so `compare` can composite the
+// EXR's colour over it like the PNG of the same render.
+constexpr const char* kBackgroundAttribute = "quadrics:background";
+
+void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& fb,
+               const Vec3& background) {
   constexpr int kChannels = 10;
   OIIO::ImageSpec spec(fb.width, fb.height, kChannels, OIIO::TypeDesc::FLOAT);
   spec.channelnames = {"R", "G", "B", "A", "N.x", "N.y", "N.z", "Z", "cell", "kind"};
   spec.alpha_channel = 3;
   spec.z_channel = 7;
   spec.attribute("compression", "zip");
+  const float bg[3] = {float(background[0]), float(background[1]), float(background[2])};
+  spec.attribute(kBackgroundAttribute, OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 3), bg);
   std::vector<float> data(fb.pixels() * kChannels);
   for (std::size_t i = 0; i < fb.pixels(); ++i) {
     float* d = &data[i * kChannels];
@@ -30,11 +57,7 @@ void write_exr(const std::filesystem::path& path, const renderer::Framebuffer& f
     d[4] = fb.normal[3 * i], d[5] = fb.normal[3 * i + 1], d[6] = fb.normal[3 * i + 2];
     d[7] = fb.depth[i], d[8] = fb.cell[i], d[9] = fb.kind[i];
   }
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) fail(path.string(), "cannot write EXR: " + OIIO::geterror());
-  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data.data()) ||
-      !out->close())
-    fail(path.string(), out->geterror());
+  encode_and_write(path, spec, OIIO::TypeDesc::FLOAT, data.data());
 }
 
 // The color over the background (the framebuffer's color is premultiplied by coverage:
@@ -51,11 +74,7 @@ void write_8bit(const std::filesystem::path& path, const renderer::Framebuffer& 
       data[3 * i + std::size_t(c)] =
           static_cast<unsigned char>(std::lround(255 * renderer::srgb_encode(over)));
     }
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) fail(path.string(), "cannot write image: " + OIIO::geterror());
-  if (!out->open(path.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, data.data()) ||
-      !out->close())
-    fail(path.string(), out->geterror());
+  encode_and_write(path, spec, OIIO::TypeDesc::UINT8, data.data());
 }
 
 }  // namespace
@@ -64,7 +83,7 @@ void write_image(const std::filesystem::path& path, const renderer::Framebuffer&
                  const Vec3& background) {
   renderer::check_image_path(path);
   const std::string ext = util::lower_extension(path);
-  if (ext == ".exr") return write_exr(path, fb);
+  if (ext == ".exr") return write_exr(path, fb, background);
   if (ext == ".png") return write_8bit(path, fb, background, false);
   if (ext == ".jpg" || ext == ".jpeg") return write_8bit(path, fb, background, true);
   fail(path.string(), "unknown image format '" + ext + "' (expected .png, .jpg or .exr)");
@@ -95,6 +114,11 @@ renderer::ImageFile read_image(const std::filesystem::path& path) {
   f.has_alpha = a >= 0;
   f.has_normal = nx >= 0 && ny >= 0 && nz >= 0;
   f.has_aovs = z >= 0 && cell >= 0 && kind >= 0;
+  // Integer formats (PNG, JPEG) hold display colour; float ones (EXR) linear colour.
+  f.display_encoded = !spec.format.is_floating_point();
+  float bg[3];
+  if (spec.getattribute(kBackgroundAttribute, OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 3), bg))
+    f.background = Vec3(bg[0], bg[1], bg[2]);
   for (std::size_t i = 0; i < f.fb.pixels(); ++i) {
     const float* p = &data[i * std::size_t(nch)];
     f.fb.rgb[3 * i] = p[r], f.fb.rgb[3 * i + 1] = p[g], f.fb.rgb[3 * i + 2] = p[b];

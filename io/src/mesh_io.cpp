@@ -17,6 +17,7 @@
 
 #include "io/ply.hpp"
 #include "io/triangle_mesh.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 #include "util/text.hpp"
 
@@ -47,10 +48,11 @@ void validate(const TriangleMesh& mesh, const std::string& name) {
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
     for (float c : mesh.vertices[i])
       if (!std::isfinite(c))
-        fail(name, "vertex " + std::to_string(i) + " has a non-finite coordinate");
+        fail(name, "vertex " + std::to_string(i) + " has a coordinate " + util::kNotAFiniteFloat);
   for (std::size_t i = 0; i < mesh.normals.size(); ++i)
     for (float c : mesh.normals[i])
-      if (!std::isfinite(c)) fail(name, "vertex " + std::to_string(i) + " has a non-finite normal");
+      if (!std::isfinite(c))
+        fail(name, "vertex " + std::to_string(i) + " has a normal " + util::kNotAFiniteFloat);
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (std::uint32_t v : mesh.triangles[t])
       if (v >= mesh.vertices.size())
@@ -164,6 +166,10 @@ TriangleMesh parse_off(std::string_view text, const std::string& name) {
       if (!parse_number(words[k], v[k]))
         at("vertex " + std::to_string(i) + ": bad number '" + std::string(words[k].substr(0, 40)) +
            "'");
+    for (std::size_t k = 0; k < values; ++k)
+      if (const std::string why = util::float_range_problem(v[k]); !why.empty())
+        at("vertex " + std::to_string(i) + ": " + (k < 3 ? "coordinate " : "normal component ") +
+           why);
     mesh.vertices.push_back(
         {util::narrow_to_float(v[0]), util::narrow_to_float(v[1]), util::narrow_to_float(v[2])});
     if (keyword.normals)
@@ -306,54 +312,39 @@ std::optional<MeshFormat> sniff(std::string_view bytes) {
 
 // ---- writers --------------------------------------------------------------------------------
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-
-std::unique_ptr<std::FILE, FileCloser> open_for_writing(const std::filesystem::path& path) {
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "w"));
-  if (!file)
-    quadrics::fail(path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
-  return file;
-}
-
-void finish(std::FILE* file, const std::filesystem::path& path) {
-  if (std::ferror(file) || std::fflush(file) != 0)
-    quadrics::fail(path.string(), std::string("write failed: ") + std::strerror(errno));
-}
-
 void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
-  auto file = open_for_writing(path);
+  util::AtomicFile file(path);
   const bool normals = !mesh.normals.empty();
-  std::fprintf(file.get(), "%s\n%zu %zu 0\n", normals ? "NOFF" : "OFF", mesh.vertices.size(),
+  std::fprintf(file.stream(), "%s\n%zu %zu 0\n", normals ? "NOFF" : "OFF", mesh.vertices.size(),
                mesh.triangles.size());
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     const auto& v = mesh.vertices[i];
-    std::fprintf(file.get(), "%.9g %.9g %.9g", v[0], v[1], v[2]);
+    std::fprintf(file.stream(), "%.9g %.9g %.9g", v[0], v[1], v[2]);
     if (normals)
-      std::fprintf(file.get(), " %.9g %.9g %.9g", mesh.normals[i][0], mesh.normals[i][1],
+      std::fprintf(file.stream(), " %.9g %.9g %.9g", mesh.normals[i][0], mesh.normals[i][1],
                    mesh.normals[i][2]);
-    std::fputc('\n', file.get());
+    std::fputc('\n', file.stream());
   }
-  for (const auto& t : mesh.triangles) std::fprintf(file.get(), "3 %u %u %u\n", t[0], t[1], t[2]);
-  finish(file.get(), path);
+  for (const auto& t : mesh.triangles)
+    std::fprintf(file.stream(), "3 %u %u %u\n", t[0], t[1], t[2]);
+  file.commit();
 }
 
 void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh) {
-  auto file = open_for_writing(path);
+  util::AtomicFile file(path);
   const bool normals = !mesh.normals.empty();
   for (const auto& v : mesh.vertices)
-    std::fprintf(file.get(), "v %.9g %.9g %.9g\n", v[0], v[1], v[2]);
+    std::fprintf(file.stream(), "v %.9g %.9g %.9g\n", v[0], v[1], v[2]);
   for (const auto& n : mesh.normals)
-    std::fprintf(file.get(), "vn %.9g %.9g %.9g\n", n[0], n[1], n[2]);
+    std::fprintf(file.stream(), "vn %.9g %.9g %.9g\n", n[0], n[1], n[2]);
   for (const auto& t : mesh.triangles) {
     if (normals)
-      std::fprintf(file.get(), "f %u//%u %u//%u %u//%u\n", t[0] + 1, t[0] + 1, t[1] + 1, t[1] + 1,
-                   t[2] + 1, t[2] + 1);
+      std::fprintf(file.stream(), "f %u//%u %u//%u %u//%u\n", t[0] + 1, t[0] + 1, t[1] + 1,
+                   t[1] + 1, t[2] + 1, t[2] + 1);
     else
-      std::fprintf(file.get(), "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
+      std::fprintf(file.stream(), "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
   }
-  finish(file.get(), path);
+  file.commit();
 }
 
 void write_ply_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "quadric_core/model.hpp"
+#include "util/atomic_file.hpp"
 #include "util/error.hpp"
 
 namespace quadrics::core {
@@ -180,6 +181,10 @@ void validate_nodes(const Model& m, const Validator& v) {
     if (!(node.error >= 0)) v.fail(name + " error is negative");
     v.finite(node.split, name + " split");
   }
+  // Depths follow the tree (the root 0, each child its parent's + 1) and stay within the
+  // model's --max-depth: the tracers and the mesher size their per-depth state by them.
+  if (m.nodes[0].depth != 0)
+    v.fail("node 0 (the root) has depth " + std::to_string(m.nodes[0].depth) + ", expected 0");
   std::vector<std::uint8_t> has_parent(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const TreeNode& node = m.nodes[i];
@@ -194,6 +199,12 @@ void validate_nodes(const Model& m, const Validator& v) {
       has_parent[c] = 1;
       if (!node.box().contains(m.nodes[c].box()))
         v.fail(node_name(c) + " box is outside its parent " + name);
+      if (m.nodes[c].depth != node.depth + 1)
+        v.fail(node_name(c) + " has depth " + std::to_string(m.nodes[c].depth) + ", expected " +
+               std::to_string(node.depth + 1) + " (its parent " + name + "'s + 1)");
+      if (m.nodes[c].depth > m.options.max_depth)
+        v.fail(node_name(c) + " has depth " + std::to_string(m.nodes[c].depth) +
+               ", beyond the model's --max-depth " + std::to_string(m.options.max_depth));
     }
   }
   for (std::size_t i = 1; i < n; ++i)
@@ -284,26 +295,8 @@ std::vector<std::byte> serialize_model(const Model& model, const std::string& na
 
 void save_model(const std::filesystem::path& path, const Model& model) {
   const std::vector<std::byte> bytes = serialize_model(model, path.string());
-  // Write a sibling temporary and rename it, so a crash never leaves a half-written model.
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) quadrics::fail(path.string(), "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      quadrics::fail(path.string(), "write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    quadrics::fail(path.string(), "cannot write: " + ec.message());
-  }
+  util::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 Model load_model(const std::filesystem::path& path) {

@@ -442,11 +442,13 @@ SceneDesc parse_scene(std::string_view text, const std::string& name,
   Json j;
   try {
     j = Json::parse(text.begin(), text.end());
-  } catch (const Json::parse_error& e) {
-    // nlohmann's message reads "[json.exception.parse_error.101] parse error at line 3, ...".
+  } catch (const Json::exception& e) {
+    // nlohmann's message reads "[json.exception.parse_error.101] parse error at line 3, ..."; a
+    // number beyond double range (1e999) is its out_of_range.406 "number overflow parsing
+    // '1e999'", which escaped unnamed (the fuzzer found it).
     std::string what = e.what();
-    const auto pos = what.find("parse error");
-    fail(name, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+    const auto pos = what.find("] ");
+    fail(name, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
   return Parser(name, base_dir).scene(j);
 }

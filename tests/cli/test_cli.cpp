@@ -297,12 +297,15 @@ class Cli : public ::testing::Test {
   bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
 
   // Runs `quadrics ARGS...` in the test's directory, stdin empty, capturing stdout and stderr.
-  Outcome run(const std::vector<std::string>& args) const {
+  // `shell_setup` runs first in the same shell (e.g. a ulimit the command inherits).
+  Outcome run(const std::vector<std::string>& args, const std::string& shell_setup = "") const {
     Outcome r;
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on `" " + std::string`.
-    r.command = kCli.string();
+    r.command = shell_setup;
+    r.command.append(kCli.string());
     std::string cmd = "cd ";
-    cmd.append(shell_quote(dir_.string())).append(" && ").append(shell_quote(kCli.string()));
+    cmd.append(shell_quote(dir_.string())).append(" && ").append(shell_setup);
+    cmd.append(shell_quote(kCli.string()));
     for (const std::string& a : args) {
       r.command.append(1, ' ').append(a);
       cmd.append(1, ' ').append(shell_quote(a));
@@ -451,6 +454,72 @@ TEST_F(CommandLine, VersionIsPrintedAndInTheHelp) {
   EXPECT_EQ(help.out.rfind(v.out.substr(0, v.out.size() - 1) + ":", 0), 0u) << help;
 }
 
+// A run of `n` or more digits in `text` (CLI11's own range checks printed DBL_MAX, 309 digits).
+bool has_digit_run(const std::string& text, std::size_t n) {
+  std::size_t run = 0;
+  for (const char ch : text) {
+    run = (ch >= '0' && ch <= '9') ? run + 1 : 0;
+    if (run >= n) return true;
+  }
+  return false;
+}
+
+// Every floating-point option refuses NaN and infinities by name, through one validator. Several
+// used to accept NaN (CLI11's ranges compare false both ways): `render --error nan`, `--fov nan`,
+// `--eye nan,0,0` (then reported as "eye and look_at coincide"), `compare --max-holes nan`...
+TEST_F(CommandLine, EveryFloatOptionRefusesNanAndInfinity) {
+  const std::string mesh = square_mesh();
+  const std::string cloud = write("c.xyz", sphere_xyz(50, true));
+  const std::string model = write("not_read.qsm", "");
+  const std::vector<std::vector<std::string>> cases = {
+      {"sample", mesh, "-n", "10", "-o", "s.ply", "--noise", "@"},
+      {"normals", cloud, "-o", "n.ply", "--orient-toward", "0,@,0"},
+      {"reconstruct", cloud, "-o", "m.qsm", "--error", "@"},
+      {"reconstruct", cloud, "-o", "m.qsm", "--alpha", "@"},
+      {"info", model, "--levels", "0.1,@"},
+      {"mesh", model, "-o", "m.off", "--error", "@"},
+      {"mesh", model, "-o", "m.off", "--blend-margin", "@"},
+      {"render", mesh, "-o", "r.png", "--error", "@"},
+      {"render", mesh, "-o", "r.png", "--fov", "@"},
+      {"render", mesh, "-o", "r.png", "--eye", "@,0,0"},
+      {"render", mesh, "-o", "r.png", "--look-at", "0,0,@"},
+      {"render", mesh, "-o", "r.png", "--up", "@,1,0"},
+      {"render", mesh, "-o", "r.png", "--ao-distance", "@"},
+      {"render", mesh, "-o", "r.png", "--blend-margin", "@"},
+      {"compare", mesh, mesh, "--max-holes", "@"},
+      {"compare", mesh, mesh, "--min-psnr", "@"},
+  };
+  for (const char* bad : {"nan", "inf", "-inf", "1e999"})
+    for (std::vector<std::string> args : cases) {
+      std::string option;
+      for (std::string& a : args) {
+        if (a.rfind("--", 0) == 0) option = a;
+        if (const auto at = a.find('@'); at != std::string::npos) a.replace(at, 1, bad);
+      }
+      const Outcome r = run(args);
+      EXPECT_TRUE(FailedNaming(r, option + ": expected ")) << bad << "\n" << r;
+      EXPECT_TRUE(contains(r.err, std::string(", got ") + bad)) << r;
+    }
+}
+
+// Ranges are stated plainly: no 309-digit DBL_MAX in refusals or help (CLI11's PositiveNumber
+// and NonNegativeNumber printed it).
+TEST_F(CommandLine, RangesArePrintedWithoutDblMaxDigits) {
+  const std::string mesh = square_mesh();
+  const Outcome samples = run({"distance", mesh, mesh, "--samples", "0"});
+  EXPECT_TRUE(FailedNaming(samples, "--samples: expected a count > 0, got 0")) << samples;
+  const Outcome alpha = run({"reconstruct", mesh, "-o", "m.qsm", "--alpha", "0"});
+  EXPECT_TRUE(FailedNaming(alpha, "--alpha: expected a finite number > 0, got 0")) << alpha;
+  const Outcome holes = run({"compare", mesh, mesh, "--max-holes", "-1"});
+  EXPECT_TRUE(FailedNaming(holes, "--max-holes: expected a finite number >= 0, got -1")) << holes;
+  for (const char* sub :
+       {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare", "distance"}) {
+    const Outcome help = run({sub, "--help"});
+    EXPECT_FALSE(has_digit_run(help.out, 20)) << help;
+  }
+  EXPECT_FALSE(has_digit_run(samples.err + alpha.err + holes.err, 20));
+}
+
 // `SUB --help` exits 0 and documents every option (README: "Every subcommand documents every
 // option in quadrics SUBCOMMAND --help").
 struct HelpCase {
@@ -559,6 +628,21 @@ TEST_F(Sample, MeshWithoutAreaFailsNamingTheFile) {
 
 TEST_F(Sample, ZeroCountFailsNamingTheOption) {
   EXPECT_TRUE(FailedNaming(run({"sample", bunny(), "-n", "0", "-o", path("s.ply")}), "--count"));
+}
+
+// A finite noise too large for floats is refused (it wrote a cloud of infinities with exit 0).
+TEST_F(Sample, NoiseBeyondFloatRangeFailsAndWritesNothing) {
+  const Outcome r = run({"sample", bunny(), "-n", "100", "--noise", "1e300", "-o", path("s.ply")});
+  EXPECT_TRUE(FailedNaming(r, "beyond float range: the noisy points must stay finite")) << r;
+  EXPECT_TRUE(contains(r.err, "bunny00.off: sample: the noise (sigma ")) << r;
+  EXPECT_FALSE(exists("s.ply"));
+}
+
+// A coordinate too large for a float is not called "non-finite".
+TEST_F(Sample, CoordinateBeyondFloatRangeIsCalledThat) {
+  const std::string big = write("big.off", "OFF\n3 1 0\n0 0 0\n1e39 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_TRUE(FailedNaming(run({"sample", big, "-n", "10", "-o", path("s.ply")}),
+                           "big.off: line 4: vertex 1: coordinate 1e+39 is beyond float range"));
 }
 
 TEST_F(Sample, UnknownOutputFormatFailsNamingTheFile) {
@@ -725,6 +809,28 @@ TEST_F(Info, SphereModelHasOneGeneralFunction) {
   ASSERT_TRUE(Succeeded(r));
   EXPECT_TRUE(contains(r.out, "points      2000")) << r;
   EXPECT_TRUE(contains(r.out, "functions   1 (1 general, 0 bivariate)")) << r;
+}
+
+// A cut with no zero inside any cell (the bunny at --max-depth 0: one quadric, positive over the
+// root box) is reported by info, mesh and render; they printed "1 functions" and wrote an empty
+// mesh and a blank image without a word.
+TEST_F(Info, ModelWithoutSurfaceInItsBoxIsReported) {
+  const std::string cloud = bunny_cloud();
+  must({"reconstruct", cloud, "-o", path("d0.qsm"), "--max-depth", "0", "--no-progress"});
+  const std::string warning = path("d0.qsm") + ": the model has no surface inside its box";
+  const Outcome info = run({"info", path("d0.qsm")});
+  EXPECT_EQ(info.status, 0) << info;
+  EXPECT_TRUE(contains(info.err, "quadrics: warning: " + warning)) << info;
+  const Outcome mesh = run({"mesh", path("d0.qsm"), "-o", path("d0.off"), "--resolution", "16"});
+  EXPECT_TRUE(contains(mesh.err, warning)) << mesh;
+  EXPECT_TRUE(contains(mesh.out, "0 triangles")) << mesh;
+  const Outcome render = run(
+      {"render", path("d0.qsm"), "-o", path("d0.png"), "--width", "16", "--height", "12", "-q"});
+  EXPECT_TRUE(contains(render.err, warning)) << render;
+  // A model with a surface gets no warning.
+  const Outcome sphere = run({"info", sphere_model()});
+  EXPECT_TRUE(Succeeded(sphere)) << sphere;
+  EXPECT_FALSE(contains(sphere.err, "warning")) << sphere;
 }
 
 TEST_F(Info, GarbageFileFailsNamingTheFile) {
@@ -975,6 +1081,31 @@ TEST_F(Render, ZeroUpVectorFailsNamingTheOption) {
                            "--up"));
 }
 
+// Camera errors name where the camera came from: the options that set it, or the scene file.
+// A NaN eye was "eye and look_at coincide", and an eye beyond double range from look_at too.
+TEST_F(Render, DegenerateCamerasFailNamingTheirSource) {
+  const std::string mesh = square_mesh();
+  const std::vector<std::string> small = {"--width", "8", "--height", "8", "-q"};
+  auto render = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {"render", mesh, "-o", path("r.png")});
+    args.insert(args.end(), small.begin(), small.end());
+    return run(args);
+  };
+  EXPECT_TRUE(FailedNaming(render({"--eye", "1e308,1e308,1e308", "--look-at", "-1e308,0,0"}),
+                           "--eye, --look-at: camera: eye and look_at are too far apart"));
+  EXPECT_TRUE(FailedNaming(render({"--eye", "1,2,3", "--look-at", "1,2,3"}),
+                           "--eye, --look-at: camera: eye and look_at coincide"));
+  EXPECT_TRUE(FailedNaming(render({"--eye", "0,5,0", "--look-at", "0,0,0"}),
+                           "--eye, --look-at: camera: up is parallel to the view direction"));
+  const std::string scene = write("top.json",
+                                  "{\"camera\": {\"eye\": [0, 5, 0], \"look_at\": [0, 0, 0]},"
+                                  " \"objects\": [{\"type\": \"sphere\", \"radius\": 1}]}");
+  const Outcome r =
+      run({"render", scene, "-o", path("r.png"), "--width", "8", "--height", "8", "-q"});
+  EXPECT_TRUE(FailedNaming(r, "top.json: camera: up is parallel to the view direction")) << r;
+  EXPECT_FALSE(exists("r.png"));
+}
+
 // ---- compare --------------------------------------------------------------------------------
 
 TEST_F(Compare, ImageWithItselfPassesStrictThresholds) {
@@ -999,6 +1130,21 @@ TEST_F(Compare, ImageWithItselfHasZeroNormalAngle) {
 }
 
 // A wider field of view shrinks the torus: holes, a lower PSNR and a large normal angle.
+// An EXR and a PNG of one render compare in one colour space (the EXR composited over its
+// background and sRGB encoded): only the PNG's 8-bit rounding differs. It gave 2.7 dB, linear
+// colour against encoded.
+TEST_F(Compare, ExrAndPngOfOneRenderAgree) {
+  const std::string model = sphere_model();
+  for (const char* out : {"r.exr", "r.png"})
+    must({"render", model, "-o", path(out), "--width", "64", "--height", "48", "-q"});
+  for (const auto& [a, b] : {std::pair{"r.exr", "r.png"}, std::pair{"r.png", "r.exr"}}) {
+    const Outcome r = run({"compare", path(a), path(b), "--min-psnr", "45"});
+    EXPECT_TRUE(Succeeded(r)) << r;
+    EXPECT_TRUE(contains(r.out, "(sRGB colour over the background, as PNG holds it)")) << r;
+    EXPECT_GT(number_after(r.out, "psnr: "), 45) << r;
+  }
+}
+
 TEST_F(Compare, DifferentRenderFailsNamingEachThreshold) {
   const std::string model = torus_model();
   for (const char* fov : {"40", "60"})
@@ -1079,6 +1225,17 @@ TEST_F(Distance, BetweenParallelSquaresIsTheirGap) {
   EXPECT_NEAR(number_after(r.out, "hausdorff:"), expected, 1e-4) << r;
 }
 
+// The sampler's and the distance index's errors name the mesh (they said "sample: the mesh has no
+// area" and "mesh distance: the mesh has no triangles").
+TEST_F(Distance, DegenerateMeshFailsNamingTheFile) {
+  const std::string ok = square_mesh();
+  const std::string line = write("line.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
+  const std::string points = write("points.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n");
+  EXPECT_TRUE(FailedNaming(run({"distance", line, ok}), "line.off: sample: "));
+  EXPECT_TRUE(FailedNaming(run({"distance", ok, line}), "line.off: sample: "));
+  EXPECT_TRUE(FailedNaming(run({"distance", ok, points}), "points.off: mesh distance: "));
+}
+
 TEST_F(Distance, TruncatedMeshFailsNamingTheFile) {
   const std::string cut = write("cut.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n");
   const std::string ok = write("ok.off", square_off(0));
@@ -1090,6 +1247,87 @@ TEST_F(Distance, UnknownMeshFormatFailsNamingTheFile) {
   const std::string ok = write("ok.off", square_off(0));
   const std::string odd = write("mesh.dat", "12 34 56\n");
   EXPECT_TRUE(FailedNaming(run({"distance", odd, ok}), "mesh.dat: unknown mesh format"));
+}
+
+// ---- outputs replace their targets only when complete ----------------------------------------
+
+class Outputs : public Cli {
+ protected:
+  // The files of the test's directory whose names mark them as temporaries (".NAME.tmp-...").
+  std::vector<std::string> temporaries() const {
+    std::vector<std::string> found;
+    for (const auto& entry : fs::directory_iterator(dir_))
+      if (contains(entry.path().filename().string(), ".tmp")) found.push_back(entry.path());
+    return found;
+  }
+};
+
+// The file size limit (ulimit -f, in dash's 512-byte blocks) makes every write past 1 KiB fail
+// with EFBIG, as a full disk fails with ENOSPC; SIGXFSZ is ignored, so the write returns the
+// error instead of killing the process. Every output below is well over 1 KiB.
+const std::string kFileSizeLimit = "ulimit -f 2; trap '' XFSZ; ";
+
+// Each output format of each command, written over an existing file while writes fail: the
+// command fails naming the output, the old file keeps its bytes and no temporary is left. They
+// used to be replaced by the truncated start of the new file (only .qsm went through a
+// temporary). Then, without the limit, the same command replaces the file.
+TEST_F(Outputs, FailedWritesLeaveTheOldFileAndNoTemporary) {
+  const std::string cloud = bunny_cloud("cloud.ply");
+  const std::string torus = torus_model();
+  const std::vector<std::string> image = {"--width", "128", "--height", "96", "-q"};
+  struct Case {
+    std::vector<std::string> args;
+    std::string output;  // the file the command writes
+  };
+  std::vector<Case> cases = {
+      {{"sample", bunny(), "-n", "3000", "-o", "s.ply"}, "s.ply"},
+      {{"sample", bunny(), "-n", "3000", "-o", "s.xyz"}, "s.xyz"},
+      {{"normals", cloud, "-o", "n.ply"}, "n.ply"},
+      {{"normals", cloud, "-o", "n.xyz"}, "n.xyz"},
+      {{"reconstruct", write("torus.xyz", torus_xyz()), "-o", "m.qsm", "--error", "0.003",
+        "--no-progress"},
+       "m.qsm"},
+      {{"mesh", torus, "-o", "t.ply", "--resolution", "16"}, "t.ply"},
+      {{"mesh", torus, "-o", "t.off", "--resolution", "16"}, "t.off"},
+      {{"mesh", torus, "-o", "t.obj", "--resolution", "16"}, "t.obj"},
+      {{"render", torus, "-o", "r.png"}, "r.png"},
+      {{"render", torus, "-o", "r.jpg"}, "r.jpg"},
+      {{"render", torus, "-o", "r.exr"}, "r.exr"},
+      {{"render", torus, "-o", "o.png", "--orbit", "2"}, "o_0000.png"},
+  };
+  for (Case& c : cases) {
+    if (c.args[0] == "render") c.args.insert(c.args.end(), image.begin(), image.end());
+    const std::string old_bytes = "the previous " + c.output + "\n";
+    write(c.output, old_bytes);
+    const Outcome failed = run(c.args, kFileSizeLimit);
+    EXPECT_TRUE(FailedNaming(failed, c.output + ": write failed: File too large")) << failed;
+    EXPECT_EQ(read(c.output), old_bytes) << failed;
+    EXPECT_EQ(temporaries(), std::vector<std::string>{}) << failed;
+    const Outcome written = run(c.args);
+    EXPECT_TRUE(Succeeded(written)) << written;
+    EXPECT_GT(read(c.output).size(), 1024u) << written;
+    EXPECT_EQ(temporaries(), std::vector<std::string>{}) << written;
+  }
+}
+
+// An output that is a directory is refused by name before any work, and left as it was (it used
+// to be "m.qsm: cannot write: Success", the rename's error lost).
+TEST_F(Outputs, DirectoryAsOutputFailsNamingItAndIsLeftAlone) {
+  const std::string cloud = write("sphere.xyz", sphere_xyz(100, true));
+  for (const char* out : {"m.qsm", "s.ply", "r.png"}) {
+    fs::create_directories(dir_ / out);
+    write(std::string(out) + "/keep", "kept\n");
+  }
+  EXPECT_TRUE(FailedNaming(run({"reconstruct", cloud, "-o", path("m.qsm"), "--no-progress"}),
+                           "m.qsm: is a directory"));
+  EXPECT_TRUE(FailedNaming(run({"sample", square_mesh(), "-n", "10", "-o", path("s.ply")}),
+                           "s.ply: is a directory"));
+  EXPECT_TRUE(
+      FailedNaming(run({"render", square_mesh(), "-o", path("r.png"), "--width", "8", "-q"}),
+                   "r.png: is a directory"));
+  for (const char* out : {"m.qsm", "s.ply", "r.png"})
+    EXPECT_EQ(read(std::string(out) + "/keep"), "kept\n") << out;
+  EXPECT_EQ(temporaries(), std::vector<std::string>{});
 }
 
 // ---- refusals by the option parser (CLI11) --------------------------------------------------

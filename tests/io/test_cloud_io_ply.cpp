@@ -297,18 +297,35 @@ TEST(PlyCloudErrors, UnsupportedPropertyType) {
                         "list count type 'float' of 'vertex_indices' is not an integer type");
 }
 
+// A property or element named twice was accepted silently: readers took the first and ignored
+// the second.
+TEST(PlyCloudErrors, DuplicatePropertyOrElementIsRefusedByName) {
+  EXPECT_ERROR_CONTAINS(
+      io::parse_ply_cloud("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                          "property float y\nproperty float z\nproperty float x\nend_header\n"
+                          "1 2 3 4\n",
+                          "two.ply"),
+      "two.ply: PLY header line 7: duplicate property 'x' in element 'vertex'");
+  EXPECT_ERROR_CONTAINS(
+      io::parse_ply_cloud("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                          "property float y\nproperty float z\nelement vertex 1\n"
+                          "property float x\nend_header\n1 2 3\n4\n",
+                          "two.ply"),
+      "two.ply: PLY header line 7: duplicate element 'vertex'");
+}
+
 TEST(PlyCloudErrors, NonFiniteCoordinates) {
   EXPECT_ERROR_CONTAINS(
       io::parse_ply_cloud(
           float_cloud_header(io::ply::Encoding::ascii, "3") + "1 2 3\n4 nan 6\n7 8 9\n", "x.ply"),
-      "x.ply: point 1 has a non-finite coordinate");
+      "x.ply: point 1 has a coordinate infinite, NaN or beyond float range");
   for (io::ply::Encoding encoding :
        {io::ply::Encoding::binary_little_endian, io::ply::Encoding::binary_big_endian}) {
     PlyBody b(encoding);
     b.put("float", 1), b.put("float", 2), b.put("float", 3);
     b.put("float", std::numeric_limits<float>::infinity()), b.put("float", 2), b.put("float", 3);
     EXPECT_ERROR_CONTAINS(io::parse_ply_cloud(float_cloud_header(encoding, "2") + b.bytes, "x.ply"),
-                          "point 1 has a non-finite coordinate");
+                          "point 1 has a coordinate infinite, NaN or beyond float range");
   }
   // A double beyond float's range is infinite once stored.
   EXPECT_ERROR_CONTAINS(
@@ -316,14 +333,14 @@ TEST(PlyCloudErrors, NonFiniteCoordinates) {
           "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
           "property double z\nend_header\n1 2 3\n1e300 0 0\n",
           "x.ply"),
-      "point 1 has a non-finite coordinate");
+      "point 1 has a coordinate infinite, NaN or beyond float range");
   EXPECT_ERROR_CONTAINS(
       io::parse_ply_cloud(
           "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
           "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
           "end_header\n1 2 3 0 0 1\n2 2 2 inf 0 0\n",
           "x.ply"),
-      "point 1 has a non-finite normal");
+      "point 1 has a normal infinite, NaN or beyond float range");
 }
 
 std::string normals_cloud(const std::vector<std::array<float, 6>>& points) {

@@ -43,8 +43,8 @@ TEST(Noise, NoisyCloudStopsAtItsNoiseNotAtTheDepthLimit) {
   core::ReconstructOptions options;
   options.error = 0.0003;
   reconstruction::ReconstructStats stats;
-  const core::Model model = reconstruction::reconstruct(noisy_torus(200000, 0.0013, 5), options,
-                                                        &stats);
+  const core::Model model =
+      reconstruction::reconstruct(noisy_torus(200000, 0.0013, 5), options, &stats);
   EXPECT_NEAR(stats.noise, 0.001, 0.0002);
   EXPECT_GT(stats.noise_floor_leaves, stats.leaves / 2);
   EXPECT_LT(stats.leaves_at_max_depth, stats.leaves / 20);  // issue 13: < 5%

@@ -14,6 +14,7 @@
 #include "io/cloud_io.hpp"
 #include "quadric_core/model.hpp"
 #include "reconstruct/normals.hpp"
+#include "reconstruct/outliers.hpp"
 #include "reconstruct/reconstruct.hpp"
 #include "util/error.hpp"
 
@@ -28,6 +29,7 @@ struct ReconstructArgs {
   bool stats = false;
   bool progress = true;
   bool estimate_normals = false;
+  bool remove_outliers = false;
 };
 
 // --stats: the thesis's table row (tables 5.2-5.5), then the tree's own figures.
@@ -39,7 +41,8 @@ void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructS
               s.leaves, s.seconds);
   std::printf(
       "points %zu, depth reached %zu (max %u), nodes %zu, empty leaves %zu, leaves at max depth "
-      "over the error %zu, single-point leaves over the error %zu, fits rejected for a surface "
+      "over the error %zu, leaves of under 8 points at the point spacing over the error %zu, fits "
+      "rejected for a surface "
       "away from the points %zu, estimated noise %.3g of the diagonal, leaves stopped at the "
       "noise floor %zu, max leaf error %.3g of the diagonal, peak memory %.1f MB, total with "
       "I/O %.2f s\n",
@@ -60,6 +63,15 @@ void run_reconstruct(const ReconstructArgs& args) {
   if (read_report.dropped_zero_normals > 0)
     std::fprintf(stderr, "reconstruct: warning: %s: dropped %zu points with zero-length normals\n",
                  args.cloud.c_str(), read_report.dropped_zero_normals);
+  if (args.remove_outliers) {
+    const reconstruction::OutlierOptions outliers;
+    const std::size_t removed = reconstruction::remove_outliers(cloud, outliers);
+    std::fprintf(stderr,
+                 "reconstruct: removed %zu outliers of %zu points (mean distance to %zu "
+                 "neighbours over %gx the 25th percentile)\n",
+                 removed, removed + cloud.size(), outliers.neighbours, outliers.ratio);
+    if (cloud.empty()) fail(args.cloud, "no points left after removing outliers");
+  }
   if (args.estimate_normals || !cloud.has_normals()) {
     reconstruction::NormalReport normals;
     naming_file(args.cloud,
@@ -136,6 +148,9 @@ void add_reconstruct_command(CLI::App& app) {
                 "Print the thesis's table row and the tree's statistics (depth, nodes, memory)");
   sub->add_flag("--estimate-normals", args->estimate_normals,
                 "Replace the cloud's normals by estimated ones (PCA + MST orientation)");
+  sub->add_flag("--remove-outliers", args->remove_outliers,
+                "Drop points whose mean distance to their 16 nearest points exceeds 3x the "
+                "cloud's 25th percentile of it, before anything else (off by default: README)");
   sub->add_flag("!--no-progress", args->progress, "No progress bar on stderr");
   sub->callback([args] { run_reconstruct(*args); });
 }

@@ -23,6 +23,7 @@ struct SampleArgs {
   std::string output;
   std::size_t count = 0;
   double noise = 0;
+  double outliers = 0;
   std::uint64_t seed = 1;
 };
 
@@ -42,6 +43,7 @@ void run_sample(const SampleArgs& args) {
   mesh::SampleOptions options;
   options.count = args.count;
   options.noise = args.noise;
+  options.outliers = args.outliers;
   options.seed = args.seed;
   mesh::SampleStats stats;
   const io::PointCloud cloud =
@@ -51,11 +53,11 @@ void run_sample(const SampleArgs& args) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf(
       "sample: %zu points from %s (%zu triangles, %zu degenerate skipped, area %.6g, diagonal "
-      "%.6g), noise %g (sigma %.3g), seed %llu -> %s in %.2f s\n",
+      "%.6g), noise %g (sigma %.3g), %zu outliers, seed %llu -> %s in %.2f s\n",
       cloud.size(), std::filesystem::path(args.mesh).filename().c_str(), mesh.triangles.size(),
       stats.degenerate_triangles, stats.area, stats.diagonal, args.noise,
-      args.noise * stats.diagonal, static_cast<unsigned long long>(args.seed), args.output.c_str(),
-      seconds);
+      args.noise * stats.diagonal, cloud.size() - args.count,
+      static_cast<unsigned long long>(args.seed), args.output.c_str(), seconds);
 }
 
 }  // namespace
@@ -74,6 +76,11 @@ void add_sample_command(CLI::App& app) {
   sub->add_option("--noise", args->noise,
                   "Gaussian noise sigma as a fraction of the mesh's bounding-box diagonal, "
                   "applied along each point's normal")
+      ->default_val(0.0)
+      ->check(non_negative_number());
+  sub->add_option("--outliers", args->outliers,
+                  "Also add this fraction of --count points uniform in the mesh's bounding box, "
+                  "with random normals (to test --remove-outliers)")
       ->default_val(0.0)
       ->check(non_negative_number());
   sub->add_option("--seed", args->seed, "Random seed")->default_val(1);

@@ -64,6 +64,7 @@ struct SamplingTable {
   // so a lookup scans a step or two instead of a binary search over all triangles.
   std::vector<std::uint32_t> guide;
   SampleStats stats;
+  Vec3 lo, hi;  // the vertices' bounding box
 };
 
 void build_guide(SamplingTable& table) {
@@ -116,7 +117,8 @@ SamplingTable build_table(const io::TriangleMesh& mesh) {
                    "the mesh has no area (" + std::to_string(n) + " triangles, all degenerate)");
   table.stats.area = total;
   build_guide(table);
-  Vec3 lo, hi;
+  Vec3& lo = table.lo;
+  Vec3& hi = table.hi;
   lo.fill(std::numeric_limits<double>::infinity());
   hi.fill(-std::numeric_limits<double>::infinity());
   for (const auto& v : mesh.vertices)
@@ -157,9 +159,39 @@ void check_noisy_points_finite(const io::PointCloud& cloud, double sigma) {
 
 }  // namespace
 
+namespace {
+
+// Appends the outliers of SampleOptions::outliers: point j draws from its own stream (seeded
+// apart from the surface samples'), so the result does not depend on the thread count.
+void add_outliers(const SamplingTable& table, const SampleOptions& options, io::PointCloud& cloud) {
+  const auto extra =
+      static_cast<std::size_t>(std::llround(options.outliers * double(options.count)));
+  if (extra == 0) return;
+  const std::uint64_t key = mix64(options.seed ^ 0x0B71E55ull);
+  const std::size_t first = cloud.size();
+  for (std::vector<float>* v : {&cloud.x, &cloud.y, &cloud.z, &cloud.nx, &cloud.ny, &cloud.nz})
+    v->resize(first + extra);
+  tbb::parallel_for(std::size_t(0), extra, [&](std::size_t j) {
+    SampleRandom random(key, j);
+    Vec3 p;
+    for (int k = 0; k < 3; ++k) p[k] = table.lo[k] + random.uniform() * (table.hi[k] - table.lo[k]);
+    // A uniform direction: z uniform in [-1, 1], the azimuth uniform.
+    const double z = 2 * random.uniform() - 1, phi = 2 * std::numbers::pi * random.uniform();
+    const double r = std::sqrt(std::max(0.0, 1 - z * z));
+    const std::size_t i = first + j;
+    cloud.x[i] = float(p[0]), cloud.y[i] = float(p[1]), cloud.z[i] = float(p[2]);
+    cloud.nx[i] = float(r * std::cos(phi)), cloud.ny[i] = float(r * std::sin(phi));
+    cloud.nz[i] = float(z);
+  });
+}
+
+}  // namespace
+
 io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options,
                            SampleStats* stats) {
   if (options.count == 0) quadrics::fail("sample", "the sample count must be positive");
+  if (!std::isfinite(options.outliers) || options.outliers < 0)
+    quadrics::fail("sample", "the outlier fraction must be a finite value >= 0");
   if (!std::isfinite(options.noise) || options.noise < 0)
     quadrics::fail("sample", "the noise must be a finite value >= 0");
   if (mesh.triangles.empty()) quadrics::fail("sample", "the mesh has no triangles");
@@ -196,6 +228,7 @@ io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& op
                       }
                     });
   check_noisy_points_finite(cloud, sigma);
+  add_outliers(table, options, cloud);
   if (stats) *stats = table.stats;
   return cloud;
 }

@@ -8,19 +8,49 @@
 namespace quadrics::core {
 namespace {
 
-// Union-find over the empty leaves.
-struct Regions {
-  std::vector<std::uint32_t> parent;
-  explicit Regions(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
+// The sign of each empty leaf's filler (+1 outside, -1 inside). Seeds: a leaf whose fitted
+// neighbours agree (their area-weighted vote is at least kDecisiveVote of the area they share
+// with it) takes their sign; one on the root box's boundary without such a vote is outside.
+// The others take the sign of the nearest seed through empty neighbours (breadth first, seeds
+// and neighbours in index order: deterministic). Local votes, not whole regions: a chain of
+// empty leaves across the surface layer (cells about the point spacing) would join the inside
+// to the outside, and one sign for the joined region is wrong for half of it. A region with no
+// seed takes its total vote's sign (outside on a tie).
+std::vector<double> empty_signs(std::vector<std::vector<std::uint32_t>>& neighbours,
+                                const std::vector<char>& on_boundary,
+                                const std::vector<double>& vote,
+                                const std::vector<double>& fitted_area) {
+  constexpr double kDecisiveVote = 0.5;
+  const std::size_t ne = neighbours.size();
+  std::vector<double> sign(ne, 0);
+  std::vector<std::uint32_t> queue;
+  queue.reserve(ne);
+  for (std::uint32_t e = 0; e < ne; ++e) {
+    std::sort(neighbours[e].begin(), neighbours[e].end());
+    if (fitted_area[e] > 0 && std::abs(vote[e]) >= kDecisiveVote * fitted_area[e])
+      sign[e] = vote[e] > 0 ? 1.0 : -1.0;
+    else if (on_boundary[e])
+      sign[e] = 1.0;
+    if (sign[e] != 0) queue.push_back(e);
   }
-  void join(std::uint32_t a, std::uint32_t b) {
-    a = find(a), b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // the lower index leads: deterministic
+  for (std::size_t head = 0; head < queue.size(); ++head)
+    for (const std::uint32_t next : neighbours[queue[head]])
+      if (sign[next] == 0) sign[next] = sign[queue[head]], queue.push_back(next);
+  // Components without a seed: their vote in total.
+  for (std::uint32_t e = 0; e < ne; ++e) {
+    if (sign[e] != 0) continue;
+    std::vector<std::uint32_t> component{e};
+    double total = 0;
+    sign[e] = 2;  // visited
+    for (std::size_t head = 0; head < component.size(); ++head) {
+      total += vote[component[head]];
+      for (const std::uint32_t next : neighbours[component[head]])
+        if (sign[next] == 0) sign[next] = 2, component.push_back(next);
+    }
+    for (const std::uint32_t c : component) sign[c] = total >= 0 ? 1.0 : -1.0;
   }
-};
+  return sign;
+}
 
 // The rectangle two face-sharing boxes share on the plane x_axis = plane: its centre and area.
 double shared_face(const Box3& p, const Box3& q, int axis, double plane, Vec3& centre) {
@@ -46,9 +76,11 @@ std::vector<LeafCell> filler_cells(std::span<const LeafCell> fitted,
   auto box = [&](std::size_t i) -> const Box3& {
     return i < nf ? fitted[i].surface.box : empty[i - nf].second;
   };
-  Regions regions(ne);
+  // Each empty leaf's contacts: its empty neighbours, and the area-weighted vote of its fitted
+  // neighbours' signs at their shared faces' centres.
+  std::vector<std::vector<std::uint32_t>> empty_neighbours(ne);
   std::vector<char> on_boundary(ne, 0);
-  std::vector<double> vote(ne, 0);
+  std::vector<double> vote(ne, 0), fitted_area(ne, 0);
   for (std::size_t e = 0; e < ne; ++e)
     for (int a = 0; a < 3; ++a)
       if (box(nf + e).lo[a] <= root.lo[a] || box(nf + e).hi[a] >= root.hi[a]) on_boundary[e] = 1;
@@ -57,24 +89,18 @@ std::vector<LeafCell> filler_cells(std::span<const LeafCell> fitted,
     Vec3 centre;
     const double area = shared_face(box(lo), box(hi), a, box(lo).hi[a], centre);
     if (lo >= nf && hi >= nf) {
-      regions.join(std::uint32_t(lo - nf), std::uint32_t(hi - nf));
+      empty_neighbours[lo - nf].push_back(std::uint32_t(hi - nf));
+      empty_neighbours[hi - nf].push_back(std::uint32_t(lo - nf));
     } else {
       const std::size_t f = lo < nf ? lo : hi, e = (lo < nf ? hi : lo) - nf;
       const double g = fitted[f].surface.eval(centre);
       vote[e] += g > 0 ? area : g < 0 ? -area : 0;
+      fitted_area[e] += area;
     }
   });
-  std::vector<char> region_outside(ne, 0);
-  std::vector<double> region_vote(ne, 0);
-  for (std::size_t e = 0; e < ne; ++e) {
-    const std::uint32_t r = regions.find(std::uint32_t(e));
-    region_outside[r] |= on_boundary[e];
-    region_vote[r] += vote[e];
-  }
+  const std::vector<double> sign = empty_signs(empty_neighbours, on_boundary, vote, fitted_area);
   std::vector<LeafCell> fillers(ne);
   for (std::size_t e = 0; e < ne; ++e) {
-    const std::uint32_t r = regions.find(std::uint32_t(e));
-    const double sign = region_outside[r] || region_vote[r] >= 0 ? 1.0 : -1.0;
     LeafCell& c = fillers[e];
     c.node = empty[e].first;
     c.surface.box = empty[e].second;
@@ -83,7 +109,7 @@ std::vector<LeafCell> filler_cells(std::span<const LeafCell> fitted,
     c.surface.frame.inv_scale = 1 / c.surface.box.diagonal();
     // G = F / inv_scale = sign * kFillerFraction * smallest extent.
     c.surface.quadric.c[9] =
-        sign * kFillerFraction * c.surface.box.smallest_extent() * c.surface.frame.inv_scale;
+        sign[e] * kFillerFraction * c.surface.box.smallest_extent() * c.surface.frame.inv_scale;
   }
   return fillers;
 }

@@ -56,6 +56,11 @@ constexpr double kMinCheckedSpacings = 8;  // cells narrower than this many spac
 constexpr double kNoiseFloor = 1.5;
 constexpr std::size_t kMinOctantPoints = 8;
 constexpr std::size_t kNoiseLevelMinPoints = 100000;
+// A node with fewer points than kMinSplitPoints and no wider than kMinSplitSpacings point
+// spacings does not split for its points' error: its children would be about the spacing,
+// where a surface crossing them leaves some empty (holes in the blend's cover).
+constexpr std::size_t kMinSplitPoints = 8;
+constexpr double kMinSplitSpacings = 4;
 
 // Normalizes the cloud into the unit cube in place (uniform scale, centered) and unit-normalizes
 // its normals; fills the transform and the bounding-box diagonal in normalized units.
@@ -208,7 +213,7 @@ class TreeBuilder {
     // (at_noise_floor). A node whose one point is off its surface cannot be helped by a split.
     const bool points_fit = !(node.error > eps_) || at_noise_floor(errors, points.size());
     const bool below_limit = depth < int(options_.max_depth);
-    if (points_fit || !below_limit || points.size() < 2) {
+    if (points_fit || !below_limit || points.size() < 2 || at_spacing(box, points, frontier)) {
       // A leaf, if its surface is near the points too: that needs level 0's index (phase 2).
       if (frontier) {
         frontier->add({&out, box, points, depth, parent_support});
@@ -376,13 +381,7 @@ class TreeBuilder {
     const PointIndex& index = pyramid_.index(0);
     std::vector<std::uint32_t> ids;
     std::vector<float> d2;
-    double spacing = 0;
-    const std::size_t probes = std::min<std::size_t>(points.size(), kSpacingProbes);
-    for (std::size_t i = 0; i < probes; ++i) {
-      index.nearest(cloud_.point(points[i * points.size() / probes]), 2, ids, d2);
-      if (d2.size() == 2) spacing += std::sqrt(double(d2[1]));
-    }
-    spacing /= double(probes);
+    const double spacing = point_spacing(points);
     // A cell a few spacings wide cannot hold a sheet far from its points, and its fit, from a
     // handful of neighbours, is not worth refining on its extrapolation.
     double extent = 0;
@@ -410,6 +409,31 @@ class TreeBuilder {
     }
     const double allowance = kSpacingAllowance * spacing;
     return std::max({0.0, worst - allowance, wrong_side(fit, reach, allowance)});
+  }
+
+  // The mean distance from up to kSpacingProbes of the points (spread over the list) to their
+  // nearest other point, on level 0's index.
+  double point_spacing(std::span<const std::uint32_t> points) const {
+    const PointIndex& index = pyramid_.index(0);
+    std::vector<std::uint32_t> ids;
+    std::vector<float> d2;
+    double spacing = 0;
+    const std::size_t probes = std::min<std::size_t>(points.size(), kSpacingProbes);
+    for (std::size_t i = 0; i < probes; ++i) {
+      index.nearest(cloud_.point(points[i * points.size() / probes]), 2, ids, d2);
+      if (d2.size() == 2) spacing += std::sqrt(double(d2[1]));
+    }
+    return probes ? spacing / double(probes) : 0.0;
+  }
+
+  // Whether a node is down to the point spacing (kMinSplitPoints). Only in phase 2, where
+  // level 0's index exists (phase 1 never holds nodes this small: their supports need level 0).
+  bool at_spacing(const Box3& box, std::span<const std::uint32_t> points,
+                  const Frontier* frontier) const {
+    if (frontier || points.size() >= kMinSplitPoints) return false;
+    double extent = 0;
+    for (int a = 0; a < 3; ++a) extent = std::max(extent, box.extent(a));
+    return extent < kMinSplitSpacings * point_spacing(points);
   }
 
   // The quadric must also tell inside from outside where the blend weighs it: on a grid of
@@ -550,7 +574,7 @@ void fill_stats(const core::Model& model, double eps, ReconstructStats& stats) {
     if (!(node.error > eps)) continue;
     if (node.depth >= model.options.max_depth)
       ++stats.leaves_at_max_depth;
-    else if (node.point_count < 2)
+    else if (node.point_count < kMinSplitPoints)
       ++stats.leaves_few_points;
     else
       ++stats.noise_floor_leaves;  // the only other reason a node over the error stops

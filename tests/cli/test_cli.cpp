@@ -544,13 +544,14 @@ TEST_P(Help, ExitsZeroAndListsEveryOption) {
 INSTANTIATE_TEST_SUITE_P(
     Subcommands, Help,
     ::testing::Values(
-        HelpCase{"sample", {"mesh", "-n,--count", "--noise", "--seed", "-o,--output"}},
+        HelpCase{"sample",
+                 {"mesh", "-n,--count", "--noise", "--outliers", "--seed", "-o,--output"}},
         HelpCase{"normals",
                  {"cloud", "-o,--output", "-k,--k", "--orient-toward", "--threads", "--stats"}},
-        HelpCase{
-            "reconstruct",
-            {"cloud", "-o,--output", "--error", "--max-depth", "--min-points", "--alpha",
-             "--kernel", "--split", "--threads", "--stats", "--estimate-normals", "--no-progress"}},
+        HelpCase{"reconstruct",
+                 {"cloud", "-o,--output", "--error", "--max-depth", "--min-points", "--alpha",
+                  "--kernel", "--split", "--threads", "--stats", "--estimate-normals",
+                  "--remove-outliers", "--no-progress"}},
         HelpCase{"info", {"model", "--levels"}},
         HelpCase{"mesh",
                  {"model", "-o,--output", "--resolution", "--error", "--stats", "--no-blend",
@@ -581,6 +582,33 @@ TEST_F(Sample, WritesBinaryPlyWithRequestedPointCount) {
   EXPECT_EQ(ply.body.size(), 500u * 6 * sizeof(float));  // no trailing bytes
   for (const auto& v : ply_float_vertices(ply))
     ASSERT_NEAR(std::hypot(v[3], v[4], v[5]), 1.0, 1e-5);  // exact unit face normals
+}
+
+TEST_F(Sample, OutliersAreAddedInTheBoxAndRemovedByReconstruct) {
+  const Outcome r = run(
+      {"sample", bunny(), "-n", "20000", "--outliers", "0.5", "--seed", "3", "-o", path("o.ply")});
+  ASSERT_TRUE(Succeeded(r));
+  EXPECT_TRUE(contains(r.out, "30000 points")) << r;
+  EXPECT_TRUE(contains(r.out, "10000 outliers")) << r;
+  const Ply ply = parse_ply(read("o.ply"));
+  EXPECT_EQ(ply.elements.at("vertex"), 30000u);
+  const Outcome fit = run({"reconstruct", path("o.ply"), "-o", path("o.qsm"), "--error", "0.005",
+                           "--remove-outliers", "--no-progress"});
+  ASSERT_TRUE(Succeeded(fit));
+  // "removed N outliers of 30000 points": nearly all 10000 (those within half a spacing of the
+  // surface with plausible normals stay), and not many more.
+  const std::size_t at = fit.err.find("removed ");
+  ASSERT_NE(at, std::string::npos) << fit;
+  const long removed = std::stol(fit.err.substr(at + 8));
+  EXPECT_GT(removed, 9500) << fit;
+  EXPECT_LT(removed, 10300) << fit;
+  EXPECT_TRUE(contains(fit.err, "of 30000 points")) << fit;
+}
+
+TEST_F(Sample, NegativeOutlierFractionFailsNamingTheOption) {
+  const Outcome r = run({"sample", bunny(), "-n", "100", "--outliers", "-1", "-o", path("o.ply")});
+  EXPECT_EQ(r.status, 1) << r;
+  EXPECT_TRUE(contains(r.err, "--outliers")) << r;
 }
 
 TEST_F(Sample, WritesXyzTextWithSixColumns) {

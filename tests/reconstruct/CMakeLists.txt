@@ -2,7 +2,7 @@
 # input (test_reconstruct; synthetic clouds generated in the tests, synthetic.hpp), and, in
 # executables of their own, the kd-tree index (PointIndex) and normal estimation / orientation
 # on analytic shapes and on sampled meshes (mesh_truth.hpp).
-add_executable(test_reconstruct test_weights.cpp test_fit.cpp test_subdivision.cpp test_zero_set.cpp test_noise.cpp
+add_executable(test_reconstruct test_weights.cpp test_fit.cpp test_subdivision.cpp test_zero_set.cpp test_noise.cpp test_outliers.cpp
   test_reconstruct.cpp)
 target_link_libraries(test_reconstruct PRIVATE quadrics_reconstruct quadric_core GTest::gtest_main
   TBB::tbb)

@@ -15,6 +15,10 @@ struct SampleOptions {
   // distance to the surface is what is noisy and its normal stays the face normal.
   double noise = 0;
   std::uint64_t seed = 1;
+  // Outliers: round(outliers * count) extra points, uniform in the mesh's bounding box, each
+  // with a uniformly random unit normal, appended after the surface samples (for testing
+  // outlier removal; not part of `count`).
+  double outliers = 0;
 };
 
 struct SampleStats {
@@ -27,7 +31,8 @@ struct SampleStats {
 // area, uniform inside it, with that triangle's unit normal (orientation by the vertex order,
 // counter-clockwise = front). Sample i depends only on (seed, i): the result is the same
 // whatever the number of threads. Throws std::runtime_error for a zero count, a negative or
-// non-finite noise, out-of-range indices, or a mesh without area.
+// non-finite noise, a negative or non-finite outlier fraction, out-of-range indices, or a mesh
+// without area.
 io::PointCloud sample_mesh(const io::TriangleMesh& mesh, const SampleOptions& options,
                            SampleStats* stats = nullptr);
 

@@ -10,12 +10,17 @@
 // with the sign of the region it lies in. Where the fitted cells' weights fade out inside it,
 // the filler decides the sign and the blended surface closes there.
 //
-// The sign: empty leaves are grouped into regions (connected through shared faces). A region
-// touching the root box's boundary is outside (+); an enclosed region takes the sign of its
-// fitted neighbours' functions at the centres of the faces it shares with them, weighted by
-// the faces' areas (a tie is outside). For a closed scan the inside region is enclosed by the
-// fitted cells; an open scan has one region, outside, and its sheets close on their back side
-// at the edge of the fitted cells' margins.
+// The sign, from local votes: an empty leaf whose fitted neighbours agree (their functions'
+// signs at the centres of the faces it shares with them, weighted by the faces' areas, at
+// least half of that area one way) takes their sign; one on the root box's boundary without
+// such a vote is outside (+); every other empty leaf takes the sign of the nearest of those
+// through shared faces (breadth first, in index order); a connected group of empty leaves with
+// none of them takes its total vote (a tie is outside). Not one sign per connected region: at
+// fine error levels cells come down to the point spacing, some empty leaves lie across the
+// surface layer, and a chain of them joins the inside to the outside (bunny 1M at --error
+// 1e-4: a second, outer shell, Chamfer 5.9e-3 -> 2.9e-5 with local votes). For a closed scan
+// the inside takes the inside's votes; an open scan's sheets close on their back side at the
+// edge of the fitted cells' margins.
 #include <cstdint>
 #include <span>
 #include <utility>

@@ -15,7 +15,8 @@ struct ReconstructStats {
   std::size_t bivariate = 0;
   std::size_t empty_leaves = 0;
   std::size_t leaves_at_max_depth = 0;  // leaves that stopped on depth, not on error
-  std::size_t leaves_few_points = 0;    // leaves over the error that held a single point
+  // Leaves over the error with fewer than 8 points, down to the point spacing (or one point).
+  std::size_t leaves_few_points = 0;
   // Would-be leaves whose surface strayed from the points (the two-sided error).
   std::size_t rejected_fits = 0;
   // Leaves over the error with nothing but noise left to fit (the noise floor, README).

@@ -48,5 +48,26 @@ TEST(AccuracyBunny, DefaultsStayCloseToTheTruthBothWays) {
   EXPECT_LT(0.5 * (forward.mean + backward.mean) / diagonal, 1.0e-4);
 }
 
+// At --error 1e-4 leaves come down to the point spacing and some empty leaves lie across the
+// surface layer: before fillers took their signs from local votes (empty_fill.hpp), such a chain
+// joined the inside to the outside and a second, outer shell appeared (Chamfer 5.9e-3).
+TEST(AccuracyBunny, FineErrorKeepsOneShell) {
+  const io::TriangleMesh truth = io::read_mesh(QUADRICS_DATA_DIR "/meshes/bunny00.off");
+  core::ReconstructOptions options;
+  options.error = 1e-4;
+  const core::Model model =
+      reconstruction::reconstruct(mesh::sample_mesh(truth, {1000000, 0.0, 1}), options);
+  const io::TriangleMesh surface = mesh::polygonize_model(model, std::nullopt);
+  const double diagonal = diagonal_of(truth);
+  const mesh::DistanceSummary forward = one_way(surface, truth);
+  const mesh::DistanceSummary backward = one_way(truth, surface);
+  std::printf("mesh -> truth max %.3e mean %.3e, truth -> mesh max %.3e mean %.3e\n",
+              forward.max / diagonal, forward.mean / diagonal, backward.max / diagonal,
+              backward.mean / diagonal);
+  EXPECT_LT(forward.mean / diagonal, 5e-5);
+  EXPECT_LT(forward.max / diagonal, 1.5e-3);
+  EXPECT_LT(backward.mean / diagonal, 5e-5);
+}
+
 }  // namespace
 }  // namespace quadrics

@@ -38,14 +38,39 @@ void validate(const io::PointCloud& cloud, const NormalOptions& options) {
       if (!std::isfinite(c)) quadrics::fail("normals", "the sensor position is not finite");
 }
 
-// The cloud's points renumbered along a Morton curve: neighbours then sit close in memory,
-// which makes the graph passes (edges, propagation, quality) about twice as fast on a cloud
-// stored in scan or random order.
-io::PointCloud renumbered(const io::PointCloud& cloud, const std::vector<std::uint32_t>& order) {
+// The cloud's bounding box as a map into a frame of unit size (centre at 0, largest extent 1).
+// Normals do not change under it (a translation and a uniform positive scale), but the index's
+// squared distances, computed in float, overflow beyond ~1e19 and underflow below ~1e-22 in
+// the input's units: estimating in this frame makes the result the same at any scale.
+struct UnitFrame {
+  Vec3 centre = Vec3::Zero();
+  double inv_extent = 1;
+  Vec3 apply(const Vec3& p) const { return (p - centre) * inv_extent; }
+};
+
+UnitFrame unit_frame(const io::PointCloud& cloud) {
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Vec3 p = cloud.point(i);
+    lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  }
+  UnitFrame frame;
+  frame.centre = 0.5 * (lo + hi);
+  const double extent = (hi - lo).maxCoeff();
+  frame.inv_extent = extent > 0 && std::isfinite(1 / extent) ? 1 / extent : 1;
+  return frame;
+}
+
+// The cloud's points in `frame`, renumbered along a Morton curve: neighbours then sit close in
+// memory, which makes the graph passes (edges, propagation, quality) about twice as fast on a
+// cloud stored in scan or random order.
+io::PointCloud renumbered(const io::PointCloud& cloud, const std::vector<std::uint32_t>& order,
+                          const UnitFrame& frame) {
   io::PointCloud out;
   out.x.resize(order.size()), out.y.resize(order.size()), out.z.resize(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) {
-    out.x[j] = cloud.x[order[j]], out.y[j] = cloud.y[order[j]], out.z[j] = cloud.z[order[j]];
+    const Vec3 p = frame.apply(cloud.point(order[j]));
+    out.x[j] = float(p[0]), out.y[j] = float(p[1]), out.z[j] = float(p[2]);
   }
   return out;
 }
@@ -69,7 +94,8 @@ void estimate_normals(io::PointCloud& cloud, const NormalOptions& options, Norma
   r.points = cloud.size();
   Stopwatch clock;
   const std::vector<std::uint32_t> order = morton_order(cloud);
-  io::PointCloud local = renumbered(cloud, order);
+  const UnitFrame frame = unit_frame(cloud);
+  io::PointCloud local = renumbered(cloud, order, frame);
   NeighbourGraph graph;
   {
     const PointIndex index(local);
@@ -80,7 +106,7 @@ void estimate_normals(io::PointCloud& cloud, const NormalOptions& options, Norma
   }
   r.k = graph.k;
   if (options.orient_toward) {
-    orient_toward(local, *options.orient_toward);
+    orient_toward(local, frame.apply(*options.orient_toward));
     r.components = 0;
   } else {
     r.components = orient_by_propagation(local, graph);

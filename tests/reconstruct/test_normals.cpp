@@ -7,6 +7,7 @@
 #include <random>
 
 #include "reconstruct/normals.hpp"
+#include "reconstruct/reconstruct.hpp"
 
 namespace quadrics {
 namespace {
@@ -105,6 +106,49 @@ TEST(Normals, SphereAllOutward) {
   EXPECT_EQ(report.degenerate, 0u);
   EXPECT_EQ(report.points, cloud.size());
   EXPECT_EQ(report.k, 16u);
+}
+
+// Issue 15, item 2: the same sphere at 1e-30 gave 51 of 2000 normals radial, at 1e20 1544, and
+// from 1e25 every neighbourhood was "coincident" (the index's float squared distances underflow
+// and overflow). Estimated in a unit frame, every scale gives the unit sphere's normals.
+TEST(Normals, SameNormalsAtAnyScale) {
+  io::PointCloud unit;
+  std::vector<Vec> truth;
+  sample_sphere(unit, truth, 2000, {0.0, 0.0, 0.0}, 1.0, 3);
+  io::PointCloud reference = unit;
+  estimate_and_check(reference);
+  const Agreement at_unit = compare(reference, truth);
+  EXPECT_EQ(at_unit.flipped, 0u);
+  EXPECT_LT(at_unit.mean_degrees, 2.0);  // 2000 points: PCA of 16 neighbours, ~1.2 degrees
+  for (const double scale : {1e-30, 1e-10, 1e10, 1e20, 1e30}) {
+    io::PointCloud scaled = unit;
+    for (std::size_t i = 0; i < scaled.size(); ++i)
+      scaled.x[i] = float(scaled.x[i] * scale), scaled.y[i] = float(scaled.y[i] * scale),
+      scaled.z[i] = float(scaled.z[i] * scale);
+    const reconstruction::NormalReport report = estimate_and_check(scaled);
+    const Agreement a = compare(scaled, truth);
+    EXPECT_EQ(a.flipped, 0u) << "scale " << scale;
+    EXPECT_NEAR(a.mean_degrees, at_unit.mean_degrees, 0.01) << "scale " << scale;
+    EXPECT_EQ(report.degenerate, 0u) << "scale " << scale;
+  }
+}
+
+// ... and so does the reconstruction from those normals: 1, 226, 355 or 681 functions for the
+// same shape before (issue 15, item 2).
+TEST(Normals, ReconstructionFromEstimatedNormalsIsTheSameAtAnyScale) {
+  std::vector<std::size_t> functions;
+  for (const double scale : {1e-30, 1.0, 1e20, 1e30}) {
+    io::PointCloud cloud;
+    std::vector<Vec> truth;
+    sample_sphere(cloud, truth, 2000, {0.0, 0.0, 0.0}, scale, 4);
+    reconstruction::estimate_normals(cloud, {});
+    core::ReconstructOptions options;
+    options.error = 0.003;
+    reconstruction::ReconstructStats stats;
+    reconstruction::reconstruct(cloud, options, &stats);
+    functions.push_back(stats.leaves);
+  }
+  for (const std::size_t n : functions) EXPECT_EQ(n, functions[1]);
 }
 
 TEST(Normals, TorusAllOutward) {

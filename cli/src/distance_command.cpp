@@ -10,6 +10,7 @@
 #include "mesh/mesh_distance.hpp"
 #include "mesh/sampler.hpp"
 #include "util/error.hpp"
+#include "util/memory.hpp"
 
 namespace quadrics::cli {
 namespace {
@@ -39,7 +40,11 @@ mesh::DistanceSummary one_way(const io::TriangleMesh& from, const std::string& f
   return summarize_distances(to, samples.x, samples.y, samples.z);
 }
 
+// One mesh's samples at a time: a point cloud with normals (24 bytes) and the distances.
+constexpr double kBytesPerSample = 32;
+
 void run(const DistanceArgs& args) {
+  util::check_fits_in_memory("--samples", double(args.samples), kBytesPerSample, "samples");
   const io::TriangleMesh mesh = io::read_mesh(args.mesh);
   const io::TriangleMesh reference = io::read_mesh(args.reference);
   const mesh::MeshDistance to_mesh =

@@ -1,6 +1,8 @@
 // quadrics mesh model.qsm -o out.ply: polygonize a model's blended surface (marching tetrahedra
 // on one grid) or, with --no-blend, its clipped quadrics (per leaf) for viewers and mesh tools.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -24,10 +26,32 @@ struct MeshArgs {
   bool no_blend = false;
 };
 
+// The grid --resolution asks for, bounded up front: its points over the model's root box (the
+// blended grid; --no-blend's per-leaf grids hold fewer) at most kMaxGridPoints, about ten
+// minutes of polygonizing on two cores (the bunny: ~14M grid points a second).
+constexpr double kMaxGridPoints = 1e10;
+
+void check_grid_size(const core::Model& model, int resolution) {
+  const Box3 root = model.root_box();
+  double longest = 0;
+  for (int a = 0; a < 3; ++a) longest = std::max(longest, root.extent(a));
+  double points = 1;
+  for (int a = 0; a < 3; ++a) points *= resolution * root.extent(a) / longest + 3;
+  if (points <= kMaxGridPoints) return;
+  const int fits = int(resolution * std::cbrt(kMaxGridPoints / points));
+  char text[160];
+  std::snprintf(text, sizeof text,
+                "%d makes a grid of %.3g points, more than the %.0g allowed (about ten minutes "
+                "of polygonizing); at most %d for this model",
+                resolution, points, kMaxGridPoints, fits);
+  fail("--resolution", text);
+}
+
 // Without --error the model's own level, i.e. its finest leaves.
 void run_mesh(const MeshArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const core::Model model = core::load_model(args.model);
+  check_grid_size(model, args.options.resolution);
   mesh::PolygonizeOptions options = args.options;
   options.blend = !args.no_blend;
   const double level = args.error.value_or(model.options.error);

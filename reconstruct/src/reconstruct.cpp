@@ -263,6 +263,8 @@ class TreeBuilder {
                                     std::size_t& support) const {
     const Vec3 center = box.center();
     double radius = options_.alpha * box.diagonal();
+    // A support of the whole cloud is asked for: take it at once, not by growing to it.
+    if (options_.min_points >= pyramid_.cloud(0).size()) radius = kCoverAllRadius;
     int level = 0;
     // The support holds at least the cell's points (they lie within diagonal/2 of the center).
     double guess = std::max(expected, double(cell_points));
@@ -606,6 +608,14 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
     quadrics::fail("reconstruct", "more than 2^32 - 1 points");
 
   core::Model model;
+  // No support holds more points than the cloud: every cell's would grow to the whole cloud
+  // and fit nothing local (1e9 on 50k points ran for minutes). The default stays allowed, so a
+  // tiny cloud is fitted from all its points.
+  if (options.min_points > cloud.size() &&
+      options.min_points > core::ReconstructOptions{}.min_points)
+    quadrics::fail("--min-points", std::to_string(options.min_points) +
+                                       " is more than the cloud's " + std::to_string(cloud.size()) +
+                                       " points");
   model.options = options;
   model.point_count = cloud.size();
   normalize_cloud(cloud, model);

@@ -9,6 +9,7 @@
 #include "renderer/sampling.hpp"
 #include "renderer/scene_desc.hpp"
 #include "util/error.hpp"
+#include "util/memory.hpp"
 #include "util/text.hpp"
 
 namespace quadrics::renderer {
@@ -28,6 +29,10 @@ const char* to_string(ShapeType t) {
 }
 
 namespace {
+
+// What one placement of an instances grid costs (Embree instance, transforms, BVH leaf), as
+// measured: about 1 GB a million.
+constexpr double kBytesPerInstance = 1024;
 
 using Json = nlohmann::json;
 
@@ -316,6 +321,7 @@ class Parser {
     // Each placement becomes an Embree instance (a transform and a BVH leaf): a typo in a count
     // must not ask for unbounded memory.
     if (double(nx) * ny * nz > 1e7) fail(cp, "more than 10 million instances");
+    util::check_fits_in_memory(cp, double(nx) * ny * nz, kBytesPerInstance, "instances");
     const Vec3 spacing =
         j.contains("spacing") ? vec3(j["spacing"], join(path, "spacing")) : Vec3(1, 1, 1);
     const Vec3 center =

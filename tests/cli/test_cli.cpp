@@ -804,6 +804,14 @@ TEST_F(Reconstruct, TruncatedPlyFailsNamingTheFile) {
   EXPECT_FALSE(exists("m.qsm"));
 }
 
+// Issue 15, item 3: --min-points 1e9 on 50k points ran for minutes.
+TEST_F(Reconstruct, MinPointsBeyondTheCloudFailsNamingTheOption) {
+  const Outcome r = run({"reconstruct", bunny_cloud(), "-o", path("m.qsm"), "--min-points",
+                         "1000000000", "--no-progress"});
+  EXPECT_EQ(r.status, 1) << r;
+  EXPECT_TRUE(contains(r.err, "--min-points: 1000000000 is more than the cloud's")) << r;
+}
+
 TEST_F(Reconstruct, NonFiniteErrorFailsNamingTheOption) {
   const std::string cloud = write("sphere.xyz", sphere_xyz(100, true));
   EXPECT_TRUE(
@@ -914,6 +922,15 @@ TEST_F(Mesh, WritesOffAndPlyOfTheTorusWithTopologyStats) {
 }
 
 // The sphere model meshes onto the unit sphere: vertices are exact roots of F.
+// Issue 15, item 3: --resolution 65536 was still running after 60 s at 1.6 GB.
+TEST_F(Mesh, GridBeyondTheWorkLimitIsRefusedUpFront) {
+  const Outcome r = run({"mesh", torus_model(), "-o", path("m.ply"), "--resolution", "65536"});
+  EXPECT_EQ(r.status, 1) << r;
+  EXPECT_TRUE(contains(r.err, "quadrics: error: --resolution: 65536 makes a grid of")) << r;
+  EXPECT_TRUE(contains(r.err, "at most")) << r;
+  EXPECT_FALSE(std::filesystem::exists(path("m.ply")));
+}
+
 TEST_F(Mesh, SphereModelLiesOnTheSphere) {
   ASSERT_TRUE(Succeeded(run({"mesh", sphere_model(), "-o", path("s.off"), "--resolution", "24"})));
   std::istringstream in(read("s.off"));
@@ -1228,6 +1245,14 @@ TEST_F(Compare, ImagesOfDifferentSizesNamesTheFiles) {
 }
 
 // ---- distance -------------------------------------------------------------------------------
+
+// Issue 15, item 3: 4e9 samples grew to 24 GB before the kernel killed the process.
+TEST_F(Distance, SamplesBeyondMemoryAreRefusedUpFront) {
+  const Outcome r = run({"distance", bunny(), bunny(), "--samples", "4000000000000"});
+  EXPECT_EQ(r.status, 1) << r;
+  EXPECT_TRUE(contains(r.err, "quadrics: error: --samples: 4000000000000 samples need about")) << r;
+  EXPECT_TRUE(contains(r.err, "at most")) << r;
+}
 
 TEST_F(Distance, MeshToItselfIsZero) {
   const Outcome r = run({"distance", bunny(), bunny(), "--samples", "2000"});

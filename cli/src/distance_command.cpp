@@ -21,15 +21,6 @@ struct DistanceArgs {
   std::uint64_t seed = 1;
 };
 
-// Of the vertices' bounding box, in the mesh's units.
-double diagonal_of(const io::TriangleMesh& mesh) {
-  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  for (const auto& v : mesh.vertices)
-    for (int a = 0; a < 3; ++a)
-      lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
-  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-}
-
 // Distances from area-uniform samples on `from` to the nearest point of `to`'s surface. Both
 // directions are needed: a mesh missing a part is close to the reference one way only.
 mesh::DistanceSummary one_way(const io::TriangleMesh& from, const std::string& from_name,
@@ -51,7 +42,7 @@ void run(const DistanceArgs& args) {
       naming_file(args.mesh, [&] { return mesh::MeshDistance(mesh); });
   const mesh::MeshDistance to_reference =
       naming_file(args.reference, [&] { return mesh::MeshDistance(reference); });
-  const double diagonal = diagonal_of(reference);
+  const double diagonal = mesh::vertex_box_diagonal(reference);
   const mesh::DistanceSummary forward = one_way(mesh, args.mesh, to_reference, args);
   const mesh::DistanceSummary backward = one_way(reference, args.reference, to_mesh, args);
   std::printf("samples per mesh:      %zu\n", args.samples);

@@ -133,4 +133,12 @@ DistanceSummary summarize_distances(const MeshDistance& to_mesh, std::span<const
   return total;
 }
 
+double vertex_box_diagonal(const io::TriangleMesh& mesh) {
+  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  for (const auto& v : mesh.vertices)
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
+  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+}
+
 }  // namespace quadrics::mesh

@@ -33,6 +33,9 @@ std::array<double, 3> closest_point_on_triangle(const std::array<double, 3>& p,
                                                 const std::array<double, 3>& b,
                                                 const std::array<double, 3>& c);
 
+// The diagonal of the bounding box of the mesh's vertices (the unit of accuracy figures).
+double vertex_box_diagonal(const io::TriangleMesh& mesh);
+
 // Mean and max distance of a set of points to a mesh (parallel with TBB; the sums are
 // reduced in a fixed order so the result does not depend on the thread count).
 struct DistanceSummary {

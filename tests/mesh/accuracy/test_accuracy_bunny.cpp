@@ -16,14 +16,6 @@
 namespace quadrics {
 namespace {
 
-double diagonal_of(const io::TriangleMesh& mesh) {
-  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  for (const auto& v : mesh.vertices)
-    for (int a = 0; a < 3; ++a)
-      lo[a] = std::min(lo[a], double(v[a])), hi[a] = std::max(hi[a], double(v[a]));
-  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-}
-
 mesh::DistanceSummary one_way(const io::TriangleMesh& from, const io::TriangleMesh& to) {
   const mesh::MeshDistance distance(to);
   const io::PointCloud samples = mesh::sample_mesh(from, {200000, 0.0, 7});
@@ -35,7 +27,7 @@ TEST(AccuracyBunny, DefaultsStayCloseToTheTruthBothWays) {
   const core::Model model =
       reconstruction::reconstruct(mesh::sample_mesh(truth, {1000000, 0.0, 1}), {});
   const io::TriangleMesh surface = mesh::polygonize_model(model, std::nullopt);
-  const double diagonal = diagonal_of(truth);
+  const double diagonal = mesh::vertex_box_diagonal(truth);
   const mesh::DistanceSummary forward = one_way(surface, truth);
   const mesh::DistanceSummary backward = one_way(truth, surface);
   // Before the two-sided error: 1.9e-2 mesh -> truth (quadric sheets away from the data);
@@ -58,7 +50,7 @@ TEST(AccuracyBunny, FineErrorKeepsOneShell) {
   const core::Model model =
       reconstruction::reconstruct(mesh::sample_mesh(truth, {1000000, 0.0, 1}), options);
   const io::TriangleMesh surface = mesh::polygonize_model(model, std::nullopt);
-  const double diagonal = diagonal_of(truth);
+  const double diagonal = mesh::vertex_box_diagonal(truth);
   const mesh::DistanceSummary forward = one_way(surface, truth);
   const mesh::DistanceSummary backward = one_way(truth, surface);
   std::printf("mesh -> truth max %.3e mean %.3e, truth -> mesh max %.3e mean %.3e\n",

@@ -373,9 +373,10 @@ class TreeBuilder {
     return passes;
   }
 
-  // How far the fit's surface inside its cell strays from the points, beyond their spacing:
-  // the largest distance from a sample of its zero set (sample_zero_set) to the nearest input
-  // point, less kSpacingAllowance times the cell's mean nearest-neighbour spacing. A quadric
+  // How far the fit's surface near its cell strays from the points, beyond their spacing: the
+  // largest distance from a sample of its zero set (sample_zero_set) to the nearest input
+  // point, less kSpacingAllowance times the cell's mean nearest-neighbour spacing, or the
+  // largest wrong_side distance. A quadric
   // sheet with no points near it (a spurious branch of a general quadric, a height field
   // running past the data) makes it large; a surface through the points keeps it near 0.
   double surface_error(const reconstruction::QuadricFit& fit,

@@ -157,10 +157,6 @@ void check_noisy_points_finite(const io::PointCloud& cloud, double sigma) {
     }
 }
 
-}  // namespace
-
-namespace {
-
 // Appends the outliers of SampleOptions::outliers: point j draws from its own stream (seeded
 // apart from the surface samples'), so the result does not depend on the thread count.
 void add_outliers(const SamplingTable& table, const SampleOptions& options, io::PointCloud& cloud) {

@@ -3,7 +3,7 @@
 #include "quadric_core/face_contacts.hpp"
 
 #include <algorithm>
-#include <numeric>
+#include <cmath>
 
 namespace quadrics::core {
 namespace {

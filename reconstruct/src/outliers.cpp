@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "reconstruct/spatial_index.hpp"
@@ -14,7 +15,7 @@
 namespace quadrics::reconstruction {
 namespace {
 
-constexpr double kMaxNormalAngle = 60 * 3.14159265358979323846 / 180;
+constexpr double kMaxNormalAngle = 60 * std::numbers::pi / 180;
 
 // What a point's k nearest other points say about it: their mean distance to it, and its
 // distance to their least-squares plane.

@@ -305,24 +305,26 @@ class TreeBuilder {
   // points agree on which side they are. Neighbours come from the support's pyramid level (the
   // full cloud for fine cells; coarse cells' corners are far from the surface anyway).
   std::vector<AuxPoint> aux_points(const Box3& box, int level) const {
-    const io::PointCloud& source = pyramid_.cloud(level);
     std::vector<AuxPoint> aux;
-    std::vector<Vec3> candidates;
-    for (int corner = 0; corner < 8; ++corner) candidates.push_back(box.corner(corner));
-    candidates.push_back(box.center());
+    for (int corner = 0; corner <= 8; ++corner)
+      if (auto a = side_at(corner < 8 ? box.corner(corner) : box.center(), level))
+        aux.push_back(*a);
+    return aux;
+  }
+
+  // q's signed distance as its kAuxNeighbours nearest points of pyramid level `level` see it
+  // (make_aux_point), or nothing where they disagree on the side.
+  std::optional<AuxPoint> side_at(const Vec3& q, int level) const {
+    const io::PointCloud& source = pyramid_.cloud(level);
     std::vector<std::uint32_t> ids;
     std::vector<float> distances;
+    pyramid_.index(level).nearest(q, kAuxNeighbours, ids, distances);
     std::vector<Vec3> points, normals;
-    for (const Vec3& q : candidates) {
-      pyramid_.index(level).nearest(q, kAuxNeighbours, ids, distances);
-      points.clear(), normals.clear();
-      for (std::uint32_t i : ids) {
-        points.push_back(source.point(i));
-        normals.push_back(source.normal(i));
-      }
-      if (auto a = make_aux_point(q, points, normals)) aux.push_back(*a);
+    for (const std::uint32_t i : ids) {
+      points.push_back(source.point(i));
+      normals.push_back(source.normal(i));
     }
-    return aux;
+    return make_aux_point(q, points, normals);
   }
 
   // With `bivariate_only`, the bivariate fit even where the normals fold.
@@ -446,11 +448,6 @@ class TreeBuilder {
   // the data, or a general quadric's other branch, claims space the points say is outside.
   double wrong_side(const reconstruction::QuadricFit& fit, const Box3& reach,
                     double allowance) const {
-    const PointIndex& index = pyramid_.index(0);
-    const io::PointCloud& cloud = pyramid_.cloud(0);
-    std::vector<std::uint32_t> ids;
-    std::vector<float> d2;
-    std::vector<Vec3> points, normals;
     double worst = 0;
     for (int i = 0; i < kSideProbes; ++i)
       for (int j = 0; j < kSideProbes; ++j)
@@ -459,13 +456,7 @@ class TreeBuilder {
           Vec3 q;
           for (int a = 0; a < 3; ++a)
             q[a] = reach.lo[a] + (cell[a] + 0.5) / kSideProbes * (reach.hi[a] - reach.lo[a]);
-          index.nearest(q, kAuxNeighbours, ids, d2);
-          points.clear(), normals.clear();
-          for (const std::uint32_t id : ids) {
-            points.push_back(cloud.point(id));
-            normals.push_back(cloud.normal(id));
-          }
-          const std::optional<AuxPoint> side = make_aux_point(q, points, normals);
+          const std::optional<AuxPoint> side = side_at(q, 0);
           if (!side || !(std::abs(side->distance) > allowance)) continue;
           if ((fit.eval(q) > 0) != (side->distance > 0))
             worst = std::max(worst, std::abs(side->distance));

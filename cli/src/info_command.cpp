@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -85,6 +86,14 @@ std::vector<double> levels_for(const InfoArgs& args, const core::Model& m) {
   return levels;
 }
 
+// The version field of a .qsm file that loaded (so its header is there).
+unsigned file_version(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char b[8] = {};
+  in.read(reinterpret_cast<char*>(b), 8);
+  return unsigned(b[4]) | unsigned(b[5]) << 8 | unsigned(b[6]) << 16 | unsigned(b[7]) << 24;
+}
+
 // The header, then one table row per level, each a cut of the stored tree (Model::counts), so
 // every level comes from this one file without refitting.
 void run_info(const InfoArgs& args) {
@@ -95,12 +104,12 @@ void run_info(const InfoArgs& args) {
   warn_if_no_surface(m, m.options.error, args.model);
   const core::ReconstructOptions& o = m.options;
   std::printf("%s: .qsm format version %u, %ju bytes\n", args.model.c_str(),
-              core::qsm_format::kVersion, std::uintmax_t(bytes));
+              file_version(args.model), std::uintmax_t(bytes));
   std::printf("points      %ju\n", std::uintmax_t(m.point_count));
   std::printf("nodes       %zu (depth reached %zu, %zu leaves of which %zu empty)\n",
               m.nodes.size(), s.depth, s.leaves, s.empty_leaves);
-  std::printf("functions   %zu (%zu general, %zu bivariate)\n", full.total(), full.general,
-              full.bivariate);
+  std::printf("functions   %zu (%zu general, %zu bivariate, %zu edge, %zu corner)\n",
+              full.total(), full.general, full.bivariate, full.edge, full.corner);
   std::printf(
       "options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
       "--split %s\n",
@@ -115,14 +124,16 @@ void run_info(const InfoArgs& args) {
       "limit)\n\n",
       s.max_leaf_error, s.over_error, o.error);
 
-  std::printf("| error | general | bivariate | total functions |\n|---|---|---|---|\n");
+  std::printf(
+      "| error | general | bivariate | edge | corner | total functions |\n"
+      "|---|---|---|---|---|---|\n");
   bool finer = false;
   for (double level : levels_for(args, m)) {
     const core::CutCounts c = m.counts(level);
     const bool own = level == o.error;
     finer |= level < o.error;
-    std::printf("| %g%s | %zu | %zu | %zu |\n", level, own ? " (model)" : "", c.general,
-                c.bivariate, c.total());
+    std::printf("| %g%s | %zu | %zu | %zu | %zu | %zu |\n", level, own ? " (model)" : "",
+                c.general, c.bivariate, c.edge, c.corner, c.total());
   }
   if (finer)
     std::printf(

@@ -35,10 +35,10 @@ struct ReconstructArgs {
 // --stats: the thesis's table row (tables 5.2-5.5), then the tree's own figures.
 void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructStats& s,
                  double total_seconds) {
-  std::printf("| error | general | bivariate | total functions | reconstruct s |\n");
-  std::printf("|---|---|---|---|---|\n");
-  std::printf("| %g | %zu | %zu | %zu | %.2f |\n", args.options.error, s.general, s.bivariate,
-              s.leaves, s.seconds);
+  std::printf("| error | general | bivariate | edge | corner | total functions | reconstruct s |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| %g | %zu | %zu | %zu | %zu | %zu | %.2f |\n", args.options.error, s.general,
+              s.bivariate, s.edge, s.corner, s.leaves, s.seconds);
   std::printf(
       "points %zu, depth reached %zu (max %u), nodes %zu, empty leaves %zu, leaves at max depth "
       "over the error %zu, leaves of under 8 points at the point spacing over the error %zu, fits "
@@ -89,10 +89,10 @@ void run_reconstruct(const ReconstructArgs& args) {
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf(
-      "reconstruct: %zu points -> %zu functions (%zu general, %zu bivariate), %zu nodes, "
-      "%.2f s -> %s\n",
-      stats.points, stats.leaves, stats.general, stats.bivariate, stats.nodes, stats.seconds,
-      args.output.c_str());
+      "reconstruct: %zu points -> %zu functions (%zu general, %zu bivariate, %zu edge, %zu "
+      "corner), %zu nodes, %.2f s -> %s\n",
+      stats.points, stats.leaves, stats.general, stats.bivariate, stats.edge, stats.corner,
+      stats.nodes, stats.seconds, args.output.c_str());
   if (args.stats) print_stats(args, stats, total);
 }
 
@@ -126,6 +126,15 @@ void add_reconstruct_command(CLI::App& app) {
                   "Support radius as a multiple of the cell diagonal")
       ->capture_default_str()
       ->check(positive_number());
+  sub->add_option("--sharp-angle", args->options.sharp_angle,
+                  "Sharp features: a cell whose support's normals form tight groups more than "
+                  "this many degrees apart gets an edge or corner function (max / min of one "
+                  "height field per group) where that fits better; 0 turns them off")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 89.999));
+  sub->add_flag_callback(
+      "--no-sharp", [args] { args->options.sharp_angle = 0; },
+      "No sharp features (the same as --sharp-angle 0)");
   const std::map<std::string, core::WeightKernel> kernels{
       {"bspline", core::WeightKernel::BSpline},
       {"gaussian", core::WeightKernel::Gaussian},

@@ -39,9 +39,17 @@ class SurfaceBounder {
  private:
   using Vec = quadrics::Vec3;
 
-  // +1 or -1 when cell j's F keeps that strict sign on the box, 0 when it may vanish.
+  // +1 or -1 when cell j's F keeps that strict sign on the box, 0 when it may vanish: a
+  // feature cell's sheets' signs combined as its F combines them.
   int strict_sign(const quadrics::core::ClippedQuadric& cell, const Vec& lo, const Vec& hi) const {
-    const quadrics::core::Quadric& q = cell.quadric;
+    int signs[quadrics::core::kMaxSheets] = {};
+    for (int s = 0; s < cell.sheet_count; ++s) signs[s] = sheet_strict_sign(cell, s, lo, hi);
+    return cell.combine(signs);
+  }
+
+  int sheet_strict_sign(const quadrics::core::ClippedQuadric& cell, int sheet, const Vec& lo,
+                        const Vec& hi) const {
+    const quadrics::core::Quadric& q = cell.sheet(sheet);
     Vec p, h;
     for (int a = 0; a < 3; ++a) {
       p[a] = 0.5 * (lo[a] + hi[a]);

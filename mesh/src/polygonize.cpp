@@ -105,7 +105,7 @@ class CellPolygonizer {
     return {coord(0, i), coord(1, j), coord(2, k)};
   }
   // The local gradient: only its direction is used (the vertex normal).
-  Vec3 gradient(const Vec3& p) const { return cell_.quadric.gradient(cell_.frame.to_local(p)); }
+  Vec3 gradient(const Vec3& p) const { return cell_.local_gradient(cell_.frame.to_local(p)); }
 
   void sample() {
     values_.resize(std::size_t(n_[0] + 1) * (n_[1] + 1) * (n_[2] + 1));

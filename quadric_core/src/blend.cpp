@@ -102,7 +102,7 @@ double scaled_value(const ClippedQuadric& q, const Vec3& p) {
 }
 // grad G in the normalized frame: the local gradient (the inv_scale factors cancel).
 Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
-  return q.quadric.gradient(q.frame.to_local(p));
+  return q.local_gradient(q.frame.to_local(p));
 }
 
 // Whether the quadratic's Bernstein coefficients are all >= tau (sign +1), all <= -tau (-1),
@@ -207,7 +207,9 @@ bool decisive_ends(const Poly& g, double magnitude) {
 struct Candidate {
   std::uint32_t cell;
   double a, b;
-  double f[3];  // the cell's F at t = a + x: f[0] + f[1] x + f[2] x^2
+  // The cell's F at t = a + x: f[0] + f[1] x + f[2] x^2, per sheet (a feature cell's F is
+  // the combination of its sheets', cell.combine).
+  double f[kMaxSheets][3];
 };
 
 // The blended sums over `ids` (ascending) at p.
@@ -217,6 +219,24 @@ struct Sums {
   double numerator = 0, denominator = 0;
   Vec3 d_numerator = Vec3::Zero(), d_denominator = Vec3::Zero();
 };
+
+// The x where two sheets' quadratics along a ray (f[0] + f[1] x + f[2] x^2) are equal, as
+// real roots of their difference (at most two; none when it is identically zero).
+int sheet_crossings(const double* f, const double* g, double x[2]) {
+  const double a = f[2] - g[2], b = f[1] - g[1], c = f[0] - g[0];
+  if (a == 0) {
+    if (b == 0) return 0;
+    x[0] = -c / b;
+    return 1;
+  }
+  const double d = b * b - 4 * a * c;
+  if (!(d >= 0)) return 0;
+  const double q = -0.5 * (b + std::copysign(std::sqrt(d), b));
+  x[0] = q / a;
+  if (q == 0) return 1;
+  x[1] = c / q;
+  return 2;
+}
 
 }  // namespace
 
@@ -437,7 +457,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     }
     Candidate& c = cand[count++];
     c.cell = j, c.a = a, c.b = b;
-    detail::ray_quadratic(cells[j].surface, r, a, 1.0, c.f[0], c.f[1], c.f[2]);
+    const ClippedQuadric& q = cells[j].surface;
+    for (int sheet = 0; sheet < q.sheet_count; ++sheet)
+      detail::ray_quadratic(q, r, a, 1.0, c.f[sheet][0], c.f[sheet][1], c.f[sheet][2], sheet);
   });
   if (overflow && depth < kMaxSplits) {
     // More cells weigh on the span than one search holds (a big cell's face against many
@@ -458,6 +480,18 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     const Vec3 p = point(t);
     return numerator_of(cells, blend_sums<false>(cells, grown_, inner_, p, visit), p);
   };
+  // The sheet of a candidate's F active at t (0 on a single-sheet cell).
+  auto active_sheet_on = [&](const Candidate& c, double t) {
+    const ClippedQuadric& q = cells[c.cell].surface;
+    if (!q.has_sheets()) return 0;
+    const double x = t - c.a;
+    double v[kMaxSheets] = {};
+    for (int k = 0; k < q.sheet_count; ++k) v[k] = c.f[k][0] + x * (c.f[k][1] + x * c.f[k][2]);
+    const double f = q.combine(v);
+    for (int k = 0; k < q.sheet_count; ++k)
+      if (v[k] == f) return k;
+    return 0;
+  };
   // The planes inside (t0, t1) where some candidate's weight changes form, ascending: the
   // pieces' ends. Each is computed as clip_slab computes a face, so a plane shared with a
   // neighbouring cell's box gives the same t in both cells.
@@ -476,6 +510,20 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
         if (tp > t0 && tp < t1 && plane_count < kMaxBreaks - 2) planes[plane_count++] = {tp, a};
       }
     }
+  }
+  // Where two sheets of a feature cell cross, F switches from one to the other: a break too
+  // (axis -1: no plane).
+  for (int c = 0; c < count; ++c) {
+    const ClippedQuadric& q = cells[cand[c].cell].surface;
+    for (int i = 0; i < q.sheet_count; ++i)
+      for (int j = i + 1; j < q.sheet_count; ++j) {
+        double x[2];
+        const int n = sheet_crossings(cand[c].f[i], cand[c].f[j], x);
+        for (int m = 0; m < n; ++m) {
+          const double tp = cand[c].a + x[m];
+          if (tp > t0 && tp < t1 && plane_count < kMaxBreaks - 2) planes[plane_count++] = {tp, -1};
+        }
+      }
   }
   // Insertion sort: a few dozen planes, most in order already (each cell's four per axis are).
   for (int i = 1; i < plane_count; ++i)
@@ -532,8 +580,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     bool mixed = false;
     for (std::uint64_t m = mask; m != 0; m &= m - 1) {
       const int c = __builtin_ctzll(m);
-      // F on the piece in s: the candidate's quadratic in t - a, moved to ta and scaled by h.
-      const double* f = cand[c].f;
+      // F on the piece in s: the candidate's quadratic in t - a, moved to ta and scaled by h
+      // (a feature cell's: the sheet active on the piece, which no crossing splits).
+      const double* f = cand[c].f[active_sheet_on(cand[c], 0.5 * ta + 0.5 * tb)];
       const double u = ta - cand[c].a;
       Poly& q = quadratic[n_active];
       q.n = 2;
@@ -612,9 +661,13 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     return -1;
   };
   int cap_face = -1;
+  // A surface lying on the root face (a cube's face is its bounding box's) has f within
+  // rounding of 0 there, of either sign: the face is the hit then, not a miss when f rounds
+  // to just above 0 and the root falls just outside the span (in normalized length units, as g).
+  const double cap_tolerance = box_face_tolerance(box);
   if (root_faces_[k] != 0) {
     const int face = root_face_at(t0, true);
-    if (face >= 0 && canonical(t0) < 0) t_hit = t0, found = true, cap_face = face;
+    if (face >= 0 && canonical(t0) < cap_tolerance) t_hit = t0, found = true, cap_face = face;
   }
   for (int i = 0; i + 1 < break_count && !found; ++i) {
     const double ta = breaks[i], tb = breaks[i + 1];
@@ -664,7 +717,7 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   }
   if (!found && root_faces_[k] != 0) {
     const int face = root_face_at(t1, false);
-    if (face >= 0 && canonical(t1) < 0) t_hit = t1, found = true, cap_face = face;
+    if (face >= 0 && canonical(t1) < cap_tolerance) t_hit = t1, found = true, cap_face = face;
   }
   if (!found) return false;
 

@@ -77,7 +77,7 @@ CutCounts Model::counts(std::optional<double> error_fraction) const {
   visit_cut(
       *this, error_fraction,
       [&](std::uint32_t, const TreeNode& node) {
-        ++(node.surface.kind == CellKind::General ? counts.general : counts.bivariate);
+        counts.add(node.surface.kind);
       },
       [](std::uint32_t, const TreeNode&) {});
   return counts;

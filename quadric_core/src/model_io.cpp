@@ -139,8 +139,22 @@ class Validator {
     finite(s.frame.inv_scale, what + " frame scale");
     if (!(s.frame.inv_scale > 0)) fail(what + " frame scale is not positive");
     for (double v : s.quadric.c) finite(v, what + " quadric coefficient");
-    if (std::uint32_t(s.kind) > std::uint32_t(CellKind::General))
-      fail(what + " has unknown kind " + std::to_string(std::uint32_t(s.kind)));
+    const bool stored_kind = s.kind == CellKind::Empty || s.kind == CellKind::Bivariate ||
+                             s.kind == CellKind::General || s.kind == CellKind::Edge ||
+                             s.kind == CellKind::Corner;
+    if (!stored_kind) fail(what + " has unknown kind " + std::to_string(std::uint32_t(s.kind)));
+    sheets(s, what);
+  }
+  // A feature cell's sheets agree with its kind (edge: 2, corner: 3 or 4) and are finite.
+  void sheets(const ClippedQuadric& s, const std::string& what) const {
+    const bool edge = s.kind == CellKind::Edge, corner = s.kind == CellKind::Corner;
+    const int n = s.sheet_count;
+    if ((edge && n != 2) || (corner && (n < 3 || n > kMaxSheets)) || (!edge && !corner && n != 1))
+      fail(what + " is " + to_string(s.kind) + " with " + std::to_string(n) + " sheets");
+    if (std::uint8_t(s.outer) > 1 || std::uint8_t(s.inner) > 1)
+      fail(what + " has an unknown sheet operation");
+    for (int k = 1; k < n; ++k)
+      for (double v : s.sheet(k).c) finite(v, what + " sheet coefficient");
   }
 
  private:
@@ -211,16 +225,23 @@ void validate_nodes(const Model& m, const Validator& v) {
     if (!has_parent[i]) v.fail(node_name(i) + " is not reachable from the root");
 }
 
-// Leaf records repeat their nodes (format version 1): they must be exactly Model::cells(), the
-// non-empty leaves in depth-first order, each bitwise equal to its node's clipped quadric.
-void validate_leaves(const Model& m, std::span<const LeafCell> leaves, const Validator& v) {
+// Leaf records repeat their nodes: they must be exactly Model::cells(), the non-empty leaves in
+// depth-first order, each bitwise equal to its node's clipped quadric (a feature node's further
+// sheets are stored once, in its sheet record, and the leaf takes them from the node).
+void validate_leaves(const Model& m, std::vector<LeafCell>& leaves, const Validator& v) {
   const std::vector<LeafCell> expected = m.cells();
   if (leaves.size() != expected.size())
     v.fail(std::to_string(leaves.size()) + " leaf records for " + std::to_string(expected.size()) +
            " non-empty leaf nodes");
   for (std::size_t i = 0; i < leaves.size(); ++i) {
-    const LeafCell& leaf = leaves[i];
+    LeafCell& leaf = leaves[i];
     const std::string name = leaf_name(i);
+    if (leaf.node < m.nodes.size()) {
+      const ClippedQuadric& node = m.nodes[leaf.node].surface;
+      leaf.surface.sheet_count = node.sheet_count;
+      leaf.surface.outer = node.outer, leaf.surface.inner = node.inner;
+      leaf.surface.more = node.more;
+    }
     v.surface(leaf.surface, name);
     if (leaf.surface.kind == CellKind::Empty)
       v.fail(name + " is empty (only non-empty leaves are stored)");
@@ -245,9 +266,11 @@ void validate_model(const Model& m, const Validator& v) {
 std::vector<std::byte> serialize(const Model& m) {
   using namespace qsm_format;
   const std::vector<LeafCell> leaves = m.cells();
+  std::size_t featured = 0;
+  for (const TreeNode& n : m.nodes) featured += n.surface.has_sheets();
   Writer w;
   w.reserve(kHeaderSize + m.nodes.size() * kNodeRecordSize + leaves.size() * kLeafRecordSize +
-            kTrailerSize);
+            featured * kSheetRecordSize + kTrailerSize);
   w.raw(kMagic, 4);
   w.u32(kVersion);
   w.u32(kHeaderSize);
@@ -265,7 +288,7 @@ std::vector<std::byte> serialize(const Model& m) {
   w.f64(m.options.alpha);
   w.u32(std::uint32_t(m.options.kernel));
   w.u32(std::uint32_t(m.options.split));
-  w.u32(0);  // reserved, keeps the records 8-byte aligned
+  w.u32(std::uint32_t(featured));  // also keeps the records 8-byte aligned
   for (const TreeNode& n : m.nodes) {
     write_surface(w, n.surface);
     w.u32(std::uint32_t(n.surface.kind));
@@ -282,8 +305,53 @@ std::vector<std::byte> serialize(const Model& m) {
     w.u32(std::uint32_t(l.surface.kind));
     w.u32(l.node);
   }
+  for (std::size_t i = 0; i < m.nodes.size(); ++i) {
+    const ClippedQuadric& s = m.nodes[i].surface;
+    if (!s.has_sheets()) continue;
+    w.u32(std::uint32_t(i));
+    w.u8(s.sheet_count), w.u8(std::uint8_t(s.outer)), w.u8(std::uint8_t(s.inner)), w.u8(0);
+    for (int k = 1; k < kMaxSheets; ++k)
+      for (double v : s.more[std::size_t(k - 1)].c) w.f64(k < s.sheet_count ? v : 0.0);
+  }
   w.u32(crc32(w.bytes()));
   return std::move(w.bytes());
+}
+
+// Version 2's sheet records onto their nodes: increasing node indices, each an edge or corner
+// node, every such node with one (Validator::sheets then checks the sheets themselves).
+void read_sheets(Reader& r, std::uint64_t count, Model& m, const std::string& name) {
+  auto fail = [&](const std::string& what) { quadrics::fail(name + ": corrupt", what); };
+  std::uint64_t next = 0;  // the lowest node index the next record may name
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::string record = "sheet record " + std::to_string(i);
+    const std::uint32_t node = r.u32();
+    if (node < next || node >= m.nodes.size())
+      fail(record + " names node " + std::to_string(node) +
+           " (records name distinct nodes in increasing order, below " +
+           std::to_string(m.nodes.size()) + ")");
+    next = std::uint64_t(node) + 1;
+    ClippedQuadric& s = m.nodes[node].surface;
+    if (s.kind != CellKind::Edge && s.kind != CellKind::Corner)
+      fail(record + " names node " + std::to_string(node) + " of kind " + to_string(s.kind));
+    s.sheet_count = r.u8();
+    s.outer = SheetOp(r.u8());
+    s.inner = SheetOp(r.u8());
+    if (r.u8() != 0) fail(record + " has a non-zero reserved byte");
+    if (s.sheet_count < 2 || s.sheet_count > kMaxSheets)
+      fail(record + " has " + std::to_string(s.sheet_count) + " sheets (2 to " +
+           std::to_string(kMaxSheets) + ")");
+    for (int k = 1; k < kMaxSheets; ++k)
+      for (double& v : s.more[std::size_t(k - 1)].c) {
+        v = r.f64();
+        if (k >= s.sheet_count && std::bit_cast<std::uint64_t>(v) != 0)
+          fail(record + " has a non-zero coefficient past its sheets");
+      }
+  }
+  for (std::size_t i = 0; i < m.nodes.size(); ++i) {
+    const ClippedQuadric& s = m.nodes[i].surface;
+    if ((s.kind == CellKind::Edge || s.kind == CellKind::Corner) && !s.has_sheets())
+      fail(node_name(i) + " is " + to_string(s.kind) + " but has no sheet record");
+  }
 }
 
 }  // namespace
@@ -322,9 +390,9 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name, boo
     fail("not a .qsm model", "bad magic (expected \"QSM\\0\")");
   r.skip(4);
   const std::uint32_t version = r.u32();
-  if (version != kVersion)
-    fail("unsupported version",
-         std::to_string(version) + " (this build reads version " + std::to_string(kVersion) + ")");
+  if (version != 1 && version != kVersion)
+    fail("unsupported version", std::to_string(version) + " (this build reads versions 1 and " +
+                                    std::to_string(kVersion) + ")");
   const std::uint32_t header_size = r.u32();
   const std::uint32_t node_size = r.u32();
   const std::uint32_t leaf_size = r.u32();
@@ -338,17 +406,24 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name, boo
   // Check the counts against the file length before allocating anything (no overflow: each
   // count is bounded by the file size first).
   const std::uint64_t available = bytes.size();
+  // The header's last field (version 1: reserved, 0) counts version 2's sheet records.
+  std::uint64_t sheet_count = 0;
+  if (available >= kHeaderSize)
+    for (int i = 0; i < 4; ++i) sheet_count |= std::uint64_t(bytes[kHeaderSize - 4 + i]) << (8 * i);
+  if (version == 1 && sheet_count != 0) fail("corrupt", "reserved header field is not zero");
   if (node_count > available / kNodeRecordSize || leaf_count > available / kLeafRecordSize ||
       std::uint64_t(kHeaderSize) + node_count * kNodeRecordSize + leaf_count * kLeafRecordSize +
-              kTrailerSize >
+              sheet_count * kSheetRecordSize + kTrailerSize >
           available)
-    fail("truncated", "header announces " + std::to_string(node_count) + " nodes and " +
-                          std::to_string(leaf_count) + " leaves, file has only " +
+    fail("truncated", "header announces " + std::to_string(node_count) + " nodes, " +
+                          std::to_string(leaf_count) + " leaves and " +
+                          std::to_string(sheet_count) + " sheet records, file has only " +
                           std::to_string(available) + " bytes");
   const std::uint64_t expected = std::uint64_t(kHeaderSize) + node_count * kNodeRecordSize +
-                                 leaf_count * kLeafRecordSize + kTrailerSize;
+                                 leaf_count * kLeafRecordSize + sheet_count * kSheetRecordSize +
+                                 kTrailerSize;
   if (expected != available)
-    fail("corrupt", std::to_string(available - expected) + " trailing bytes after the leaves");
+    fail("corrupt", std::to_string(available - expected) + " trailing bytes after the records");
   const std::span<const std::byte> covered = bytes.first(bytes.size() - kTrailerSize);
   std::uint32_t stored_crc = 0;
   for (int i = 0; i < 4; ++i) stored_crc |= std::uint32_t(bytes[covered.size() + i]) << (8 * i);
@@ -370,7 +445,7 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name, boo
   m.options.alpha = r.f64();
   m.options.kernel = WeightKernel(r.u32());
   m.options.split = SplitRule(r.u32());
-  if (r.u32() != 0) fail("corrupt", "reserved header field is not zero");
+  r.u32();  // the sheet record count, read above
   if (r.pos() != kHeaderSize) fail("corrupt", "internal header size mismatch");
   m.nodes.resize(node_count);
   for (TreeNode& n : m.nodes) {
@@ -390,6 +465,7 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name, boo
     l.surface.kind = CellKind(r.u32());
     l.node = r.u32();
   }
+  read_sheets(r, sheet_count, m, name);
   const Validator validator(name + ": corrupt");
   validate_model(m, validator);
   // The records only repeat the tree; once checked against it they are dropped.

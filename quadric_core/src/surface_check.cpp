@@ -10,12 +10,18 @@ namespace quadrics::core {
 // at lo, at hi or left free (27 cases), and the free axes solve A_ff x_f = -(b_f + A_fx x_x).
 // A singular system has a line of equal values through any critical point, which reaches a
 // lower-dimensional case, so skipping it loses no extreme.
-bool has_zero_in_box(const ClippedQuadric& q) {
-  const auto& c = q.quadric.c;
+namespace {
+
+struct Range {
+  double min = INFINITY, max = -INFINITY;
+};
+
+// The exact range of the quadric over the local box [lo, hi].
+Range range_in_box(const Quadric& q, const Vec3& lo, const Vec3& hi) {
+  const auto& c = q.c;
   Eigen::Matrix3d a;
   a << c[0], c[1], c[2], c[1], c[4], c[5], c[2], c[5], c[7];
   const Eigen::Vector3d b(c[3], c[6], c[8]);
-  const Vec3 lo = q.frame.to_local(q.box.lo), hi = q.frame.to_local(q.box.hi);
   double min = INFINITY, max = -INFINITY;
   for (int code = 0; code < 27; ++code) {
     int state[3], free_axes[3], free_count = 0;
@@ -45,11 +51,24 @@ bool has_zero_in_box(const ClippedQuadric& q) {
       }
       if (!inside) continue;
     }
-    const double f = q.quadric.eval(x[0], x[1], x[2]);
+    const double f = q.eval(x[0], x[1], x[2]);
     min = std::min(min, f), max = std::max(max, f);
-    if (min <= 0 && max >= 0) return true;
   }
-  return false;
+  return {min, max};
+}
+
+}  // namespace
+
+// A feature cell's range is bounded by combining its sheets' ranges (max and min are monotone),
+// which can only widen it: a cell is never called empty when it is not.
+bool has_zero_in_box(const ClippedQuadric& q) {
+  const Vec3 lo = q.frame.to_local(q.box.lo), hi = q.frame.to_local(q.box.hi);
+  double mins[kMaxSheets] = {}, maxes[kMaxSheets] = {};
+  for (int s = 0; s < q.sheet_count; ++s) {
+    const Range r = range_in_box(q.sheet(s), lo, hi);
+    mins[s] = r.min, maxes[s] = r.max;
+  }
+  return q.combine(mins) <= 0 && q.combine(maxes) >= 0;
 }
 
 bool any_cell_has_surface(std::span<const LeafCell> cells) {

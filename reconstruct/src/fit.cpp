@@ -30,19 +30,6 @@ Eigen::Matrix<double, N, 1> solve_pseudo_inverse(const Eigen::Matrix<double, N, 
   return x;
 }
 
-// Extent used to scale a fit's local frame: the largest distance of a weighted sample point
-// from the center, so local coordinates are O(1) whatever the cell size.
-double sample_extent(const FitSample& sample, const Vec3& center) {
-  double extent2 = 0;
-  for (std::size_t i = 0; i < sample.size(); ++i) {
-    if (!(sample.weights[i] > 0)) continue;
-    const Vec3& p = sample.points[i];
-    const double dx = p[0] - center[0], dy = p[1] - center[1], dz = p[2] - center[2];
-    extent2 = std::max(extent2, dx * dx + dy * dy + dz * dz);
-  }
-  const double extent = std::sqrt(extent2);
-  return extent > 0 ? extent : 1.0;
-}
 
 // The coefficients of x^T M x + L . x + k in the Quadric layout.
 core::Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k) {
@@ -84,6 +71,18 @@ void tangent_frame(const Vector3d& w, Vector3d& u, Vector3d& v) {
 }
 
 }  // namespace
+
+double sample_extent(const FitSample& sample, const Vec3& center) {
+  double extent2 = 0;
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    if (!(sample.weights[i] > 0)) continue;
+    const Vec3& p = sample.points[i];
+    const double dx = p[0] - center[0], dy = p[1] - center[1], dz = p[2] - center[2];
+    extent2 = std::max(extent2, dx * dx + dy * dy + dz * dz);
+  }
+  const double extent = std::sqrt(extent2);
+  return extent > 0 ? extent : 1.0;
+}
 
 WeightedMoments weighted_moments(const FitSample& sample) {
   WeightedMoments m;

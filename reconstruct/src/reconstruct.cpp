@@ -12,12 +12,14 @@
 #include <cmath>
 #include <memory>
 #include <mutex>
+#include <numbers>
 #include <numeric>
 #include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "quadric_core/blend.hpp"
+#include "reconstruct/features.hpp"
 #include "reconstruct/fit.hpp"
 #include "reconstruct/morton.hpp"
 #include "reconstruct/noise.hpp"
@@ -199,15 +201,17 @@ class TreeBuilder {
     node.point_count = std::uint32_t(points.size());
     if (points.empty()) return;  // Empty: no surface, no fit
     const double parent_support = expected_support;
+    FitSample support;
     const std::optional<reconstruction::QuadricFit> fit =
-        fit_cell(box, points.size(), expected_support, frontier == nullptr);
+        fit_cell(box, points.size(), expected_support, frontier == nullptr, false, &support);
     if (!fit) {
       frontier->add({&out, box, points, depth, parent_support});
       return;
     }
     node.surface = *fit;
     node.surface.box = box;
-    const PointErrors errors = point_errors(*fit, box, points);
+    PointErrors errors = point_errors(*fit, box, points);
+    if (errors.max > eps_) try_feature(node.surface, errors, support, points);
     node.error = errors.max;
     // The points say stop when they meet the error, or when nothing but noise is left to fit
     // (at_noise_floor). A node whose one point is off its surface cannot be helped by a split.
@@ -327,11 +331,14 @@ class TreeBuilder {
     return make_aux_point(q, points, normals);
   }
 
-  // With `bivariate_only`, the bivariate fit even where the normals fold.
+  // With `bivariate_only`, the bivariate fit even where the normals fold. `keep`: where the
+  // support is left for a feature fit.
   std::optional<reconstruction::QuadricFit> fit_cell(const Box3& box, std::size_t cell_points,
                                                      double& expected_support, bool allow_base,
-                                                     bool bivariate_only = false) const {
-    FitSample sample;
+                                                     bool bivariate_only = false,
+                                                     FitSample* keep = nullptr) const {
+    FitSample local;
+    FitSample& sample = keep ? *keep : local;
     std::size_t support = 0;
     const std::optional<int> level =
         gather_support(box, cell_points, expected_support, allow_base, sample, support);
@@ -524,6 +531,24 @@ class TreeBuilder {
     return point_errors(fit, fit.box, points).max;
   }
 
+  // A sharp-feature fit (features.hpp) in place of the smooth `surface` when the support's
+  // normals form separate groups and it fits the cell's points better; `errors` follows.
+  void try_feature(core::ClippedQuadric& surface, PointErrors& errors, const FitSample& support,
+                   std::span<const std::uint32_t> points) const {
+    if (!(options_.sharp_angle > 0)) return;
+    const std::optional<NormalClusters> clusters =
+        cluster_normals(support, options_.sharp_angle * std::numbers::pi / 180);
+    if (!clusters) return;
+    std::optional<reconstruction::QuadricFit> feature =
+        fit_feature(support, *clusters, surface.box.center());
+    if (!feature) return;
+    feature->box = surface.box;
+    const PointErrors feature_errors = point_errors(*feature, surface.box, points);
+    if (!(feature_errors.max < errors.max)) return;
+    surface = *feature;
+    errors = feature_errors;
+  }
+
   const io::PointCloud& cloud_;
   const SupportPyramid& pyramid_;
   const core::ReconstructOptions& options_;
@@ -562,7 +587,19 @@ void fill_stats(const core::Model& model, double eps, ReconstructStats& stats) {
       continue;
     }
     ++stats.leaves;
-    ++(node.surface.kind == core::CellKind::General ? stats.general : stats.bivariate);
+    switch (node.surface.kind) {
+      case core::CellKind::General:
+        ++stats.general;
+        break;
+      case core::CellKind::Edge:
+        ++stats.edge;
+        break;
+      case core::CellKind::Corner:
+        ++stats.corner;
+        break;
+      default:
+        ++stats.bivariate;
+    }
     if (model.diagonal > 0)
       stats.max_leaf_error = std::max(stats.max_leaf_error, node.error / model.diagonal);
     if (!(node.error > eps)) continue;
@@ -586,6 +623,8 @@ void validate(const core::ReconstructOptions& options) {
   if (!(options.alpha > 0) || !std::isfinite(options.alpha)) fail("--alpha must be > 0");
   if (std::uint32_t(options.kernel) > 2) fail("unknown kernel");
   if (std::uint32_t(options.split) > 1) fail("unknown split rule");
+  if (!(options.sharp_angle >= 0 && options.sharp_angle < 90))
+    fail("--sharp-angle must be in [0, 90) degrees (0: no sharp features)");
 }
 
 core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options,

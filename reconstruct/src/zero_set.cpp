@@ -5,15 +5,20 @@
 namespace quadrics::reconstruction {
 namespace {
 
+// A root of one sheet is on a feature cell's zero set when F there is this close to 0 (local
+// units, O(1) in the cell): the sheet is the active one, up to rounding.
+constexpr double kOnSurface = 1e-9;
+
 // F along p(s) = origin + s * step (s in [0, 1]) as a0 + a1 s + a2 s^2, in local units.
-void line_quadratic(const core::ClippedQuadric& q, const Vec3& origin, const Vec3& step, double& a0,
-                    double& a1, double& a2) {
-  const Vec3 x = q.frame.to_local(origin);
-  const double s = q.frame.inv_scale;
+void line_quadratic(const core::ClippedQuadric& cell, int sheet, const Vec3& origin,
+                    const Vec3& step, double& a0, double& a1, double& a2) {
+  const core::Quadric& q = cell.sheet(sheet);
+  const Vec3 x = cell.frame.to_local(origin);
+  const double s = cell.frame.inv_scale;
   const Vec3 u{step[0] * s, step[1] * s, step[2] * s};
-  const auto& c = q.quadric.c;
-  const Vec3 g = q.quadric.gradient(x);
-  a0 = q.quadric.eval(x);
+  const auto& c = q.c;
+  const Vec3 g = q.gradient(x);
+  a0 = q.eval(x);
   a1 = g[0] * u[0] + g[1] * u[1] + g[2] * u[2];
   a2 = u[0] * (c[0] * u[0] + 2 * (c[1] * u[1] + c[2] * u[2])) +
        u[1] * (c[4] * u[1] + 2 * c[5] * u[2]) + u[2] * c[7] * u[2];
@@ -55,13 +60,17 @@ void sample_zero_set(const core::ClippedQuadric& q, const Box3& box, int lines,
         origin[a] = box.lo[a];
         origin[b] = box.lo[b] + (i + 0.5) / lines * (box.hi[b] - box.lo[b]);
         origin[c] = box.lo[c] + (j + 0.5) / lines * (box.hi[c] - box.lo[c]);
-        double a0, a1, a2, s[2];
-        line_quadratic(q, origin, step, a0, a1, a2);
-        const int n = roots_in_unit(a0, a1, a2, s);
-        for (int k = 0; k < n; ++k) {
-          Vec3 p = origin;
-          p[a] += s[k] * step[a];
-          out.push_back(p);
+        // A feature cell's zero set: the roots of each sheet where that sheet is F.
+        for (int sheet = 0; sheet < q.sheet_count; ++sheet) {
+          double a0, a1, a2, s[2];
+          line_quadratic(q, sheet, origin, step, a0, a1, a2);
+          const int n = roots_in_unit(a0, a1, a2, s);
+          for (int k = 0; k < n; ++k) {
+            Vec3 p = origin;
+            p[a] += s[k] * step[a];
+            if (q.has_sheets() && !(std::abs(q.eval(p)) <= kOnSurface)) continue;
+            out.push_back(p);
+          }
         }
       }
   }

@@ -51,6 +51,10 @@ Vec3 kind_color(core::CellKind kind) {
       return {0.85, 0.30, 0.20};  // red, as general quadrics
     case core::CellKind::Filler:
       return {0.30, 0.75, 0.30};  // green: the blend closing the surface at an empty cell
+    case core::CellKind::Edge:
+      return {0.95, 0.80, 0.15};  // yellow: two sheets meeting at a crease
+    case core::CellKind::Corner:
+      return {0.75, 0.30, 0.85};  // purple: three or four sheets meeting at a corner
     case core::CellKind::Empty:
       break;
   }

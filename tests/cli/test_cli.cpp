@@ -747,24 +747,29 @@ TEST_F(Reconstruct, StatsPrintFunctionCountsThatInfoReadsBack) {
                          "--no-progress", "--threads", "2"});
   ASSERT_TRUE(Succeeded(r));
   EXPECT_TRUE(contains(r.out, "reconstruct: 3000 points -> ")) << r;
-  EXPECT_TRUE(contains(r.out, "| error | general | bivariate | total functions |")) << r;
+  EXPECT_TRUE(contains(r.out, "| error | general | bivariate | edge | corner | total functions |"))
+      << r;
   EXPECT_TRUE(contains(r.out, "points 3000, depth reached")) << r;
   const double total = number_after(r.out, "3000 points -> ");
   const double general = number_after(r.out, "functions (");
   const double bivariate = number_after(r.out, "general, ");
+  const double edge = number_after(r.out, "bivariate, ");
+  const double corner = number_after(r.out, "edge, ");
   ASSERT_GT(total, 1) << r;
-  EXPECT_EQ(general + bivariate, total) << r;
+  EXPECT_EQ(general + bivariate + edge + corner, total) << r;
   // The stats table row repeats the same counts.
   char row[128];
-  std::snprintf(row, sizeof row, "| 0.01 | %.0f | %.0f | %.0f |", general, bivariate, total);
+  std::snprintf(row, sizeof row, "| 0.01 | %.0f | %.0f | %.0f | %.0f | %.0f |", general, bivariate,
+                edge, corner, total);
   EXPECT_TRUE(contains(r.out, row)) << row << "\n" << r;
 
   EXPECT_EQ(read("m.qsm").substr(0, 4), std::string("QSM\0", 4));
   const Outcome info = run({"info", path("m.qsm")});
   ASSERT_TRUE(Succeeded(info));
   char functions[128];
-  std::snprintf(functions, sizeof functions, "functions   %.0f (%.0f general, %.0f bivariate)",
-                total, general, bivariate);
+  std::snprintf(functions, sizeof functions,
+                "functions   %.0f (%.0f general, %.0f bivariate, %.0f edge, %.0f corner)", total,
+                general, bivariate, edge, corner);
   EXPECT_TRUE(contains(info.out, functions)) << functions << "\n" << info;
   EXPECT_TRUE(contains(info.out, "points      3000")) << info;
   EXPECT_TRUE(contains(info.out, "--error 0.01 --max-depth 30")) << info;
@@ -831,10 +836,11 @@ TEST_F(Info, PrintsHeaderAndOneRowPerRequestedLevel) {
   const Outcome r = run({"info", model, "--levels", "0.3,0.02"});
   ASSERT_TRUE(Succeeded(r));
   EXPECT_TRUE(
-      contains(r.out, ".qsm format version 1, " + std::to_string(fs::file_size(model)) + " bytes"))
+      contains(r.out, ".qsm format version 2, " + std::to_string(fs::file_size(model)) + " bytes"))
       << r;
-  EXPECT_TRUE(contains(r.out, "| error | general | bivariate | total functions |")) << r;
-  EXPECT_TRUE(contains(r.out, "| 0.3 | 1 | 0 | 1 |")) << r;  // the root: one general quadric
+  EXPECT_TRUE(contains(r.out, "| error | general | bivariate | edge | corner | total functions |"))
+      << r;
+  EXPECT_TRUE(contains(r.out, "| 0.3 | 1 | 0 | 0 | 0 | 1 |")) << r;  // the root: one general
   EXPECT_TRUE(contains(r.out, "| 0.02 | ")) << r;
   EXPECT_FALSE(contains(r.out, "| 0.1 |")) << r;  // only the levels asked for
 }
@@ -844,7 +850,7 @@ TEST_F(Info, SphereModelHasOneGeneralFunction) {
   const Outcome r = run({"info", sphere_model()});
   ASSERT_TRUE(Succeeded(r));
   EXPECT_TRUE(contains(r.out, "points      2000")) << r;
-  EXPECT_TRUE(contains(r.out, "functions   1 (1 general, 0 bivariate)")) << r;
+  EXPECT_TRUE(contains(r.out, "functions   1 (1 general, 0 bivariate, 0 edge, 0 corner)")) << r;
 }
 
 // A cut with no zero inside any cell (the bunny at --max-depth 0: one quadric, positive over the

@@ -247,7 +247,7 @@ TEST(ModelFile, LayoutMatchesTheSpec) {
   const core::Model m = hand_built();
   const auto b = core::serialize_model(m, "mem.qsm");
   EXPECT_EQ(std::memcmp(b.data(), "QSM\0", 4), 0);
-  EXPECT_EQ(le32(b, 4), 1u);    // version
+  EXPECT_EQ(le32(b, 4), 2u);    // version
   EXPECT_EQ(le32(b, 8), 120u);  // header size
   EXPECT_EQ(le32(b, 12), 192u);
   EXPECT_EQ(le32(b, 16), 168u);
@@ -376,7 +376,7 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
   auto leaf = [&](std::size_t i, std::size_t field) { return L + i * 168 + field; };
   const Corruption cases[] = {
       {"magic", [](auto& b) { b[0] = std::byte('X'); }, "not a .qsm model", false},
-      {"version", [](auto& b) { put32(b, 4, 2); }, "unsupported version: 2", false},
+      {"version", [](auto& b) { put32(b, 4, 3); }, "unsupported version: 3", false},
       {"header size", [](auto& b) { put32(b, 8, 128); }, "corrupt: header/record sizes", false},
       {"node record size", [](auto& b) { put32(b, 12, 200); }, "header/record sizes", false},
       {"huge node count", [](auto& b) { put64(b, 20, 1ull << 60); }, "truncated: header", false},
@@ -399,7 +399,15 @@ TEST(ModelFile, EveryCorruptionClassIsRefused) {
       {"alpha", [](auto& b) { put_f64(b, 100, 0); }, "alpha is not positive"},
       {"kernel", [](auto& b) { put32(b, 108, 9); }, "unknown weight kernel 9"},
       {"split rule", [](auto& b) { put32(b, 112, 5); }, "unknown split rule 5"},
-      {"reserved", [](auto& b) { put32(b, 116, 1); }, "reserved header field"},
+      // Version 1's reserved field is version 2's sheet record count.
+      {"reserved",
+       [](auto& b) {
+         put32(b, 4, 1);
+         put32(b, 116, 1);
+       },
+       "reserved header field"},
+      {"sheet records past the end", [](auto& b) { put32(b, 116, 1); },
+       "truncated: header announces 9 nodes, 4 leaves and 1 sheet records"},
       {"NaN coefficient", [&](auto& b) { put_f64(b, node(4, 80 + 8 * 9), kNaN); },
        "node 4 quadric coefficient is not finite"},
       {"inf box", [&](auto& b) { put_f64(b, node(3, 0), -INFINITY); }, "node 3 box is not finite"},

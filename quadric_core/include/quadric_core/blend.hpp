@@ -116,17 +116,19 @@ template <class V>
   return 1.0 / lanes::select(d == 0.0, lanes::broadcast<V>(1.0), d);
 }
 
-// The cell's local F along the ray from t = start over a length h of t, as a0 + a1 s + a2 s^2
-// for s in [0, 1] (re-centred at `start`, so the coefficients stay O(1) in the cell).
+// Sheet `sheet` of the cell's local F along the ray from t = start over a length h of t, as
+// a0 + a1 s + a2 s^2 for s in [0, 1] (re-centred at `start`, so the coefficients stay O(1) in
+// the cell).
 template <class V>
 [[gnu::always_inline]] inline void ray_quadratic(const ClippedQuadric& q, const LaneRay<V>& r,
-                                                 V start, V h, V& a0, V& a1, V& a2) {
+                                                 V start, V h, V& a0, V& a1, V& a2,
+                                                 int sheet = 0) {
   const double s = q.frame.inv_scale;
   const V lx = (r.ox + start * r.dx - q.frame.center[0]) * s;
   const V ly = (r.oy + start * r.dy - q.frame.center[1]) * s;
   const V lz = (r.oz + start * r.dz - q.frame.center[2]) * s;
   const V ux = r.dx * h * s, uy = r.dy * h * s, uz = r.dz * h * s;
-  const auto& c = q.quadric.c;
+  const auto& c = q.sheet(sheet).c;
   const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
   const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
   const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
@@ -171,12 +173,30 @@ template <class V>
   clip_box_inv(r, inv, grown, a, c);
   const lanes::Mask<V> meets = live & (a <= c);
   if (!lanes::any(meets)) return;
-  V a0, a1, a2;
-  ray_quadratic(q, r, a, c - a, a0, a1, a2);
-  const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
   constexpr double tau = kBlendSignTolerance;
-  const lanes::Mask<V> above = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
-  const lanes::Mask<V> below = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
+  lanes::Mask<V> above, below;
+  if (!q.has_sheets()) {
+    V a0, a1, a2;
+    ray_quadratic(q, r, a, c - a, a0, a1, a2);
+    const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
+    above = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
+    below = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
+  } else {
+    // Each sheet's strict sign (+1, -1, or 0: may vanish), combined as F combines the sheets.
+    V sign[kMaxSheets] = {};
+    for (int k = 0; k < q.sheet_count; ++k) {
+      V a0, a1, a2;
+      ray_quadratic(q, r, a, c - a, a0, a1, a2, k);
+      const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
+      const lanes::Mask<V> up = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
+      const lanes::Mask<V> down = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
+      sign[k] = lanes::select(
+          up, lanes::broadcast<V>(1.0),
+          lanes::select(down, lanes::broadcast<V>(-1.0), lanes::broadcast<V>(0.0)));
+    }
+    const V combined = q.combine(sign);
+    above = combined == 1.0, below = combined == -1.0;
+  }
   positive = positive & (lanes::negate(meets) | above);
   negative = negative & (lanes::negate(meets) | below);
 }

@@ -128,14 +128,14 @@ template <class V>
   return moving & (t0 <= t1);
 }
 
-// Second half of the kernel: the quadric's roots on the span [t0, t1] of the lanes in `live`
-// (clip_to_padded_box's mask, possibly narrowed by the caller). Returns the lanes that hit; the
-// gradient and u, v are only computed when some lane has an accepted root.
+namespace detail {
+
+// The single-sheet body of intersect_quadric_on_span.
 template <class V>
-[[gnu::always_inline]] inline lanes::Mask<V> intersect_quadric_on_span(const ClippedQuadric& cell,
-                                                                       const LaneRay<V>& r, V t0,
-                                                                       V t1, lanes::Mask<V> live,
-                                                                       LaneHit<V>& hit) {
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_one_sheet(const ClippedQuadric& cell,
+                                                                 const LaneRay<V>& r, V t0, V t1,
+                                                                 lanes::Mask<V> live,
+                                                                 LaneHit<V>& hit) {
   using lanes::select;
   const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
   // Re-center at the span's middle (finite: a moving ray leaves the box).
@@ -186,6 +186,97 @@ template <class V>
   detail::box_uv(cell.box, mx + dt * r.dx, my + dt * r.dy, mz + dt * r.dz, gx, gy, gz, hit.u,
                  hit.v);
   return live;
+}
+
+// On a feature cell's sheets in local units (O(1) in the cell): a root of one sheet lies on F's
+// zero set when F, with that sheet's value taken as exactly 0, is within this of 0. Far above
+// the rounding of the other sheets' values (~1e-16), far below anything visible.
+inline constexpr double kSheetTolerance = 1e-12;
+
+// The multi-sheet body of intersect_quadric_on_span (a sharp-feature cell): F = outer(F_0,
+// inner(F_1..)) changes sign only where one sheet does, so its first zero on the span is the
+// nearest root of any sheet at which the combination, with that sheet at 0, is 0 (the sheet
+// owns F there: for max, every other sheet is <= 0 at that point; for min, >= 0). Each sheet's
+// roots come from the same re-centred quadratic as the single-sheet kernel's; the gradient is
+// the owning sheet's.
+template <class V>
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_sheets(const ClippedQuadric& cell,
+                                                              const LaneRay<V>& r, V t0, V t1,
+                                                              lanes::Mask<V> live,
+                                                              LaneHit<V>& hit) {
+  using lanes::select;
+  const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
+  const int n = cell.sheet_count;
+  const V tm = 0.5 * t0 + 0.5 * t1;
+  const V mx = r.ox + tm * r.dx, my = r.oy + tm * r.dy, mz = r.oz + tm * r.dz;
+  const double s = cell.frame.inv_scale;
+  const V lx = (mx - cell.frame.center[0]) * s;
+  const V ly = (my - cell.frame.center[1]) * s;
+  const V lz = (mz - cell.frame.center[2]) * s;
+  const V ux = r.dx * s, uy = r.dy * s, uz = r.dz * s;
+  V A[kMaxSheets], B[kMaxSheets], C[kMaxSheets];
+  for (int k = 0; k < n; ++k) {
+    const auto& c = cell.sheet(k).c;
+    const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
+    const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
+    const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
+    A[k] = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
+           uz * (c[7] * uz);
+    B[k] = 2 * (ux * hx + uy * hy + uz * hz);
+    C[k] = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
+  }
+  V best = inf, owner = lanes::broadcast<V>(-1.0);
+  for (int k = 0; k < n; ++k) {
+    const V D = B[k] * B[k] - 4 * A[k] * C[k];
+    const auto real = live & (D >= 0.0);
+    if (!lanes::any(real)) continue;
+    const V root_d = lanes::sqrt(select(real, D, lanes::broadcast<V>(0.0)));
+    const V q = -0.5 * (B[k] + select(B[k] >= 0, root_d, -root_d));
+    const V roots[2] = {select(A[k] != 0.0, q / A[k], inf), select(q != 0.0, C[k] / q, inf)};
+    for (const V dt : roots) {
+      const V t = tm + dt;
+      const auto candidate = real & (t >= t0) & (t <= t1) & (dt < best);
+      if (!lanes::any(candidate)) continue;
+      V v[kMaxSheets] = {};
+      for (int j = 0; j < n; ++j)
+        v[j] = j == k ? lanes::broadcast<V>(0.0) : (A[j] * dt + B[j]) * dt + C[j];
+      const auto owns = candidate & (lanes::abs(cell.combine(v)) <= kSheetTolerance);
+      best = select(owns, dt, best);
+      owner = select(owns, lanes::broadcast<V>(double(k)), owner);
+    }
+  }
+  live = live & (owner >= 0.0);
+  if (!lanes::any(live)) return live;
+  const V dt = best;
+  const V px = lx + dt * ux, py = ly + dt * uy, pz = lz + dt * uz;
+  V gx = lanes::broadcast<V>(0.0), gy = gx, gz = gx;
+  for (int k = 0; k < n; ++k) {
+    const auto& c = cell.sheet(k).c;
+    const auto mine = owner == double(k);
+    gx = select(mine, 2 * s * (c[0] * px + c[1] * py + c[2] * pz + c[3]), gx);
+    gy = select(mine, 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]), gy);
+    gz = select(mine, 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]), gz);
+  }
+  hit.t = tm + dt;
+  hit.gx = gx, hit.gy = gy, hit.gz = gz;
+  detail::box_uv(cell.box, mx + dt * r.dx, my + dt * r.dy, mz + dt * r.dz, gx, gy, gz, hit.u,
+                 hit.v);
+  return live;
+}
+
+}  // namespace detail
+
+// Second half of the kernel: the cell's roots on the span [t0, t1] of the lanes in `live`
+// (clip_to_padded_box's mask, possibly narrowed by the caller). Returns the lanes that hit; the
+// gradient and u, v are only computed when some lane has an accepted root. A sharp-feature
+// cell takes the multi-sheet path (one branch per cell, the same for every lane).
+template <class V>
+[[gnu::always_inline]] inline lanes::Mask<V> intersect_quadric_on_span(const ClippedQuadric& cell,
+                                                                       const LaneRay<V>& r, V t0,
+                                                                       V t1, lanes::Mask<V> live,
+                                                                       LaneHit<V>& hit) {
+  if (cell.has_sheets()) return detail::intersect_sheets(cell, r, t0, t1, live, hit);
+  return detail::intersect_one_sheet(cell, r, t0, t1, live, hit);
 }
 
 // The kernel, on one ray (V = double) or on the lanes of a packet (V a lanes:: vector):

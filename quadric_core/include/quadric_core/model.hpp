@@ -26,6 +26,9 @@ struct ReconstructOptions {
   std::uint32_t max_depth = 30;  // 1/1024 of the root per axis: depth rarely limits --error
   std::uint32_t min_points = 15;
   double alpha = 0.75;
+  // Degrees: normals of a support more than this apart, in tight groups, make an edge or corner
+  // function (reconstruct/features.hpp); 0 turns sharp features off. Not stored in the .qsm.
+  double sharp_angle = 30;
   WeightKernel kernel = WeightKernel::BSpline;
   SplitRule split = SplitRule::Median;
 };
@@ -34,7 +37,24 @@ struct ReconstructOptions {
 struct CutCounts {
   std::size_t general = 0;
   std::size_t bivariate = 0;
-  std::size_t total() const { return general + bivariate; }
+  std::size_t edge = 0;    // sharp-feature cells of two sheets
+  std::size_t corner = 0;  // of three or four
+  std::size_t total() const { return general + bivariate + edge + corner; }
+  void add(CellKind kind) {
+    switch (kind) {
+      case CellKind::General:
+        ++general;
+        break;
+      case CellKind::Edge:
+        ++edge;
+        break;
+      case CellKind::Corner:
+        ++corner;
+        break;
+      default:
+        ++bivariate;
+    }
+  }
 };
 
 // A reconstructed model: the whole kD-tree, every node with its fit. Each clipped quadric is
@@ -76,31 +96,38 @@ Model parse_model(std::span<const std::byte> bytes, const std::string& name,
 // The file image save_model writes (validated the same way).
 std::vector<std::byte> serialize_model(const Model& model, const std::string& name);
 
-// The .qsm layout, version 1. Every value little-endian; doubles are IEEE-754 binary64, written
+// The .qsm layout, version 2 (version 1, which has no sharp-feature cells, still reads).
+// Every value little-endian; doubles are IEEE-754 binary64, written
 // field by field (no struct dumps, so no padding or ABI dependence).
 //   header (120 bytes)
-//     char[4] magic "QSM\0" | u32 version (1) | u32 header_size (120) | u32 node_record_size
+//     char[4] magic "QSM\0" | u32 version (2) | u32 header_size (120) | u32 node_record_size
 //     (192) | u32 leaf_record_size (168) | u64 node_count | u64 leaf_count |
 //     f64 scale | f64 offset[3] (input = normalized * scale + offset) | f64 diagonal |
 //     u64 point_count | f64 error | u32 max_depth | u32 min_points | f64 alpha |
 //     u32 kernel (0 bspline, 1 gaussian, 2 linear) | u32 split (0 median, 1 point median) |
-//     u32 reserved (0)
+//     u32 sheet_record_count (version 1: reserved, 0)
 //   node_count node records (192 bytes each; nodes[0] is the root)
 //     f64 box_lo[3] | f64 box_hi[3] | f64 frame_center[3] | f64 inv_scale | f64 coef[10] |
-//     u32 kind (0 empty, 1 bivariate, 2 general) | u32 point_count | f64 error |
-//     u32 first_child (0 = leaf; children are first_child and first_child + 1) |
+//     u32 kind (0 empty, 1 bivariate, 2 general, 4 edge, 5 corner) | u32 point_count |
+//     f64 error | u32 first_child (0 = leaf; children are first_child and first_child + 1) |
 //     u8 split_axis | u8 depth | u16 reserved | f64 split
+//     (an edge or corner node's coef is its sheet 0)
 //   leaf_count leaf records (168 bytes each: the non-empty leaves of the full tree, in
 //   Model::cells() order; each repeats its node's fields, and loading checks that it does)
 //     f64 box_lo[3] | f64 box_hi[3] | f64 frame_center[3] | f64 inv_scale | f64 coef[10] |
 //     u32 kind | u32 node (index of the tree node it comes from)
+//   sheet_record_count sheet records (248 bytes each, one per edge or corner node, in
+//   increasing node order): the node's further sheets
+//     u32 node | u8 sheet_count (2..4) | u8 outer op | u8 inner op (0 max, 1 min) |
+//     u8 reserved (0) | f64 coef[3][10] (sheets 1..3; zeros past sheet_count - 1)
 //   u32 CRC-32 (IEEE, as zlib's crc32) of every preceding byte
 namespace qsm_format {
 inline constexpr char kMagic[4] = {'Q', 'S', 'M', '\0'};
-inline constexpr std::uint32_t kVersion = 1;
+inline constexpr std::uint32_t kVersion = 2;
 inline constexpr std::uint32_t kHeaderSize = 120;
 inline constexpr std::uint32_t kNodeRecordSize = 192;
 inline constexpr std::uint32_t kLeafRecordSize = 168;
+inline constexpr std::uint32_t kSheetRecordSize = 248;
 inline constexpr std::uint32_t kTrailerSize = 4;
 }  // namespace qsm_format
 

@@ -53,8 +53,16 @@ struct LocalFrame {
 // 10-coefficient form (a height field composed with the frame's rotation is a quadric), so one
 // intersection routine serves both; the kind is kept for statistics and the `kind` AOV. Filler
 // cells are never stored: a blended CellSet makes them from the cut's empty leaves
-// (empty_fill.hpp).
-enum class CellKind : std::uint32_t { Empty = 0, Bivariate = 1, General = 2, Filler = 3 };
+// (empty_fill.hpp). Edge and corner cells hold two, or three or more, sheets combined by max
+// and min (sharp features, ClippedQuadric::sheet_count).
+enum class CellKind : std::uint32_t {
+  Empty = 0,
+  Bivariate = 1,
+  General = 2,
+  Filler = 3,
+  Edge = 4,
+  Corner = 5
+};
 
 inline const char* to_string(CellKind k) {
   switch (k) {
@@ -66,6 +74,10 @@ inline const char* to_string(CellKind k) {
       return "general";
     case CellKind::Filler:
       return "filler";
+    case CellKind::Edge:
+      return "edge";
+    case CellKind::Corner:
+      return "corner";
   }
   return "unknown";
 }

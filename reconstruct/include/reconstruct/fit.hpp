@@ -24,6 +24,10 @@ struct FitSample {
   }
 };
 
+// The largest distance of a weighted sample point from `center` (1 when there is none): the
+// length a fit's local frame is scaled by, so local coordinates are O(1) whatever the cell size.
+double sample_extent(const FitSample& sample, const Vec3& center);
+
 // Center of approximation c~ and weighted normal n~ (thesis eqs. 4.1, 4.2).
 struct WeightedMoments {
   Vec3 center{0, 0, 0};

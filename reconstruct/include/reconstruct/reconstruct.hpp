@@ -13,6 +13,8 @@ struct ReconstructStats {
   std::size_t leaves = 0;  // non-empty leaves (= functions)
   std::size_t general = 0;
   std::size_t bivariate = 0;
+  std::size_t edge = 0;    // sharp-feature leaves of two sheets (features.hpp)
+  std::size_t corner = 0;  // of three or four
   std::size_t empty_leaves = 0;
   std::size_t leaves_at_max_depth = 0;  // leaves that stopped on depth, not on error
   // Leaves over the error with fewer than 8 points, down to the point spacing (or one point).
@@ -46,6 +48,9 @@ struct ReconstructStats {
 // - General quadric when the support has more than min_points points and its normals span 90
 //   degrees or more; bivariate otherwise, and also when no MPU auxiliary point survives the
 //   sign test. Degenerate systems (collinear, coincident points) get the minimum-norm solution.
+// - Sharp features: a node over the error whose support's normals form two to four tight groups
+//   more than options.sharp_angle apart takes an edge or corner function (features.hpp) when
+//   it fits the node's points better than the smooth fit.
 // Throws std::runtime_error for an empty cloud, a cloud without normals, non-finite values or
 // invalid options.
 core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options,

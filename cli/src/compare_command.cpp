@@ -39,8 +39,10 @@ void run(const CompareArgs& args) {
     std::printf("coverage: n/a (both images need an alpha channel, e.g. EXR renders)\n");
   }
   if (r.has_normals)
-    std::printf("normal angle: mean %.4f deg, max %.4f deg over %zu pixels\n", r.mean_normal_angle,
-                r.max_normal_angle, r.normal_pixels);
+    std::printf(
+        "normal angle: mean %.4f deg, max %.4f deg over %zu pixels, %zu (%.4f%%) over %g deg\n",
+        r.mean_normal_angle, r.max_normal_angle, r.normal_pixels, r.far_normal_pixels,
+        100 * r.far_normal_fraction, renderer::kFarNormalDegrees);
   else
     std::printf("normal angle: n/a (both images need N.x N.y N.z channels, e.g. EXR renders)\n");
   std::printf(

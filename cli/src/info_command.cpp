@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <string>
@@ -108,8 +108,8 @@ void run_info(const InfoArgs& args) {
   std::printf("points      %ju\n", std::uintmax_t(m.point_count));
   std::printf("nodes       %zu (depth reached %zu, %zu leaves of which %zu empty)\n",
               m.nodes.size(), s.depth, s.leaves, s.empty_leaves);
-  std::printf("functions   %zu (%zu general, %zu bivariate, %zu edge, %zu corner)\n",
-              full.total(), full.general, full.bivariate, full.edge, full.corner);
+  std::printf("functions   %zu (%zu general, %zu bivariate, %zu edge, %zu corner)\n", full.total(),
+              full.general, full.bivariate, full.edge, full.corner);
   std::printf(
       "options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
       "--split %s\n",
@@ -132,8 +132,8 @@ void run_info(const InfoArgs& args) {
     const core::CutCounts c = m.counts(level);
     const bool own = level == o.error;
     finer |= level < o.error;
-    std::printf("| %g%s | %zu | %zu | %zu | %zu | %zu |\n", level, own ? " (model)" : "",
-                c.general, c.bivariate, c.edge, c.corner, c.total());
+    std::printf("| %g%s | %zu | %zu | %zu | %zu | %zu |\n", level, own ? " (model)" : "", c.general,
+                c.bivariate, c.edge, c.corner, c.total());
   }
   if (finer)
     std::printf(

@@ -35,7 +35,8 @@ struct ReconstructArgs {
 // --stats: the thesis's table row (tables 5.2-5.5), then the tree's own figures.
 void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructStats& s,
                  double total_seconds) {
-  std::printf("| error | general | bivariate | edge | corner | total functions | reconstruct s |\n");
+  std::printf(
+      "| error | general | bivariate | edge | corner | total functions | reconstruct s |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   std::printf("| %g | %zu | %zu | %zu | %zu | %zu | %.2f |\n", args.options.error, s.general,
               s.bivariate, s.edge, s.corner, s.leaves, s.seconds);

@@ -76,9 +76,7 @@ CutCounts Model::counts(std::optional<double> error_fraction) const {
   CutCounts counts;
   visit_cut(
       *this, error_fraction,
-      [&](std::uint32_t, const TreeNode& node) {
-        counts.add(node.surface.kind);
-      },
+      [&](std::uint32_t, const TreeNode& node) { counts.add(node.surface.kind); },
       [](std::uint32_t, const TreeNode&) {});
   return counts;
 }

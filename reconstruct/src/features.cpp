@@ -131,8 +131,7 @@ std::optional<QuadricFit> fit_feature(const FitSample& sample, const NormalClust
   for (int k = 0; k < n; ++k) {
     FitSample group;
     for (std::size_t i = 0; i < sample.size(); ++i)
-      if (clusters.label[i] == k)
-        group.add(sample.points[i], sample.normals[i], sample.weights[i]);
+      if (clusters.label[i] == k) group.add(sample.points[i], sample.normals[i], sample.weights[i]);
     const WeightedMoments m = weighted_moments(group);
     const QuadricFit sheet = fit_bivariate(group, m.center, clusters.mean[k]);
     sheets[k] = reframe(sheet.quadric, sheet.frame, fit.frame);

@@ -30,7 +30,6 @@ Eigen::Matrix<double, N, 1> solve_pseudo_inverse(const Eigen::Matrix<double, N, 
   return x;
 }
 
-
 // The coefficients of x^T M x + L . x + k in the Quadric layout.
 core::Quadric quadric_from_parts(const Eigen::Matrix3d& M, const Vector3d& L, double k) {
   core::Quadric q;

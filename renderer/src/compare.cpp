@@ -57,11 +57,15 @@ CompareResult compare_images(const ImageFile& a, const ImageFile& b) {
     const double angle = std::atan2(na.cross(nb).norm(), na.dot(nb)) * 180 / M_PI;
     angle_sum += angle;
     r.max_normal_angle = std::max(r.max_normal_angle, angle);
+    r.far_normal_pixels += angle > kFarNormalDegrees;
     ++r.normal_pixels;
   }
   const double mse = squared / double(3 * std::max<std::size_t>(r.pixels, 1));
   r.psnr = mse > 0 ? 10 * std::log10(1 / mse) : std::numeric_limits<double>::infinity();
-  if (r.normal_pixels > 0) r.mean_normal_angle = angle_sum / double(r.normal_pixels);
+  if (r.normal_pixels > 0) {
+    r.mean_normal_angle = angle_sum / double(r.normal_pixels);
+    r.far_normal_fraction = double(r.far_normal_pixels) / double(r.normal_pixels);
+  }
   // When B covers nothing, any extra pixel is an unbounded fraction of its coverage: inf, which
   // fails every threshold.
   const double inf = std::numeric_limits<double>::infinity();

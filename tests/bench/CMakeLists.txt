@@ -5,6 +5,6 @@ foreach(source ${BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE quadrics_reconstruct quadrics_mesh quadrics_renderer embree_quadrics
-    quadric_core benchmark::benchmark TBB::tbb)
+    quadric_core quadrics_test_support benchmark::benchmark TBB::tbb)
   target_compile_definitions(${name} PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")
 endforeach()

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "quadric_core/model.hpp"
+#include "test_support/analytic_models.hpp"
 
 namespace quadrics {
 namespace {
@@ -569,10 +570,85 @@ TEST(ModelFile, MissingFileIsAClearError) {
 // The fuzz corpus's valid seeds must load with this build (regenerate them with
 // `test_core --gtest_also_run_disabled_tests --gtest_filter=*WriteFuzzCorpus*` when the
 // format version changes).
+// Version 2: sharp-feature nodes carry their further sheets in sheet records after the leaves.
+TEST(ModelFile, SheetsRoundTripBitExactAfterTheLeaves) {
+  const core::Model m = test::cube_model(3);
+  std::size_t featured = 0;
+  for (const core::TreeNode& n : m.nodes) featured += n.surface.has_sheets();
+  ASSERT_GT(featured, 8u);
+  const auto b = core::serialize_model(m, "mem.qsm");
+  EXPECT_EQ(le32(b, 4), 2u);
+  EXPECT_EQ(le32(b, 116), featured);
+  const std::size_t leaves = m.cells().size();
+  EXPECT_EQ(b.size(), 120 + m.nodes.size() * 192 + leaves * 168 + featured * 248 + 4);
+  const std::size_t record = 120 + m.nodes.size() * 192 + leaves * 168;
+  EXPECT_EQ(le32(b, record), 0u);                  // the root's record first
+  EXPECT_EQ(std::uint8_t(b[record + 4]), 3u);      // three sheets
+  EXPECT_EQ(le_f64(b, record + 8 + 2 * 80), 0.0);  // sheet 3 unused: zeros
+  expect_identical(m, core::parse_model(b, "mem.qsm"));
+  const core::Model back = core::parse_model(b, "mem.qsm");
+  for (std::size_t i = 0; i < m.nodes.size(); ++i)
+    EXPECT_TRUE(back.nodes[i].surface.same_bits(m.nodes[i].surface)) << i;
+}
+
+TEST(ModelFile, CorruptSheetRecordsAreRefused) {
+  const core::Model m = test::cube_model(2);
+  const auto good = core::serialize_model(m, "model.qsm");
+  const std::size_t leaves = m.cells().size(), nodes = m.nodes.size();
+  const std::size_t count = le32(good, 116);
+  ASSERT_GE(count, 2u);
+  auto rec = [&](std::size_t i) { return 120 + nodes * 192 + leaves * 168 + i * 248; };
+  auto node_kind = [&](std::size_t i) { return 120 + i * 192 + 160; };
+  struct Case {
+    const char* what;
+    std::function<void(std::vector<std::byte>&)> patch;
+    const char* message;
+  };
+  const std::vector<Case> cases = {
+      {"out of order", [&](auto& b) { put32(b, rec(1), le32(b, rec(0))); },
+       "sheet record 1 names node 0 (records name distinct nodes in increasing order"},
+      {"node range", [&](auto& b) { put32(b, rec(count - 1), 999); }, "names node 999"},
+      {"on a bivariate node", [&](auto& b) { put32(b, node_kind(0), 1); },
+       "sheet record 0 names node 0 of kind bivariate"},
+      {"five sheets", [&](auto& b) { b[rec(0) + 4] = std::byte(5); }, "has 5 sheets (2 to 4)"},
+      {"unknown op", [&](auto& b) { b[rec(0) + 5] = std::byte(7); }, "unknown sheet operation"},
+      {"reserved", [&](auto& b) { b[rec(0) + 7] = std::byte(1); }, "non-zero reserved byte"},
+      {"past the sheets", [&](auto& b) { put_f64(b, rec(0) + 8 + 2 * 80, 1.0); },
+       "non-zero coefficient past its sheets"},
+      {"NaN", [&](auto& b) { put_f64(b, rec(0) + 8, std::nan("")); },
+       "node 0 sheet coefficient is not finite"},
+      {"edge of three", [&](auto& b) { put32(b, node_kind(0), 4); },
+       "node 0 is edge with 3 sheets"},
+      {"missing record",
+       [&](auto& b) {
+         put32(b, 116, std::uint32_t(count - 1));
+         b.erase(b.begin() + std::ptrdiff_t(rec(count - 1)),
+                 b.begin() + std::ptrdiff_t(rec(count)));
+       },
+       "is corner but has no sheet record"},
+  };
+  for (const Case& c : cases) {
+    auto bytes = good;
+    c.patch(bytes);
+    fix_crc(bytes);
+    const std::string e = error_of(bytes);
+    EXPECT_NE(e.find(c.message), std::string::npos) << c.what << ": " << e;
+  }
+  auto same = good;
+  fix_crc(same);
+  EXPECT_EQ(error_of(same), "(accepted)");
+}
+
 TEST(ModelFile, FuzzCorpusSeedsLoad) {
   const std::filesystem::path dir =
       std::filesystem::path(QUADRICS_SOURCE_DIR) / "tests/fuzz/corpus/model";
   ASSERT_TRUE(std::filesystem::exists(dir / "tree.qsm"));
+  // Written by an earlier build as version 1 (no sheet records): still read.
+  std::ifstream in(dir / "tree.qsm", std::ios::binary);
+  char header[8] = {};
+  in.read(header, 8);
+  EXPECT_EQ(header[4], 1);
+  EXPECT_GT(core::load_model(dir / "cube_corners.qsm").nodes[0].surface.sheet_count, 1);
   EXPECT_EQ(core::load_model(dir / "tree.qsm").nodes.size(), 9u);
   EXPECT_EQ(core::load_model(dir / "root.qsm").cells().size(), 1u);
   EXPECT_THROW(core::load_model(dir / "tree_truncated.qsm"), std::runtime_error);
@@ -595,6 +671,7 @@ TEST(ModelFile, DISABLED_WriteFuzzCorpus) {
   const auto one = serialize_model(root, "root.qsm");
   write_file(dir / "root.qsm", one);
   write_file(dir / "root_header_only.qsm", {one.begin(), one.begin() + 120});
+  write_file(dir / "cube_corners.qsm", core::serialize_model(test::cube_model(2), "cube.qsm"));
 }
 
 }  // namespace

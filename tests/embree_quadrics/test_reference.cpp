@@ -27,6 +27,15 @@ TEST(EmbreeVsKdTree, TwoSurfacesWithTransform) {
   plugin_test::expect_agreement(a);
 }
 
+// Sharp-feature cells (the cube's corner functions, three sheets each), blended and clipped.
+TEST(EmbreeVsKdTree, CubeOfCornerCells) {
+  const quadrics::core::ModelTransform t(2.5, {-1.0, 3.0, 0.25});
+  const quadrics::core::Model model = quadrics::test::cube_model(7, 0.3, t);
+  const plugin_test::Agreement a = plugin_test::compare_with_reference(model, std::nullopt, 256);
+  plugin_test::expect_agreement(a);
+  EXPECT_EQ(a.hit_mismatch, 0u);
+}
+
 TEST(EmbreeVsKdTree, CoarseCutIsOneCell) {
   // Inner nodes of the synthetic models have error 1 (x diagonal): level 1 cuts at the root.
   const quadrics::core::Model model = quadrics::test::sphere_model(6);
@@ -52,10 +61,13 @@ TEST(EmbreeVsKdTree, DefaultSetsAreBlended) {
 // blended set: t, normal and u, v rounded to float bit for bit, same cell.
 TEST(EmbreeVsKdTree, BlendedBandsBitwise) {
   const quadrics::core::ModelTransform transform(2.5, {-1.0, 3.0, 0.25});
-  for (const bool jittered : {true, false}) {
+  for (const int kind : {0, 1, 2}) {
+    const bool jittered = kind == 0;
+    // 2: sharp-feature cells (each a max of three planes).
     const quadrics::core::Model model =
-        jittered ? quadrics::test::jittered_sphere_model(9, 1e-3, transform)
-                 : quadrics::test::two_surface_model(10, transform);
+        kind == 0   ? quadrics::test::jittered_sphere_model(9, 1e-3, transform)
+        : kind == 1 ? quadrics::test::two_surface_model(10, transform)
+                    : quadrics::test::cube_model(8, 0.3, transform);
     const auto set = quadrics::core::CellSet::cut(model);
     ASSERT_NE(set->blend(), nullptr);
     embree_quadrics::Device device("threads=1");
@@ -74,7 +86,7 @@ TEST(EmbreeVsKdTree, BlendedBandsBitwise) {
       std::sort(p.begin(), p.end());
       p.erase(std::unique(p.begin(), p.end()), p.end());
     }
-    std::mt19937_64 rng(jittered ? 1 : 2);
+    std::mt19937_64 rng(std::uint64_t(kind + 1));
     std::normal_distribution<double> normal(0, 1);
     std::uniform_real_distribution<double> unit(0, 1);
     std::vector<plugin_test::TestRay> rays;
@@ -131,8 +143,10 @@ TEST(EmbreeVsKdTree, BlendedBandsBitwise) {
     std::printf(
         "%s: %zu rays, %zu hits; vs kD-tree: %zu hit, %zu cell, %zu t, %zu normal, %zu uv "
         "mismatches\n",
-        jittered ? "jittered sphere" : "two surfaces", rays.size(), hits, hit_mismatch,
-        prim_mismatch, t_mismatch, n_mismatch, uv_mismatch);
+        kind == 0   ? "jittered sphere"
+        : kind == 1 ? "two surfaces"
+                    : "cube of corner cells",
+        rays.size(), hits, hit_mismatch, prim_mismatch, t_mismatch, n_mismatch, uv_mismatch);
     EXPECT_GT(hits, rays.size() / 2);
     EXPECT_EQ(hit_mismatch, 0u);
     EXPECT_EQ(prim_mismatch, 0u);

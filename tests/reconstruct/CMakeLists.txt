@@ -24,3 +24,10 @@ target_compile_definitions(test_normals_meshes PRIVATE QUADRICS_DATA_DIR="${PROJ
 # NO_PRETTY_VALUES: the cases are named by mesh already; the pretty form would append the
 # parameter's raw bytes (a pointer: a different ctest name on every build).
 gtest_discover_tests(test_normals_meshes DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
+
+# Sharp features: clustering, edge and corner fits, and the synthetic solids (sampled through
+# quadrics_mesh) reconstructed with features on and off.
+add_executable(test_features test_features.cpp)
+target_link_libraries(test_features PRIVATE quadrics_mesh quadrics_reconstruct quadrics_test_support
+  GTest::gtest_main TBB::tbb)
+gtest_discover_tests(test_features DISCOVERY_TIMEOUT 60)

@@ -121,8 +121,7 @@ template <class V>
 // the cell).
 template <class V>
 [[gnu::always_inline]] inline void ray_quadratic(const ClippedQuadric& q, const LaneRay<V>& r,
-                                                 V start, V h, V& a0, V& a1, V& a2,
-                                                 int sheet = 0) {
+                                                 V start, V h, V& a0, V& a1, V& a2, int sheet = 0) {
   const double s = q.frame.inv_scale;
   const V lx = (r.ox + start * r.dx - q.frame.center[0]) * s;
   const V ly = (r.oy + start * r.dy - q.frame.center[1]) * s;
@@ -190,9 +189,9 @@ template <class V>
       const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
       const lanes::Mask<V> up = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
       const lanes::Mask<V> down = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
-      sign[k] = lanes::select(
-          up, lanes::broadcast<V>(1.0),
-          lanes::select(down, lanes::broadcast<V>(-1.0), lanes::broadcast<V>(0.0)));
+      sign[k] =
+          lanes::select(up, lanes::broadcast<V>(1.0),
+                        lanes::select(down, lanes::broadcast<V>(-1.0), lanes::broadcast<V>(0.0)));
     }
     const V combined = q.combine(sign);
     above = combined == 1.0, below = combined == -1.0;

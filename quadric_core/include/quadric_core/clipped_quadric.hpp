@@ -114,8 +114,8 @@ struct ClippedQuadric {
           bits[std::size_t(10 + 10 * s + i)] = std::bit_cast<std::uint64_t>(q.sheet(s).c[i]);
       return bits;
     };
-    return kind == o.kind && sheet_count == o.sheet_count && outer == o.outer &&
-           inner == o.inner && doubles(*this) == doubles(o);
+    return kind == o.kind && sheet_count == o.sheet_count && outer == o.outer && inner == o.inner &&
+           doubles(*this) == doubles(o);
   }
 };
 

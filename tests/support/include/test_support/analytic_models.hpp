@@ -123,6 +123,53 @@ inline quadrics::core::Model build_model(
   return model;
 }
 
+// An axis-aligned cube of half-size `half` centred in the unit cube, as sharp-feature cells:
+// every node (of build_model's tree to `depth`) holds the corner function of its octant,
+// max of the three faces that octant sees (each a plane with unit gradient in local units),
+// so F = max(|x - 1/2|, |y - 1/2|, |z - 1/2|) - half exactly. Leaves the surface does not cross
+// are empty.
+inline quadrics::core::Model cube_model(int depth, double half = 0.3,
+                                        quadrics::core::ModelTransform transform = {}) {
+  quadrics::core::Model model = build_model(
+      depth,
+      [](const quadrics::Box3&) {
+        return ellipsoid({0.5, 0.5, 0.5}, {1, 1, 1});
+      },
+      transform);
+  auto cube = [&](const quadrics::Vec3& p) {
+    double f = -1e300;
+    for (int a = 0; a < 3; ++a) f = std::max(f, std::abs(p[a] - 0.5) - half);
+    return f;
+  };
+  for (quadrics::core::TreeNode& node : model.nodes) {
+    quadrics::core::ClippedQuadric& c = node.surface;
+    const double k = c.frame.inv_scale;
+    for (int a = 0; a < 3; ++a) {
+      const double side = c.box.center(a) >= 0.5 ? 1.0 : -1.0;
+      quadrics::core::Quadric q;
+      q.c[std::size_t(3 + (a == 1 ? 3 : a == 2 ? 5 : 0))] = 0.5 * side;
+      q.c[9] = k * (side * (c.frame.center[a] - 0.5) - half);
+      c.sheet(a) = q;
+    }
+    c.sheet_count = 3;
+    c.outer = c.inner = quadrics::core::SheetOp::Max;
+    bool pos = false, neg = false;
+    constexpr int n = 8;
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; j <= n; ++j)
+        for (int l = 0; l <= n; ++l)
+          (cube({c.box.lo[0] + c.box.extent(0) * i / n, c.box.lo[1] + c.box.extent(1) * j / n,
+                 c.box.lo[2] + c.box.extent(2) * l / n}) >= 0
+               ? pos
+               : neg) = true;
+    const bool empty_leaf = node.is_leaf() && !(pos && neg);
+    c.kind = empty_leaf ? quadrics::core::CellKind::Empty : quadrics::core::CellKind::Corner;
+    if (empty_leaf) c.sheet_count = 1;
+    node.point_count = empty_leaf ? 0 : 100;
+  }
+  return model;
+}
+
 // One cell, the root, over [-1.25, 1.25]^3 in the identity frame (center 0, scale 1), holding
 // the unit sphere x^2 + y^2 + z^2 - 1: coefficients {1, 0, 0, 0, 1, 0, 0, 1, 0, -1} exactly.
 inline quadrics::core::Model unit_sphere_model() {

@@ -1,5 +1,7 @@
 #include "mesh/mesh_distance.hpp"
 
+#include <cstring>
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -31,13 +33,14 @@ V3 vertex(const io::TriangleMesh& mesh, std::uint32_t i) {
 
 struct QueryState {
   const io::TriangleMesh* mesh;
+  const std::uint32_t* kept;
   V3 point;
   double best2;
 };
 
 bool closest_triangle(RTCPointQueryFunctionArguments* args) {
   auto* state = static_cast<QueryState*>(args->userPtr);
-  const auto& tri = state->mesh->triangles[args->primID];
+  const auto& tri = state->mesh->triangles[state->kept[args->primID]];
   const V3 q =
       closest_point_on_triangle(state->point, vertex(*state->mesh, tri[0]),
                                 vertex(*state->mesh, tri[1]), vertex(*state->mesh, tri[2]));
@@ -73,15 +76,28 @@ V3 closest_point_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c)
 
 MeshDistance::MeshDistance(const io::TriangleMesh& mesh) : mesh_(mesh) {
   if (mesh.triangles.empty()) quadrics::fail("mesh distance", "the mesh has no triangles");
+  std::vector<std::array<std::uint32_t, 3>> indices;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    const V3 a = vertex(mesh, tri[0]), u = sub(vertex(mesh, tri[1]), a),
+             w = sub(vertex(mesh, tri[2]), a);
+    const V3 n{u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    if (dot(n, n) == 0) continue;
+    kept_.push_back(std::uint32_t(t));
+    indices.push_back(tri);
+  }
+  if (kept_.empty()) quadrics::fail("mesh distance", "every triangle of the mesh has zero area");
   device_ = rtcNewDevice(nullptr);
   if (!device_) quadrics::fail("mesh distance", "cannot create an Embree device");
   scene_ = rtcNewScene(device_);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                              mesh.vertices.data(), 0, sizeof(float) * 3, mesh.vertices.size());
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                             mesh.triangles.data(), 0, sizeof(std::uint32_t) * 3,
-                             mesh.triangles.size());
+  // Embree copies a non-shared buffer: the kept triangles need not outlive the build.
+  auto* index = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, sizeof(std::uint32_t) * 3, indices.size()));
+  if (!index) quadrics::fail("mesh distance", "cannot allocate Embree's index buffer");
+  std::memcpy(index, indices.data(), indices.size() * sizeof(indices[0]));
   rtcCommitGeometry(geom);
   rtcAttachGeometry(scene_, geom);
   rtcReleaseGeometry(geom);
@@ -96,7 +112,7 @@ MeshDistance::~MeshDistance() {
 }
 
 double MeshDistance::distance(const V3& p) const {
-  QueryState state{&mesh_, p, std::numeric_limits<double>::infinity()};
+  QueryState state{&mesh_, kept_.data(), p, std::numeric_limits<double>::infinity()};
   RTCPointQuery query{};
   query.x = float(p[0]), query.y = float(p[1]), query.z = float(p[2]);
   query.radius = std::numeric_limits<float>::infinity();

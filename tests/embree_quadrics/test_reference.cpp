@@ -62,7 +62,6 @@ TEST(EmbreeVsKdTree, DefaultSetsAreBlended) {
 TEST(EmbreeVsKdTree, BlendedBandsBitwise) {
   const quadrics::core::ModelTransform transform(2.5, {-1.0, 3.0, 0.25});
   for (const int kind : {0, 1, 2}) {
-    const bool jittered = kind == 0;
     // 2: sharp-feature cells (each a max of three planes).
     const quadrics::core::Model model =
         kind == 0   ? quadrics::test::jittered_sphere_model(9, 1e-3, transform)

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "io/triangle_mesh.hpp"
 
@@ -12,6 +13,10 @@ namespace quadrics::mesh {
 
 // Exact (double precision) point-to-triangle distances to a mesh; Embree's point-query BVH
 // only prunes candidates. Holds a reference to the mesh: it must outlive this object.
+// Triangles of zero area are left out of the BVH: Embree's point queries miss the true nearest
+// triangle near them (a mesh of a face lying on its grid's planes, 2.3M of 3.1M triangles
+// degenerate, gave distances of 0.11 at points on it); a degenerate triangle is a segment or a
+// point, which its neighbours' edges cover on a connected mesh.
 class MeshDistance {
  public:
   explicit MeshDistance(const io::TriangleMesh& mesh);
@@ -23,6 +28,7 @@ class MeshDistance {
 
  private:
   const io::TriangleMesh& mesh_;
+  std::vector<std::uint32_t> kept_;  // Embree's primID -> triangle index: those with area
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
 };

@@ -88,7 +88,7 @@ struct Lanes {
 
   void load(const GeometryData& g, RTCRayN* rays, unsigned N, const int* valid) {
     using P = quadrics::core::RayPacket8;
-    const quadrics::core::ModelTransform& t = g.cell_set->transform();
+    const quadrics::core::ModelTransform& t = g.transform;
     pending = 0;
     packets = (N + 7) / 8;
     kernel = g.packet_kernel;
@@ -255,7 +255,7 @@ float round_up(double x) {
 void bounds(const RTCBoundsFunctionArguments* args) {
   const GeometryData& g = data_of(args->geometryUserPtr);
   const quadrics::Box3& box = g.surface_boxes[args->primID];
-  const quadrics::core::ModelTransform& t = g.cell_set->transform();
+  const quadrics::core::ModelTransform& t = g.transform;
   // Pad by a small fraction of the cell (far above the roots' rounding) so Embree's float
   // culling never drops a hit the kernel would report.
   const double pad = 1e-6 * g.cells[args->primID].surface.box.diagonal() * t.scale();

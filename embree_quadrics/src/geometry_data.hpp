@@ -15,6 +15,9 @@ namespace embree_quadrics {
 // callbacks read them through the raw pointers below, taken once from the CellSet.
 struct GeometryData {
   std::shared_ptr<const quadrics::core::CellSet> cell_set;
+  // Where the geometry is placed: object space = normalized * scale + offset (the cell set's own
+  // transform, its input coordinates, unless the application gave another).
+  quadrics::core::ModelTransform transform;
   const quadrics::core::LeafCell* cells =
       nullptr;  // cell_set's cells, primID order, normalized frame
   // cell_set's padded boxes: the kernel's first (and, for most calls, only) test.

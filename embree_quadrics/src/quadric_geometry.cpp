@@ -142,11 +142,18 @@ void throw_if_embree_failed(RTCDevice device, const char* what) {
 
 QuadricGeometry::QuadricGeometry(RTCDevice device,
                                  std::shared_ptr<const quadrics::core::CellSet> cells)
+    : QuadricGeometry(device, cells,
+                      cells ? cells->transform() : quadrics::core::ModelTransform()) {}
+
+QuadricGeometry::QuadricGeometry(RTCDevice device,
+                                 std::shared_ptr<const quadrics::core::CellSet> cells,
+                                 const quadrics::core::ModelTransform& placement)
     : data_(std::make_unique<GeometryData>()) {
   if (!cells) quadrics::fail("embree_quadrics", "null cell set");
   if (cells->size() > std::numeric_limits<unsigned>::max())
     quadrics::fail("embree_quadrics", "too many cells for one Embree geometry");
   data_->cell_set = std::move(cells);
+  data_->transform = placement;
   const quadrics::core::CellSet& set = *data_->cell_set;
   data_->cells = set.cells().data();
   data_->padded_boxes = set.padded_boxes().data();
@@ -234,13 +241,19 @@ const std::shared_ptr<const quadrics::core::CellSet>& QuadricGeometry::cell_set(
 }
 
 const quadrics::core::ModelTransform& QuadricGeometry::transform() const {
-  return data_->cell_set->transform();
+  return data_->transform;
 }
 
 std::size_t QuadricGeometry::memory_bytes() const {
   return data_->surface_boxes.capacity() * sizeof(quadrics::Box3);
 }
 
-quadrics::Box3 QuadricGeometry::bounds() const { return data_->cell_set->input_bounds(); }
+quadrics::Box3 QuadricGeometry::bounds() const {
+  quadrics::Box3 b;
+  for (const quadrics::core::LeafCell& c : data_->cell_set->cells())
+    if (c.surface.kind != quadrics::core::CellKind::Filler)
+      b.extend(data_->transform.to_input(c.surface.box));
+  return b;
+}
 
 }  // namespace embree_quadrics

@@ -137,6 +137,14 @@ class QuadricGeometry {
   /// geometry on `device`. Throws std::runtime_error on invalid input (an empty set is
   /// allowed: the geometry then has zero primitives) or Embree errors.
   QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::core::CellSet> cells);
+  /// The same, placed by `placement` instead of the set's own transform: object space =
+  /// normalized * placement.scale() + placement.offset(). For an application whose scene is far
+  /// from the model's input coordinates in scale or position (Embree's float rays and bounds
+  /// lose precision, and refuse magnitudes beyond about 1.8e18): the quadrics renderer places a
+  /// model in its normalized render frame, or instances the model's own normalized frame
+  /// (ModelTransform()). Hits, t and Ng are then those of the placed geometry.
+  QuadricGeometry(RTCDevice device, std::shared_ptr<const quadrics::core::CellSet> cells,
+                  const quadrics::core::ModelTransform& placement);
   /// Copies the non-empty cells into a new CellSet (primID i is the i-th non-empty cell).
   QuadricGeometry(RTCDevice device, std::span<const quadrics::core::LeafCell> cells,
                   const quadrics::core::ModelTransform& transform);
@@ -173,8 +181,10 @@ class QuadricGeometry {
   /// The cells, in primID order, in the model's normalized frame.
   std::span<const quadrics::core::LeafCell> cells() const;
   const std::shared_ptr<const quadrics::core::CellSet>& cell_set() const;
+  /// The placement: the set's transform unless the constructor was given another.
   const quadrics::core::ModelTransform& transform() const;
-  /// Bounds of all primitives in input coordinates (empty box when there are no cells).
+  /// Bounds of the fitted cells in object space (the placement's coordinates; empty box when
+  /// there are none).
   quadrics::Box3 bounds() const;
   /// Bytes of the geometry's own per-cell array (the surface boxes the bounds callback
   /// reports). The shared cells and padded boxes are counted by CellSet::memory_bytes(), and

@@ -23,7 +23,11 @@ CameraDesc frame_bounds(CameraDesc camera, const Box3& bounds, double aspect) {
   if (camera.eye && camera.look_at) return camera;
   const bool empty = bounds.is_empty();
   const Vec3 center = empty ? Vec3(Vec3::Zero()) : Vec3(bounds.center());
-  const double radius = empty ? 1.0 : std::max(0.5 * bounds.size().norm(), 1e-9);
+  // Relative to the bounds alone, so a scene at any scale is framed alike (a floor of 1e-9 here
+  // once put the eye of a scene smaller than that too far to see it). stableNorm: the plain
+  // norm over- and underflows from about 1e154 and 1e-154. A point gets an arbitrary 1e-9.
+  const double diagonal = empty ? 2.0 : bounds.size().stableNorm();
+  const double radius = diagonal > 0 ? 0.5 * diagonal : 1e-9;
   if (!camera.look_at) camera.look_at = center;
   if (!camera.eye) {
     const Vec3 up = camera.up.normalized();

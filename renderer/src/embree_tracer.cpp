@@ -1,14 +1,19 @@
 // The Embree back end: one Embree scene built from a World, and the integrator's 16-lane packets
 // answered with rtcIntersect/rtcOccluded 1, 4, 8 or 16.
 //
-// Scene layout. Each prototype (a loaded shape) becomes one Embree geometry: quadrics the
-// plugin's user geometry, reading the prototype's CellSet in place (input coordinates); meshes
-// and planes Embree triangles; a sphere one Embree sphere point. A surface placed in its
-// prototype's own space (baked meshes and planes; quadrics and spheres with the identity
-// transform) attaches that geometry to the top-level scene directly. The instanced surfaces of a
-// prototype share one scene holding its geometry alone, each placed by an
-// RTC_GEOMETRY_TYPE_INSTANCE with its to_world matrix: a field of 1000 bunnies is one CellSet,
-// one BVH over its cells and 1000 instance leaves in the top-level BVH.
+// Scene layout. Everything is in the render frame (World::render_from_world: the world centred
+// and scaled to O(1), so Embree's float rays and bounds hold any scale a double does). Each
+// prototype (a loaded shape) becomes one Embree geometry: quadrics the plugin's user geometry,
+// reading the prototype's CellSet in place; meshes and planes Embree triangles; a sphere one
+// Embree sphere point. A surface placed in its prototype's own space (baked meshes and planes;
+// quadrics and spheres with the identity transform) attaches that geometry, built in the render
+// frame (the plugin placed by render_from_world after the model's transform), to the top-level
+// scene directly. The instanced surfaces of a prototype share one scene holding its geometry
+// alone, built in the prototype's own frame (a quadrics model's normalized frame, the unit cube;
+// a mesh's or sphere's object space), each placed by an RTC_GEOMETRY_TYPE_INSTANCE whose matrix
+// is render_from_world * to_world * (prototype frame to object space), composed in double: a
+// field of 1000 bunnies is one CellSet, one BVH over its cells and 1000 instance leaves in the
+// top-level BVH.
 //
 // From a hit back to its surface. Embree reports geomID as the geometry's ID in the scene it was
 // hit in, which for an instanced hit is the prototype scene (where it is always 0), and
@@ -67,24 +72,30 @@ bool any_valid(const WorldRayPacket& p, int first, int n) {
   return false;
 }
 
-// One Embree sphere point: center and radius in a float4 vertex.
-RTCGeometry new_sphere(RTCDevice device, const Prototype& p) {
+// One Embree sphere point: center and radius, placed by `place` (the identity for the object
+// space), in a float4 vertex.
+RTCGeometry new_sphere(RTCDevice device, const Prototype& p, const Similarity& place) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
   auto* v = static_cast<float*>(
       rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, 1));
-  v[0] = float(p.center.x()), v[1] = float(p.center.y()), v[2] = float(p.center.z()),
-  v[3] = float(p.radius);
+  const Vec3 c = place.point(p.center);
+  v[0] = float(c.x()), v[1] = float(c.y()), v[2] = float(c.z()),
+  v[3] = float(place.length(p.radius));
   return g;
 }
 
-// The prototype's mesh copied into Embree's own vertex and index buffers. Vertex indices are
-// checked here because Embree would read out of its buffer on a bad one.
-RTCGeometry new_triangles(RTCDevice device, const Prototype& p) {
+// The prototype's mesh, its vertices placed by `place`, copied into Embree's own vertex and
+// index buffers. Vertex indices are checked here because Embree would read out of its buffer on
+// a bad one.
+RTCGeometry new_triangles(RTCDevice device, const Prototype& p, const Similarity& place) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
       g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, p.mesh.vertices.size()));
-  for (std::size_t i = 0; i < p.mesh.vertices.size(); ++i)
-    for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = p.mesh.vertices[i][std::size_t(k)];
+  for (std::size_t i = 0; i < p.mesh.vertices.size(); ++i) {
+    const auto& a = p.mesh.vertices[i];
+    const Vec3 q = place.point(Vec3(a[0], a[1], a[2]));
+    for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = float(q[k]);
+  }
   auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
       g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, p.mesh.triangles.size()));
   for (std::size_t i = 0; i < p.mesh.triangles.size(); ++i)
@@ -126,7 +137,7 @@ EmbreeTracer::EmbreeTracer(const World& world, int packet_width, int threads)
   if (width_ != 1 && width_ != 4 && width_ != 8 && width_ != 16)
     fail("--packet", "expected 1, 4, 8 or 16, got " + std::to_string(width_));
   rtcSetDeviceMemoryMonitorFunction(device_.get(), &EmbreeTracer::monitor, memory_.get());
-  quadrics_.reserve(world.prototypes.size());
+  quadrics_.reserve(2 * world.prototypes.size());  // at most one direct and one instanced each
   scene_ = rtcNewScene(device_.get());
   const auto t0 = std::chrono::steady_clock::now();
   for (std::uint32_t pi = 0; pi < world.prototypes.size(); ++pi) attach_prototype(pi);
@@ -146,21 +157,25 @@ std::string EmbreeTracer::name() const {
                      : "embree (" + std::to_string(width_) + "-wide packets)";
 }
 
-// Makes the prototype's geometry once, if any surface places it, and attaches it for each such
-// surface: to the top-level scene directly, or through an instance.
+// Makes the prototype's geometry, if any surface places it, and attaches it for each such
+// surface: built in the render frame and attached to the top-level scene directly, or built in the
+// prototype's frame and placed through an instance (a prototype placed both ways gets both).
 void EmbreeTracer::attach_prototype(std::uint32_t prototype) {
   std::vector<std::uint32_t> direct, instanced;
   for (std::uint32_t si = 0; si < world_.surfaces.size(); ++si)
     if (world_.surfaces[si].prototype == prototype)
       (world_.surfaces[si].instanced ? instanced : direct).push_back(si);
-  if (direct.empty() && instanced.empty()) return;
-  RTCGeometry g = make_geometry(world_.prototypes[prototype]);
-  for (std::uint32_t si : direct) add_surface_id(rtcAttachGeometry(scene_, g), si);
-  if (!instanced.empty()) attach_instances(g, instanced);
+  const Prototype& p = world_.prototypes[prototype];
+  if (!direct.empty()) {
+    RTCGeometry g = make_geometry(p, /*render_frame=*/true);
+    for (std::uint32_t si : direct) add_surface_id(rtcAttachGeometry(scene_, g), si);
+  }
+  if (!instanced.empty()) attach_instances(make_geometry(p, /*render_frame=*/false), instanced);
 }
 
-// One scene holding `g` alone, and per surface an instance of it placed by the surface's
-// to_world (column-major floats, as Embree takes it).
+// One scene holding `g` alone, and per surface an instance of it placed by render_from_world *
+// to_world * (the prototype's frame to its object space: a quadrics model's transform), composed
+// in double and handed to Embree as column-major floats.
 void EmbreeTracer::attach_instances(RTCGeometry g, const std::vector<std::uint32_t>& surfaces) {
   RTCScene proto = rtcNewScene(device_.get());
   prototype_scenes_.push_back(proto);
@@ -169,7 +184,15 @@ void EmbreeTracer::attach_instances(RTCGeometry g, const std::vector<std::uint32
   for (std::uint32_t si : surfaces) {
     RTCGeometry inst = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_INSTANCE);
     rtcSetGeometryInstancedScene(inst, proto);
-    const Eigen::Matrix4f m = world_.surfaces[si].to_world.matrix().cast<float>();
+    const Surface& s = world_.surfaces[si];
+    const Prototype& p = world_.prototypes[s.prototype];
+    Affine object_from_frame = Affine::Identity();
+    if (p.type == ShapeType::Quadrics) {
+      const core::ModelTransform& t = p.cells->transform();
+      object_from_frame = Similarity(t.scale(), t.offset()).affine();
+    }
+    const Affine placed = world_.render_from_world.affine() * s.to_world * object_from_frame;
+    const Eigen::Matrix4f m = placed.matrix().cast<float>();
     rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, m.data());
     rtcCommitGeometry(inst);
     add_surface_id(rtcAttachGeometry(scene_, inst), si);
@@ -182,15 +205,20 @@ void EmbreeTracer::add_surface_id(unsigned geom_id, std::uint32_t surface) {
   surface_of_geom_[geom_id] = surface;
 }
 
-// Quadrics geometries are owned by their QuadricGeometry (quadrics_); the others are kept in
-// geometries_ with the one reference rtcNewGeometry gave, released by the destructor.
-RTCGeometry EmbreeTracer::make_geometry(const Prototype& p) {
+// The prototype's geometry in the render frame (its object space is then the world's, as for
+// every surface attached directly), or in its own frame for instances (a quadrics model's
+// normalized frame, where its cells are O(1) whatever its input scale; a mesh's or sphere's
+// object space). Quadrics geometries are owned by their QuadricGeometry (quadrics_); the others
+// are kept in geometries_ with the one reference rtcNewGeometry gave, released by the destructor.
+RTCGeometry EmbreeTracer::make_geometry(const Prototype& p, bool render_frame) {
+  const Similarity place = render_frame ? world_.render_from_world : Similarity();
   if (p.type == ShapeType::Quadrics) {
-    quadrics_.emplace_back(device_.get(), p.cells);
+    quadrics_.emplace_back(device_.get(), p.cells,
+                           render_frame ? place * p.cells->transform() : core::ModelTransform());
     return quadrics_.back().get();
   }
-  RTCGeometry g =
-      p.type == ShapeType::Sphere ? new_sphere(device_.get(), p) : new_triangles(device_.get(), p);
+  RTCGeometry g = p.type == ShapeType::Sphere ? new_sphere(device_.get(), p, place)
+                                              : new_triangles(device_.get(), p, place);
   rtcCommitGeometry(g);
   geometries_.push_back(g);
   device_.check();

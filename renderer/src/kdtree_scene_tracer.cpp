@@ -1,8 +1,9 @@
 // The reference back end: each ray tested against every surface in turn, quadrics through their
-// model's KdTreeTracer and planes analytically, in the surface's object space. A ray goes to
-// object space by the affine inverse of the placement, its direction by the linear part alone
-// and not renormalized, so the ray parameter t is the same in both spaces and hits from
-// different surfaces compare directly.
+// model's KdTreeTracer and planes analytically, in the surface's object space. Rays come in the
+// render frame (World::render_from_world) and go to object space, in double, by the affine
+// inverse of render_from_world * placement, their directions by the linear part alone and not
+// renormalized, so the ray parameter t is the same in both spaces and hits from different
+// surfaces compare directly.
 #include "renderer/kdtree_scene_tracer.hpp"
 
 #include <limits>
@@ -45,7 +46,8 @@ std::string where(const World& world, const Surface& s) {
 // plane_mesh (world.cpp): vertices 0 and 2 are opposite corners, 1 - 0 and 3 - 0 the edges along
 // the plane's x and z. Assumes the baked square is still a square (a rigid placement, uniformly
 // scaled, as --ground's).
-void place_plane(const Prototype& p, KdTreeSceneTracer::Placed& pl) {
+void place_plane(const Prototype& p, const Affine& world_from_render,
+                 KdTreeSceneTracer::Placed& pl) {
   const auto& a = p.mesh.vertices[0];
   const auto& c = p.mesh.vertices[2];
   const Eigen::Vector3d origin =
@@ -61,7 +63,7 @@ void place_plane(const Prototype& p, KdTreeSceneTracer::Placed& pl) {
   Affine to_world = Affine::Identity();
   to_world.linear() = basis;
   to_world.translation() = origin;
-  pl.to_object = to_world.inverse();
+  pl.to_object = to_world.inverse() * world_from_render;
   pl.normal_to_world = basis;
   pl.half_size = 0.5 * ex.norm();
 }
@@ -72,6 +74,7 @@ void place_plane(const Prototype& p, KdTreeSceneTracer::Placed& pl) {
 // prototype that holds that set.
 KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
   std::map<const core::CellSet*, std::shared_ptr<const core::KdTreeTracer>> tracers;
+  const Affine world_from_render = world.render_from_world.inverse().affine();
   for (std::uint32_t si = 0; si < world.surfaces.size(); ++si) {
     const Surface& s = world.surfaces[si];
     const Prototype& p = world.prototypes[s.prototype];
@@ -86,12 +89,12 @@ KdTreeSceneTracer::KdTreeSceneTracer(const World& world) : world_(world) {
       auto& tracer = tracers[p.cells.get()];
       if (!tracer) tracer = std::make_shared<const core::KdTreeTracer>(*p.model, p.cells);
       pl->kdtree = tracer;
-      pl->to_object = s.to_world.inverse();
+      pl->to_object = s.to_world.inverse() * world_from_render;
       pl->normal_to_world = s.normal_to_world;
       placed_.push_back(std::move(pl));
       continue;
     }
-    place_plane(p, *pl);
+    place_plane(p, world_from_render, *pl);
     placed_.push_back(std::move(pl));
   }
 }

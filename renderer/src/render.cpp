@@ -8,6 +8,11 @@
 //
 // Each hit is shaded with ambient light (times ambient occlusion), then per light a packet of
 // shadow rays and Lambert + Blinn-Phong. All in linear RGB, floats.
+//
+// Rays are traced in the render frame (World::render_from_world, render_frame.hpp), where the
+// scene's diagonal is about 1: the camera's eye, point lights and the AO distance are mapped there
+// in double before anything becomes a float, and the depth channel and a point light's falloff
+// are measured back in world units. So the same scene at any scale gives the same image.
 #include "renderer/render.hpp"
 
 #include <tbb/blocked_range.h>
@@ -61,7 +66,7 @@ Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Box3&
   Lighting l;
   l.ambient = scene.ambient;
   l.ao_samples = scene.ao.samples;
-  const double diag = bounds.is_empty() ? 1.0 : bounds.size().norm();
+  const double diag = bounds.is_empty() ? 1.0 : bounds.size().stableNorm();
   l.ao_distance = scene.ao.distance ? *scene.ao.distance : 0.2 * diag;
   l.lights = scene.lights;
   if (l.lights.empty()) {
@@ -140,15 +145,28 @@ V3f cosine_direction(const V3f& n, float u1, float u2) {
 }
 
 // Traces and shades tiles; immutable, shared by every task. eps_ offsets shadow and AO rays from
-// their surface point along ng (1e-4 of the scene's diagonal): far above the float rounding of
-// the hit point, so a ray does not find its own surface, and far below any visible detail.
+// their surface point along ng (1e-4 of the scene's diagonal, in the render frame): far above the
+// float rounding of the hit point, so a ray does not find its own surface, and far below any
+// visible detail.
 class Integrator {
  public:
   Integrator(const World& w, const Tracer& t, const Camera& c, const Lighting& l,
              const RenderOptions& o)
-      : world_(w), tracer_(t), camera_(c), lighting_(l), opt_(o), strata_(strata(o.spp)) {
-    const double diag = w.bounds.is_empty() ? 1.0 : w.bounds.size().norm();
-    eps_ = float(1e-4 * diag);
+      : world_(w),
+        tracer_(t),
+        lighting_(l),
+        opt_(o),
+        strata_(strata(o.spp)),
+        camera_(c),
+        world_from_render_(w.render_from_world.inverse()),
+        eye_(w.render_from_world.point(c.eye()).cast<float>()),
+        ao_distance_(float(w.render_from_world.length(l.ao_distance))) {
+    const double diag = w.bounds.is_empty() ? 1.0 : w.bounds.size().stableNorm();
+    eps_ = float(1e-4 * w.render_from_world.length(diag));
+    for (const LightDesc& light : l.lights) {
+      lights_.push_back(light);
+      lights_.back().position = w.render_from_world.point(light.position);
+    }
   }
 
   // Tile (tx, ty): every sample of every 4x4 block, then the sums into fb (pixels past the
@@ -177,7 +195,7 @@ class Integrator {
     if (s.hits == 0) return;
     const V3f n = s.normal.norm() > 0 ? V3f(s.normal.normalized()) : V3f::Zero();
     for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = n[c];
-    fb.depth[i] = s.depth / float(s.hits);
+    fb.depth[i] = float(world_from_render_.length(double(s.depth) / s.hits));  // world units
     fb.cell[i] = s.cell;
     fb.kind[i] = s.kind;
   }
@@ -230,7 +248,6 @@ class Integrator {
     WorldRayPacket& rays = primary.rays;
     rays.coherent = true;
     bool any = false;
-    const V3f eye = camera_.eye().cast<float>();
     for (int i = 0; i < kLanes; ++i) {
       const auto l = std::size_t(i);
       const int x = bx + i % kBlock, y = by + i / kBlock;
@@ -243,7 +260,7 @@ class Integrator {
       const auto [sx, sy] = subpixel(rng, s);
       primary.center_distance[l] = (sx - 0.5f) * (sx - 0.5f) + (sy - 0.5f) * (sy - 0.5f);
       const V3f d = camera_.direction(x + sx, y + sy).cast<float>();
-      rays.ox[l] = eye.x(), rays.oy[l] = eye.y(), rays.oz[l] = eye.z();
+      rays.ox[l] = eye_.x(), rays.oy[l] = eye_.y(), rays.oz[l] = eye_.z();
       rays.dx[l] = d.x(), rays.dy[l] = d.y(), rays.dz[l] = d.z();
       rays.tnear[l] = 0, rays.tfar[l] = std::numeric_limits<float>::infinity();
       ++counts.primary;
@@ -315,11 +332,12 @@ class Integrator {
           lit[std::size_t(i)]
               ? V3f(pts[std::size_t(i)].albedo * float(lighting_.ambient) * ao[std::size_t(i)])
               : V3f::Zero();
-    for (const LightDesc& light : lighting_.lights) add_light(light, pts, lit, color, counts);
+    for (const LightDesc& light : lights_) add_light(light, pts, lit, color, counts);
   }
 
-  // `light` as seen from sp (LightSample); a point light falls off as intensity / r^2.
-  static LightSample light_sample(const LightDesc& light, const ShadePoint& sp) {
+  // `light` (its position in the render frame) as seen from sp (LightSample); a point light
+  // falls off as intensity / r^2, r in world units.
+  LightSample light_sample(const LightDesc& light, const ShadePoint& sp) const {
     LightSample ls;
     if (light.type == LightType::Directional) {
       ls.to_light = -light.direction.cast<float>().normalized();
@@ -330,7 +348,8 @@ class Integrator {
       if (!(ls.distance > 0)) return ls;  // the light sits on the point: no direction, no light
       L /= ls.distance;
       ls.to_light = L;
-      ls.irradiance = float(light.intensity) / (ls.distance * ls.distance);
+      const double r = world_from_render_.length(ls.distance);
+      ls.irradiance = float(light.intensity / (r * r));
     }
     if (sp.ns.dot(ls.to_light) <= 0 || ls.irradiance <= 0) ls.irradiance = 0;
     return ls;
@@ -398,7 +417,7 @@ class Integrator {
         // Where the shading normal leans away from ng, d can point below the true surface:
         // trace along ng instead.
         if (d.dot(pts[l].ng) <= 0) d = pts[l].ng;
-        set_ray(r, l, pts[l].p + eps_ * pts[l].ng, d.normalized(), float(lighting_.ao_distance));
+        set_ray(r, l, pts[l].p + eps_ * pts[l].ng, d.normalized(), ao_distance_);
       }
       std::array<bool, kLanes> blocked{};
       tracer_.occluded(r, blocked);
@@ -413,10 +432,16 @@ class Integrator {
 
   const World& world_;
   const Tracer& tracer_;
-  const Camera& camera_;
   const Lighting& lighting_;
   const RenderOptions& opt_;
   std::pair<int, int> strata_;  // the spp samples' nx * ny grid of strata
+  // In the render frame: the camera's eye, the lights (point lights' positions), the AO rays'
+  // length and the offset of secondary rays.
+  const Camera& camera_;
+  Similarity world_from_render_;
+  V3f eye_;
+  std::vector<LightDesc> lights_;
+  float ao_distance_;
   float eps_ = 1e-4f;
 };
 

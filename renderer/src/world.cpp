@@ -9,6 +9,9 @@
 // instance, like every `instances` placement.
 #include "renderer/world.hpp"
 
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
 #include <map>
 #include <tuple>
 
@@ -90,6 +93,18 @@ Affine ground_transform(const Box3& b, const Vec3& up_in) {
 // Exactly the identity (isApprox with precision 0 compares exactly).
 bool is_identity(const Affine& a) { return a.matrix().isApprox(Eigen::Matrix4d::Identity(), 0); }
 
+std::string shortest(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+// Where an error about object o is: the scene (or input) file, and the object's JSON path when the
+// input is a scene file (a model or mesh rendered alone is named by the file once).
+std::string where(const World& w, const ObjectDesc& o) {
+  return o.path == w.name ? w.name : w.name + ": " + o.path;
+}
+
 // Turns objects into prototypes and surfaces, reading each file once: objects naming the same
 // .qsm share its Model, objects naming the same mesh copy it from one read.
 class Loader {
@@ -132,6 +147,9 @@ class Loader {
     if (bakeable) {
       bake(p.mesh, o.transforms.front());
       p.baked = true;
+      for (const auto& v : p.mesh.vertices)
+        if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+          fail(where(w, o), std::string("its transform puts vertices ") + util::kNotAFiniteFloat);
     }
     if (p.type == ShapeType::Mesh || p.type == ShapeType::Plane) {
       p.bounds = mesh_bounds(p.mesh);
@@ -146,7 +164,7 @@ class Loader {
   }
 
   static double default_plane_size(const World& w) {
-    return w.bounds.is_empty() ? 100.0 : 50.0 * w.bounds.size().norm();
+    return w.bounds.is_empty() ? 100.0 : 50.0 * w.bounds.size().stableNorm();
   }
 
  private:
@@ -177,9 +195,19 @@ class Loader {
           compute_vertex_normals(p.mesh);
         break;
       }
-      case ShapeType::Plane:
-        p.mesh = plane_mesh(o.shape.size ? *o.shape.size : default_plane_size(w));
+      case ShapeType::Plane: {
+        // A float square: its half side must be a normal float (its corners would otherwise be
+        // infinite, or all one point), which bounds the scale of a scene with a default plane
+        // or a ground to about 1e-36..1e36 (quadrics and spheres alone hold any double).
+        const double size = o.shape.size ? *o.shape.size : default_plane_size(w);
+        if (!(0.5 * size >= FLT_MIN && 0.5 * size <= FLT_MAX))
+          fail(where(w, o), "a plane of side " + shortest(size) +
+                                " is beyond float range (half its side must be within " +
+                                shortest(double(FLT_MIN)) + " and " + shortest(double(FLT_MAX)) +
+                                ")");
+        p.mesh = plane_mesh(size);
         break;
+      }
       case ShapeType::Sphere:
         p.center = o.shape.center;
         p.radius = o.shape.radius;
@@ -208,6 +236,7 @@ World load_world(const SceneDesc& scene, const WorldOptions& options) {
   // named so in messages) is one more plane, under those bounds.
   for (const ObjectDesc& o : scene.objects)
     if (o.shape.type != ShapeType::Plane) loader.add(w, o);
+  w.render_from_world = Similarity::normalizing(w.bounds);  // planes stay out of the bounds
   for (const ObjectDesc& o : scene.objects)
     if (o.shape.type == ShapeType::Plane) loader.add(w, o);
   if (options.ground) {

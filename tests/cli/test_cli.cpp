@@ -68,16 +68,17 @@ std::array<double, 3> sphere_point(int i, int n) {
 }
 
 // n points on the unit sphere as XYZ text, with their exact (outward) normals or without.
-std::string sphere_xyz(int n, bool normals) {
+std::string sphere_xyz(int n, bool normals, double radius = 1) {
   std::string text = "# unit sphere\n";
   char line[160];
   for (int i = 0; i < n; ++i) {
     const auto p = sphere_point(i, n);
     if (normals)
-      std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g\n", p[0], p[1], p[2], p[0],
-                    p[1], p[2]);
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g\n", p[0] * radius,
+                    p[1] * radius, p[2] * radius, p[0], p[1], p[2]);
     else
-      std::snprintf(line, sizeof line, "%.9g %.9g %.9g\n", p[0], p[1], p[2]);
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g\n", p[0] * radius, p[1] * radius,
+                    p[2] * radius);
     text += line;
   }
   return text;
@@ -1062,6 +1063,29 @@ TEST_F(Render, KdTreeTracerMatchesEmbreeTracer) {
                          "0", "--min-psnr", "60"});
   EXPECT_TRUE(Succeeded(r));
   EXPECT_TRUE(contains(r.out, "holes: 0 ")) << r;
+}
+
+// Issue 15, item 1: a sphere of radius 1e-20 or 1e-10 rendered blank or as a few pixels (the
+// default camera stood at least 1e-9 away), one of radius 1e20 blank with Embree (its bounds and
+// rays beyond the 1.8e18 Embree accepts), all with exit 0. Traced in the render frame, every
+// scale gives the image of the unit sphere, with both tracers and a ground.
+TEST_F(Render, OneSphereAtAnyScaleGivesOneImage) {
+  for (const char* radius : {"1", "1e-20", "1e-10", "1e20", "1e30"}) {
+    write(std::string("s") + radius + ".xyz", sphere_xyz(2000, true, std::stod(radius)));
+    must({"reconstruct", path(std::string("s") + radius + ".xyz"), "-o",
+          path(std::string("s") + radius + ".qsm"), "--no-progress"});
+    for (const char* tracer : {"embree", "kdtree"})
+      must({"render", path(std::string("s") + radius + ".qsm"), "-o",
+            path(std::string(tracer) + radius + ".exr"), "--tracer", tracer, "--ground", "--width",
+            "64", "--height", "48", "--spp", "1", "-q"});
+  }
+  for (const char* radius : {"1", "1e-20", "1e-10", "1e20", "1e30"})
+    for (const char* tracer : {"embree", "kdtree"}) {
+      const Outcome r = run({"compare", path(std::string(tracer) + radius + ".exr"),
+                             path("embree1.exr"), "--max-disagreement", "0", "--min-psnr", "60"});
+      EXPECT_TRUE(Succeeded(r)) << r;
+      EXPECT_GT(number_after(r.out, "covered: A "), 1000) << r;  // sphere and ground, not blank
+    }
 }
 
 // README: the continuous (blended) surface by default; `--no-blend` and a scene object's

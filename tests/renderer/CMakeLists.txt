@@ -1,6 +1,7 @@
 # tests/renderer: scene parser, compare, and renders of the analytic unit-sphere model
 # (tests/support).
 add_executable(test_renderer test_scene_parser.cpp test_compare.cpp test_render_sphere.cpp
+  test_render_frame.cpp
   test_world.cpp)
 target_link_libraries(test_renderer PRIVATE quadrics_renderer quadrics_test_support GTest::gtest_main)
 target_compile_definitions(test_renderer PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data"

@@ -42,7 +42,7 @@ class EmbreeTracer final : public Tracer {
 
   void attach_prototype(std::uint32_t prototype);
   void attach_instances(RTCGeometry g, const std::vector<std::uint32_t>& surfaces);
-  RTCGeometry make_geometry(const Prototype& p);
+  RTCGeometry make_geometry(const Prototype& p, bool render_frame);
   // Records that top-level geomID `geom_id` is World::surfaces[surface].
   void add_surface_id(unsigned geom_id, std::uint32_t surface);
   // Lane `lane` of `hits` from Embree's hit fields: the surface from the top-level ID (instID if

@@ -11,8 +11,10 @@ namespace quadrics::renderer {
 // Lanes per packet: a 4x4 pixel block (render.cpp), Embree's widest packet (rtcIntersect16).
 constexpr int kLanes = 16;
 
-// Up to 16 rays in world space, one array per component as Embree's RTCRayN takes them. Invalid
-// lanes (pixels past the image's edge, lanes without a shadow ray) are not traced.
+// Up to 16 rays in the render frame (World::render_from_world, render_frame.hpp: the world moved
+// and scaled to O(1) magnitudes), one array per component as Embree's RTCRayN takes them; t is in
+// that frame's units. Invalid lanes (pixels past the image's edge, lanes without a shadow ray) are
+// not traced.
 struct WorldRayPacket {
   std::array<bool, kLanes> valid{};
   std::array<float, kLanes> ox{}, oy{}, oz{}, dx{}, dy{}, dz{}, tnear{}, tfar{};
@@ -23,7 +25,8 @@ struct WorldRayPacket {
 struct WorldHitPacket {
   std::array<bool, kLanes> hit{};
   std::array<float, kLanes> t{};
-  // World-space unit geometric normal, not flipped toward the ray.
+  // World-space unit geometric normal (the render frame's too: a uniform scale and a
+  // translation turn no direction), not flipped toward the ray.
   std::array<float, kLanes> nx{}, ny{}, nz{};
   std::array<float, kLanes> u{}, v{};  // triangles: barycentric; quadrics: the kernel's u, v
   std::array<std::uint32_t, kLanes> surface{};  // index into World::surfaces

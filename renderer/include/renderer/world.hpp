@@ -10,6 +10,7 @@
 #include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
 #include "renderer/camera.hpp"
+#include "renderer/render_frame.hpp"
 #include "renderer/scene_desc.hpp"
 
 namespace quadrics::renderer {
@@ -50,8 +51,12 @@ struct Surface {
 struct World {
   std::string name;  // the scene (or input) file, for messages
   std::vector<Prototype> prototypes;
-  std::vector<Surface> surfaces;   // in scene order, planes (and the ground) last
-  Box3 bounds;                     // of every surface except planes, in world space
+  std::vector<Surface> surfaces;  // in scene order, planes (and the ground) last
+  Box3 bounds;                    // of every surface except planes, in world space
+  // World space to the render frame (render_frame.hpp), chosen from `bounds` by load_world:
+  // tracers take their rays, and build their geometry, there. The identity for a World built
+  // otherwise, unless its maker sets it (Similarity::normalizing(bounds)).
+  Similarity render_from_world;
   std::size_t geometry_bytes = 0;  // cells and meshes held by the renderer
 };
 

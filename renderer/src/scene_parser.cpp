@@ -1,6 +1,7 @@
 // Scene JSON parser: every value is checked where it is read, and every message carries the
 // file and the JSON path of the offending value. Files named by the scene are resolved and
 // checked to exist here, so a wrong path is reported at its JSON path, before anything loads.
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -196,9 +197,23 @@ class Parser {
         a.scale(s.is_array() ? vec3(s, sp) : Vec3::Constant(number(s, sp)));
       }
     }
-    const double det = a.linear().determinant();
-    if (!(std::abs(det) > 1e-12) || !std::isfinite(det))
-      fail(path, "singular transform (determinant " + std::to_string(det) + ")");
+    // Singular relative to the columns' lengths (|det| is at most their product), so a
+    // transform that only scales, by 1e-20 or 1e20, is not called singular (the renderer traces
+    // any scale in its render frame); one that flattens a direction, or overflows, is.
+    Eigen::Matrix3d unit = a.linear();
+    bool degenerate = false;
+    for (int c = 0; c < 3; ++c) {
+      const double length = unit.col(c).stableNorm();
+      if (!(length > 0) || !std::isfinite(length))
+        degenerate = true;
+      else
+        unit.col(c) /= length;
+    }
+    if (degenerate || !(std::abs(unit.determinant()) > 1e-12)) {
+      char det[32];
+      std::snprintf(det, sizeof det, "%g", a.linear().determinant());
+      fail(path, std::string("singular transform (determinant ") + det + ")");
+    }
     return a;
   }
 

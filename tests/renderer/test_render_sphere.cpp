@@ -14,7 +14,8 @@
 namespace quadrics {
 namespace {
 
-// The sphere placed by `placements` (instanced when not the identity), optionally on a plane.
+// The sphere placed by `placements` (instanced when not the identity), optionally on a plane,
+// traced in the render frame load_world would choose.
 renderer::World sphere_world(
     std::vector<renderer::Affine> placements = {renderer::Affine::Identity()}, bool plane = false) {
   renderer::World w;
@@ -36,6 +37,7 @@ renderer::World sphere_world(
     w.surfaces.push_back(s);
     for (int i = 0; i < 8; ++i) w.bounds.extend(a * p.bounds.corner(i));
   }
+  w.render_from_world = renderer::Similarity::normalizing(w.bounds);  // as load_world chooses it
   if (plane) {
     renderer::Prototype g;
     g.type = renderer::ShapeType::Plane;

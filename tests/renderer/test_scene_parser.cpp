@@ -98,6 +98,24 @@ TEST_F(SceneParser, RotationOrderIsXThenYThenZ) {
   EXPECT_NEAR((p - Vec3(1, 0, 0)).norm(), 0, 1e-12);
 }
 
+// Singular means flattening a direction, not being small or large: a scale by 1e-20 or 1e20 is a
+// placement like any other (the renderer traces any scale in its render frame); it was called
+// singular below |det| = 1e-12 (a scale of 1e-4).
+TEST_F(SceneParser, SingularIsRelativeToTheTransformsScale) {
+  for (const char* scale : {"1e-20", "1e-4", "1e20"}) {
+    const renderer::SceneDesc s = parse(std::string(R"({"objects": [{"type": "mesh", "file":
+        "tri.off", "transform": {"scale": )") +
+                                        scale + "}}]}");
+    EXPECT_EQ(s.objects[0].transforms[0] * Vec3(1, 0, 0), Vec3(std::stod(scale), 0, 0));
+  }
+  expect_error_prefix(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": [1e-20,1e-20,0,0, 0,0,1e-20,0, 0,0,0,0, 0,0,0,1]}]})",
+      "x.json: objects[0].transform: singular transform (determinant 0)");
+  expect_error_prefix(
+      R"({"objects": [{"type": "mesh", "file": "tri.off", "transform": [1,1,0,0, 0,1e-13,0,0, 0,0,1,0, 0,0,0,1]}]})",
+      "x.json: objects[0].transform: singular transform (determinant 1e-13)");
+}
+
 TEST_F(SceneParser, InstancesComposeOuterPlacementAndObjectTransforms) {
   const renderer::SceneDesc s = parse(R"({"objects": [{"type": "instances",
       "object": {"type": "mesh", "file": "tri.off", "transform": {"scale": 2}},

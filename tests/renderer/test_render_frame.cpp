@@ -29,9 +29,12 @@ constexpr int kWidth = 64, kHeight = 48;
 // The 64-cell sphere model (radius 0.35 in the unit cube, blended) with every input coordinate
 // multiplied by `scale` (its transform scaled, off-centre), rendered as `quadrics render
 // FILE --ground --ao 4` would: the default camera framing the bounds, the default lights with
-// shadows, ambient occlusion, a ground plane.
-Framebuffer render_at(double scale, const std::string& tracer) {
-  const fs::path dir = fs::temp_directory_path() / "quadrics_test_render_frame";
+// shadows, ambient occlusion, a ground plane (unless `ground` is false).
+Framebuffer render_at(double scale, const std::string& tracer, bool ground = true) {
+  // One directory per test: ctest runs the tests of this file in parallel processes.
+  const fs::path dir =
+      fs::temp_directory_path() / (std::string("quadrics_test_render_frame_") +
+                                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
   fs::create_directories(dir);
   const fs::path file = dir / "sphere.qsm";
   core::save_model(
@@ -40,7 +43,7 @@ Framebuffer render_at(double scale, const std::string& tracer) {
   scene.image.width = kWidth, scene.image.height = kHeight, scene.image.spp = 2;
   scene.ao.samples = 4;
   WorldOptions wo;
-  wo.ground = true;
+  wo.ground = ground;
   World world;
   try {
     world = load_world(scene, wo);
@@ -77,7 +80,7 @@ std::size_t covered(const Framebuffer& fb) {
 // float rounding (PSNR >= 60 dB, as between the two tracers at one scale: a scale that is not a
 // power of two rounds the rays differently by an ulp or so), and the depth channel in world
 // units, so `scale` times the reference's.
-TEST(RenderFrame, OneModelFrom1e20To1e_20GivesOneImageWithBothTracers) {
+TEST(RenderFrame, OneModelFrom1e_30To1e30GivesOneImageWithBothTracers) {
   const Framebuffer reference = render_at(1, "embree");
   // The sphere and its ground fill much of the view (not a blank image to begin with).
   ASSERT_GT(covered(reference), reference.pixels() / 4);
@@ -85,7 +88,7 @@ TEST(RenderFrame, OneModelFrom1e20To1e_20GivesOneImageWithBothTracers) {
   for (std::size_t i = 0; i < reference.pixels(); ++i)
     if (reference.alpha[i] == 1 && reference.cell[i] >= 0) centre = i;
   ASSERT_GT(centre, 0u);  // a pixel wholly on the model
-  for (const double scale : {1e-20, 1e-10, 1.0, 1e10, 1e20})
+  for (const double scale : {1e-30, 1e-20, 1e-10, 1.0, 1e10, 1e20, 1e30})
     for (const char* tracer : {"embree", "kdtree"}) {
       char what[64];
       std::snprintf(what, sizeof what, "%s at scale %g", tracer, scale);
@@ -100,6 +103,26 @@ TEST(RenderFrame, OneModelFrom1e20To1e_20GivesOneImageWithBothTracers) {
       EXPECT_EQ(fb.cell, reference.cell);
       EXPECT_NEAR(fb.depth[centre] / scale, reference.depth[centre],
                   1e-5 * reference.depth[centre]);
+    }
+}
+
+// Quadrics alone hold any scale a double does: at 1e-300 and 1e300 the same image (the EXR's
+// float depth channel saturates beyond 3.4e38, so only the colour, coverage and cells are
+// compared there).
+TEST(RenderFrame, QuadricsBeyondFloatRangeGiveTheSameImage) {
+  const Framebuffer reference = render_at(1, "embree", false);
+  ASSERT_GT(covered(reference), reference.pixels() / 20);  // the sphere, not a blank image
+  for (const double scale : {1e-300, 1e-100, 1e100, 1e300})
+    for (const char* tracer : {"embree", "kdtree"}) {
+      char what[64];
+      std::snprintf(what, sizeof what, "%s at scale %g", tracer, scale);
+      SCOPED_TRACE(what);
+      const Framebuffer fb = render_at(scale, tracer, false);
+      const CompareResult r = compare_images(as_file(fb), as_file(reference));
+      EXPECT_EQ(r.holes, 0u);
+      EXPECT_EQ(r.extras, 0u);
+      EXPECT_GT(r.psnr, 60);
+      EXPECT_EQ(fb.cell, reference.cell);
     }
 }
 

@@ -198,7 +198,7 @@ class Loader {
       case ShapeType::Plane: {
         // A float square: its half side must be a normal float (its corners would otherwise be
         // infinite, or all one point), which bounds the scale of a scene with a default plane
-        // or a ground to about 1e-36..1e36 (quadrics and spheres alone hold any double).
+        // or a ground to about 1e-36..1e36 (quadrics alone hold any double).
         const double size = o.shape.size ? *o.shape.size : default_plane_size(w);
         if (!(0.5 * size >= FLT_MIN && 0.5 * size <= FLT_MAX))
           fail(where(w, o), "a plane of side " + shortest(size) +

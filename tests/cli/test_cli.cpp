@@ -1088,6 +1088,33 @@ TEST_F(Render, OneSphereAtAnyScaleGivesOneImage) {
     }
 }
 
+// The same for a triangle mesh (a cube; Embree dropped its triangles beyond 1.8e18, and the
+// camera stood too far from it below 1e-9): one image at 1e-20, 1 and 1e20.
+TEST_F(Render, OneMeshAtAnyScaleGivesOneImage) {
+  for (const char* size : {"1", "1e-20", "1e20"}) {
+    const double a = std::stod(size);
+    std::string off = "OFF\n8 12 0\n";
+    char line[96];
+    for (int i = 0; i < 8; ++i) {
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g\n", a * (i & 1), a * ((i >> 1) & 1),
+                    a * ((i >> 2) & 1));
+      off += line;
+    }
+    off +=
+        "3 0 2 1\n3 1 2 3\n3 4 5 6\n3 5 7 6\n3 0 1 4\n3 1 5 4\n3 2 6 3\n3 3 6 7\n3 0 4 2\n"
+        "3 2 4 6\n3 1 3 5\n3 3 7 5\n";
+    must({"render", write(std::string("cube") + size + ".off", off), "-o",
+          path(std::string("cube") + size + ".exr"), "--ground", "--width", "64", "--height", "48",
+          "--spp", "1", "-q"});
+  }
+  for (const char* size : {"1e-20", "1e20"}) {
+    const Outcome r = run({"compare", path(std::string("cube") + size + ".exr"), path("cube1.exr"),
+                           "--max-disagreement", "0", "--min-psnr", "60"});
+    EXPECT_TRUE(Succeeded(r)) << r;
+    EXPECT_GT(number_after(r.out, "covered: A "), 1000) << r;
+  }
+}
+
 // README: the continuous (blended) surface by default; `--no-blend` and a scene object's
 // "blend": false trace the clipped quadrics, and give the same image.
 TEST_F(Render, NoBlendTracesTheClippedQuadricsLikeTheSceneKey) {

@@ -1341,8 +1341,11 @@ TEST_F(Distance, DegenerateMeshFailsNamingTheFile) {
   const std::string ok = square_mesh();
   const std::string line = write("line.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
   const std::string points = write("points.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n");
-  EXPECT_TRUE(FailedNaming(run({"distance", line, ok}), "line.off: sample: "));
-  EXPECT_TRUE(FailedNaming(run({"distance", ok, line}), "line.off: sample: "));
+  // Refused when its distance index is built, before anything is sampled on it.
+  EXPECT_TRUE(FailedNaming(run({"distance", line, ok}),
+                           "line.off: mesh distance: every triangle of the mesh has zero area"));
+  EXPECT_TRUE(FailedNaming(run({"distance", ok, line}),
+                           "line.off: mesh distance: every triangle of the mesh has zero area"));
   EXPECT_TRUE(FailedNaming(run({"distance", ok, points}), "points.off: mesh distance: "));
 }
 

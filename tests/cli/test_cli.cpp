@@ -777,6 +777,41 @@ TEST_F(Reconstruct, StatsPrintFunctionCountsThatInfoReadsBack) {
 }
 
 // README: bit-identical output for any thread count.
+// A cube's creases: corner functions by default, none with --no-sharp or --sharp-angle 0; the
+// angle is validated; info counts what reconstruct reported, and render --aov kind shows them.
+TEST_F(Reconstruct, SharpFeaturesOnACube) {
+  const std::string cube = write("cube.off",
+                                 "OFF\n8 12 0\n-1 -1 -1\n1 -1 -1\n1 1 -1\n-1 1 -1\n-1 -1 1\n1 -1 "
+                                 "1\n1 1 1\n-1 1 1\n3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 "
+                                 "5\n3 0 5 4\n3 2 3 7\n3 2 7 6\n3 1 2 6\n3 1 6 5\n3 0 4 7\n3 0 "
+                                 "7 3\n");
+  ASSERT_TRUE(Succeeded(run({"sample", cube, "-n", "20000", "-o", path("cube.ply")})));
+  const Outcome on = run({"reconstruct", path("cube.ply"), "-o", path("on.qsm"), "--no-progress"});
+  ASSERT_TRUE(Succeeded(on));
+  // One corner function per octant or a few more (measured 9): no smooth fits at all.
+  EXPECT_TRUE(contains(on.out, "(0 general, 0 bivariate, 0 edge, ")) << on;
+  const double functions = number_after(on.out, "20000 points -> ");
+  EXPECT_GE(functions, 8) << on;
+  EXPECT_LE(functions, 16) << on;
+  const Outcome info = run({"info", path("on.qsm")});
+  char line[128];
+  std::snprintf(line, sizeof line, "functions   %.0f (0 general, 0 bivariate, 0 edge, %.0f corner)",
+                functions, functions);
+  EXPECT_TRUE(contains(info.out, line)) << line << "\n" << info;
+  for (const char* off : {"--no-sharp", "--sharp-angle=0"}) {
+    const Outcome r =
+        run({"reconstruct", path("cube.ply"), "-o", path("off.qsm"), off, "--no-progress"});
+    ASSERT_TRUE(Succeeded(r));
+    EXPECT_TRUE(contains(r.out, " 0 edge, 0 corner)")) << r;
+    EXPECT_GT(number_after(r.out, "20000 points -> "), 100) << r;
+  }
+  for (const char* bad : {"90", "-1", "nan"})
+    EXPECT_TRUE(FailedNaming(
+        run({"reconstruct", path("cube.ply"), "-o", path("x.qsm"), "--sharp-angle", bad}),
+        "--sharp-angle"))
+        << bad;
+}
+
 TEST_F(Reconstruct, IsByteIdenticalForOneAndTwoThreads) {
   const std::string cloud = bunny_cloud();
   for (const char* threads : {"1", "2"})

@@ -581,15 +581,30 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     for (std::uint64_t m = mask; m != 0; m &= m - 1) {
       const int c = __builtin_ctzll(m);
       // F on the piece in s: the candidate's quadratic in t - a, moved to ta and scaled by h
-      // (a feature cell's: the sheet active on the piece, which no crossing splits).
-      const double* f = cand[c].f[active_sheet_on(cand[c], 0.5 * ta + 0.5 * tb)];
+      // (a feature cell's: the sheet active at the piece's middle, which is F on the whole
+      // piece when other cells weigh on it too: such pieces end at every crossing).
       const double u = ta - cand[c].a;
+      auto on_piece = [&](const double* f, Poly& q) {
+        q.n = 2;
+        q.a[0] = f[0] + u * (f[1] + u * f[2]);
+        q.a[1] = h * (f[1] + 2 * u * f[2]);
+        q.a[2] = h * h * f[2];
+      };
       Poly& q = quadratic[n_active];
-      q.n = 2;
-      q.a[0] = f[0] + u * (f[1] + u * f[2]);
-      q.a[1] = h * (f[1] + 2 * u * f[2]);
-      q.a[2] = h * h * f[2];
-      const int sign = strict_sign(q, detail::kBlendSignTolerance);
+      on_piece(cand[c].f[active_sheet_on(cand[c], 0.5 * ta + 0.5 * tb)], q);
+      int sign = strict_sign(q, detail::kBlendSignTolerance);
+      const ClippedQuadric& cell = cells[cand[c].cell].surface;
+      if (cell.has_sheets()) {
+        // A piece of one cell alone spans its crossings (kOneCell pieces are joined): F's sign
+        // on it is its sheets' strict signs combined as F combines them.
+        int signs[kMaxSheets] = {};
+        for (int k = 0; k < cell.sheet_count; ++k) {
+          Poly sheet;
+          on_piece(cand[c].f[k], sheet);
+          signs[k] = strict_sign(sheet, detail::kBlendSignTolerance);
+        }
+        sign = cell.combine(signs);
+      }
       if (sign == 0 || (n_active > 0 && sign != common_sign)) mixed = true;
       common_sign = sign;
       ids[n_active++] = c;

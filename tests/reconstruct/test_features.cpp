@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -176,6 +177,26 @@ SolidRun reconstruct_solid(const io::TriangleMesh& mesh, bool features, std::siz
   return run;
 }
 
+// The nearest t at which the ray hits the mesh (Moller-Trumbore over every triangle), or inf.
+double first_hit(const io::TriangleMesh& mesh, const Vec3& o, const Vec3& d) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& t : mesh.triangles) {
+    auto v = [&](int i) {
+      const auto& p = mesh.vertices[t[std::size_t(i)]];
+      return Vec3(p[0], p[1], p[2]);
+    };
+    const Vec3 e1 = v(1) - v(0), e2 = v(2) - v(0), pv = d.cross(e2);
+    const double det = e1.dot(pv);
+    if (std::abs(det) < 1e-300) continue;
+    const Vec3 tv = o - v(0);
+    const double u = tv.dot(pv) / det;
+    const Vec3 qv = tv.cross(e1);
+    const double w = d.dot(qv) / det, s = e2.dot(qv) / det;
+    if (u >= 0 && w >= 0 && u + w <= 1 && s > 0) best = std::min(best, s);
+  }
+  return best;
+}
+
 TEST(SharpSolids, FeatureCellsFitWithFewerFunctionsAndStayOnTheSolid) {
   for (const test::NamedSolid& solid : test::sharp_solids()) {
     SCOPED_TRACE(solid.name);
@@ -191,9 +212,9 @@ TEST(SharpSolids, FeatureCellsFitWithFewerFunctionsAndStayOnTheSolid) {
     const double diagonal = mesh::vertex_box_diagonal(solid.mesh);
     std::mt19937_64 rng(9);
     std::normal_distribution<double> g(0, 1);
-    int hits = 0;
+    int hits = 0, wrong_first_hit = 0;
     double worst = 0;
-    for (int i = 0; i < 300; ++i) {
+    for (int i = 0; i < 1000; ++i) {
       const Vec3 dir = Vec3(g(rng), g(rng), g(rng)).normalized();
       const Vec3 target = 0.8 * Vec3(g(rng), g(rng), g(rng)).cwiseMin(1).cwiseMax(-1);
       const Ray ray{set->transform().to_normalized(Vec3(target - 4 * dir)),
@@ -202,13 +223,21 @@ TEST(SharpSolids, FeatureCellsFitWithFewerFunctionsAndStayOnTheSolid) {
       double best = std::numeric_limits<double>::infinity();
       for (std::uint32_t k = 0; k < set->size(); ++k)
         if (auto h = set->intersect(k, ray, 0, best)) best = h->t;
+      // The first hit is the solid's first hit (a surface missed, as a face lying on the root
+      // box was, shows as a later hit on the far side, still on the solid).
+      const double truth_t = first_hit(solid.mesh, target - 4 * dir, 4 * dir);
+      if (std::isfinite(best) != std::isfinite(truth_t) ||
+          (std::isfinite(best) && std::abs(best - truth_t) > 1e-3))
+        ++wrong_first_hit;
       if (!std::isfinite(best)) continue;
       ++hits;
       const Vec3 p = set->transform().to_input(Vec3(ray.origin + best * ray.direction));
       worst = std::max(worst, truth.distance({p[0], p[1], p[2]}) / diagonal);
     }
-    EXPECT_GT(hits, 100);
+    EXPECT_GT(hits, 300);
     EXPECT_LT(worst, 5e-4);
+    // Rays grazing a crease within the reconstruction's error may disagree.
+    EXPECT_LE(wrong_first_hit, 3);
   }
 }
 

@@ -79,6 +79,20 @@ Lighting make_lighting(const SceneDesc& scene, const Camera& camera, const Box3&
   return l;
 }
 
+// One pixel's samples, summed while its tile is traced (render) or across calls
+// (render_samples). Color and coverage are averaged over all samples (premultiplied by
+// coverage), depth over the samples that hit, and the normal is the normalized sum. cell and
+// kind are labels, which do not average: they come from the hitting sample nearest the pixel's
+// center.
+struct Accumulation::Pixel {
+  Eigen::Vector3f color = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+  float depth = 0;
+  int hits = 0;
+  float center_distance = std::numeric_limits<float>::infinity();
+  float cell = -1, kind = 0;
+};
+
 namespace {
 
 using V3f = Eigen::Vector3f;
@@ -86,18 +100,8 @@ constexpr int kTile = 16;
 constexpr int kBlock = 4;  // a packet covers 4x4 pixels
 static_assert(kBlock * kBlock == kLanes && kTile % kBlock == 0);
 
-// One pixel's samples, summed while its tile is traced. Color and coverage are averaged over
-// all samples (premultiplied by coverage), depth over the samples that hit, and the normal is the
-// normalized sum. cell and kind are labels, which do not average: they come from the hitting
-// sample nearest the pixel's center.
-struct PixelSum {
-  V3f color = V3f::Zero();
-  V3f normal = V3f::Zero();
-  float depth = 0;
-  int hits = 0;
-  float center_distance = std::numeric_limits<float>::infinity();
-  float cell = -1, kind = 0;
-};
+// Accumulation::Pixel (above) says what is summed and how it is averaged.
+using PixelSum = Accumulation::Pixel;
 
 struct RayCounts {
   std::uint64_t primary = 0, shadow = 0, ao = 0;
@@ -139,6 +143,33 @@ V3f cosine_direction(const V3f& n, float u1, float u2) {
          n * std::sqrt(std::max(0.f, 1 - u1));
 }
 
+// Pixel i of fb from its sums over `samples` samples (PixelSum says what is averaged over
+// what).
+void store(const PixelSum& s, int samples, std::size_t i, Framebuffer& fb) {
+  const float inv = 1.f / float(samples);
+  for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = s.color[c] * inv;
+  fb.alpha[i] = float(s.hits) * inv;
+  if (s.hits == 0) return;
+  const V3f n = s.normal.norm() > 0 ? V3f(s.normal.normalized()) : V3f::Zero();
+  for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = n[c];
+  fb.depth[i] = s.depth / float(s.hits);
+  fb.cell[i] = s.cell;
+  fb.kind[i] = s.kind;
+}
+
+// The tile's sums over `samples` samples into fb (pixels past the image's edges are dropped).
+void store_tile(const RenderOptions& opt, int tx, int ty, const PixelSum* sums, int samples,
+                Framebuffer& fb) {
+  const int x0 = tx * kTile, y0 = ty * kTile;
+  for (int ly = 0; ly < kTile; ++ly)
+    for (int lx = 0; lx < kTile; ++lx) {
+      const int x = x0 + lx, y = y0 + ly;
+      if (x >= opt.width || y >= opt.height) continue;
+      store(sums[ly * kTile + lx], samples,
+            std::size_t(y) * std::size_t(opt.width) + std::size_t(x), fb);
+    }
+}
+
 // Traces and shades tiles; immutable, shared by every task. eps_ offsets shadow and AO rays from
 // their surface point along ng (1e-4 of the scene's diagonal): far above the float rounding of
 // the hit point, so a ray does not find its own surface, and far below any visible detail.
@@ -151,37 +182,25 @@ class Integrator {
     eps_ = float(1e-4 * diag);
   }
 
-  // Tile (tx, ty): every sample of every 4x4 block, then the sums into fb (pixels past the
-  // image's right and bottom edges are traced as invalid lanes and not stored).
-  void tile(int tx, int ty, Framebuffer& fb, RayCounts& counts) const {
-    PixelSum sums[kTile * kTile];
+  // Samples [s0, s1) of every 4x4 block of tile (tx, ty), added to the tile's sums (kTile x
+  // kTile, row-major); pixels past the image's right and bottom edges are traced as invalid
+  // lanes. Each pixel's sums take its samples in index order.
+  void trace(int tx, int ty, int s0, int s1, PixelSum* sums, RayCounts& counts) const {
     const int x0 = tx * kTile, y0 = ty * kTile;
-    for (int s = 0; s < opt_.spp; ++s)
+    for (int s = s0; s < s1; ++s)
       for (int by = 0; by < kTile; by += kBlock)
         for (int bx = 0; bx < kTile; bx += kBlock)
           packet(x0 + bx, y0 + by, s, x0, y0, sums, counts);
-    for (int ly = 0; ly < kTile; ++ly)
-      for (int lx = 0; lx < kTile; ++lx) {
-        const int x = x0 + lx, y = y0 + ly;
-        if (x >= opt_.width || y >= opt_.height) continue;
-        store(sums[ly * kTile + lx], std::size_t(y) * std::size_t(opt_.width) + std::size_t(x), fb);
-      }
+  }
+
+  // Tile (tx, ty): every sample of every 4x4 block, then the sums into fb.
+  void tile(int tx, int ty, Framebuffer& fb, RayCounts& counts) const {
+    PixelSum sums[kTile * kTile];
+    trace(tx, ty, 0, opt_.spp, sums, counts);
+    store_tile(opt_, tx, ty, sums, opt_.spp, fb);
   }
 
  private:
-  // Pixel i of fb from its sums (PixelSum says what is averaged over what).
-  void store(const PixelSum& s, std::size_t i, Framebuffer& fb) const {
-    const float inv = 1.f / float(opt_.spp);
-    for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = s.color[c] * inv;
-    fb.alpha[i] = float(s.hits) * inv;
-    if (s.hits == 0) return;
-    const V3f n = s.normal.norm() > 0 ? V3f(s.normal.normalized()) : V3f::Zero();
-    for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = n[c];
-    fb.depth[i] = s.depth / float(s.hits);
-    fb.cell[i] = s.cell;
-    fb.kind[i] = s.kind;
-  }
-
   // Sub-pixel position of sample s: the center for one sample, else jittered in its stratum.
   std::pair<float, float> subpixel(SampleRng& rng, int s) const {
     if (opt_.spp == 1) return {0.5f, 0.5f};
@@ -443,10 +462,20 @@ void show_aov(Framebuffer& fb, Aov aov) {
 
 }  // namespace
 
-Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera,
-                   const Lighting& lighting, const RenderOptions& opt, RenderStats& stats) {
+namespace {
+
+void check_options(const RenderOptions& opt) {
   if (opt.width < 1 || opt.height < 1) fail("render", "image size must be positive");
   if (opt.spp < 1) fail("render", "--spp must be at least 1");
+}
+
+int tiles_across(int pixels) { return (pixels + kTile - 1) / kTile; }
+
+}  // namespace
+
+Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera,
+                   const Lighting& lighting, const RenderOptions& opt, RenderStats& stats) {
+  check_options(opt);
   Framebuffer fb(opt.width, opt.height);
   const Integrator integrator(world, tracer, camera, lighting, opt);
   const int tiles_x = (opt.width + kTile - 1) / kTile, tiles_y = (opt.height + kTile - 1) / kTile;
@@ -470,6 +499,62 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
   stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
   show_aov(fb, opt.aov);
+  return fb;
+}
+
+Accumulation::Accumulation(const RenderOptions& options) : options_(options) {
+  check_options(options_);
+  options_.progress = false;
+  const std::size_t tiles =
+      std::size_t(tiles_across(options_.width)) * std::size_t(tiles_across(options_.height));
+  sums_.resize(tiles * std::size_t(kTile * kTile));
+}
+Accumulation::~Accumulation() = default;
+Accumulation::Accumulation(Accumulation&&) noexcept = default;
+Accumulation& Accumulation::operator=(Accumulation&&) noexcept = default;
+
+// Each task owns whole tiles, as in render(): a tile's sums are one contiguous run of sums_.
+int render_samples(const World& world, const Tracer& tracer, const Camera& camera,
+                   const Lighting& lighting, int count, Accumulation& acc, RenderStats& stats) {
+  const RenderOptions& opt = acc.options_;
+  const int s0 = acc.samples_, s1 = std::min(opt.spp, s0 + std::max(count, 0));
+  if (s1 <= s0) return 0;
+  const Integrator integrator(world, tracer, camera, lighting, opt);
+  const int tiles_x = tiles_across(opt.width), tiles = tiles_x * tiles_across(opt.height);
+  std::atomic<std::uint64_t> primary{0}, shadow{0}, ao{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
+          RayCounts counts;
+          for (int t = range.begin(); t != range.end(); ++t)
+            integrator.trace(t % tiles_x, t / tiles_x, s0, s1,
+                             &acc.sums_[std::size_t(t) * std::size_t(kTile * kTile)], counts);
+          primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
+        });
+  });
+  stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
+  acc.samples_ = s1;
+  return s1 - s0;
+}
+
+Framebuffer Accumulation::resolve() const {
+  if (samples_ < 1) throw std::logic_error("Accumulation::resolve: no samples traced yet");
+  Framebuffer fb(options_.width, options_.height);
+  const int tiles_x = tiles_across(options_.width);
+  const int tiles = tiles_x * tiles_across(options_.height);
+  tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, tiles, 16), [&](const tbb::blocked_range<int>& range) {
+          for (int t = range.begin(); t != range.end(); ++t)
+            store_tile(options_, t % tiles_x, t / tiles_x,
+                       &sums_[std::size_t(t) * std::size_t(kTile * kTile)], samples_, fb);
+        });
+  });
+  show_aov(fb, options_.aov);
   return fb;
 }
 

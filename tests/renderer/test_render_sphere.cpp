@@ -10,6 +10,7 @@
 #include "renderer/kdtree_scene_tracer.hpp"
 #include "renderer/render.hpp"
 #include "test_support/analytic_models.hpp"
+#include "util/error.hpp"
 
 namespace quadrics {
 namespace {
@@ -194,6 +195,77 @@ TEST(RenderSphere, MixedTopLevelAndInstancedQuadricsWithShadows) {
   EXPECT_EQ(a.alpha, b.alpha);
   const renderer::CompareResult r = renderer::compare_images(as_file(a), as_file(b));
   EXPECT_GT(r.psnr, 60);
+}
+
+// Progressive rendering (render_samples): samples 0, 1 and 2-3 of a 4-sample frame, traced in
+// three calls, resolve to render()'s 4-sample image bit for bit, in every channel, with shadows
+// (the plane), ambient occlusion (each sample's stream goes on into its AO rays) and each AOV.
+TEST(RenderSphere, AccumulatingOnePlusOnePlusTwoSamplesEqualsAFourSampleRender) {
+  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);
+  const renderer::EmbreeTracer tracer(w, 16, 0);
+  const renderer::Camera cam = test_camera();
+  renderer::SceneDesc scene;
+  scene.ao.samples = 2;
+  const renderer::Lighting lighting = make_lighting(scene, cam, w.bounds);
+  for (const renderer::Aov aov :
+       {renderer::Aov::Color, renderer::Aov::Depth, renderer::Aov::Cells}) {
+    renderer::RenderOptions o;
+    o.width = 100, o.height = 75;  // not whole tiles
+    o.spp = 4;
+    o.threads = 2;
+    o.progress = false;
+    o.aov = aov;
+    o.seed = 3;
+    renderer::RenderStats once, parts;
+    const renderer::Framebuffer reference = renderer::render(w, tracer, cam, lighting, o, once);
+    renderer::Accumulation acc(o);
+    EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 1, acc, parts), 1);
+    const renderer::Framebuffer first = acc.resolve();
+    EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 1, acc, parts), 1);
+    EXPECT_FALSE(acc.complete());
+    EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 5, acc, parts), 2);  // clamped
+    EXPECT_TRUE(acc.complete());
+    EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 1, acc, parts), 0);
+    const renderer::Framebuffer fb = acc.resolve();
+    EXPECT_EQ(fb.rgb, reference.rgb);
+    EXPECT_EQ(fb.alpha, reference.alpha);
+    EXPECT_EQ(fb.normal, reference.normal);
+    EXPECT_EQ(fb.depth, reference.depth);
+    EXPECT_EQ(fb.cell, reference.cell);
+    EXPECT_EQ(fb.kind, reference.kind);
+    EXPECT_EQ(parts.rays(), once.rays());
+    EXPECT_NE(first.rgb, reference.rgb);  // one sample is not four
+  }
+}
+
+// The thread count does not change an accumulated image either.
+TEST(RenderSphere, AccumulationIsTheSameForAnyThreadCount) {
+  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);
+  const renderer::EmbreeTracer tracer(w, 16, 0);
+  const renderer::Camera cam = test_camera();
+  const renderer::Lighting lighting = make_lighting(renderer::SceneDesc{}, cam, w.bounds);
+  std::vector<float> rgb[2];
+  for (int threads : {1, 2}) {
+    renderer::RenderOptions o;
+    o.width = o.height = 64;
+    o.spp = 3;
+    o.threads = threads;
+    renderer::Accumulation acc(o);
+    renderer::RenderStats stats;
+    renderer::render_samples(w, tracer, cam, lighting, 2, acc, stats);
+    renderer::render_samples(w, tracer, cam, lighting, 1, acc, stats);
+    rgb[threads - 1] = acc.resolve().rgb;
+  }
+  EXPECT_EQ(rgb[0], rgb[1]);
+}
+
+TEST(RenderSphere, AccumulationRefusesEmptyFrames) {
+  renderer::RenderOptions o;
+  o.spp = 0;
+  EXPECT_THROW(renderer::Accumulation{o}, quadrics::Error);
+  o.spp = 1;
+  o.width = 0;
+  EXPECT_THROW(renderer::Accumulation{o}, quadrics::Error);
 }
 
 TEST(RenderSphere, KdTreeRejectsMeshes) {

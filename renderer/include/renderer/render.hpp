@@ -48,6 +48,43 @@ struct RenderStats {
 Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera,
                    const Lighting& lighting, const RenderOptions& options, RenderStats& stats);
 
+// A frame traced a few samples at a time (`quadrics view` refines its image while the camera
+// rests). Sample s of pixel p is the same wherever it is traced: its random numbers hash (seed,
+// p, s) and its stratum is s's among options.spp, and each pixel's sums take the samples in index
+// order. So once samples [0, spp) are in, resolve() is bit for bit render()'s image with the same
+// options, however the samples were split between calls.
+class Accumulation {
+ public:
+  struct Pixel;  // one pixel's running sums (render.cpp)
+
+  // The frame's size, spp (the samples it can take), aov, seed and threads. Throws
+  // quadrics::Error if the size or spp is not positive.
+  explicit Accumulation(const RenderOptions& options);
+  ~Accumulation();
+  Accumulation(Accumulation&&) noexcept;
+  Accumulation& operator=(Accumulation&&) noexcept;
+
+  const RenderOptions& options() const { return options_; }
+  int samples() const { return samples_; }  // traced so far, in [0, spp]
+  bool complete() const { return samples_ >= options_.spp; }
+  // The image of the samples so far, stored as render() stores its pixels (averaged over the
+  // samples traced) with the AOV shown. Needs at least one sample.
+  Framebuffer resolve() const;
+
+ private:
+  friend int render_samples(const World&, const Tracer&, const Camera&, const Lighting&, int,
+                            Accumulation&, RenderStats&);
+  RenderOptions options_;
+  int samples_ = 0;
+  std::vector<Pixel> sums_;  // tile by tile, 16 x 16 pixels each, row-major within a tile
+};
+
+// Traces the frame's next `count` samples (fewer once spp are in) and adds them to `acc`, with the
+// same world, tracer, camera and lighting on every call. Returns the samples added; adds its rays
+// and seconds to `stats`.
+int render_samples(const World& world, const Tracer& tracer, const Camera& camera,
+                   const Lighting& lighting, int count, Accumulation& acc, RenderStats& stats);
+
 // Color of a leaf index for the `cells` AOV, and of a cell kind for `kind` (linear RGB).
 Vec3 cell_color(std::uint32_t index);
 Vec3 kind_color(core::CellKind kind);

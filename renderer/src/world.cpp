@@ -10,6 +10,7 @@
 #include "renderer/world.hpp"
 
 #include <map>
+#include <set>
 #include <tuple>
 
 #include "util/error.hpp"
@@ -90,22 +91,12 @@ Affine ground_transform(const Box3& b, const Vec3& up_in) {
 // Exactly the identity (isApprox with precision 0 compares exactly).
 bool is_identity(const Affine& a) { return a.matrix().isApprox(Eigen::Matrix4d::Identity(), 0); }
 
-// Turns objects into prototypes and surfaces, reading each file once: objects naming the same
-// .qsm share its Model, objects naming the same mesh copy it from one read.
+// Turns objects into prototypes and surfaces, reading each file once (through the FileCache):
+// objects naming the same .qsm share its Model, objects naming the same mesh copy it from one
+// read.
 class Loader {
  public:
-  explicit Loader(const WorldOptions& options) : options_(options) {}
-
-  std::shared_ptr<const core::Model> model(const std::filesystem::path& file) {
-    auto& m = models_[file.string()];
-    if (!m) m = std::make_shared<const core::Model>(core::load_model(file));
-    return m;
-  }
-  std::shared_ptr<const io::TriangleMesh> mesh(const std::filesystem::path& file) {
-    auto& m = meshes_[file.string()];
-    if (!m) m = std::make_shared<const io::TriangleMesh>(io::read_mesh(file));
-    return m;
-  }
+  Loader(const WorldOptions& options, FileCache& files) : options_(options), files_(files) {}
 
   // Object o as one prototype and one surface per transform, extending the world's bounds and
   // its geometry bytes (12 per vertex, triangle and normal: three floats or three indices).
@@ -156,20 +147,17 @@ class Loader {
   void load_shape(World& w, const ObjectDesc& o, Prototype& p) {
     switch (p.type) {
       case ShapeType::Quadrics: {
-        p.model = model(o.shape.file);
+        p.model = files_.model(o.shape.file);
         p.error = o.shape.error ? o.shape.error : options_.default_error;
         const bool blend = o.shape.blend && options_.blend;
-        auto& cells = cuts_[{o.shape.file.string(), p.error, blend}];
-        if (!cells) {
-          cells = core::CellSet::cut(*p.model, p.error, blend, options_.blend_margin);
-          w.geometry_bytes += cells->memory_bytes();
-        }
-        p.cells = cells;
+        p.cells = files_.cut(o.shape.file, p.error, blend, options_.blend_margin);
+        // Each cut counted once per world, however many objects share it.
+        if (counted_.insert(p.cells.get()).second) w.geometry_bytes += p.cells->memory_bytes();
         p.bounds = p.cells->input_bounds();
         break;
       }
       case ShapeType::Mesh: {
-        p.mesh = *mesh(o.shape.file);
+        p.mesh = *files_.mesh(o.shape.file);
         if (p.mesh.triangles.empty()) fail(o.shape.file.string(), "mesh has no triangles");
         if (!o.shape.smooth)
           p.mesh.normals.clear();
@@ -189,21 +177,43 @@ class Loader {
   }
 
   const WorldOptions& options_;
-  std::map<std::string, std::shared_ptr<const core::Model>> models_;
-  // A model file cut at one level, blended or not, shared by every object naming the three (its
-  // cells and blend then exist once, however many objects use them).
-  std::map<std::tuple<std::string, std::optional<double>, bool>,
-           std::shared_ptr<const core::CellSet>>
-      cuts_;
-  std::map<std::string, std::shared_ptr<const io::TriangleMesh>> meshes_;
+  FileCache& files_;
+  std::set<const core::CellSet*> counted_;  // cuts whose bytes geometry_bytes holds
 };
 
 }  // namespace
 
+std::shared_ptr<const core::Model> FileCache::model(const std::filesystem::path& file) {
+  auto& m = models_[file.string()];
+  if (!m) m = std::make_shared<const core::Model>(core::load_model(file));
+  return m;
+}
+
+std::shared_ptr<const io::TriangleMesh> FileCache::mesh(const std::filesystem::path& file) {
+  auto& m = meshes_[file.string()];
+  if (!m) m = std::make_shared<const io::TriangleMesh>(io::read_mesh(file));
+  return m;
+}
+
+// A model file cut at one level, blended or not, is shared by every object naming the four (its
+// cells and blend then exist once, however many objects use them).
+std::shared_ptr<const core::CellSet> FileCache::cut(const std::filesystem::path& file,
+                                                    std::optional<double> error, bool blend,
+                                                    double margin) {
+  auto& cells = cuts_[{file.string(), error, blend, margin}];
+  if (!cells) cells = core::CellSet::cut(*model(file), error, blend, margin);
+  return cells;
+}
+
 World load_world(const SceneDesc& scene, const WorldOptions& options) {
+  FileCache files;
+  return load_world(scene, options, files);
+}
+
+World load_world(const SceneDesc& scene, const WorldOptions& options, FileCache& files) {
   World w;
   w.name = scene.name;
-  Loader loader(options);
+  Loader loader(options, files);
   // Planes last: their default size follows the other objects' bounds. The ground (`--ground`,
   // named so in messages) is one more plane, under those bounds.
   for (const ObjectDesc& o : scene.objects)

@@ -51,5 +51,31 @@ TEST(World, ObjectsOfOneModelAndLevelShareTheirCells) {
   std::filesystem::remove_all(dir);
 }
 
+// A FileCache reads each file once across loads (the viewer's level changes), and a world
+// loaded through it is the world load_world loads without one.
+TEST(World, LoadsThroughAFileCacheGiveTheSameWorldAndReadOnce) {
+  const auto dir = std::filesystem::temp_directory_path() / "quadrics_test_world_cache";
+  std::filesystem::create_directories(dir);
+  core::save_model(dir / "sphere.qsm", test::sphere_model(5));
+  const std::string text = R"({"objects": [{"type": "quadrics", "file": "sphere.qsm"}]})";
+  const SceneDesc scene = parse_scene(text, "cache.json", dir);
+  FileCache files;
+  WorldOptions fine, coarse;
+  coarse.default_error = 1;
+  const World a = load_world(scene, fine, files);
+  const World b = load_world(scene, coarse, files);
+  const World c = load_world(scene, fine, files);
+  EXPECT_EQ(a.prototypes[0].model.get(), b.prototypes[0].model.get());  // read once
+  EXPECT_EQ(a.prototypes[0].cells.get(), c.prototypes[0].cells.get());  // cut once
+  EXPECT_NE(a.prototypes[0].cells.get(), b.prototypes[0].cells.get());
+  EXPECT_EQ(c.geometry_bytes, a.geometry_bytes);
+  const World plain = load_world(scene, coarse);
+  ASSERT_EQ(plain.prototypes[0].cells->size(), b.prototypes[0].cells->size());
+  EXPECT_EQ(plain.bounds.lo, b.bounds.lo);
+  EXPECT_EQ(plain.bounds.hi, b.bounds.hi);
+  EXPECT_EQ(plain.geometry_bytes, b.geometry_bytes);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace quadrics::renderer

@@ -1,9 +1,11 @@
 #pragma once
 // A scene with its geometry loaded: the shapes (prototypes) and where each is placed
 // (surfaces). Tracer back ends (embree_tracer.hpp, kdtree_scene_tracer.hpp) are built from it.
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "io/triangle_mesh.hpp"
@@ -63,9 +65,32 @@ struct WorldOptions {
   Vec3 up{0, 1, 0};                                    // the ground's normal
 };
 
+// Files load_world has read, and the cuts it made of them, kept for later calls: `quadrics view`
+// re-cuts its models at another error level without reading them again. A world loaded through
+// a cache is the world load_world(scene, options) loads, value for value. Not thread-safe: one
+// load_world at a time.
+class FileCache {
+ public:
+  std::shared_ptr<const core::Model> model(const std::filesystem::path& file);
+  std::shared_ptr<const io::TriangleMesh> mesh(const std::filesystem::path& file);
+  // The model file's cut at `error`, blended or not, with the blend's margin.
+  std::shared_ptr<const core::CellSet> cut(const std::filesystem::path& file,
+                                           std::optional<double> error, bool blend, double margin);
+
+ private:
+  std::map<std::string, std::shared_ptr<const core::Model>> models_;
+  std::map<std::string, std::shared_ptr<const io::TriangleMesh>> meshes_;
+  std::map<std::tuple<std::string, std::optional<double>, bool, double>,
+           std::shared_ptr<const core::CellSet>>
+      cuts_;
+};
+
 // Loads every file of the scene (models and meshes once per file). Throws quadrics::Error naming
 // the file or the object's JSON path.
 World load_world(const SceneDesc& scene, const WorldOptions& options);
+// The same, reading files and cutting models through `files` (read or cut there before: not
+// again).
+World load_world(const SceneDesc& scene, const WorldOptions& options, FileCache& files);
 
 // Box3 of a file's geometry as the renderer places it (quadrics: the cut's leaf boxes; mesh:
 // its vertices), for framing one input with another's bounds (`render --frame`).

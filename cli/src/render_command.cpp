@@ -30,7 +30,7 @@ struct RenderArgs {
   std::vector<double> eye, look_at, up;
   int threads = 0, packet = 16, orbit = 0;
   std::uint64_t seed = 0;
-  bool stats = false, quiet = false, ground = false, no_blend = false;
+  bool stats = false, quiet = false, ground = false, no_blend = false, no_shadows = false;
   double blend_margin = core::Blend::kMarginFraction;
 };
 
@@ -151,7 +151,9 @@ void run(const RenderArgs& a) {
   for (int f = 0; f < frames; ++f) {
     const renderer::CameraDesc desc = a.orbit > 0 ? orbit(base, 360.0 * f / frames) : base;
     const renderer::Camera camera(desc, opt.width, opt.height);
-    const renderer::Lighting lighting = make_lighting(scene, camera, world.bounds);
+    renderer::Lighting lighting = make_lighting(scene, camera, world.bounds);
+    if (a.no_shadows)
+      for (renderer::LightDesc& light : lighting.lights) light.shadows = false;
     const renderer::Framebuffer fb = render(world, *tracer, camera, lighting, opt, stats);
     const auto path = frame_path(a.output, f, frames);
     image_io::write_image(path, fb, scene.image.background);
@@ -216,6 +218,7 @@ void add_render_command(CLI::App& app) {
       ->check(positive_number());
   cmd->add_option("--seed", args->seed, "Sampling seed");
   cmd->add_flag("--ground", args->ground, "Add a ground plane under the objects");
+  cmd->add_flag("--no-shadows", args->no_shadows, "No light casts shadows (no shadow rays)");
   cmd->add_flag("--no-blend", args->no_blend,
                 "Trace each cell's quadric clipped to its box (the thesis's surface, with cracks "
                 "between cells) instead of the continuous blended surface");

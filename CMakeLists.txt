@@ -51,7 +51,7 @@ find_package(tinyobjloader REQUIRED)
 include(cmake/QuadricsLibrary.cmake)
 
 # The libraries, each depending only on those before it (docs/architecture.md), and the CLI.
-foreach(folder util quadric_core io mesh reconstruct embree_quadrics renderer image_io cli)
+foreach(folder util quadric_core io mesh reconstruct embree_quadrics renderer image_io viewer cli)
   add_subdirectory(${folder})
 endforeach()
 

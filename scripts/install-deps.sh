@@ -6,6 +6,7 @@ packages=(
   libembree-dev libtbb-dev libopenimageio-dev openimageio-tools libeigen3-dev
   libcli11-dev nlohmann-json3-dev libnanoflann-dev libtinyobjloader-dev
   libgtest-dev libgmock-dev libbenchmark-dev time
+  libglfw3-dev libgl1-mesa-dri xvfb xauth
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -23,6 +23,7 @@ void add_info_command(CLI::App& app);
 void add_normals_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
+void add_view_command(CLI::App& app);
 void add_mesh_command(CLI::App& app);
 void add_distance_command(CLI::App& app);
 
@@ -101,9 +102,9 @@ inline void warn_if_no_surface(const core::Model& model, double level, const std
                file.c_str(), level);
 }
 
-// render and compare (render_command.cpp, compare_command.cpp) are linked into the helper
-// executable kImageHelper, not into `quadrics`, which registers for each a stub that execs the
-// helper with argv (helper_command.cpp, render_main.cpp).
+// render, compare and view (render_command.cpp, compare_command.cpp, view_command.cpp) are linked
+// into the helper executable kImageHelper, not into `quadrics`, which registers for each a stub
+// that execs the helper with argv (helper_command.cpp, render_main.cpp).
 inline constexpr const char* kImageHelper = "quadrics-render";
 void add_helper_command(CLI::App& app, const std::string& name, const std::string& description,
                         char** argv);

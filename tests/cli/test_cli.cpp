@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -380,6 +381,7 @@ class Mesh : public Cli {};
 class Render : public Cli {};
 class Compare : public Cli {};
 class Distance : public Cli {};
+class View : public Cli {};
 
 // ---- the command line itself ----------------------------------------------------------------
 
@@ -405,8 +407,8 @@ TEST_F(CommandLine, UnknownSubcommandIsNamedInTheError) {
 TEST_F(CommandLine, TopLevelHelpListsEverySubcommand) {
   const Outcome r = run({"--help"});
   ASSERT_EQ(r.status, 0) << r;
-  for (const char* sub :
-       {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare", "distance"})
+  for (const char* sub : {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare",
+                          "view", "distance"})
     EXPECT_TRUE(contains(r.out, std::string("  ") + sub + " ")) << sub << "\n" << r;
 }
 
@@ -512,8 +514,8 @@ TEST_F(CommandLine, RangesArePrintedWithoutDblMaxDigits) {
   EXPECT_TRUE(FailedNaming(alpha, "--alpha: expected a finite number > 0, got 0")) << alpha;
   const Outcome holes = run({"compare", mesh, mesh, "--max-holes", "-1"});
   EXPECT_TRUE(FailedNaming(holes, "--max-holes: expected a finite number >= 0, got -1")) << holes;
-  for (const char* sub :
-       {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare", "distance"}) {
+  for (const char* sub : {"sample", "normals", "reconstruct", "info", "mesh", "render", "compare",
+                          "view", "distance"}) {
     const Outcome help = run({sub, "--help"});
     EXPECT_FALSE(has_digit_run(help.out, 20)) << help;
   }
@@ -1478,5 +1480,116 @@ INSTANTIATE_TEST_SUITE_P(
             "CompareNegativeThreshold", {"compare", "@", "@", "--max-holes", "-1"}, "--max-holes"},
         ParserCase{"DistanceMissingMesh", {"distance", "nothere.off", "@"}, "nothere.off"}),
     [](const auto& info) { return info.param.name; });
+
+// ---------------------------------------------------------------------------------------------
+// view: scripted sessions offscreen (the window under Xvfb is ctest cli_view_xvfb)
+
+// The `quadrics render` commands a script's screenshots printed ("view: wrote FILE; the same
+// image: quadrics render ARGS"), as argument lists without the leading "quadrics render".
+std::vector<std::pair<std::string, std::vector<std::string>>> same_image_commands(
+    const std::string& out) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> commands;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    const std::string wrote = "view: wrote ", same = "; the same image: quadrics render ";
+    const auto at = line.find(same);
+    if (line.rfind(wrote, 0) != 0 || at == std::string::npos) continue;
+    std::istringstream words(line.substr(at + same.size()));
+    std::vector<std::string> args{"render"};
+    for (std::string w; words >> w;) args.push_back(w);
+    commands.emplace_back(line.substr(wrote.size(), at - wrote.size()), args);
+  }
+  return commands;
+}
+
+// An image file's bytes without OpenEXR's capDate attribute (the time it was written), so two
+// EXRs of one image compare equal byte for byte: every channel's pixels, compressed alike.
+std::string without_cap_date(std::string bytes) {
+  const std::string key("capDate\0string\0", 15);
+  const auto at = bytes.find(key);
+  if (at != std::string::npos && at + key.size() + 4 <= bytes.size()) {
+    std::uint32_t n = 0;
+    std::memcpy(&n, bytes.data() + at + key.size(), 4);
+    bytes.erase(at, key.size() + 4 + std::min<std::size_t>(n, bytes.size()));
+  }
+  return bytes;
+}
+
+// The issue's session: open the bunny, orbit, change the level, switch the AOV, screenshot;
+// then again with shadows off and another AOV. Each screenshot is byte for byte the file
+// `quadrics render` writes with the command the viewer printed (same camera, level, options and
+// samples), and the script exits 0.
+TEST_F(View, ScriptedSessionScreenshotsEqualRender) {
+  const std::string cloud = bunny_cloud("bunny.ply", 20000);
+  must({"reconstruct", cloud, "-o", path("bunny.qsm"), "--error", "0.002", "--no-progress"});
+  write("session.txt",
+        "# the issue's session\norbit 35 15\nframes 2\nkey [\nkey [\nkey 4\nscreenshot one.exr\n"
+        "orbit -60 -5\nzoom 0.8\nkey ]\nkey 1\nkey s\nframes 3\nscreenshot two.png\n"
+        "key 5\nscreenshot three.png\n");
+  const Outcome r = run({"view", path("bunny.qsm"), "--width", "120", "--height", "90", "--spp",
+                         "3", "--threads", "2", "--script", path("session.txt")});
+  ASSERT_TRUE(Succeeded(r)) << r;
+  const auto commands = same_image_commands(r.out);
+  ASSERT_EQ(commands.size(), 3u) << r;
+  std::vector<std::string> errors;
+  for (const auto& [shot, args] : commands) {
+    EXPECT_TRUE(exists(shot)) << shot;
+    std::vector<std::string> ref = args;
+    const auto o = std::find(ref.begin(), ref.end(), "-o");
+    ASSERT_NE(o, ref.end());
+    *(o + 1) = "ref_" + shot;
+    ref.push_back("-q");
+    const Outcome rendered = run(ref);
+    ASSERT_TRUE(Succeeded(rendered)) << rendered;
+    EXPECT_TRUE(without_cap_date(read(shot)) == without_cap_date(read("ref_" + shot)))
+        << shot << " differs from " << rendered.command;
+    const auto e = std::find(args.begin(), args.end(), "--error");
+    errors.push_back(e == args.end() ? "finest" : *(e + 1));
+  }
+  // Two levels up from the finest cut, then one back down; the AOVs and shadows as scripted.
+  EXPECT_NE(errors[0], "finest");
+  EXPECT_NE(errors[0], errors[1]);
+  EXPECT_EQ(errors[1], errors[2]);
+  const auto has = [](const std::vector<std::string>& a, const std::string& w) {
+    return std::find(a.begin(), a.end(), w) != a.end();
+  };
+  EXPECT_TRUE(has(commands[0].second, "kind"));
+  EXPECT_FALSE(has(commands[0].second, "--no-shadows"));
+  EXPECT_TRUE(has(commands[1].second, "color"));
+  EXPECT_TRUE(has(commands[1].second, "--no-shadows"));
+  EXPECT_TRUE(has(commands[2].second, "cells"));
+}
+
+// Bad input: the error render gives, in the same format and status.
+TEST_F(View, BadInputFailsAsRenderDoes) {
+  write("s.txt", "orbit 10 0\n");
+  const std::string corrupt = write("bad.qsm", "QSM");
+  for (const std::string& input : {path("missing.qsm"), corrupt, write("x.txt", "x")}) {
+    const Outcome view = run({"view", input, "--script", path("s.txt")});
+    const Outcome render = run({"render", input, "-o", path("x.png")});
+    EXPECT_EQ(view.status, 1) << view;
+    EXPECT_EQ(view.err, render.err) << view << render;
+    EXPECT_TRUE(contains(view.err, "quadrics: error: ")) << view;
+  }
+  const std::string model = sphere_model();
+  const Outcome bad_script = run({"view", model, "--script", write("b.txt", "spin 1\n")});
+  EXPECT_TRUE(FailedNaming(bad_script, "b.txt: line 1: unknown command 'spin'")) << bad_script;
+  const Outcome no_script = run({"view", model, "--window"});
+  EXPECT_TRUE(FailedNaming(no_script, "--window")) << no_script;
+}
+
+// No display: a clear error and status 1, not a crash; a script still runs offscreen.
+TEST_F(View, NoDisplayIsAClearErrorAndScriptsNeedNone) {
+  const std::string model = sphere_model();
+  const Outcome r = run({"view", model}, "unset DISPLAY WAYLAND_DISPLAY; ");
+  EXPECT_EQ(r.status, 1) << r;
+  EXPECT_TRUE(contains(r.err, "quadrics: error: display: cannot open a window")) << r;
+  write("s.txt", "screenshot s.png\n");
+  const Outcome offscreen =
+      run({"view", model, "--width", "32", "--height", "24", "--script", path("s.txt")},
+          "unset DISPLAY WAYLAND_DISPLAY; ");
+  EXPECT_TRUE(Succeeded(offscreen)) << offscreen;
+  EXPECT_TRUE(exists("s.png"));
+}
 
 }  // namespace

@@ -1,8 +1,14 @@
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include "embree_quadrics/embree_quadrics.hpp"
 #include "geometry_data.hpp"
@@ -150,9 +156,35 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
   const quadrics::core::CellSet& set = *data_->cell_set;
   data_->cells = set.cells().data();
   data_->padded_boxes = set.padded_boxes().data();
-  data_->surface_boxes.reserve(set.size());
-  for (std::uint32_t k = 0; k < set.size(); ++k)
-    data_->surface_boxes.push_back(SurfaceBounder(set, k).surface_box(kSurfaceBoxDepth));
+  data_->surface_boxes.resize(set.size());
+  // Each box depends on its cell alone: computed on every core, runs of 64 cells handed out in
+  // order by an atomic counter (cells differ widely in cost), the same boxes for any split.
+  // std::thread: the installed plugin needs Embree and Eigen only. One core took 1.3 s of the
+  // 5M-point statue's 9,897 cells, most of the time from launch to its first image.
+  constexpr std::size_t kRun = 64;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&] {
+    try {
+      for (std::size_t begin; !failed && (begin = next.fetch_add(kRun)) < set.size();)
+        for (std::size_t k = begin; k < std::min(begin + kRun, set.size()); ++k)
+          data_->surface_boxes[k] =
+              SurfaceBounder(set, std::uint32_t(k)).surface_box(kSurfaceBoxDepth);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex);
+      error = std::current_exception();
+      failed = true;
+    }
+  };
+  const std::size_t threads = std::clamp<std::size_t>(
+      set.size() / (4 * kRun), 1, std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> workers;
+  for (std::size_t t = 1; t < threads; ++t) workers.emplace_back(work);
+  work();
+  for (std::thread& w : workers) w.join();
+  if (error) std::rethrow_exception(error);
   create(device);
 }
 

@@ -1,8 +1,16 @@
 // quadrics view: the interactive progressive viewer (viewer/), or with --script a replay of
 // camera moves and keys, in a window (--window) or offscreen. Runs in the quadrics-render
 // helper: screenshots are image files (image_io, OpenImageIO).
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <memory>
 #include <optional>
+#include <sstream>
+#include <string>
 
 #include "commands.hpp"
 #include "image_io/image_io.hpp"
@@ -23,7 +31,7 @@ struct ViewArgs {
   std::optional<double> error, fov, ao_distance;
   std::vector<double> eye, look_at, up;
   std::uint64_t seed = 0;
-  bool ground = false, no_blend = false, no_shadows = false, window = false;
+  bool ground = false, no_blend = false, no_shadows = false, window = false, stats = false;
   double blend_margin = core::Blend::kMarginFraction;
   double budget_ms = 50;
 };
@@ -31,6 +39,26 @@ struct ViewArgs {
 std::optional<Vec3> vec3_of(const std::vector<double>& v) {
   if (v.empty()) return std::nullopt;
   return Vec3(v[0], v[1], v[2]);
+}
+
+// Seconds since this process was started (`quadrics view` execs the helper in the same
+// process, so since `quadrics` was launched), from /proc; 0 when it cannot be read.
+double process_age() {
+  std::ifstream stat("/proc/self/stat"), uptime("/proc/uptime");
+  std::string text;
+  std::getline(stat, text);
+  double up = 0;
+  uptime >> up;
+  const auto paren = text.rfind(')');
+  if (paren == std::string::npos || !(up > 0)) return 0;
+  std::istringstream fields(text.substr(paren + 2));
+  std::string field;
+  // Field 22 (starttime, clock ticks after boot); fields after the name start at 3.
+  for (int i = 3; i <= 22 && fields >> field; ++i) {
+  }
+  const double ticks = std::strtod(field.c_str(), nullptr);
+  const long hz = ::sysconf(_SC_CLK_TCK);
+  return hz > 0 && ticks > 0 ? std::max(0.0, up - ticks / double(hz)) : 0;
 }
 
 void run(const ViewArgs& a) {
@@ -55,6 +83,7 @@ void run(const ViewArgs& a) {
   o.eye = vec3_of(a.eye), o.look_at = vec3_of(a.look_at), o.up = vec3_of(a.up);
   o.fov = a.fov;
   o.frame_budget = a.budget_ms * 1e-3;
+  const double age = a.stats ? process_age() : 0;
   viewer::Session session(
       o, [](const std::filesystem::path& path, const renderer::Framebuffer& fb,
             const Vec3& background) { image_io::write_image(path, fb, background); });
@@ -62,6 +91,12 @@ void run(const ViewArgs& a) {
     viewer::run_headless(session, std::move(*script));
   else
     viewer::run_window(session, std::move(script));
+  if (a.stats && session.first_image_seconds())
+    std::printf(
+        "view: first image %.3f s after launch, %.3f s after the session started (the last "
+        "load: models and cuts %.3f s, tracer %.3f s; %zu functions)\n",
+        age + *session.first_image_seconds(), *session.first_image_seconds(),
+        session.world_seconds(), session.tracer_seconds(), session.functions());
 }
 
 }  // namespace
@@ -131,6 +166,8 @@ void add_view_command(CLI::App& app) {
                   "and exit; offscreen unless --window")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--window", args->window, "Replay the --script in a window");
+  cmd->add_flag("--stats", args->stats,
+                "At exit, print when the first image came and what loading took");
   cmd->callback([args] { run(*args); });
 }
 

@@ -1572,8 +1572,8 @@ TEST_F(View, BadInputFailsAsRenderDoes) {
     EXPECT_TRUE(contains(view.err, "quadrics: error: ")) << view;
   }
   const std::string model = sphere_model();
-  const Outcome bad_script = run({"view", model, "--script", write("b.txt", "spin 1\n")});
-  EXPECT_TRUE(FailedNaming(bad_script, "b.txt: line 1: unknown command 'spin'")) << bad_script;
+  const Outcome bad_script = run({"view", model, "--script", write("b.txt", "twirl 1\n")});
+  EXPECT_TRUE(FailedNaming(bad_script, "b.txt: line 1: unknown command 'twirl'")) << bad_script;
   const Outcome no_script = run({"view", model, "--window"});
   EXPECT_TRUE(FailedNaming(no_script, "--window")) << no_script;
 }

@@ -35,9 +35,11 @@ TEST(Script, ParsesEveryCommandSkippingCommentsAndBlankLines) {
 }
 
 TEST(Script, ErrorsNameTheFileAndLine) {
-  EXPECT_EQ(error_of("orbit 1 2\nspin 3\n"),
-            "s.txt: line 2: unknown command 'spin' (expected orbit, pan, zoom, camera, size, "
-            "key, frames, screenshot or quit)");
+  EXPECT_EQ(error_of("orbit 1 2\ntwirl 3\n"),
+            "s.txt: line 2: unknown command 'twirl' (expected orbit, pan, zoom, camera, size, "
+            "key, frames, spin, screenshot or quit)");
+  EXPECT_EQ(error_of("spin 0 5\n"),
+            "s.txt: line 1: spin: expected a whole frame count in [1, 100000]");
   EXPECT_EQ(error_of("orbit 1\n"), "s.txt: line 1: orbit takes 2 numbers, got 1 arguments");
   EXPECT_EQ(error_of("zoom nan\n"), "s.txt: line 1: expected a finite number, got 'nan'");
   EXPECT_EQ(error_of("zoom 0\n"), "s.txt: line 1: zoom: expected a factor > 0");
@@ -46,6 +48,18 @@ TEST(Script, ErrorsNameTheFileAndLine) {
   EXPECT_EQ(error_of("key\n"), "s.txt: line 1: key takes one argument, got 0");
   EXPECT_NE(error_of("screenshot a.bmp\n").find("a.bmp: unknown image format '.bmp'"),
             std::string::npos);
+}
+
+// spin N DEG: a timed run of N orbits, each followed by one frame.
+TEST(Script, SpinIsTimedOrbits) {
+  const Script s = parse_script("spin 3 5\n", "s.txt");
+  ASSERT_EQ(s.commands.size(), 5u);
+  EXPECT_EQ(s.commands[0].kind, ScriptCommand::Kind::SpinBegin);
+  for (int i = 1; i <= 3; ++i) {
+    EXPECT_EQ(s.commands[std::size_t(i)].kind, ScriptCommand::Kind::Orbit);
+    EXPECT_EQ(s.commands[std::size_t(i)].numbers, (std::vector<double>{5, 0}));
+  }
+  EXPECT_EQ(s.commands[4].kind, ScriptCommand::Kind::SpinEnd);
 }
 
 TEST(Script, MissingFileIsNamed) {

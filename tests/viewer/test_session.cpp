@@ -169,7 +169,8 @@ TEST_F(SessionTest, BadInputFailsAsRenderDoes) {
 TEST_F(SessionTest, ScriptsDriveTheSession) {
   Session s(options(), writer());
   const Script script = parse_script(
-      "orbit 30 10\nframes 2\nkey 4\nzoom 0.9\nscreenshot b.png\nkey q\nscreenshot c.png\n",
+      "orbit 30 10\nframes 2\nspin 3 10\nkey 4\nzoom 0.9\nscreenshot b.png\nkey q\n"
+      "screenshot c.png\n",
       "s.txt", dir_);
   run_headless(s, script);
   EXPECT_EQ(written_.count((dir_ / "b.png").string()), 1u);

@@ -24,7 +24,7 @@ constexpr Syntax kSyntax[] = {
     {"zoom", ScriptCommand::Kind::Zoom, 1},     {"camera", ScriptCommand::Kind::Camera, 6},
     {"size", ScriptCommand::Kind::Size, 2},     {"key", ScriptCommand::Kind::Key, -1},
     {"frames", ScriptCommand::Kind::Frames, 1}, {"screenshot", ScriptCommand::Kind::Screenshot, -1},
-    {"quit", ScriptCommand::Kind::Quit, 0},
+    {"quit", ScriptCommand::Kind::Quit, 0},     {"spin", ScriptCommand::Kind::SpinBegin, 2},
 };
 
 std::vector<std::string> words(const std::string& line) {
@@ -60,8 +60,8 @@ Script parse_script(const std::string& text, const std::string& name,
       if (w[0] == s.name) syntax = &s;
     if (!syntax)
       fail(where, "unknown command '" + w[0] +
-                      "' (expected orbit, pan, zoom, camera, size, key, frames, screenshot or "
-                      "quit)");
+                      "' (expected orbit, pan, zoom, camera, size, key, frames, spin, screenshot "
+                      "or quit)");
     ScriptCommand c;
     c.kind = syntax->kind;
     c.line = number;
@@ -89,6 +89,18 @@ Script parse_script(const std::string& text, const std::string& name,
             fail(where, w[0] + ": expected whole numbers in [" +
                             (c.kind == ScriptCommand::Kind::Size ? "1" : "0") + ", 32768]");
         break;
+      case ScriptCommand::Kind::SpinBegin: {
+        const double n = c.numbers[0];
+        if (n != std::floor(n) || n < 1 || n > 100000)
+          fail(where, "spin: expected a whole frame count in [1, 100000]");
+        script.commands.push_back(c);
+        ScriptCommand orbit = c;
+        orbit.kind = ScriptCommand::Kind::Orbit;
+        orbit.numbers = {c.numbers[1], 0};
+        for (int i = 0; i < int(n); ++i) script.commands.push_back(orbit);
+        c.kind = ScriptCommand::Kind::SpinEnd;
+        break;
+      }
       case ScriptCommand::Kind::Key: {
         const auto action = action_for_key(w[1]);
         if (!action) fail(where, "unknown key '" + w[1] + "' (see the key list: `key h`)");
@@ -127,10 +139,17 @@ bool ScriptRunner::next(Session& session) {
   const ScriptCommand& c = script_.commands[at_++];
   const std::string where = script_.name + ": line " + std::to_string(c.line);
   try {
-    session.wait();
+    // Moves need the camera, so a world; keys, spins and screenshots wait for every load
+    // (a level or the tracer they started, Embree after the reference's first frames).
+    session.wait_loaded();
     const auto& n = c.numbers;
     switch (c.kind) {
       case ScriptCommand::Kind::Orbit:
+        if (!spin_timing_ && at_ >= 2 &&
+            script_.commands[at_ - 2].kind == ScriptCommand::Kind::SpinBegin) {
+          spin_timing_ = true;  // from the first orbit: N orbits, each followed by one frame
+          spin_start_ = std::chrono::steady_clock::now();
+        }
         session.camera().orbit(n[0], n[1]);
         session.view_changed();
         break;
@@ -155,6 +174,7 @@ bool ScriptRunner::next(Session& session) {
         session.set_size(int(n[0]), int(n[1]));
         break;
       case ScriptCommand::Kind::Key:
+        session.wait();
         if (!session.apply(c.action)) done_ = true;
         session.wait();
         break;
@@ -171,6 +191,22 @@ bool ScriptRunner::next(Session& session) {
       case ScriptCommand::Kind::Quit:
         done_ = true;
         break;
+      case ScriptCommand::Kind::SpinBegin:
+        session.wait();
+        spin_timing_ = false;
+        break;
+      case ScriptCommand::Kind::SpinEnd: {
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - spin_start_).count();
+        const FrameStats& f = session.frame_stats();
+        std::printf(
+            "view: spin: %d frames in %.3f s: %.1f frames/s (last frame %dx%d, %.1f ms, %.1f "
+            "Mrays/s)\n",
+            int(n[0]), seconds, n[0] / seconds, f.width, f.height, f.seconds * 1e3, f.mrays);
+        std::fflush(stdout);
+        spin_timing_ = false;
+        break;
+      }
     }
   } catch (const std::runtime_error& e) {
     fail(where, e.what());
@@ -181,10 +217,8 @@ bool ScriptRunner::next(Session& session) {
 
 void run_headless(Session& session, Script script) {
   ScriptRunner runner(std::move(script));
-  session.wait();
-  session.loaded();
-  while (runner.next(session)) {
-  }
+  session.wait_loaded();
+  while (runner.next(session)) session.step();
 }
 
 }  // namespace quadrics::viewer

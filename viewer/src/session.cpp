@@ -87,6 +87,7 @@ struct Session::Loaded {
   std::shared_ptr<const renderer::World> world;
   std::unique_ptr<renderer::Tracer> tracer;  // reads *world: declared after it, destroyed first
   std::size_t functions = 0;
+  double world_seconds = 0, tracer_seconds = 0;
 };
 
 struct Session::JobState {
@@ -123,7 +124,21 @@ Session::Session(ViewOptions options, ImageWriter writer)
   for (std::size_t i = 0; i < srgb_.size(); ++i)
     srgb_[i] = static_cast<std::uint8_t>(
         std::lround(255 * renderer::srgb_encode(float(i) / float(srgb_.size() - 1))));
-  start_load(options_.error, tracer_);
+  // The first image without waiting for Embree: the kD-tree reference needs no BVH (the
+  // plugin's surface boxes and Embree's build took 1.3 s of the 5M-point statue's first 2.6 s),
+  // so it traces the first frames while Embree builds, when it can trace the scene (quadrics and
+  // planes only). Embree then takes over, from the same world.
+  const bool kdtree_can = std::all_of(scene_.objects.begin(), scene_.objects.end(), [](auto& o) {
+    return o.shape.type == renderer::ShapeType::Quadrics ||
+           o.shape.type == renderer::ShapeType::Plane;
+  });
+  if (tracer_ == TracerKind::Embree && kdtree_can) {
+    kdtree_first_ = true;
+    start_load(options_.error, TracerKind::KdTree);
+    pending_ = {options_.error, TracerKind::Embree};
+  } else {
+    start_load(options_.error, tracer_);
+  }
 }
 
 Session::~Session() {
@@ -150,14 +165,17 @@ void Session::start_load(std::optional<double> level, TracerKind tracer) {
   wo.up = scene_.camera.up;
   job_ = std::async(std::launch::async, [scene = scene_, wo, files = files_, reuse, level, tracer,
                                          threads = options_.threads, state] {
+    const auto t0 = Clock::now();
     auto l = std::make_shared<Loaded>();
     l->level = level;
     l->tracer_kind = tracer;
     l->world =
         reuse ? reuse : std::make_shared<const renderer::World>(load_world(scene, wo, *files));
+    l->world_seconds = seconds_since(t0);
     state->stage_start = Clock::now().time_since_epoch().count();
     state->stage = 1;
     l->tracer = make_tracer(tracer, *l->world, threads);
+    l->tracer_seconds = seconds_since(t0) - l->world_seconds;
     l->functions = count_functions(*l->world);
     return l;
   });
@@ -170,7 +188,13 @@ bool Session::loaded() {
       l = job_.get();
     } catch (const std::exception& e) {
       job_ = {};
+      const auto wanted = pending_;
       pending_.reset();
+      if (!world_ && kdtree_first_ && wanted) {  // not for the reference: load for Embree
+        kdtree_first_ = false;
+        start_load(wanted->first, wanted->second);
+        return false;
+      }
       if (!world_) throw;  // the input itself: the command fails with the load's error
       // A level or tracer the input cannot have: say so and stay where the view was.
       last_error_ = e.what();
@@ -195,6 +219,10 @@ void Session::wait() {
     job_.wait();
     loaded();
   }
+}
+
+void Session::wait_loaded() {
+  while (!loaded() && job_.valid()) job_.wait();
 }
 
 LoadProgress Session::progress() const {
@@ -277,6 +305,8 @@ void Session::init_levels() {
 }
 
 std::size_t Session::functions() const { return world_ ? world_->functions : 0; }
+double Session::world_seconds() const { return world_ ? world_->world_seconds : 0; }
+double Session::tracer_seconds() const { return world_ ? world_->tracer_seconds : 0; }
 
 bool Session::apply(Action action) {
   const auto set_aov = [&](renderer::Aov a) {
@@ -430,6 +460,7 @@ void Session::trace(int samples) {
   stats_.mrays = rs.seconds > 0 ? double(rs.rays()) * 1e-6 / rs.seconds : 0;
   stats_.samples = acc_->samples();
   stats_.width = o.width, stats_.height = o.height;
+  if (!first_image_seconds_) first_image_seconds_ = seconds_since(created_);
 }
 
 bool Session::step() {

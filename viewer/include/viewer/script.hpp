@@ -9,11 +9,16 @@
 //   size W H             the view's size in pixels
 //   key K                a key as the window has it (K: a character of the key list, or esc,
 //                        left, right, up, down)
-//   frames N             N steps of the progressive loop, as the window runs between inputs
+//   frames N             N more steps of the progressive loop (every command is followed by one,
+//                        as the window traces one frame between inputs)
+//   spin N DEG           N frames of a moving view, each after an orbit of DEG degrees, then
+//                        prints the frames per second (the figures in the README)
 //   screenshot FILE      the view with all --spp samples to FILE (.png, .jpg or .exr); prints
 //                        the `quadrics render` command that writes the same image
 //   quit                 stop here
-// Each command waits for what it started (a level or tracer change loads before the next line).
+// Moves wait for a world to be shown; keys, spins and screenshots wait for every load (a level or
+// tracer change loads before the next line).
+#include <chrono>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -24,7 +29,19 @@
 namespace quadrics::viewer {
 
 struct ScriptCommand {
-  enum class Kind { Orbit, Pan, Zoom, Camera, Size, Key, Frames, Screenshot, Quit };
+  enum class Kind {
+    Orbit,
+    Pan,
+    Zoom,
+    Camera,
+    Size,
+    Key,
+    Frames,
+    Screenshot,
+    Quit,
+    SpinBegin,  // `spin N DEG` is SpinBegin, N orbits, SpinEnd
+    SpinEnd,
+  };
   Kind kind = Kind::Quit;
   int line = 0;                  // 1-based, for messages
   std::vector<double> numbers;   // orbit, pan, zoom, camera, size, frames
@@ -59,9 +76,12 @@ class ScriptRunner {
   Script script_;
   std::size_t at_ = 0;
   bool done_ = false;
+  std::chrono::steady_clock::time_point spin_start_;
+  bool spin_timing_ = false;
 };
 
-// A whole script without a window: the session's frames are traced, never shown.
+// A whole script without a window: the session's frames are traced (one step after each
+// command, as in the window), never shown.
 void run_headless(Session& session, Script script);
 
 }  // namespace quadrics::viewer

@@ -89,6 +89,9 @@ class Session {
   LoadProgress progress() const;
   // Blocks until no load is running (rethrowing as loaded() does).
   void wait();
+  // Blocks until a world is shown (the first load, which may be the kD-tree reference's while
+  // Embree builds on).
+  void wait_loaded();
 
   // --- input
   CameraControl& camera() { return *control_; }  // after loaded(); call view_changed() after
@@ -127,6 +130,11 @@ class Session {
   bool shadows() const { return shadows_; }
   int ao() const { return ao_; }
   TracerKind tracer() const { return tracer_; }
+  // Seconds from the session's start to its first image (nullopt before it), and what the
+  // first load took: reading and cutting the models, then building the tracer (`--stats`).
+  std::optional<double> first_image_seconds() const { return first_image_seconds_; }
+  double world_seconds() const;
+  double tracer_seconds() const;
   // An empty string, or what went wrong in the last level or tracer change (kept: the view
   // stays on the previous one).
   const std::string& last_error() const { return last_error_; }
@@ -151,7 +159,7 @@ class Session {
   std::shared_ptr<const Loaded> world_;
   std::future<std::shared_ptr<Loaded>> job_;
   std::shared_ptr<JobState> job_state_;
-  bool first_load_ = true;
+  bool kdtree_first_ = false;  // the first load is the kD-tree reference's, Embree's pending
   std::optional<std::pair<std::optional<double>, TracerKind>> pending_;  // wanted after the job
 
   std::unique_ptr<CameraControl> control_;
@@ -171,6 +179,8 @@ class Session {
   FrameStats stats_;
   double seconds_per_pixel_sample_ = 0;  // measured: the frame budget's yardstick
   std::vector<std::uint8_t> srgb_;       // linear [0, 1] in 4096 steps -> 8-bit sRGB
+  std::chrono::steady_clock::time_point created_ = std::chrono::steady_clock::now();
+  std::optional<double> first_image_seconds_;
 };
 
 }  // namespace quadrics::viewer

@@ -19,6 +19,9 @@ cd "$work"
 "$q" reconstruct bunny.ply -o bunny.qsm --error 0.002 --no-progress >/dev/null
 printf '%s\n' 'orbit 30 10' 'frames 3' 'key [' 'key 4' 'frames 2' 'screenshot window.png' \
   'key h' >session.txt
+# Under AddressSanitizer (.ci/run's second pass) LeakSanitizer would report what Mesa and Xlib
+# keep allocated at exit, not the viewer's: leaks are not checked in this run only.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 xvfb-run -a -s "-screen 0 640x480x24" "$q" view bunny.qsm --width 128 --height 96 --spp 2 \
   --threads 2 --script session.txt --window >out.txt 2>err.txt || {
   echo "cli_view_xvfb: view failed:"; cat out.txt err.txt; exit 1; }

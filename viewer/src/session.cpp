@@ -316,6 +316,7 @@ bool Session::apply(Action action) {
   const auto change_level = [&](int by) {
     if (levels_.empty()) {
       last_error_ = "the input has no quadrics: no error levels";
+      std::fprintf(stderr, "view: %s\n", last_error_.c_str());
       return;
     }
     const long next = long(level_) + by;

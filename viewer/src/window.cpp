@@ -53,9 +53,11 @@ WindowState& state_of(GLFWwindow* w) {
 }
 
 void apply(WindowState& s, Action a) {
+  // Nothing may leave a GLFW callback by an exception (it would unwind through C): a failed
+  // screenshot or load is reported and the view goes on.
   try {
     if (!s.session.apply(a)) s.quit = true;
-  } catch (const quadrics::Error& e) {
+  } catch (const std::exception& e) {
     std::cerr << "quadrics: error: " << e.what() << "\n";
   }
 }
@@ -108,7 +110,7 @@ void on_cursor(GLFWwindow* w, double x, double y) {
   WindowState& s = state_of(w);
   const double dx = x - s.last_x, dy = y - s.last_y;
   s.last_x = x, s.last_y = y;
-  if ((!s.dragging && !s.panning) || !s.session.loaded()) return;
+  if ((!s.dragging && !s.panning) || !s.session.has_world()) return;
   const double h = std::max(s.window_height, 1);
   if (s.dragging)
     s.session.camera().orbit(-180 * dx / h, 180 * dy / h);
@@ -119,7 +121,7 @@ void on_cursor(GLFWwindow* w, double x, double y) {
 
 void on_scroll(GLFWwindow* w, double, double dy) {
   WindowState& s = state_of(w);
-  if (!s.session.loaded()) return;
+  if (!s.session.has_world()) return;
   s.session.camera().zoom(std::pow(0.9, dy));
   s.session.view_changed();
 }
@@ -234,11 +236,11 @@ void run_window(Session& session, std::optional<Script> script) {
     try {
       changed = session.step();
     } catch (const quadrics::Error& e) {
-      if (!session.loaded() || runner) throw;  // bad input, or a script: fatal
+      if (!session.has_world() || runner) throw;  // bad input, or a script: fatal
       std::cerr << "quadrics: error: " << e.what() << "\n";
     }
     glfwGetFramebufferSize(window, &fw, &fh);
-    if (!session.loaded()) {
+    if (!session.has_world()) {
       draw_progress(fw, fh, session.progress().fraction);
       glfwSwapBuffers(window);
     } else {
@@ -255,7 +257,7 @@ void run_window(Session& session, std::optional<Script> script) {
     }
     if (session.idle() && !runner)
       glfwWaitEventsTimeout(0.25);
-    else if (!session.loaded())
+    else if (!session.has_world())
       glfwWaitEventsTimeout(0.03);
     else
       glfwPollEvents();

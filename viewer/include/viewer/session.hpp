@@ -86,6 +86,7 @@ class Session {
   // quadrics::Error when a later load fails (a level or tracer the input cannot have).
   bool loaded();
   bool loading() const { return job_.valid(); }
+  bool has_world() const { return world_ != nullptr; }  // loaded() without polling or throwing
   LoadProgress progress() const;
   // Blocks until no load is running (rethrowing as loaded() does).
   void wait();

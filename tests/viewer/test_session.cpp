@@ -90,6 +90,26 @@ TEST_F(SessionTest, LoadsInTheBackgroundThenRefinesToTheFullFrame) {
   EXPECT_NE(s.title().find("4/4 spp"), std::string::npos) << s.title();
 }
 
+// The kD-tree reference traces the first frames of a quadrics input while Embree builds; a mesh
+// (which the reference cannot trace) waits for Embree.
+TEST_F(SessionTest, TheReferenceTracesFirstWhileEmbreeBuilds) {
+  Session s(options(), writer());
+  s.wait_loaded();
+  EXPECT_NE(s.title().find("| kdtree |"), std::string::npos) << s.title();
+  EXPECT_TRUE(s.step());
+  s.wait();
+  EXPECT_NE(s.title().find("| embree |"), std::string::npos) << s.title();
+  EXPECT_EQ(s.tracer(), TracerKind::Embree);
+  ViewOptions o = options();
+  o.input = dir_ / "tet.off";
+  std::ofstream(o.input) << "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n"
+                            "3 1 2 3\n";
+  Session mesh(o, writer());
+  mesh.wait_loaded();
+  EXPECT_NE(mesh.title().find("| embree |"), std::string::npos) << mesh.title();
+  EXPECT_TRUE(mesh.levels().empty());
+}
+
 TEST_F(SessionTest, ScreenshotsEqualARenderOfTheSameView) {
   Session s(options(), writer());
   s.wait();

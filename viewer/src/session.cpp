@@ -240,7 +240,8 @@ LoadProgress Session::progress() const {
   return p;
 }
 
-// Who set the camera, for its errors (as render names them).
+// Shows a loaded world. The first one also sets the levels and the home camera (framed on its
+// bounds, as render frames it), whose errors name the options that set it, as render names them.
 void Session::install(std::shared_ptr<Loaded> l) {
   const bool first = !world_;
   world_ = std::move(l);

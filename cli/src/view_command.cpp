@@ -83,14 +83,18 @@ void run(const ViewArgs& a) {
   o.eye = vec3_of(a.eye), o.look_at = vec3_of(a.look_at), o.up = vec3_of(a.up);
   o.fov = a.fov;
   o.frame_budget = a.budget_ms * 1e-3;
+  // The window first: without a display this fails before any loading.
+  std::optional<viewer::Window> window;
+  if (!script || a.window)
+    window.emplace(a.width.value_or(1280), a.height.value_or(720), "quadrics view: " + a.input);
   const double age = a.stats ? process_age() : 0;
   viewer::Session session(
       o, [](const std::filesystem::path& path, const renderer::Framebuffer& fb,
             const Vec3& background) { image_io::write_image(path, fb, background); });
-  if (script && !a.window)
-    viewer::run_headless(session, std::move(*script));
+  if (window)
+    window->run(session, std::move(script));
   else
-    viewer::run_window(session, std::move(script));
+    viewer::run_headless(session, std::move(*script));
   if (a.stats && session.first_image_seconds())
     std::printf(
         "view: first image %.3f s after launch, %.3f s after the session started (the last "

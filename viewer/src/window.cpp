@@ -196,22 +196,32 @@ class ImageQuad {
 
 }  // namespace
 
-void run_window(Session& session, std::optional<Script> script) {
-  const Glfw glfw;
+// GLFW, started once for the window's lifetime: opening the display a second time would race
+// an X server without other clients (Xvfb), which resets when its last client leaves.
+struct Window::Impl {
+  Glfw glfw;
+  std::unique_ptr<GLFWwindow, void (*)(GLFWwindow*)> window{nullptr, glfwDestroyWindow};
+};
+
+Window::Window(int width, int height, const std::string& title) : impl_(std::make_unique<Impl>()) {
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 2);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 1);
-  GLFWwindow* window = glfwCreateWindow(session.width(), session.height(), session.title().c_str(),
-                                        nullptr, nullptr);
-  if (!window) {
+  impl_->window.reset(glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr));
+  if (!impl_->window) {
     const char* description = nullptr;
     glfwGetError(&description);
     fail("display", std::string("cannot open a window: ") +
                         (description ? description : "glfwCreateWindow failed"));
   }
-  // Destroyed before glfwTerminate (the Glfw guard, declared first, goes last).
-  const std::unique_ptr<GLFWwindow, void (*)(GLFWwindow*)> owner(window, glfwDestroyWindow);
-  glfwMakeContextCurrent(window);
+  glfwMakeContextCurrent(impl_->window.get());
   glfwSwapInterval(0);  // show frames as they are traced: the title's frame time is the tracer's
+}
+
+// The window goes before glfwTerminate (Impl's members are destroyed in reverse order).
+Window::~Window() = default;
+
+void Window::run(Session& session, std::optional<Script> script) {
+  GLFWwindow* window = impl_->window.get();
   WindowState state(session);
   glfwSetWindowUserPointer(window, &state);
   glfwSetKeyCallback(window, on_key);

@@ -169,6 +169,27 @@ TEST_F(SessionTest, TracerToggleAndBadTracerInputKeepTheView) {
 }
 
 // A missing file is refused at once, a corrupt one by the background load.
+// The kD-tree reference cannot trace a mesh: the t key says so, naming the tracer, and the view
+// stays on Embree.
+TEST_F(SessionTest, AnUnsupportedTracerKeepsTheView) {
+  ViewOptions o = options();
+  o.input = dir_ / "tet.off";
+  std::ofstream(o.input) << "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n"
+                            "3 1 2 3\n";
+  Session s(o, writer());
+  s.wait();
+  s.apply(Action::ToggleTracer);
+  try {
+    s.wait();
+    FAIL() << "no error";
+  } catch (const quadrics::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("view: tracer kdtree: "), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(s.tracer(), TracerKind::Embree);
+  EXPECT_NE(s.last_error().find("not mesh"), std::string::npos) << s.last_error();
+  EXPECT_TRUE(s.step());
+}
+
 TEST_F(SessionTest, BadInputFailsAsRenderDoes) {
   ViewOptions o = options();
   o.input = dir_ / "missing.qsm";

@@ -64,6 +64,12 @@ std::string exact(double v) {
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
+// %g: for messages.
+std::string brief(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 std::string exact(const Vec3& v) { return exact(v.x()) + "," + exact(v.y()) + "," + exact(v.z()); }
 
 // A word of a shell command line, quoted when it holds anything but safe characters.
@@ -152,6 +158,7 @@ void Session::start_load(std::optional<double> level, TracerKind tracer) {
     pending_ = {level, tracer};
     return;
   }
+  job_request_ = {level, tracer};
   auto state = std::make_shared<JobState>();
   state->stage_start = Clock::now().time_since_epoch().count();
   job_state_ = state;
@@ -201,7 +208,13 @@ bool Session::loaded() {
       tracer_ = world_->tracer_kind;
       for (std::size_t i = 0; i < levels_.size(); ++i)
         if (levels_[i] == world_->level) level_ = i;
-      fail(std::string("view: ") + to_string(world_->tracer_kind), e.what());
+      const auto [level, tracer] = job_request_;
+      std::string what = "view: ";
+      if (tracer != world_->tracer_kind)
+        what += std::string("tracer ") + to_string(tracer);
+      else
+        what += level ? "error level " + brief(*level) : std::string("the finest level");
+      fail(what, e.what());
     }
     job_ = {};
     install(std::move(l));

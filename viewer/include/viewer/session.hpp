@@ -160,6 +160,7 @@ class Session {
   std::shared_ptr<const Loaded> world_;
   std::future<std::shared_ptr<Loaded>> job_;
   std::shared_ptr<JobState> job_state_;
+  std::pair<std::optional<double>, TracerKind> job_request_;  // what the job loads
   bool kdtree_first_ = false;  // the first load is the kD-tree reference's, Embree's pending
   std::optional<std::pair<std::optional<double>, TracerKind>> pending_;  // wanted after the job
 

@@ -9,7 +9,7 @@
 // - functions, edge and corner cells, leaves over the error at the depth or point limit;
 // - Mrays/s of the 3 views (4 spp), features on over features off, in the same run.
 //
-// Usage: bench_features [--points N=200000] [--resolution R=512] [--size PX=384]
+// Usage: bench_features [--points N=200000] [--resolution R=512] [--size PX=384] [--solid NAME]
 #include <tbb/global_control.h>
 
 #include <unistd.h>
@@ -45,6 +45,7 @@ struct Options {
   std::size_t points = 200000;
   int resolution = 512;
   int size = 384;
+  std::string solid;  // only this one (solids.hpp's name), or all
 };
 
 struct Segment {
@@ -191,6 +192,8 @@ Options parse(int argc, char** argv) {
       o.resolution = std::stoi(argv[++i]);
     else if (a == "--size")
       o.size = std::stoi(argv[++i]);
+    else if (a == "--solid")
+      o.solid = argv[++i];
     else
       throw std::runtime_error("bench_features: unknown option " + a);
   }
@@ -207,6 +210,7 @@ int main(int argc, char** argv) try {
       "mean normal angle | crease normal angle | Hausdorff | Chamfer | Mrays/s |\n"
       "|---|---|---|---|---|---|---|---|---|---|\n");
   for (const test::NamedSolid& solid : test::sharp_solids()) {
+    if (!opt.solid.empty() && solid.name != opt.solid) continue;
     const auto truth_file = std::filesystem::temp_directory_path() /
                             ("bench_features_" + std::to_string(::getpid()) + ".off");
     io::write_mesh(truth_file, solid.mesh);
@@ -226,6 +230,7 @@ int main(int argc, char** argv) try {
               ? (" (" + std::to_string(on.mrays / off.mrays).substr(0, 4) + "x)").c_str()
               : "");
     std::filesystem::remove(truth_file);
+    std::fflush(stdout);  // one solid takes minutes: show its rows as they come
   }
   return 0;
 } catch (const std::exception& e) {

@@ -33,8 +33,10 @@ inline io::TriangleMesh prism(const std::vector<std::array<float, 2>>& polygon) 
 
 inline io::TriangleMesh cube() { return prism({{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}); }
 
-// A cylinder of radius 1 with flat caps: creases where the caps meet the side.
-inline io::TriangleMesh capped_cylinder(int segments = 256) {
+// A cylinder of radius 1 with flat caps: creases where the caps meet the side. 1024 facets keep
+// the ground truth within 5e-6 of the round cylinder (1.4e-6 of its diagonal), below what the
+// reconstruction's accuracy is measured at.
+inline io::TriangleMesh capped_cylinder(int segments = 1024) {
   std::vector<std::array<float, 2>> circle;
   for (int i = 0; i < segments; ++i) {
     const double a = 2 * std::numbers::pi * i / segments;

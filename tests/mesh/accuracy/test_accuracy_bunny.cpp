@@ -24,8 +24,12 @@ mesh::DistanceSummary one_way(const io::TriangleMesh& from, const io::TriangleMe
 
 TEST(AccuracyBunny, DefaultsStayCloseToTheTruthBothWays) {
   const io::TriangleMesh truth = io::read_mesh(QUADRICS_DATA_DIR "/meshes/bunny00.off");
+  reconstruction::ReconstructStats stats;
   const core::Model model =
-      reconstruction::reconstruct(mesh::sample_mesh(truth, {1000000, 0.0, 1}), {});
+      reconstruction::reconstruct(mesh::sample_mesh(truth, {1000000, 0.0, 1}), {}, &stats);
+  // A smooth scan gets a handful of sharp-feature cells at most (measured 2 edges of 7302).
+  std::printf("edge %zu, corner %zu of %zu functions\n", stats.edge, stats.corner, stats.leaves);
+  EXPECT_LE(stats.edge + stats.corner, 10u);
   const io::TriangleMesh surface = mesh::polygonize_model(model, std::nullopt);
   const double diagonal = mesh::vertex_box_diagonal(truth);
   const mesh::DistanceSummary forward = one_way(surface, truth);

@@ -44,9 +44,9 @@ TEST(Sheets, CombineNestsOuterOverInner) {
   core::ClippedQuadric c;
   c.sheet_count = 3;
   c.outer = core::SheetOp::Max, c.inner = core::SheetOp::Min;
-  const double v[3] = {-1, 2, 3};
+  const double v[core::kMaxSheets] = {-1, 2, 3};
   EXPECT_EQ(c.combine(v), 2);  // max(-1, min(2, 3))
-  const double w[3] = {5, -2, 3};
+  const double w[core::kMaxSheets] = {5, -2, 3};
   EXPECT_EQ(c.combine(w), 5);
   c.sheet_count = 2;  // inner is not used with two sheets
   EXPECT_EQ(c.combine(v), 2);
@@ -54,9 +54,9 @@ TEST(Sheets, CombineNestsOuterOverInner) {
   EXPECT_EQ(c.combine(v), -1);
   // Strict signs combine as the function does (max: any +, all -).
   c.outer = core::SheetOp::Max;
-  const int signs[2] = {1, 0};
+  const int signs[core::kMaxSheets] = {1, 0};
   EXPECT_EQ(c.combine(signs), 1);
-  const int unsure[2] = {-1, 0};
+  const int unsure[core::kMaxSheets] = {-1, 0};
   EXPECT_EQ(c.combine(unsure), 0);
 }
 

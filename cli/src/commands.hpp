@@ -7,8 +7,11 @@
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "quadric_core/model.hpp"
 #include "quadric_core/surface_check.hpp"
@@ -81,6 +84,20 @@ inline CLI::Validator blend_margin_fraction() {
 // Runs `step` with `file` put in front of its errors: the libraries' messages ("sample: the mesh
 // has no area") cannot name the file, which every error must (README). Only std::runtime_error
 // (quadrics::Error among them): bad_alloc and logic errors pass through unchanged.
+// The camera options of render and view: --eye, --look-at, --up (x,y,z each) and --fov.
+inline void add_camera_options(CLI::App* cmd, std::vector<double>& eye,
+                               std::vector<double>& look_at, std::vector<double>& up,
+                               std::optional<double>& fov) {
+  for (auto [name, value, text] :
+       {std::tuple{"--eye", &eye, "Camera position x,y,z"},
+        std::tuple{"--look-at", &look_at, "Camera target x,y,z"},
+        std::tuple{"--up", &up, "Camera up vector x,y,z (default 0,1,0)"}})
+    cmd->add_option(name, *value, text)->expected(3)->delimiter(',')->check(finite_number());
+  cmd->add_option("--fov", fov, "Vertical field of view, degrees (default 40)")
+      ->check(finite_number_where("degrees in [0.01, 179]",
+                                  [](double v) { return v >= 0.01 && v <= 179; }));
+}
+
 template <class Step>
 auto naming_file(const std::string& file, Step&& step) -> decltype(step()) {
   try {

@@ -130,21 +130,7 @@ void add_view_command(CLI::App& app) {
                   "diagonal; [ and ] step through the stored levels)")
       ->check(
           finite_number_where("a fraction in [0, 1]", [](double v) { return v >= 0 && v <= 1; }));
-  cmd->add_option("--eye", args->eye, "Camera position x,y,z")
-      ->expected(3)
-      ->delimiter(',')
-      ->check(finite_number());
-  cmd->add_option("--look-at", args->look_at, "Camera target x,y,z")
-      ->expected(3)
-      ->delimiter(',')
-      ->check(finite_number());
-  cmd->add_option("--up", args->up, "Camera up vector x,y,z (default 0,1,0)")
-      ->expected(3)
-      ->delimiter(',')
-      ->check(finite_number());
-  cmd->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)")
-      ->check(finite_number_where("degrees in [0.01, 179]",
-                                  [](double v) { return v >= 0.01 && v <= 179; }));
+  add_camera_options(cmd, args->eye, args->look_at, args->up, args->fov);
   cmd->add_option("--ao", args->ao,
                   "Ambient occlusion samples per hit (0 = off; the a key turns 8 on)")
       ->check(CLI::Range(0, 1024));

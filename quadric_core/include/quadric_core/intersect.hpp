@@ -13,6 +13,7 @@
 // -ffp-contract=off: no FMA contraction), so 1-, 4-, 8- and 16-wide queries return
 // bit-identical hits.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -130,6 +131,53 @@ template <class V>
 
 namespace detail {
 
+// The ray re-centred at the middle tm of its span [t0, t1] and mapped into the cell's
+// LocalFrame: local origin l (O(1) however far the camera is) and direction u, t unchanged.
+template <class V>
+struct LocalRay {
+  V tm, mx, my, mz;  // the span's middle, and its point in model coordinates
+  V lx, ly, lz, ux, uy, uz;
+};
+
+template <class V>
+[[gnu::always_inline]] inline LocalRay<V> local_ray(const ClippedQuadric& cell, const LaneRay<V>& r,
+                                                    V t0, V t1) {
+  LocalRay<V> l;
+  l.tm = 0.5 * t0 + 0.5 * t1;  // finite: a moving ray leaves the box
+  l.mx = r.ox + l.tm * r.dx, l.my = r.oy + l.tm * r.dy, l.mz = r.oz + l.tm * r.dz;
+  const double s = cell.frame.inv_scale;
+  l.lx = (l.mx - cell.frame.center[0]) * s;
+  l.ly = (l.my - cell.frame.center[1]) * s;
+  l.lz = (l.mz - cell.frame.center[2]) * s;
+  l.ux = r.dx * s, l.uy = r.dy * s, l.uz = r.dz * s;
+  return l;
+}
+
+// The quadric c along the local ray as A dt^2 + B dt + C (dt = t - tm).
+template <class V>
+[[gnu::always_inline]] inline void ray_coefficients(const std::array<double, 10>& c,
+                                                    const LocalRay<V>& l, V& A, V& B, V& C) {
+  // Half the gradient at the local origin: M3 o + m.
+  const V hx = c[0] * l.lx + c[1] * l.ly + c[2] * l.lz + c[3];
+  const V hy = c[1] * l.lx + c[4] * l.ly + c[5] * l.lz + c[6];
+  const V hz = c[2] * l.lx + c[5] * l.ly + c[7] * l.lz + c[8];
+  A = l.ux * (c[0] * l.ux + 2 * (c[1] * l.uy + c[2] * l.uz)) +
+      l.uy * (c[4] * l.uy + 2 * (c[5] * l.uz)) + l.uz * (c[7] * l.uz);
+  B = 2 * (l.ux * hx + l.uy * hy + l.uz * hz);
+  // o^T M3 o + 2 m.o + j = o.(M3 o + m) + m.o + j
+  C = (l.lx * hx + l.ly * hy + l.lz * hz) + (c[3] * l.lx + c[6] * l.ly + c[8] * l.lz + c[9]);
+}
+
+// Gradient of c at the local point p: 2 (M3 p + m) in local coordinates, times inv_scale s in
+// model ones.
+template <class V>
+[[gnu::always_inline]] inline void local_gradient_at(const std::array<double, 10>& c, double s,
+                                                     V px, V py, V pz, V& gx, V& gy, V& gz) {
+  gx = 2 * s * (c[0] * px + c[1] * py + c[2] * pz + c[3]);
+  gy = 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]);
+  gz = 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]);
+}
+
 // The single-sheet body of intersect_quadric_on_span.
 template <class V>
 [[gnu::always_inline]] inline lanes::Mask<V> intersect_one_sheet(const ClippedQuadric& cell,
@@ -138,25 +186,10 @@ template <class V>
                                                                  LaneHit<V>& hit) {
   using lanes::select;
   const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
-  // Re-center at the span's middle (finite: a moving ray leaves the box).
-  const V tm = 0.5 * t0 + 0.5 * t1;
-  const V mx = r.ox + tm * r.dx, my = r.oy + tm * r.dy, mz = r.oz + tm * r.dz;
-  const double s = cell.frame.inv_scale;
-  const V lx = (mx - cell.frame.center[0]) * s;
-  const V ly = (my - cell.frame.center[1]) * s;
-  const V lz = (mz - cell.frame.center[2]) * s;
-  const V ux = r.dx * s, uy = r.dy * s, uz = r.dz * s;
-
-  const auto& c = cell.quadric.c;
-  // Half the gradient at the local origin: M3 o + m.
-  const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
-  const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
-  const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
-  const V A = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
-              uz * (c[7] * uz);
-  const V B = 2 * (ux * hx + uy * hy + uz * hz);
-  // o^T M3 o + 2 m.o + j = o.(M3 o + m) + m.o + j
-  const V C = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
+  const LocalRay<V> l = local_ray(cell, r, t0, t1);
+  const V tm = l.tm;
+  V A, B, C;
+  ray_coefficients(cell.quadric.c, l, A, B, C);
 
   const V D = B * B - 4 * A * C;
   live = live & (D >= 0.0);
@@ -175,15 +208,12 @@ template <class V>
   if (!lanes::any(live)) return live;
   const V dt = select(near_ok, dt_near, dt_far);
 
-  // Gradient at the hit: 2 (M3 p + m) in local coordinates, times inv_scale in model ones.
-  const V px = lx + dt * ux, py = ly + dt * uy, pz = lz + dt * uz;
-  const V gx = 2 * s * (c[0] * px + c[1] * py + c[2] * pz + c[3]);
-  const V gy = 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]);
-  const V gz = 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]);
-
+  V gx, gy, gz;
+  local_gradient_at(cell.quadric.c, cell.frame.inv_scale, l.lx + dt * l.ux, l.ly + dt * l.uy,
+                    l.lz + dt * l.uz, gx, gy, gz);
   hit.t = tm + dt;
   hit.gx = gx, hit.gy = gy, hit.gz = gz;
-  detail::box_uv(cell.box, mx + dt * r.dx, my + dt * r.dy, mz + dt * r.dz, gx, gy, gz, hit.u,
+  detail::box_uv(cell.box, l.mx + dt * r.dx, l.my + dt * r.dy, l.mz + dt * r.dz, gx, gy, gz, hit.u,
                  hit.v);
   return live;
 }
@@ -207,24 +237,10 @@ template <class V>
   using lanes::select;
   const V inf = lanes::broadcast<V>(std::numeric_limits<double>::infinity());
   const int n = cell.sheet_count;
-  const V tm = 0.5 * t0 + 0.5 * t1;
-  const V mx = r.ox + tm * r.dx, my = r.oy + tm * r.dy, mz = r.oz + tm * r.dz;
-  const double s = cell.frame.inv_scale;
-  const V lx = (mx - cell.frame.center[0]) * s;
-  const V ly = (my - cell.frame.center[1]) * s;
-  const V lz = (mz - cell.frame.center[2]) * s;
-  const V ux = r.dx * s, uy = r.dy * s, uz = r.dz * s;
+  const LocalRay<V> l = local_ray(cell, r, t0, t1);
+  const V tm = l.tm;
   V A[kMaxSheets], B[kMaxSheets], C[kMaxSheets];
-  for (int k = 0; k < n; ++k) {
-    const auto& c = cell.sheet(k).c;
-    const V hx = c[0] * lx + c[1] * ly + c[2] * lz + c[3];
-    const V hy = c[1] * lx + c[4] * ly + c[5] * lz + c[6];
-    const V hz = c[2] * lx + c[5] * ly + c[7] * lz + c[8];
-    A[k] = ux * (c[0] * ux + 2 * (c[1] * uy + c[2] * uz)) + uy * (c[4] * uy + 2 * (c[5] * uz)) +
-           uz * (c[7] * uz);
-    B[k] = 2 * (ux * hx + uy * hy + uz * hz);
-    C[k] = (lx * hx + ly * hy + lz * hz) + (c[3] * lx + c[6] * ly + c[8] * lz + c[9]);
-  }
+  for (int k = 0; k < n; ++k) ray_coefficients(cell.sheet(k).c, l, A[k], B[k], C[k]);
   V best = inf, owner = lanes::broadcast<V>(-1.0);
   for (int k = 0; k < n; ++k) {
     const V D = B[k] * B[k] - 4 * A[k] * C[k];
@@ -248,18 +264,17 @@ template <class V>
   live = live & (owner >= 0.0);
   if (!lanes::any(live)) return live;
   const V dt = best;
-  const V px = lx + dt * ux, py = ly + dt * uy, pz = lz + dt * uz;
+  const V px = l.lx + dt * l.ux, py = l.ly + dt * l.uy, pz = l.lz + dt * l.uz;
   V gx = lanes::broadcast<V>(0.0), gy = gx, gz = gx;
   for (int k = 0; k < n; ++k) {
-    const auto& c = cell.sheet(k).c;
+    V sx, sy, sz;
+    local_gradient_at(cell.sheet(k).c, cell.frame.inv_scale, px, py, pz, sx, sy, sz);
     const auto mine = owner == double(k);
-    gx = select(mine, 2 * s * (c[0] * px + c[1] * py + c[2] * pz + c[3]), gx);
-    gy = select(mine, 2 * s * (c[1] * px + c[4] * py + c[5] * pz + c[6]), gy);
-    gz = select(mine, 2 * s * (c[2] * px + c[5] * py + c[7] * pz + c[8]), gz);
+    gx = select(mine, sx, gx), gy = select(mine, sy, gy), gz = select(mine, sz, gz);
   }
   hit.t = tm + dt;
   hit.gx = gx, hit.gy = gy, hit.gz = gz;
-  detail::box_uv(cell.box, mx + dt * r.dx, my + dt * r.dy, mz + dt * r.dz, gx, gy, gz, hit.u,
+  detail::box_uv(cell.box, l.mx + dt * r.dx, l.my + dt * r.dy, l.mz + dt * r.dz, gx, gy, gz, hit.u,
                  hit.v);
   return live;
 }

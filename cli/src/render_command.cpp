@@ -103,11 +103,13 @@ std::string camera_source(const RenderArgs& a) {
   return options.empty() ? a.input : options;
 }
 
-// A degenerate view (eye on look_at, up along the view, values beyond double range) is refused
-// once, before any frame, naming its source.
-void check_camera(const RenderArgs& a, const renderer::CameraDesc& desc, int width, int height) {
+// A degenerate view (eye on look_at, up along the view, values beyond double range, an eye
+// beyond what the world's float rays reach) is refused once, before any frame, naming its source.
+void check_camera(const RenderArgs& a, const renderer::World& world,
+                  const renderer::CameraDesc& desc, int width, int height) {
   try {
     const renderer::Camera camera(desc, width, height);
+    renderer::check_camera_in_world(world, camera);
   } catch (const quadrics::Error& e) {
     fail(camera_source(a), e.what());
   }
@@ -130,12 +132,13 @@ void run(const RenderArgs& a) {
   const renderer::World world = load_world(scene, wo);
   for (const renderer::Prototype& p : world.prototypes)
     if (p.model)
-      warn_if_no_surface(*p.model, p.error.value_or(p.model->options.error),
-                         p.path.empty() ? world.name : world.name + ": " + p.path);
+      warn_if_no_surface(
+          *p.model, p.error.value_or(p.model->options.error),
+          p.path.empty() || p.path == world.name ? world.name : world.name + ": " + p.path);
   const Box3 framing = a.frame.empty() ? world.bounds : renderer::file_bounds(a.frame, a.error);
   const double aspect = double(scene.image.width) / scene.image.height;
   const renderer::CameraDesc base = frame_bounds(scene.camera, framing, aspect);
-  check_camera(a, base, scene.image.width, scene.image.height);
+  check_camera(a, world, base, scene.image.width, scene.image.height);
   const std::unique_ptr<renderer::Tracer> tracer = make_tracer(a, world);
   const double load_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

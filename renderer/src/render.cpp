@@ -179,6 +179,18 @@ void store_tile(const RenderOptions& opt, int tx, int ty, const PixelSum* sums, 
     }
 }
 
+}  // namespace
+
+void check_camera_in_world(const World& world, const Camera& camera) {
+  const Vec3 eye = world.render_from_world.point(camera.eye());
+  if (!(eye.cwiseAbs().maxCoeff() < kRenderFrameLimit))
+    fail("camera",
+         "the eye lies too far from the scene (more than 1e18 of its diagonals): no "
+         "float ray can start there");
+}
+
+namespace {
+
 // Traces and shades tiles; immutable, shared by every task. eps_ offsets shadow and AO rays from
 // their surface point along ng (1e-4 of the scene's diagonal, in the render frame): far above the
 // float rounding of the hit point, so a ray does not find its own surface, and far below any
@@ -196,6 +208,7 @@ class Integrator {
         world_from_render_(w.render_from_world.inverse()),
         eye_(w.render_from_world.point(c.eye()).cast<float>()),
         ao_distance_(float(w.render_from_world.length(l.ao_distance))) {
+    check_camera_in_world(w, c);
     const double diag = w.bounds.is_empty() ? 1.0 : w.bounds.size().stableNorm();
     eps_ = float(1e-4 * w.render_from_world.length(diag));
     for (const LightDesc& light : l.lights) {

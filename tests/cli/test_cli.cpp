@@ -1232,6 +1232,10 @@ TEST_F(Render, DegenerateCamerasFailNamingTheirSource) {
   };
   EXPECT_TRUE(FailedNaming(render({"--eye", "1e308,1e308,1e308", "--look-at", "-1e308,0,0"}),
                            "--eye, --look-at: camera: eye and look_at are too far apart"));
+  // A double's eye that no float ray can start from in the render frame (Embree asserted).
+  EXPECT_TRUE(FailedNaming(render({"--eye", "1e308,0,0"}), "--eye: camera: the eye lies too far"));
+  EXPECT_TRUE(FailedNaming(render({"--eye", "1e308,0,0", "--tracer", "kdtree"}),
+                           "--eye: camera: the eye lies too far"));
   EXPECT_TRUE(FailedNaming(render({"--eye", "1,2,3", "--look-at", "1,2,3"}),
                            "--eye, --look-at: camera: eye and look_at coincide"));
   EXPECT_TRUE(FailedNaming(render({"--eye", "0,5,0", "--look-at", "0,0,0"}),

@@ -45,6 +45,11 @@ struct RenderStats {
 // Deterministic: every sample's random numbers depend only on (seed, pixel, sample), and every
 // pixel is written by exactly one task, so any thread count gives the same image. Adds its rays
 // and seconds to `stats`. Throws quadrics::Error if the size or spp is not positive.
+// Throws quadrics::Error ("camera: ...") when the camera's eye, mapped into the world's render
+// frame, lies beyond kRenderFrameLimit (about 1e18 scene diagonals from the scene): no float ray
+// can start there. render() and render_samples() check it; callers may check it up front.
+void check_camera_in_world(const World& world, const Camera& camera);
+
 Framebuffer render(const World& world, const Tracer& tracer, const Camera& camera,
                    const Lighting& lighting, const RenderOptions& options, RenderStats& stats);
 

@@ -12,6 +12,10 @@
 
 namespace quadrics::renderer {
 
+// The largest coordinate a ray may start at in the render frame: Embree refuses (asserts on)
+// ray origins beyond about 1.8e18, and float rays lose all precision long before.
+inline constexpr double kRenderFrameLimit = 1e18;
+
 // A uniform scale and a translation, p -> p * scale + offset with scale > 0. Named after its
 // direction: `render_from_world.point(p)` maps a world point p to the render frame.
 class Similarity {

@@ -487,11 +487,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     const double x = t - c.a;
     double v[kMaxSheets] = {};
     for (int k = 0; k < q.sheet_count; ++k) v[k] = c.f[k][0] + x * (c.f[k][1] + x * c.f[k][2]);
-    const double f = q.combine(v);
-    for (int k = 0; k < q.sheet_count; ++k)
-      if (v[k] == f) return k;
-    return 0;
+    return q.active_of(v);
   };
+
   // The planes inside (t0, t1) where some candidate's weight changes form, ascending: the
   // pieces' ends. Each is computed as clip_slab computes a face, so a plane shared with a
   // neighbouring cell's box gives the same t in both cells.

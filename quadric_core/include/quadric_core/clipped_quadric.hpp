@@ -54,15 +54,19 @@ struct ClippedQuadric {
   static T apply(SheetOp op, T a, T b) {
     return op == SheetOp::Max ? (a < b ? b : a) : (b < a ? b : a);  // std::max, std::min
   }
-  // The sheet that F equals at local point x (the first, on a tie).
-  int active_sheet(const Vec3& x) const {
-    if (sheet_count == 1) return 0;
-    double v[kMaxSheets] = {};
-    for (int s = 0; s < sheet_count; ++s) v[s] = sheet(s).eval(x);
+  // The sheet whose value F takes, given every sheet's value at one point (the first, on a tie).
+  int active_of(const double* v) const {
     const double f = combine(v);
     for (int s = 0; s < sheet_count; ++s)
       if (v[s] == f) return s;
     return 0;
+  }
+  // The sheet that F equals at local point x.
+  int active_sheet(const Vec3& x) const {
+    if (sheet_count == 1) return 0;
+    double v[kMaxSheets] = {};
+    for (int s = 0; s < sheet_count; ++s) v[s] = sheet(s).eval(x);
+    return active_of(v);
   }
 
   // F at local point x.

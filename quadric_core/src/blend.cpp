@@ -33,11 +33,13 @@ struct Poly {
 // p times the cubic q, in place. p's coefficients beyond its degree must be zero and its degree
 // at most kMaxDegree - 3 (they stay zero beyond the new degree).
 void multiply_by_cubic(Poly& p, const double q[4]) {
-  for (int k = p.n + 3; k >= 0; --k) {
-    double sum = 0;
-    for (int i = std::max(0, k - p.n); i <= std::min(3, k); ++i) sum += q[i] * p.a[k - i];
-    p.a[k] = sum;  // reads only p.a[<= k], written later
-  }
+  // The terms beyond p's degree are exact zeros: summed in the same ascending order, they leave
+  // every sum's bits as the sum over the non-zero terms alone.
+  for (int k = p.n + 3; k >= 3; --k)
+    p.a[k] = ((0.0 + q[0] * p.a[k]) + q[1] * p.a[k - 1]) + q[2] * p.a[k - 2] + q[3] * p.a[k - 3];
+  p.a[2] = ((0.0 + q[0] * p.a[2]) + q[1] * p.a[1]) + q[2] * p.a[0];
+  p.a[1] = (0.0 + q[0] * p.a[1]) + q[1] * p.a[0];
+  p.a[0] = 0.0 + q[0] * p.a[0];
   p.n += 3;
 }
 
@@ -340,6 +342,7 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
   }
   ids_.reserve(first_[n]);
   for (const auto& l : lists) ids_.insert(ids_.end(), l.begin(), l.end());
+  build_plane_tables(cells);
 }
 
 std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
@@ -348,7 +351,14 @@ std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
 
 std::size_t Blend::memory_bytes() const {
   return (grown_.capacity() + inner_.capacity() + core_.capacity()) * sizeof(Box3) +
-         (first_.capacity() + ids_.capacity()) * sizeof(std::uint32_t);
+         (first_.capacity() + ids_.capacity()) * sizeof(std::uint32_t) + plane_tabled_.capacity() +
+         [this] {
+           std::size_t bytes = 0;
+           for (int a = 0; a < 3; ++a)
+             bytes += plane_first_[a].capacity() * sizeof(std::uint32_t) +
+                      planes_[a].capacity() * sizeof(PlaneEntry);
+           return bytes;
+         }();
 }
 
 namespace {
@@ -365,6 +375,42 @@ void for_each_cell(std::span<const std::uint32_t> neighbors, std::uint32_t k, Fn
 }
 
 }  // namespace
+
+void Blend::build_plane_tables(std::span<const LeafCell> cells) {
+  const std::size_t n = grown_.size();
+  plane_tabled_.assign(n, 0);
+  std::vector<std::uint32_t> local;
+  std::vector<PlaneEntry> entries;
+  for (int a = 0; a < 3; ++a) plane_first_[a].assign(n + 1, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    local.clear();
+    for_each_cell(neighbors(std::uint32_t(k)), std::uint32_t(k),
+                  [&](std::uint32_t j) { local.push_back(j); });
+    const bool tabled = local.size() <= 64;
+    plane_tabled_[k] = tabled ? 1 : 0;
+    for (int a = 0; a < 3; ++a) {
+      entries.clear();
+      const double lo = cells[k].surface.box.lo[a], hi = cells[k].surface.box.hi[a];
+      for (std::size_t l = 0; tabled && l < local.size(); ++l) {
+        const std::uint32_t j = local[l];
+        for (const double plane :
+             {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]})
+          if (plane >= lo && plane <= hi) entries.push_back({plane, std::uint64_t(1) << l});
+      }
+      std::sort(entries.begin(), entries.end(),
+                [](const PlaneEntry& x, const PlaneEntry& y) { return x.coord < y.coord; });
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < entries.size(); ++i) {
+        if (kept > 0 && entries[kept - 1].coord == entries[i].coord)
+          entries[kept - 1].owners |= entries[i].owners;
+        else
+          entries[kept++] = entries[i];
+      }
+      planes_[a].insert(planes_[a].end(), entries.begin(), entries.begin() + long(kept));
+      plane_first_[a][k + 1] = std::uint32_t(planes_[a].size());
+    }
+  }
+}
 
 // The sums at p over the cells `visit` hands out, ascending; with `derivatives`, their gradients.
 template <bool kDerivatives, class Visit>
@@ -444,7 +490,11 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   Candidate cand[kMaxCandidates];
   int count = 0;
   bool overflow = false;
+  std::uint64_t candidate_bits = 0;  // the candidates' positions among k and its neighbours
+  std::uint64_t filler_mask = 0, feature_mask = 0;  // bit c: cand[c] is a filler / has sheets
+  int local = -1;
   for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
+    ++local;
     double a = t0, b = t1;
     if (!clip_box(grown_[j], r, inv, a, b)) return;
     // Along an axis the ray is parallel to, j weighs only strictly inside its grown box.
@@ -457,7 +507,10 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     }
     Candidate& c = cand[count++];
     c.cell = j, c.a = a, c.b = b;
+    if (local < 64) candidate_bits |= std::uint64_t(1) << local;
     const ClippedQuadric& q = cells[j].surface;
+    if (is_filler(q)) filler_mask |= std::uint64_t(1) << (count - 1);
+    if (q.has_sheets()) feature_mask |= std::uint64_t(1) << (count - 1);
     for (int sheet = 0; sheet < q.sheet_count; ++sheet)
       detail::ray_quadratic(q, r, a, 1.0, c.f[sheet][0], c.f[sheet][1], c.f[sheet][2], sheet);
   });
@@ -496,40 +549,66 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   double breaks[kMaxBreaks];
   int break_axis[kMaxBreaks];  // the axis of the plane each break lies on (-1: the span's ends)
   int break_count = 0;
-  std::pair<double, int> planes[kMaxBreaks];
+  // Sorted and unique by t (a t shared by planes of several axes keeps the smallest), built by
+  // insertion: the candidates' boxes are a kD-tree's, so most of their planes coincide and the
+  // list stays short.
+  struct Plane {  // no initializer: the array lives on the hot path's stack
+    double t;
+    int axis;
+  };
+  Plane planes[kMaxBreaks];
   int plane_count = 0;
+  auto add_plane = [&](double tp, int axis) {
+    if (!(tp > t0 && tp < t1)) return;
+    int i = plane_count;
+    while (i > 0 && planes[i - 1].t > tp) --i;
+    if (i > 0 && planes[i - 1].t == tp) {
+      planes[i - 1].axis = std::min(planes[i - 1].axis, axis);
+      return;
+    }
+    if (plane_count == kMaxBreaks - 2) return;
+    for (int j = plane_count; j > i; --j) planes[j] = planes[j - 1];
+    planes[i] = {tp, axis};
+    ++plane_count;
+  };
   for (int a = 0; a < 3; ++a) {
     if (dir[a] == 0) continue;
+    if (plane_tabled_[k]) {
+      // The table holds every candidate's planes that can lie in the span (those inside k's
+      // box), once per coordinate, in the order of t along the ray.
+      const PlaneEntry* first = planes_[a].data() + plane_first_[a][k];
+      const PlaneEntry* last = planes_[a].data() + plane_first_[a][k + 1];
+      if (dir[a] > 0) {
+        for (const PlaneEntry* e = first; e != last; ++e)
+          if (e->owners & candidate_bits) add_plane((e->coord - org[a]) * inv[a], a);
+      } else {
+        for (const PlaneEntry* e = last; e != first; --e)
+          if (e[-1].owners & candidate_bits) add_plane((e[-1].coord - org[a]) * inv[a], a);
+      }
+      continue;
+    }
     for (int c = 0; c < count; ++c) {
       const std::uint32_t j = cand[c].cell;
       for (const double plane :
-           {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]}) {
-        const double tp = (plane - org[a]) * inv[a];
-        if (tp > t0 && tp < t1 && plane_count < kMaxBreaks - 2) planes[plane_count++] = {tp, a};
-      }
+           {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]})
+        add_plane((plane - org[a]) * inv[a], a);
     }
   }
   // Where two sheets of a feature cell cross, F switches from one to the other: a break too
   // (axis -1: no plane).
-  for (int c = 0; c < count; ++c) {
+  for (std::uint64_t m = feature_mask; m != 0; m &= m - 1) {
+    const int c = __builtin_ctzll(m);
     const ClippedQuadric& q = cells[cand[c].cell].surface;
     for (int i = 0; i < q.sheet_count; ++i)
       for (int j = i + 1; j < q.sheet_count; ++j) {
         double x[2];
         const int n = sheet_crossings(cand[c].f[i], cand[c].f[j], x);
-        for (int m = 0; m < n; ++m) {
-          const double tp = cand[c].a + x[m];
-          if (tp > t0 && tp < t1 && plane_count < kMaxBreaks - 2) planes[plane_count++] = {tp, -1};
-        }
+        for (int m = 0; m < n; ++m) add_plane(cand[c].a + x[m], -1);
       }
   }
-  // Insertion sort: a few dozen planes, most in order already (each cell's four per axis are).
-  for (int i = 1; i < plane_count; ++i)
-    for (int j = i; j > 0 && planes[j] < planes[j - 1]; --j) std::swap(planes[j], planes[j - 1]);
   breaks[break_count] = t0, break_axis[break_count++] = -1;
   for (int i = 0; i < plane_count; ++i)
-    if (planes[i].first != breaks[break_count - 1])
-      breaks[break_count] = planes[i].first, break_axis[break_count++] = planes[i].second;
+    breaks[break_count] = planes[i].t, break_axis[break_count++] = planes[i].axis;
   breaks[break_count] = t1, break_axis[break_count++] = -1;
   // Which candidates weigh on each piece (bit c: cand[c]), from the piece's middle. Consecutive
   // pieces covered by one and the same cell alone are one piece: the planes between them change
@@ -539,13 +618,10 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   // A candidate's span [a, b] in its grown box ends on breaks (its faces' planes, or t0, t1), so
   // a piece lies either inside it or outside it. Fillers weigh only where no fitted cell does
   // (blend_sums).
-  std::uint64_t filler_mask = 0;
-  for (int c = 0; c < count; ++c)
-    if (is_filler(cells[cand[c].cell].surface)) filler_mask |= std::uint64_t(1) << c;
   auto active_on = [&](double ta, double tb) {
     std::uint64_t inside = 0;
     for (int c = 0; c < count; ++c)
-      if (ta >= cand[c].a && tb <= cand[c].b) inside |= std::uint64_t(1) << c;
+      inside |= std::uint64_t((ta >= cand[c].a) & (tb <= cand[c].b)) << c;
     const std::uint64_t fitted = inside & ~filler_mask;
     return fitted != 0 ? fitted : inside;
   };

@@ -90,8 +90,23 @@ class Blend {
   std::vector<Box3> grown_, inner_, core_;
   std::vector<std::uint8_t> root_faces_;
   double margin_fraction_ = kMarginFraction;
+  void build_plane_tables(std::span<const LeafCell> cells);
+
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
   std::vector<std::uint32_t> ids_;
+  // Per axis, CSR over the cells like ids_: the distinct coordinates inside k's (closed) box of
+  // the planes where the weight of k or of a neighbour changes form, ascending, each with the
+  // cells it belongs to (bit l: the l-th of k and its neighbours in ascending order). The band
+  // search reads a ray's breaks from them instead of from every candidate's four planes. A
+  // cell with more than 64 such cells has none (plane_tabled_ 0) and takes the planes from its
+  // candidates.
+  struct PlaneEntry {
+    double coord;
+    std::uint64_t owners;
+  };
+  std::vector<std::uint32_t> plane_first_[3];
+  std::vector<PlaneEntry> planes_[3];
+  std::vector<std::uint8_t> plane_tabled_;
 };
 
 namespace detail {

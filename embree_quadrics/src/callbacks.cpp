@@ -114,15 +114,16 @@ struct Lanes {
   // rays (rtcIntersect1 / rtcOccluded1) and every lane of a blended surface, whose band search
   // walks a different number of pieces per lane. The same arithmetic as the packet kernel on a
   // clipped cell, so lanes agree bit for bit whichever path they take.
-  bool intersect_lane(const quadrics::core::CellSet& set, unsigned prim_id, unsigned i) {
+  // With `tested`, the lane has passed the blend's first test (blend_may_hit8) for this cell.
+  bool intersect_lane(const quadrics::core::CellSet& set, unsigned prim_id, unsigned i,
+                      bool tested = false) {
     using P = quadrics::core::RayPacket8;
     using H = quadrics::core::HitPacket8;
     quadrics::core::LaneHit<double> h;
-    if (!set.intersect(prim_id,
-                       quadrics::core::LaneRay<double>{at(&P::ox, i), at(&P::oy, i), at(&P::oz, i),
-                                                       at(&P::dx, i), at(&P::dy, i), at(&P::dz, i),
-                                                       at(&P::tnear, i), at(&P::tfar, i)},
-                       h))
+    const quadrics::core::LaneRay<double> r{at(&P::ox, i),    at(&P::oy, i),  at(&P::oz, i),
+                                            at(&P::dx, i),    at(&P::dy, i),  at(&P::dz, i),
+                                            at(&P::tnear, i), at(&P::tfar, i)};
+    if (!(tested ? set.intersect_tested(prim_id, r, h) : set.intersect(prim_id, r, h)))
       return false;
     H& out = hit[i / 8];
     const unsigned l = i % 8;
@@ -149,7 +150,7 @@ struct Lanes {
         if (active == 0) continue;
         const unsigned may = g.blend_may_hit(*blend, g.cells, prim_id, ray[p], active) << (8 * p);
         for_each_lane(may, [&](unsigned i) {
-          if (intersect_lane(set, prim_id, i)) found |= 1u << i;
+          if (intersect_lane(set, prim_id, i, true)) found |= 1u << i;
         });
       }
       pending = found;

@@ -474,14 +474,28 @@ Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec
 
 bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& r,
                       LaneHit<double>& hit) const {
-  return intersect_span(cells, k, r, hit, 0);
+  return intersect_span(cells, k, r, hit, 0, false);
+}
+
+bool Blend::intersect_tested(std::span<const LeafCell> cells, std::uint32_t k,
+                             const LaneRay<double>& r, LaneHit<double>& hit) const {
+  return intersect_span(cells, k, r, hit, 0, true);
 }
 
 bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
-                           const LaneRay<double>& r, LaneHit<double>& hit, int depth) const {
+                           const LaneRay<double>& r, LaneHit<double>& hit, int depth,
+                           bool tested) const {
   const Box3& box = cells[k].surface.box;
   double t0, t1;
-  if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) return false;
+  if (tested) {
+    // The span blend_may_hit clipped (the same arithmetic), which it found not empty.
+    const double inv_dir[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
+                               detail::inverse_direction(r.dz)};
+    t0 = r.tnear, t1 = r.tfar;
+    detail::clip_box_inv(r, inv_dir, box, t0, t1);
+  } else if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) {
+    return false;
+  }
   const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
   const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
                          detail::inverse_direction(r.dz)};
@@ -520,9 +534,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     const double tm = 0.5 * t0 + 0.5 * t1;
     LaneRay<double> half = r;
     half.tnear = t0, half.tfar = tm;
-    if (intersect_span(cells, k, half, hit, depth + 1)) return true;
+    if (intersect_span(cells, k, half, hit, depth + 1, false)) return true;
     half.tnear = tm, half.tfar = t1;
-    return intersect_span(cells, k, half, hit, depth + 1);
+    return intersect_span(cells, k, half, hit, depth + 1, false);
   }
 
   auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
@@ -644,7 +658,7 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   // What g is on the piece [ta, tb] (whose candidates are `mask`): kNoRoot when it cannot vanish
   // there (every cell weighing on it keeps one strict sign on it), kOneCell when one cell alone
   // weighs on it (f is that cell's quadric: `only`), else kBlend with g as a polynomial in s.
-  enum Piece { kNoRoot, kOneCell, kBlend };
+  enum Piece { kNoRoot, kOneCell, kBlend, kBlendBounded };
   auto piece_polynomial = [&](double ta, double tb, std::uint64_t mask, Poly& g,
                               std::uint32_t& only, int& sign_out, double& magnitude) {
     const double h = tb - ta;
@@ -691,6 +705,49 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     }
     const Vec3 pm = point(0.5 * ta + 0.5 * tb);
     const Vec3 pa = point(ta);
+    // Cell j's weight on axis a along the piece: false where it is 1, else smoothstep(u0 + du s).
+    auto ramp_on_piece = [&](std::uint32_t j, int a, double& u0, double& du) {
+      const double x = pm[a];
+      if (!(x < inner_[j].lo[a] || x > inner_[j].hi[a])) return false;
+      const bool low = x < inner_[j].lo[a];
+      const double width =
+          low ? inner_[j].lo[a] - grown_[j].lo[a] : grown_[j].hi[a] - inner_[j].hi[a];
+      u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
+      du = (low ? h * dir[a] : -h * dir[a]) / width;
+      return true;
+    };
+    // Bounds of g on the piece: each term w_j G_j lies between its weight's bounds (w_j >= 0,
+    // and each axis ramp is monotone between the piece's ends) times its quadratic's Bernstein
+    // bounds. When they keep g of one sign far beyond the rounding of its terms, the polynomial
+    // would show no root and leave the piece as kBlendBounded does; it is not built (most
+    // pieces at a shadow ray's start, where a neighbour's sheet lies just above the surface).
+    {
+      double lower = 0, upper = 0, size = 0;
+      for (int i = 0; i < n_active; ++i) {
+        const std::uint32_t j = cand[ids[i]].cell;
+        const double scale = 1 / cells[j].surface.frame.inv_scale;
+        const Poly& q = quadratic[i];
+        const double b[3] = {q.a[0], q.a[0] + 0.5 * q.a[1], q.a[0] + q.a[1] + q.a[2]};
+        const double qmin = scale * std::min({b[0], b[1], b[2]});
+        const double qmax = scale * std::max({b[0], b[1], b[2]});
+        double wmin = 1, wmax = 1;
+        for (int a = 0; a < 3; ++a) {
+          double u0, du;
+          if (!ramp_on_piece(j, a, u0, du)) continue;
+          auto smooth = [](double u) {
+            u = std::clamp(u, 0.0, 1.0);
+            return u * u * (3 - 2 * u);
+          };
+          const double r0 = smooth(u0), r1 = smooth(u0 + du);
+          wmin *= std::min(r0, r1), wmax *= std::max(r0, r1);
+        }
+        lower += qmin >= 0 ? wmin * qmin : wmax * qmin;
+        upper += qmax >= 0 ? wmax * qmax : wmin * qmax;
+        size += std::max(std::abs(qmin), std::abs(qmax));
+      }
+      const double margin = 1e-9 * size;
+      if (lower > margin || upper < -margin) return kBlendBounded;
+    }
     g.n = 0;
     std::fill(g.a, g.a + kMaxDegree + 1, 0.0);
     magnitude = 0;
@@ -704,13 +761,8 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
       const double scale = 1 / cells[j].surface.frame.inv_scale;
       for (int d = 0; d <= 2; ++d) term.a[d] = quadratic[i].a[d] * scale;
       for (int a = 0; a < 3; ++a) {
-        const double x = pm[a];
-        if (!(x < inner_[j].lo[a] || x > inner_[j].hi[a])) continue;  // factor 1
-        const bool low = x < inner_[j].lo[a];
-        const double width =
-            low ? inner_[j].lo[a] - grown_[j].lo[a] : grown_[j].hi[a] - inner_[j].hi[a];
-        const double u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
-        const double du = (low ? h * dir[a] : -h * dir[a]) / width;
+        double u0, du;
+        if (!ramp_on_piece(j, a, u0, du)) continue;  // factor 1
         // smoothstep(u0 + du s) = 3u^2 - 2u^3
         const double ramp[4] = {u0 * u0 * (3 - 2 * u0), 6 * u0 * du * (1 - u0),
                                 3 * du * du * (1 - 2 * u0), -2 * du * du * du};
@@ -774,6 +826,7 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
       continue;
     }
     previous_sign = 0;
+    if (piece == kBlendBounded) continue;  // no root, and no sign change at its ends
     if (piece == kOneCell) {
       // Today's clipped kernel on the piece: the quadratic formula.
       LaneHit<double> h;

@@ -67,6 +67,11 @@ class Blend {
   // to a filler's sign, or f < 0 on a root face) is a hit with that plane's normal.
   bool intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
                  LaneHit<double>& hit) const;
+  // The same hit, for a ray that blend_may_hit (or blend_may_hit8) has already passed for cell
+  // k: the first test is not run again. It only drops rays on which no hit is possible, so
+  // both entries give the same bits.
+  bool intersect_tested(std::span<const LeafCell> cells, std::uint32_t k,
+                        const LaneRay<double>& ray, LaneHit<double>& hit) const;
 
   // Cells whose grown box meets cell k's box (the only ones weighing on its points), ascending,
   // without k.
@@ -85,7 +90,7 @@ class Blend {
 
  private:
   bool intersect_span(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
-                      LaneHit<double>& hit, int depth) const;
+                      LaneHit<double>& hit, int depth, bool tested) const;
 
   std::vector<Box3> grown_, inner_, core_;
   std::vector<std::uint8_t> root_faces_;

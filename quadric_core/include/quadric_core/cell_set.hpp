@@ -43,6 +43,11 @@ class CellSet {
     if (blend_) return blend_->intersect(cells_, k, ray, hit);
     return intersect_lanes(padded_boxes_[k], cells_[k].surface, ray, hit);
   }
+  // The same hit for a ray on a blended set that blend_may_hit8 has passed for cell k (the
+  // plugin's packets): the first test is not repeated.
+  bool intersect_tested(std::uint32_t k, const LaneRay<double>& ray, LaneHit<double>& hit) const {
+    return blend_->intersect_tested(cells_, k, ray, hit);
+  }
   std::optional<QuadricHit> intersect(std::uint32_t k, const Ray& ray, double tnear,
                                       double tfar) const;
   // The surface's function at p in cell k's box (its sign: inside < 0 < outside) and its

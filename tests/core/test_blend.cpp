@@ -357,6 +357,37 @@ TEST(Blend, CoreBoxHitsAreTheClippedKernelsBitwise) {
   EXPECT_EQ(differ, 0) << "of " << hits << " hits in core boxes";
 }
 
+// The plugin's packet lanes enter through intersect_tested once blend_may_hit has passed them:
+// the same hits, bit for bit, as intersect (which runs the first test itself).
+TEST(Blend, IntersectTestedGivesIntersectsBitsOnRaysThatPassTheFirstTest) {
+  const auto set = CellSet::cut(test::sphere_model(9));
+  std::mt19937_64 rng(21);
+  int passed = 0, hits = 0, differ = 0;
+  for (int n = 0; n < 4000; ++n) {
+    const Vec3 o = kCenter + uniform(rng, 0.5, 1.2) * random_unit(rng);
+    const Vec3 d = (kCenter + 0.4 * random_unit(rng) - o).normalized();
+    const core::LaneRay<double> r{o[0], o[1], o[2], d[0], d[1], d[2], 0, kInf};
+    for (std::uint32_t k = 0; k < set->size(); ++k) {
+      double t0, t1;
+      if (!core::blend_may_hit(*set->blend(), set->cells().data(), k, r, true, t0, t1)) continue;
+      ++passed;
+      core::LaneHit<double> a, b;
+      const bool hit_a = set->intersect(k, r, a), hit_b = set->intersect_tested(k, r, b);
+      if (hit_a != hit_b) {
+        ++differ;
+        continue;
+      }
+      if (!hit_a) continue;
+      ++hits;
+      differ += !same_bits(a.t, b.t) || !same_bits(a.gx, b.gx) || !same_bits(a.gy, b.gy) ||
+                !same_bits(a.gz, b.gz) || !same_bits(a.u, b.u) || !same_bits(a.v, b.v);
+    }
+  }
+  EXPECT_GT(passed, 1000);
+  EXPECT_GT(hits, 500);
+  EXPECT_EQ(differ, 0) << "of " << passed << " cell queries that passed the first test";
+}
+
 // ---------------------------------------------------------------------------------------------
 // A closed model stays closed.
 

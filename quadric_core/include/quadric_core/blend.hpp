@@ -91,12 +91,11 @@ class Blend {
  private:
   bool intersect_span(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
                       LaneHit<double>& hit, int depth, bool tested) const;
+  void build_plane_tables(std::span<const LeafCell> cells);
 
   std::vector<Box3> grown_, inner_, core_;
   std::vector<std::uint8_t> root_faces_;
   double margin_fraction_ = kMarginFraction;
-  void build_plane_tables(std::span<const LeafCell> cells);
-
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
   std::vector<std::uint32_t> ids_;
   // Per axis, CSR over the cells like ids_: the distinct coordinates inside k's (closed) box of

@@ -109,8 +109,13 @@ Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
 
 // Whether the quadratic's Bernstein coefficients are all >= tau (sign +1), all <= -tau (-1),
 // or neither (0): then the quadratic cannot vanish on [0, 1] in the first two cases.
+// The quadratic's Bernstein coefficients on [0, 1].
+std::array<double, 3> quadratic_bernstein(const Poly& q) {
+  return {q.a[0], q.a[0] + 0.5 * q.a[1], q.a[0] + q.a[1] + q.a[2]};
+}
+
 int strict_sign(const Poly& q, double tau) {
-  const double b0 = q.a[0], b1 = q.a[0] + 0.5 * q.a[1], b2 = q.a[0] + q.a[1] + q.a[2];
+  const auto [b0, b1, b2] = quadratic_bernstein(q);
   if (b0 >= tau && b1 >= tau && b2 >= tau) return 1;
   if (b0 <= -tau && b1 <= -tau && b2 <= -tau) return -1;
   return 0;
@@ -392,9 +397,7 @@ void Blend::build_plane_tables(std::span<const LeafCell> cells) {
       entries.clear();
       const double lo = cells[k].surface.box.lo[a], hi = cells[k].surface.box.hi[a];
       for (std::size_t l = 0; tabled && l < local.size(); ++l) {
-        const std::uint32_t j = local[l];
-        for (const double plane :
-             {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]})
+        for (const double plane : weight_planes(local[l], a))
           if (plane >= lo && plane <= hi) entries.push_back({plane, std::uint64_t(1) << l});
       }
       std::sort(entries.begin(), entries.end(),
@@ -486,19 +489,17 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
                            const LaneRay<double>& r, LaneHit<double>& hit, int depth,
                            bool tested) const {
   const Box3& box = cells[k].surface.box;
-  double t0, t1;
-  if (tested) {
-    // The span blend_may_hit clipped (the same arithmetic), which it found not empty.
-    const double inv_dir[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
-                               detail::inverse_direction(r.dz)};
-    t0 = r.tnear, t1 = r.tfar;
-    detail::clip_box_inv(r, inv_dir, box, t0, t1);
-  } else if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) {
-    return false;
-  }
   const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
   const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
                          detail::inverse_direction(r.dz)};
+  double t0, t1;
+  if (tested) {
+    // The span blend_may_hit clipped (the same arithmetic), which it found not empty.
+    t0 = r.tnear, t1 = r.tfar;
+    detail::clip_box_inv(r, inv, box, t0, t1);
+  } else if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) {
+    return false;
+  }
   // The cells weighing on the span (ascending), each with its part [a, b] of it and its F
   // along the ray as a quadratic in t - a, computed once.
   Candidate cand[kMaxCandidates];
@@ -601,12 +602,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
       }
       continue;
     }
-    for (int c = 0; c < count; ++c) {
-      const std::uint32_t j = cand[c].cell;
-      for (const double plane :
-           {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]})
+    for (int c = 0; c < count; ++c)
+      for (const double plane : weight_planes(cand[c].cell, a))
         add_plane((plane - org[a]) * inv[a], a);
-    }
   }
   // Where two sheets of a feature cell cross, F switches from one to the other: a break too
   // (axis -1: no plane).
@@ -727,9 +725,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
         const std::uint32_t j = cand[ids[i]].cell;
         const double scale = 1 / cells[j].surface.frame.inv_scale;
         const Poly& q = quadratic[i];
-        const double b[3] = {q.a[0], q.a[0] + 0.5 * q.a[1], q.a[0] + q.a[1] + q.a[2]};
-        const double qmin = scale * std::min({b[0], b[1], b[2]});
-        const double qmax = scale * std::max({b[0], b[1], b[2]});
+        const auto [b0, b1, b2] = quadratic_bernstein(q);
+        const double qmin = scale * std::min({b0, b1, b2});
+        const double qmax = scale * std::max({b0, b1, b2});
         double wmin = 1, wmax = 1;
         for (int a = 0; a < 3; ++a) {
           double u0, du;

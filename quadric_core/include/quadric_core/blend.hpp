@@ -28,6 +28,7 @@
 // Every value is a function of the point alone: the cells covering p are summed in increasing
 // index order, whichever cell asks, so f on a face shared by two cells is bit-identical from
 // both sides and a ray crossing the surface at a face is hit by one of them.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -92,6 +93,10 @@ class Blend {
   bool intersect_span(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
                       LaneHit<double>& hit, int depth, bool tested) const;
   void build_plane_tables(std::span<const LeafCell> cells);
+  // Where cell j's weight changes form along axis a, ascending.
+  std::array<double, 4> weight_planes(std::uint32_t j, int a) const {
+    return {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]};
+  }
 
   std::vector<Box3> grown_, inner_, core_;
   std::vector<std::uint8_t> root_faces_;

@@ -110,6 +110,12 @@ void add_mesh_command(CLI::App& app) {
                   "extents, in (0, 0.5): wider is smoother, narrower faster")
       ->capture_default_str()
       ->check(blend_margin_fraction());
+  sub->add_option("--crease-angle", args->options.crease_angle,
+                  "Sharp creases: a grid cube near a sharp-feature cell whose surface normals "
+                  "spread by more than this many degrees gets a vertex on its crease or corner, "
+                  "and the crease a chain of edges; 0 cuts creases as plain marching does")
+      ->capture_default_str()
+      ->check(finite_number_where("degrees in [0, 90)", [](double v) { return v >= 0 && v < 90; }));
   sub->add_flag("--stats", args->stats,
                 "Report the mesh's boundary, non-manifold and inconsistently oriented edges");
   sub->callback([args] { run_mesh(*args); });

@@ -1,7 +1,9 @@
 // Marching tetrahedra of the blended surface (core::Blend through CellSet) on one global grid.
 //
 // The grid: spacing step = the root box's longest extent / resolution on every axis, vertex i
-// on axis a at root.lo[a] + i * step. It is never allocated whole: it is cut into blocks of
+// on axis a at root.lo[a] + (i - 1/2) * step: no vertex on the root's faces, where a solid's
+// flat sides lie when they touch its bounding box (vertices there make degenerate triangles and
+// creases that cannot be sharpened). It is never allocated whole: it is cut into blocks of
 // kBlock^3 cubes, and only the blocks meeting a (non-empty) cell's box are visited, each with
 // the list of cells within a step of it (the point location of its vertices and edge points).
 // A block evaluates f once at each of its vertices inside some cell's box (vertices on a face
@@ -23,6 +25,8 @@
 // resolution the options allow fits.
 #include "blended_polygonize.hpp"
 
+#include "crease.hpp"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -31,6 +35,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <span>
 #include <unordered_map>
 #include <utility>
@@ -89,18 +94,17 @@ struct Grid {
   }
 };
 
-// One layer of vertices beyond the root box on every side (outside: kOutside), so that the
-// surface closes where it meets the box's faces.
+// One layer of vertices beyond the root box on every side (outside: kOutside), half a step out,
+// so that the surface closes where it meets the box's faces.
 Grid make_grid(const Box3& root, int resolution) {
   Grid g;
   g.root = root;
   const double longest = root.extent(root.longest_axis());
   g.step = longest > 0 ? longest / resolution : 1.0;
-  for (int a = 0; a < 3; ++a) g.lo[a] = root.lo[a] - g.step;
+  for (int a = 0; a < 3; ++a) g.lo[a] = root.lo[a] - 0.5 * g.step;
   for (int a = 0; a < 3; ++a) {
     std::int64_t n = std::max<std::int64_t>(1, std::int64_t(std::ceil(root.extent(a) / g.step)));
-    while (g.coord(a, n) < root.hi[a]) ++n;  // the last vertex at or beyond the root's face
-    ++n;                                     // and one beyond it
+    while (g.coord(a, n) <= root.hi[a]) ++n;  // the first vertex beyond the root's face
     g.cubes[a] = n;
     g.blocks[a] = (n + kBlock - 1) / kBlock;
   }
@@ -108,20 +112,23 @@ Grid make_grid(const Box3& root, int resolution) {
 }
 
 // One block's part of the mesh: vertices in the normalized frame, unit normals, for vertices on
-// an edge in a block face the edge's global key (else kNotShared), triangles in local indices.
+// an edge in a block face the edge's global key (else kNotShared), which vertices are crease
+// vertices (1) rather than on a grid edge (0), triangles in local indices.
 struct BlockMesh {
   std::vector<Vec3> positions, normals;
   std::vector<std::uint64_t> keys;
-  std::vector<std::array<std::uint32_t, 3>> triangles;
+  std::vector<std::uint8_t> features;
+  std::vector<Triangle> triangles;
 };
 
 class BlockMesher {
  public:
   // `cells`: ascending indices of every cell whose box is within a step of one of the block's
   // cubes.
+  // `crease_cos`: the cosine of the crease angle (above 1: no creases).
   BlockMesher(const core::CellSet& set, const Grid& grid, const std::int64_t (&block)[3],
-              std::span<const std::uint32_t> cells)
-      : set_(set), grid_(grid), cells_(cells) {
+              std::span<const std::uint32_t> cells, double crease_cos)
+      : set_(set), grid_(grid), cells_(cells), crease_cos_(crease_cos) {
     for (int a = 0; a < 3; ++a) {
       o_[a] = block[a] * kBlock;
       m_[a] = int(std::min<std::int64_t>(kBlock, grid.cubes[a] - o_[a])) + 1;
@@ -249,6 +256,32 @@ class BlockMesher {
     return w;
   }
 
+  // Where the edge from pa to pb crosses the root box's face, if one end is outside it: the
+  // edge parameter, the face's axis and outward sign, whether the inside end is pa.
+  struct Cap {
+    double t = 0;
+    int axis = -1, sign = 0;
+    bool from_a = true;
+  };
+  Cap leaving_root(const Vec3& pa, const Vec3& pb) const {
+    const bool a_in = grid_.root.contains(pa), b_in = grid_.root.contains(pb);
+    Cap cap;
+    if (a_in == b_in) return cap;
+    cap.from_a = a_in;
+    const Vec3& in = a_in ? pa : pb;
+    const Vec3& out = a_in ? pb : pa;
+    double first = 2;  // the first face crossed from the inside end, as a fraction of the edge
+    for (int ax = 0; ax < 3; ++ax) {
+      const int sign = out[ax] > grid_.root.hi[ax] ? 1 : out[ax] < grid_.root.lo[ax] ? -1 : 0;
+      if (sign == 0) continue;
+      const double face = sign > 0 ? grid_.root.hi[ax] : grid_.root.lo[ax];
+      const double s = (face - in[ax]) / (out[ax] - in[ax]);
+      if (s < first) first = s, cap.axis = ax, cap.sign = sign;
+    }
+    cap.t = a_in ? first : 1 - first;
+    return cap;
+  }
+
   // The surface vertex on the grid edge from local vertex `a` (corner code ca) to `b` (cb),
   // whose values have opposite signs.
   std::uint32_t edge_vertex(std::size_t a, int ca, std::size_t b, int cb) {
@@ -265,12 +298,26 @@ class BlockMesher {
       return Vec3{pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1]),
                   pa[2] + t * (pb[2] - pa[2])};
     };
-    // Illinois (regula falsi, halving the value kept twice) on [0, 1]: a function of the
-    // edge's end points alone, as f is of the point alone.
     double t0 = 0, f0 = values_[a], t1 = 1, f1 = values_[b], t = 0;
-    int kept = 0;  // -1: t0 kept last step, +1: t1 kept
+    // An edge leaving the root box: f jumps to kOutside at the root's face, so the vertex is on
+    // the face (the cap, with the face's normal) when f is still inside there, else f's root
+    // before the face (f is continuous on that part).
+    const Cap cap = leaving_root(pa, pb);
     bool exact = false;
-    for (int step = 0; step < kRootSteps; ++step) {
+    if (cap.axis >= 0) {
+      const Vec3 pc = clamp(grid_.root, point(cap.t));
+      if (const Where w = locate(pc, owner_[a], owner_[b]); w.cell != kNone) {
+        const double fc = set_.value(w.cell, w.at);
+        if (fc <= 0)
+          t = cap.t, exact = true;
+        else
+          (cap.from_a ? t1 : t0) = cap.t, (cap.from_a ? f1 : f0) = fc;
+      }
+    }
+    // Illinois (regula falsi, halving the value kept twice): a function of the edge's end
+    // points alone, as f is of the point alone.
+    int kept = 0;  // -1: t0 kept last step, +1: t1 kept
+    for (int step = 0; step < kRootSteps && !exact; ++step) {
       t = (t0 * f1 - t1 * f0) / (f1 - f0);
       if (!(t > t0 && t < t1)) break;  // the bracket no longer moves
       const Vec3 p = point(t);
@@ -299,11 +346,7 @@ class BlockMesher {
     Where w = locate(p, owner_[a], owner_[b]);
     if (w.cell == kNone) w = locate(pa, owner_[a], kNone);  // defined: a has a value
     Vec3 g = w.cell == kNone ? Vec3::Zero() : set_.gradient(w.cell, w.at);
-    // An edge leaving the root box: its vertex is on the cap, whose normal is the face's.
-    for (int ax = 0; ax < 3; ++ax) {
-      if (pb[ax] > grid_.root.hi[ax]) g = Vec3::Zero(), g[ax] = 1;
-      if (pa[ax] < grid_.root.lo[ax]) g = Vec3::Zero(), g[ax] = -1;
-    }
+    if (cap.axis >= 0 && t == cap.t) g = Vec3::Zero(), g[cap.axis] = cap.sign;
     const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     const double inv = len > 0 ? 1 / len : 0;
     // On a block face: other blocks may hold the edge too.
@@ -315,6 +358,7 @@ class BlockMesher {
     out_.normals.push_back({g[0] * inv, g[1] * inv, g[2] * inv});
     out_.keys.push_back(shared ? grid_.edge_key(o_[0] + c[0], o_[1] + c[1], o_[2] + c[2], d)
                                : kNotShared);
+    out_.features.push_back(0);
     return slot;
   }
 
@@ -328,11 +372,38 @@ class BlockMesher {
       inside += v < 0;
     }
     if (defined == 8 && (inside == 0 || inside == 8)) return;
+    const std::size_t first = out_.triangles.size();
     for (const auto& tet : kTets) {
       bool ok = true;
       for (int t = 0; t < 4; ++t) ok = ok && !std::isnan(values_[corner[tet[t]]]);
       if (ok) tetrahedron(corner, tet);  // tetrahedra touching an undefined vertex: no surface
     }
+    if (crease_cos_ <= 1 && out_.triangles.size() - first >= 2 && near_feature(corner))
+      sharpen(i, j, k, first);
+  }
+
+  // Some corner of the cube lies in a sharp-feature cell.
+  bool near_feature(const std::size_t (&corner)[8]) const {
+    for (const std::size_t c : corner)
+      if (owner_[c] != kNone && set_[owner_[c]].surface.has_sheets()) return true;
+    return false;
+  }
+
+  // The cube's triangles (from `first` on) as a fan around its crease vertex, if it has one.
+  void sharpen(int i, int j, int k, std::size_t first) {
+    const int lo[3] = {i, j, k}, hi[3] = {i + 1, j + 1, k + 1};
+    const std::span<const Triangle> patch(out_.triangles.data() + first,
+                                          out_.triangles.size() - first);
+    const auto fan = crease_fan(patch, out_.positions, out_.normals,
+                                Box3(position(lo), position(hi)), crease_cos_);
+    if (!fan) return;
+    out_.triangles.resize(first);
+    const auto x = std::uint32_t(out_.positions.size());
+    out_.positions.push_back(fan->position);
+    out_.normals.push_back(fan->normal);
+    out_.keys.push_back(kNotShared);
+    out_.features.push_back(1);
+    for (const auto& [u, v] : fan->boundary) out_.triangles.push_back({x, u, v});
   }
 
   // As the per-leaf polygonizer's: winding from the orientation of the grid corners.
@@ -378,6 +449,7 @@ class BlockMesher {
   const core::CellSet& set_;
   const Grid& grid_;
   std::span<const std::uint32_t> cells_;
+  double crease_cos_;
   std::int64_t o_[3];  // global index of the block's first vertex
   int m_[3];           // vertices along each axis
   std::vector<std::uint32_t> owner_;
@@ -391,6 +463,8 @@ class BlockMesher {
 io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
                                     const PolygonizeOptions& options) {
   const Grid grid = make_grid(root, options.resolution);
+  const double crease_cos =
+      options.crease_angle > 0 ? std::cos(options.crease_angle * std::numbers::pi / 180) : 2.0;
   // (block, cell) for every block holding a cube within a step of the cell's closed box.
   std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs;
   for (std::uint32_t c = 0; c < set.size(); ++c) {
@@ -435,17 +509,24 @@ io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
       }
       const std::span<const std::uint32_t> cells(cell_ids.data() + blocks[i].second,
                                                  blocks[i + 1].second - blocks[i].second);
-      parts[i] = BlockMesher(set, grid, b, cells).run();
+      parts[i] = BlockMesher(set, grid, b, cells, crease_cos).run();
     }
   });
 
-  // Concatenate in block order; a shared edge's vertex is the first block's.
+  // Concatenate in block order; a shared edge's vertex is the first block's. Vertices no
+  // triangle uses (inside a cube whose patch became a crease fan) are dropped.
   io::TriangleMesh mesh;
+  std::vector<std::uint8_t> features;
   std::unordered_map<std::uint64_t, std::uint32_t> shared;
   std::vector<std::uint32_t> remap;
+  std::vector<std::uint8_t> used;
   for (BlockMesh& part : parts) {
     remap.resize(part.positions.size());
+    used.assign(part.positions.size(), 0);
+    for (const auto& t : part.triangles)
+      for (const std::uint32_t v : t) used[v] = 1;
     for (std::size_t v = 0; v < part.positions.size(); ++v) {
+      if (!used[v]) continue;
       const auto id = std::uint32_t(mesh.vertices.size());
       if (part.keys[v] != kNotShared) {
         const auto [it, inserted] = shared.try_emplace(part.keys[v], id);
@@ -459,11 +540,13 @@ io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
       mesh.vertices.push_back({float(p[0]), float(p[1]), float(p[2])});
       const Vec3& n = part.normals[v];
       mesh.normals.push_back({float(n[0]), float(n[1]), float(n[2])});
+      features.push_back(part.features[v]);
     }
     for (const auto& t : part.triangles)
       mesh.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
     part = {};
   }
+  if (crease_cos <= 1) flip_crease_edges(mesh, features);
   return mesh;
 }
 

@@ -482,6 +482,7 @@ TEST_F(CommandLine, EveryFloatOptionRefusesNanAndInfinity) {
       {"info", model, "--levels", "0.1,@"},
       {"mesh", model, "-o", "m.off", "--error", "@"},
       {"mesh", model, "-o", "m.off", "--blend-margin", "@"},
+      {"mesh", model, "-o", "m.off", "--crease-angle", "@"},
       {"render", mesh, "-o", "r.png", "--error", "@"},
       {"render", mesh, "-o", "r.png", "--fov", "@"},
       {"render", mesh, "-o", "r.png", "--eye", "@,0,0"},
@@ -558,7 +559,7 @@ INSTANTIATE_TEST_SUITE_P(
         HelpCase{"info", {"model", "--levels"}},
         HelpCase{"mesh",
                  {"model", "-o,--output", "--resolution", "--error", "--stats", "--no-blend",
-                  "--blend-margin"}},
+                  "--blend-margin", "--crease-angle"}},
         HelpCase{
             "render",
             {"input",    "-o,--output", "--width", "--height",   "--spp",      "--threads",
@@ -1023,6 +1024,10 @@ TEST_F(Mesh, BlendMarginOutOfRangeFailsNamingTheOption) {
   EXPECT_FALSE(exists("m.ply"));
   EXPECT_TRUE(FailedNaming(run({"render", model, "-o", path("r.png"), "--blend-margin", "0.7"}),
                            "--blend-margin: expected a fraction in (0, 0.5), got 0.7"));
+  for (const char* bad : {"-1", "90", "nan"})
+    EXPECT_TRUE(FailedNaming(run({"mesh", model, "-o", path("m.ply"), "--crease-angle", bad}),
+                             "--crease-angle: expected degrees in [0, 90), got"))
+        << bad;
   // A narrower band is another surface, still closed.
   const Outcome narrow = run({"mesh", model, "-o", path("n.ply"), "--resolution", "48",
                               "--blend-margin", "0.1", "--stats"});

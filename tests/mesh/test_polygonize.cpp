@@ -6,8 +6,10 @@
 
 #include <cmath>
 
+#include "mesh/mesh_distance.hpp"
 #include "mesh/polygonize.hpp"
 #include "test_support/analytic_models.hpp"
+#include "test_support/solids.hpp"
 
 namespace quadrics {
 namespace {
@@ -241,6 +243,64 @@ TEST(Polygonize, BlendedOutputIsIndependentOfThreadCount) {
   EXPECT_EQ(one.vertices, four.vertices);
   EXPECT_EQ(one.triangles, four.triangles);
   expect_closed_sphere(one);
+}
+
+// How far the cube [0.5 - half, 0.5 + half]^3 of corner functions (test::cube_model),
+// polygonized at `crease_angle`, is from the cube: the worst distance of points along its 12
+// edges to the mesh, and of the mesh's vertices to the cube.
+struct CubeMeshError {
+  double crease = 0, vertices = 0;
+  bool watertight = false;
+  std::size_t triangles = 0;
+};
+CubeMeshError cube_mesh_error(double crease_angle, double half, int threads = 2) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  mesh::PolygonizeOptions o;
+  o.resolution = 35;  // the faces at 0.2, 0.8 (and the root's) half-way between grid planes
+  o.crease_angle = crease_angle;
+  const io::TriangleMesh m = polygonize_model(test::cube_model(3, half), std::nullopt, o);
+  io::TriangleMesh cube = test::cube();
+  for (auto& v : cube.vertices)
+    for (float& x : v) x = float(0.5 + half * x);
+  CubeMeshError e;
+  e.watertight = mesh::mesh_topology(m).watertight();
+  e.triangles = m.triangles.size();
+  const mesh::MeshDistance to_mesh(m), to_cube(cube);
+  for (int a = 0; a < 3; ++a)  // the edges along axis a
+    for (const double u : {0.5 - half, 0.5 + half})
+      for (const double v : {0.5 - half, 0.5 + half})
+        for (int i = 0; i <= 200; ++i) {
+          std::array<double, 3> p;
+          p[std::size_t(a)] = 0.5 - half + 2 * half * i / 200;
+          p[std::size_t((a + 1) % 3)] = u;
+          p[std::size_t((a + 2) % 3)] = v;
+          e.crease = std::max(e.crease, to_mesh.distance(p));
+        }
+  for (const auto& v : m.vertices)
+    e.vertices = std::max(e.vertices, to_cube.distance({v[0], v[1], v[2]}));
+  return e;
+}
+
+TEST(Polygonize, BlendedCreasesRunAlongTheCubesEdges) {
+  constexpr double step = 1.0 / 35;
+  // Inside the root box, and filling it (a solid's flat sides on its bounding box: the cap
+  // is the root's face, its crease the box's edge).
+  for (const double half : {0.3, 0.5}) {
+    SCOPED_TRACE(half);
+    const CubeMeshError sharp = cube_mesh_error(30, half), cut = cube_mesh_error(0, half);
+    EXPECT_TRUE(sharp.watertight);
+    EXPECT_TRUE(cut.watertight);
+    // Marching alone cuts every crease by a good part of a step ...
+    EXPECT_GT(cut.crease, 0.1 * step);
+    // ... the crease vertices and flipped edges follow it, and stay on the faces.
+    EXPECT_LT(sharp.crease, 1e-3 * step);
+    EXPECT_LT(sharp.vertices, 1e-3 * step);
+    EXPECT_LT(cut.vertices, 1e-3 * step);
+    // The same mesh on any thread count.
+    const CubeMeshError one = cube_mesh_error(30, half, 1);
+    EXPECT_EQ(one.crease, sharp.crease);
+    EXPECT_EQ(one.triangles, sharp.triangles);
+  }
 }
 
 TEST(Polygonize, TopologyCountsDefects) {

@@ -24,6 +24,9 @@ struct PolygonizeOptions {
   // traces by default), or each leaf's quadric clipped to its box (the thesis's surface).
   bool blend = true;
   double blend_margin = core::Blend::kMarginFraction;  // the blend's margin fraction
+  // Blended only: a grid cube near a sharp-feature cell whose surface normals spread by more
+  // than this angle (degrees) gets a vertex on its crease or corner (0: creases are cut).
+  double crease_angle = 30;
 };
 
 // Marching tetrahedra: each grid cube split into the 6 Kuhn tetrahedra along its main
@@ -32,20 +35,24 @@ struct PolygonizeOptions {
 // normalized. Two surfaces:
 //
 // Blended (options.blend, the default): ONE grid over `root` (vertex i on axis a at
-// root.lo[a] + i * step), f evaluated once per grid vertex through a cell whose closed box holds
-// it (CellSet::value: the same bits through any of them). f is not defined in empty cells nor
-// outside the root box; a grid vertex there but within a step (per axis) of a non-empty cell's
-// box takes f's value at the nearest point of the nearest such box (lowest index on ties), so a
-// surface passing within a grid step of an empty cell is not cut open. Farther vertices are
-// undefined and every tetrahedron touching one is skipped: where the surface runs into an empty
-// cell or out of the root box (the tracer ends it on that face) the mesh ends about a step
-// beyond, with boundary edges. A vertex is the root of f (or that extension) on
-// its grid edge (oriented from the lower grid vertex to the higher) after a fixed number of
-// Illinois steps: a function of the edge alone, shared by every tetrahedron using the edge, so
-// the mesh is exactly closed (watertight) wherever the surface stays inside defined
-// tetrahedra. Only the blocks of the grid that meet a cell's box are visited (memory
-// proportional to the visited region and the output, never the whole grid); blocks run in
-// parallel (TBB) and are joined in a fixed order: the output is identical for any thread count.
+// root.lo[a] + (i - 1/2) * step: none on the root's faces), f evaluated once per grid vertex
+// through a cell whose closed box holds it (CellSet::value: the same bits through any of them). f
+// is not defined in empty cells nor outside the root box; a grid vertex there but within a step
+// (per axis) of a non-empty cell's box takes f's value at the nearest point of the nearest such box
+// (lowest index on ties), so a surface passing within a grid step of an empty cell is not cut open.
+// Farther vertices are undefined and every tetrahedron touching one is skipped: where the surface
+// runs into an empty cell or out of the root box (the tracer ends it on that face) the mesh ends
+// about a step beyond, with boundary edges. A vertex is the root of f (or that extension) on its
+// grid edge (oriented from the lower grid vertex to the higher) after a fixed number of Illinois
+// steps: a function of the edge alone, shared by every tetrahedron using the edge, so the mesh is
+// exactly closed (watertight) wherever the surface stays inside defined tetrahedra. Creases
+// (options.crease_angle): in a cube near a sharp-feature cell whose vertex normals spread by more
+// than the angle, the cube's triangles become a fan around one vertex where their tangent planes
+// meet (on the crease, or the corner), and the edges crossing the crease between two such vertices
+// are flipped along it (Extended Marching Cubes; the cube's boundary is kept, so closed stays
+// closed). Only the blocks of the grid that meet a cell's box are visited (memory proportional to
+// the visited region and the output, never the whole grid); blocks run in parallel (TBB) and are
+// joined in a fixed order: the output is identical for any thread count.
 //
 // Clipped (!options.blend): every cell's quadric inside its own box, on its own grid. Vertices
 // are exact roots of F on the grid edges (the edge is a ray segment: the ray kernel solves

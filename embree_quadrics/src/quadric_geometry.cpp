@@ -12,18 +12,17 @@
 
 #include "embree_quadrics/embree_quadrics.hpp"
 #include "geometry_data.hpp"
+#include "quadric_core/box_sign.hpp"
 #include "util/error.hpp"
 
 namespace embree_quadrics {
 namespace {
 
-// Where the surface can lie in cell k: a conservative test on octree sub-boxes of the box the
-// kernel searches (the padded box for a clipped cell, the box itself for a blended one). On a
-// box with center x and half-extents h (local coordinates), F(x + e) = F(x) + grad F(x).e +
-// e^T M3 e exactly, so |F(x + e) - F(x)| <= sum |g_a| h_a + sum |M_ab| h_a h_b; the bound is
-// widened for rounding (in the box's size and in F's terms). A clipped cell may vanish on a
-// sub-box where its F may; the blend f = sum w_j G_j / sum w_j (weights >= 0) only where the
-// quadrics weighing on the sub-box do not all keep one strict sign on it.
+// Where the surface can lie in cell k: a conservative test (quadric_core/box_sign.hpp) on
+// octree sub-boxes of the box the kernel searches (the padded box for a clipped cell, the box
+// itself for a blended one). A clipped cell may vanish on a sub-box where its F may; the blend
+// where the quadrics weighing on the sub-box do not all keep one strict sign on it, or it is
+// negative on a face of the root box (a cap).
 class SurfaceBounder {
  public:
   SurfaceBounder(const quadrics::core::CellSet& set, std::uint32_t k) : set_(set), k_(k) {}
@@ -45,60 +44,14 @@ class SurfaceBounder {
  private:
   using Vec = quadrics::Vec3;
 
-  // +1 or -1 when cell j's F keeps that strict sign on the box, 0 when it may vanish: a
-  // feature cell's sheets' signs combined as its F combines them.
-  int strict_sign(const quadrics::core::ClippedQuadric& cell, const Vec& lo, const Vec& hi) const {
-    int signs[quadrics::core::kMaxSheets] = {};
-    for (int s = 0; s < cell.sheet_count; ++s) signs[s] = sheet_strict_sign(cell, s, lo, hi);
-    return cell.combine(signs);
-  }
-
-  int sheet_strict_sign(const quadrics::core::ClippedQuadric& cell, int sheet, const Vec& lo,
-                        const Vec& hi) const {
-    const quadrics::core::Quadric& q = cell.sheet(sheet);
-    Vec p, h;
-    for (int a = 0; a < 3; ++a) {
-      p[a] = 0.5 * (lo[a] + hi[a]);
-      h[a] = 0.5 * (hi[a] - lo[a]) * cell.frame.inv_scale * (1 + 1e-6);
-    }
-    const Vec x = cell.frame.to_local(p);
-    const double f = q.eval(x[0], x[1], x[2]);
-    const Vec g = q.gradient(x[0], x[1], x[2]);
-    const double m[3][3] = {
-        {q.c[0], q.c[1], q.c[2]}, {q.c[1], q.c[4], q.c[5]}, {q.c[2], q.c[5], q.c[7]}};
-    double reach = 0, terms = std::abs(q.c[9]);
-    const double lin[3] = {q.c[3], q.c[6], q.c[8]};
-    for (int a = 0; a < 3; ++a) {
-      reach += std::abs(g[a]) * h[a];
-      terms += 2 * std::abs(lin[a] * x[a]);
-      for (int b = 0; b < 3; ++b) {
-        reach += std::abs(m[a][b]) * h[a] * h[b];
-        terms += std::abs(m[a][b]) * std::abs(x[a] * x[b]);
-      }
-    }
-    const double bound = reach * (1 + 1e-6) + 1e-9 * terms;
-    return f > bound ? 1 : f < -bound ? -1 : 0;
-  }
-
   bool may_vanish(const Vec& lo, const Vec& hi) const {
+    using quadrics::core::BlendSign;
     const quadrics::core::Blend* blend = set_.blend();
-    if (!blend) return strict_sign(set_[k_].surface, lo, hi) == 0;
-    int common = 0;
-    bool any = false;
-    auto visit = [&](std::uint32_t j) {
-      const quadrics::Box3& g = blend->grown_box(j);
-      for (int a = 0; a < 3; ++a)
-        if (!(g.lo[a] < hi[a] && g.hi[a] > lo[a])) return true;  // no weight on the sub-box
-      const int sign = strict_sign(set_[j].surface, lo, hi);
-      if (sign == 0 || (any && sign != common)) return false;
-      common = sign, any = true;
-      return true;
-    };
-    if (!visit(k_)) return true;
-    for (const std::uint32_t j : blend->neighbors(k_))
-      if (!visit(j)) return true;
+    if (!blend) return quadrics::core::strict_sign_on_box(set_[k_].surface, lo, hi) == 0;
+    const BlendSign sign = quadrics::core::blend_sign_on_box(*blend, set_.cells(), k_, lo, hi);
+    if (sign == BlendSign::MayVanish) return true;
     // f < 0 on a face of the root box is a cap (Blend::root_faces).
-    if (common < 0) {
+    if (sign == BlendSign::Negative) {
       const quadrics::Box3& box = set_[k_].surface.box;
       const unsigned faces = blend->root_faces(k_);
       for (int a = 0; a < 3; ++a)

@@ -6,26 +6,28 @@
 // creases that cannot be sharpened). It is never allocated whole: it is cut into blocks of
 // kBlock^3 cubes, and only the blocks meeting a (non-empty) cell's box are visited, each with
 // the list of cells within a step of it (the point location of its vertices and edge points).
-// A block evaluates f once at each of its vertices inside some cell's box (vertices on a face
-// shared by two blocks are evaluated by both, with identical bits), and at the vertices in no
-// box but within a step of one the extension (f at the nearest point of the nearest box: a
-// function of the point alone, as the nearest box is among the block's cells in every block),
-// splits every cube into the 6 Kuhn tetrahedra and triangulates the tetrahedra whose four
-// vertices are defined. Blocks run in parallel, each into its own vertex and triangle lists,
-// and are concatenated in block order; a vertex on an edge lying in a block face is looked up
-// by the edge's global key, so a block reuses the vertex an earlier block made for it. Every
-// vertex is a function of its grid edge alone, so the output does not depend on the thread
-// count.
+// A block on which every weighing cell keeps one strict sign (surface_free) has no surface and
+// is skipped: on the bunny at resolution 512, most of the grid. Another block evaluates f once at
+// each of its vertices inside some cell's box (vertices on a face shared by two blocks are
+// evaluated by both, with identical bits), and at the vertices in no box but within a step of one
+// the extension (f at the nearest point of the nearest box: a function of the point alone, as the
+// nearest box is among the block's cells in every block), splits every cube into the 6 Kuhn
+// tetrahedra and triangulates the tetrahedra whose four vertices are defined. Blocks run in
+// parallel, each into its own vertex and triangle lists, and are concatenated in block order; a
+// vertex on an edge lying in a block face is looked up by the edge's global key, so a block reuses
+// the vertex an earlier block made for it. Every vertex is a function of its grid edge alone, so
+// the output does not depend on the thread count.
 //
-// Limits: time is proportional to the grid vertices within a step of the cells' boxes plus
+// Limits: time is proportional to the grid vertices of the blocks the surface may cross plus
 // the surface vertices (each root: up to kRootSteps evaluations); memory to the visited blocks
 // (a (block, cell) pair per block near a cell's box: a huge cell on a fine grid costs
 // (its extent / (kBlock * step))^3 pairs), the output, a map of the vertices on block faces
-// and O(kBlock^3) scratch per running block (about 1.5 MB). Indices are 64-bit: any
+// and O(kBlock^3) scratch per running block (about 0.2 MB). Indices are 64-bit: any
 // resolution the options allow fits.
 #include "blended_polygonize.hpp"
 
 #include "crease.hpp"
+#include "quadric_core/box_sign.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -51,7 +53,7 @@ namespace {
 // {0, 1}^3: the bits the two corners differ in.
 constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
                              {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
-constexpr int kBlock = 32;      // grid cubes per block along each axis
+constexpr int kBlock = 16;      // grid cubes per block along each axis
 constexpr int kRootSteps = 32;  // Illinois steps on an edge (fewer when the bracket stops moving)
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr std::uint64_t kNotShared = std::numeric_limits<std::uint64_t>::max();
@@ -458,6 +460,34 @@ class BlockMesher {
   BlockMesh out_;
 };
 
+// No surface can cross the block: every cell weighing on it, grown by a step (where its
+// vertices' extension and its edges read f), keeps one strict sign there
+// (core::blend_sign_on_box over the block's cells, which tile that region of the root), and f
+// is not negative where the block reaches the root's faces (a cap there). Such a block (deep
+// inside or outside, most of the grid) is not sampled.
+bool surface_free(const core::CellSet& set, const Grid& grid, const std::int64_t (&block)[3],
+                  std::span<const std::uint32_t> cells) {
+  Vec3 lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = grid.coord(a, block[a] * kBlock) - grid.step;
+    hi[a] =
+        grid.coord(a, std::min<std::int64_t>((block[a] + 1) * kBlock, grid.cubes[a])) + grid.step;
+  }
+  int common = 0;
+  for (const std::uint32_t c : cells) {
+    const core::BlendSign sign = core::blend_sign_on_box(*set.blend(), set.cells(), c, lo, hi);
+    if (sign == core::BlendSign::MayVanish) return false;
+    if (sign == core::BlendSign::Unweighted) continue;
+    const int s = sign == core::BlendSign::Positive ? 1 : -1;
+    if (common != 0 && s != common) return false;
+    common = s;
+  }
+  if (common < 0)
+    for (int a = 0; a < 3; ++a)
+      if (lo[a] <= grid.root.lo[a] || hi[a] >= grid.root.hi[a]) return false;
+  return true;
+}
+
 }  // namespace
 
 io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
@@ -509,7 +539,8 @@ io::TriangleMesh polygonize_blended(const core::CellSet& set, const Box3& root,
       }
       const std::span<const std::uint32_t> cells(cell_ids.data() + blocks[i].second,
                                                  blocks[i + 1].second - blocks[i].second);
-      parts[i] = BlockMesher(set, grid, b, cells, crease_cos).run();
+      if (!surface_free(set, grid, b, cells))
+        parts[i] = BlockMesher(set, grid, b, cells, crease_cos).run();
     }
   });
 

@@ -1,0 +1,32 @@
+#pragma once
+// Conservative signs of the surface's functions over boxes: where no surface can be. The Embree
+// plugin's surface boxes (the BVH bounds of a cell's surface) and the polygonizer's skipped
+// blocks use them.
+#include <cstdint>
+#include <span>
+
+#include "quadric_core/blend.hpp"
+#include "quadric_core/clipped_quadric.hpp"
+#include "quadric_core/model.hpp"
+
+namespace quadrics::core {
+
+// +1 or -1 when the cell's F keeps that strict sign on the box [lo, hi] (normalized
+// coordinates), 0 when it may vanish there: on a box with center x and half-extents h (local
+// coordinates), F(x + e) = F(x) + grad F(x).e + e^T M e exactly, so |F(x + e) - F(x)| <=
+// sum |g_a| h_a + sum |M_ab| h_a h_b, widened for rounding (in the box's size and in F's
+// terms). A feature cell's sheets' signs are combined as its F combines them.
+int strict_sign_on_box(const ClippedQuadric& cell, const Vec3& lo, const Vec3& hi);
+
+enum class BlendSign { MayVanish, Positive, Negative, Unweighted };
+
+// The blend f = sum w_j G_j / sum w_j (weights >= 0) on the box [lo, hi], from the cells among
+// k and its neighbours whose weight reaches the box: Positive or Negative when each of them
+// keeps that one strict sign on the box (each bounded on the box cut to its grown box, where
+// its weight lives), MayVanish otherwise, Unweighted when none reaches it. Every cell weighing
+// on a box inside k's box is among k and its neighbours. The root box's caps (f < 0 on a face
+// of the root, Blend::root_faces) are the caller's to add.
+BlendSign blend_sign_on_box(const Blend& blend, std::span<const LeafCell> cells, std::uint32_t k,
+                            const Vec3& lo, const Vec3& hi);
+
+}  // namespace quadrics::core

@@ -1,0 +1,67 @@
+#include "quadric_core/box_sign.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadrics::core {
+namespace {
+
+int sheet_strict_sign(const ClippedQuadric& cell, int sheet, const Vec3& lo, const Vec3& hi) {
+  const Quadric& q = cell.sheet(sheet);
+  Vec3 p, h;
+  for (int a = 0; a < 3; ++a) {
+    p[a] = 0.5 * (lo[a] + hi[a]);
+    h[a] = 0.5 * (hi[a] - lo[a]) * cell.frame.inv_scale * (1 + 1e-6);
+  }
+  const Vec3 x = cell.frame.to_local(p);
+  const double f = q.eval(x[0], x[1], x[2]);
+  const Vec3 g = q.gradient(x[0], x[1], x[2]);
+  const double m[3][3] = {
+      {q.c[0], q.c[1], q.c[2]}, {q.c[1], q.c[4], q.c[5]}, {q.c[2], q.c[5], q.c[7]}};
+  double reach = 0, terms = std::abs(q.c[9]);
+  const double lin[3] = {q.c[3], q.c[6], q.c[8]};
+  for (int a = 0; a < 3; ++a) {
+    reach += std::abs(g[a]) * h[a];
+    terms += 2 * std::abs(lin[a] * x[a]);
+    for (int b = 0; b < 3; ++b) {
+      reach += std::abs(m[a][b]) * h[a] * h[b];
+      terms += std::abs(m[a][b]) * std::abs(x[a] * x[b]);
+    }
+  }
+  const double bound = reach * (1 + 1e-6) + 1e-9 * terms;
+  return f > bound ? 1 : f < -bound ? -1 : 0;
+}
+
+}  // namespace
+
+int strict_sign_on_box(const ClippedQuadric& cell, const Vec3& lo, const Vec3& hi) {
+  int signs[kMaxSheets] = {};
+  for (int s = 0; s < cell.sheet_count; ++s) signs[s] = sheet_strict_sign(cell, s, lo, hi);
+  return cell.combine(signs);
+}
+
+BlendSign blend_sign_on_box(const Blend& blend, std::span<const LeafCell> cells, std::uint32_t k,
+                            const Vec3& lo, const Vec3& hi) {
+  int common = 0;
+  bool any = false;
+  // False when f may vanish on the box.
+  auto visit = [&](std::uint32_t j) {
+    const Box3& grown = blend.grown_box(j);
+    Vec3 clo, chi;  // the box cut to j's grown box
+    for (int a = 0; a < 3; ++a) {
+      if (!(grown.lo[a] < hi[a] && grown.hi[a] > lo[a])) return true;  // no weight on the box
+      clo[a] = std::max(lo[a], grown.lo[a]);
+      chi[a] = std::min(hi[a], grown.hi[a]);
+    }
+    const int sign = strict_sign_on_box(cells[j].surface, clo, chi);
+    if (sign == 0 || (any && sign != common)) return false;
+    common = sign, any = true;
+    return true;
+  };
+  if (!visit(k)) return BlendSign::MayVanish;
+  for (const std::uint32_t j : blend.neighbors(k))
+    if (!visit(j)) return BlendSign::MayVanish;
+  return !any ? BlendSign::Unweighted : common > 0 ? BlendSign::Positive : BlendSign::Negative;
+}
+
+}  // namespace quadrics::core

@@ -4,6 +4,8 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -22,7 +24,8 @@ namespace {
 // octree sub-boxes of the box the kernel searches (the padded box for a clipped cell, the box
 // itself for a blended one). A clipped cell may vanish on a sub-box where its F may; the blend
 // where the quadrics weighing on the sub-box do not all keep one strict sign on it, or it is
-// negative on a face of the root box (a cap).
+// negative on a face of the root box (a cap). A quadric keeping a strict sign on a box keeps it
+// on the box's children: only the cells undecided on the parent are bounded again.
 class SurfaceBounder {
  public:
   SurfaceBounder(const quadrics::core::CellSet& set, std::uint32_t k) : set_(set), k_(k) {}
@@ -35,7 +38,11 @@ class SurfaceBounder {
     out_.hi = {-inf, -inf, -inf};
     const quadrics::Box3& box = set_[k_].surface.box;
     const quadrics::Box3 searched = set_.blend() ? box : set_.padded_boxes()[k_];
-    refine(searched.lo, searched.hi, depth);
+    levels_.assign(std::size_t(depth) + 1, {});
+    std::vector<CellSign> all{{k_, 0}};
+    if (set_.blend())
+      for (const std::uint32_t j : set_.blend()->neighbors(k_)) all.push_back({j, 0});
+    refine(searched.lo, searched.hi, depth, all);
     if (out_.lo[0] > out_.hi[0])  // no hit is possible; any valid box will do
       for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = box.center(a);
     return out_;
@@ -43,15 +50,30 @@ class SurfaceBounder {
 
  private:
   using Vec = quadrics::Vec3;
+  struct CellSign {
+    std::uint32_t cell;
+    int sign;  // strict sign on the box it was last bounded on, 0: may vanish there
+  };
 
-  bool may_vanish(const Vec& lo, const Vec& hi) const {
-    using quadrics::core::BlendSign;
+  // Whether the surface may lie in the box; for the blend, `here` receives the cells weighing
+  // on it with their signs (those of `parent` kept, the undecided ones bounded again).
+  bool may_vanish(const Vec& lo, const Vec& hi, std::span<const CellSign> parent,
+                  std::vector<CellSign>& here) const {
     const quadrics::core::Blend* blend = set_.blend();
     if (!blend) return quadrics::core::strict_sign_on_box(set_[k_].surface, lo, hi) == 0;
-    const BlendSign sign = quadrics::core::blend_sign_on_box(*blend, set_.cells(), k_, lo, hi);
-    if (sign == BlendSign::MayVanish) return true;
+    here.clear();
+    bool undecided = false, positive = false, negative = false;
+    for (const CellSign& c : parent) {
+      if (!quadrics::core::weighs_on_box(*blend, c.cell, lo, hi)) continue;
+      const int s =
+          c.sign != 0 ? c.sign
+                      : *quadrics::core::weighted_sign_on_box(*blend, set_.cells(), c.cell, lo, hi);
+      here.push_back({c.cell, s});
+      undecided |= s == 0, positive |= s > 0, negative |= s < 0;
+    }
+    if (undecided || (positive && negative)) return true;
     // f < 0 on a face of the root box is a cap (Blend::root_faces).
-    if (sign == BlendSign::Negative) {
+    if (negative) {
       const quadrics::Box3& box = set_[k_].surface.box;
       const unsigned faces = blend->root_faces(k_);
       for (int a = 0; a < 3; ++a)
@@ -67,8 +89,9 @@ class SurfaceBounder {
            (hi[0] <= out_.hi[0]) & (hi[1] <= out_.hi[1]) & (hi[2] <= out_.hi[2]);
   }
 
-  void refine(const Vec& lo, const Vec& hi, int depth) {
-    if (inside_out(lo, hi) || !may_vanish(lo, hi)) return;  // nothing to add
+  void refine(const Vec& lo, const Vec& hi, int depth, std::span<const CellSign> parent) {
+    std::vector<CellSign>& here = levels_[std::size_t(depth)];
+    if (inside_out(lo, hi) || !may_vanish(lo, hi, parent, here)) return;  // nothing to add
     if (depth == 0) {
       for (int a = 0; a < 3; ++a) {
         out_.lo[a] = std::min(out_.lo[a], lo[a]);
@@ -84,13 +107,14 @@ class SurfaceBounder {
         clo[a] = upper ? mid[a] : lo[a];
         chi[a] = upper ? hi[a] : mid[a];
       }
-      refine(clo, chi, depth - 1);
+      refine(clo, chi, depth - 1, here);
     }
   }
 
   const quadrics::core::CellSet& set_;
   std::uint32_t k_;
   quadrics::Box3 out_;
+  std::vector<std::vector<CellSign>> levels_;  // per depth: the cells weighing on its box
 };
 
 // Octree depth of the surface test: 2^-6 of the cell per axis. Every hit the kernel accepts

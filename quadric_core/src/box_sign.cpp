@@ -40,22 +40,35 @@ int strict_sign_on_box(const ClippedQuadric& cell, const Vec3& lo, const Vec3& h
   return cell.combine(signs);
 }
 
+bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi) {
+  const Box3& grown = blend.grown_box(j);
+  for (int a = 0; a < 3; ++a)
+    if (!(grown.lo[a] < hi[a] && grown.hi[a] > lo[a])) return false;
+  return true;
+}
+
+std::optional<int> weighted_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
+                                        std::uint32_t j, const Vec3& lo, const Vec3& hi) {
+  if (!weighs_on_box(blend, j, lo, hi)) return std::nullopt;
+  const Box3& grown = blend.grown_box(j);
+  Vec3 clo, chi;  // the box cut to j's grown box
+  for (int a = 0; a < 3; ++a) {
+    clo[a] = std::max(lo[a], grown.lo[a]);
+    chi[a] = std::min(hi[a], grown.hi[a]);
+  }
+  return strict_sign_on_box(cells[j].surface, clo, chi);
+}
+
 BlendSign blend_sign_on_box(const Blend& blend, std::span<const LeafCell> cells, std::uint32_t k,
                             const Vec3& lo, const Vec3& hi) {
   int common = 0;
   bool any = false;
   // False when f may vanish on the box.
   auto visit = [&](std::uint32_t j) {
-    const Box3& grown = blend.grown_box(j);
-    Vec3 clo, chi;  // the box cut to j's grown box
-    for (int a = 0; a < 3; ++a) {
-      if (!(grown.lo[a] < hi[a] && grown.hi[a] > lo[a])) return true;  // no weight on the box
-      clo[a] = std::max(lo[a], grown.lo[a]);
-      chi[a] = std::min(hi[a], grown.hi[a]);
-    }
-    const int sign = strict_sign_on_box(cells[j].surface, clo, chi);
-    if (sign == 0 || (any && sign != common)) return false;
-    common = sign, any = true;
+    const std::optional<int> sign = weighted_sign_on_box(blend, cells, j, lo, hi);
+    if (!sign) return true;  // no weight on the box
+    if (*sign == 0 || (any && *sign != common)) return false;
+    common = *sign, any = true;
     return true;
   };
   if (!visit(k)) return BlendSign::MayVanish;

@@ -3,6 +3,7 @@
 // plugin's surface boxes (the BVH bounds of a cell's surface) and the polygonizer's skipped
 // blocks use them.
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "quadric_core/blend.hpp"
@@ -18,14 +19,21 @@ namespace quadrics::core {
 // terms). A feature cell's sheets' signs are combined as its F combines them.
 int strict_sign_on_box(const ClippedQuadric& cell, const Vec3& lo, const Vec3& hi);
 
+// Whether cell j's weight reaches into the box [lo, hi] (its grown box meets the box's inside).
+bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi);
+
+// Cell j's part of the blend on the box [lo, hi]: nothing when its weight does not reach the
+// box, else strict_sign_on_box on the box cut to j's grown box (where its weight lives).
+std::optional<int> weighted_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
+                                        std::uint32_t j, const Vec3& lo, const Vec3& hi);
+
 enum class BlendSign { MayVanish, Positive, Negative, Unweighted };
 
 // The blend f = sum w_j G_j / sum w_j (weights >= 0) on the box [lo, hi], from the cells among
 // k and its neighbours whose weight reaches the box: Positive or Negative when each of them
-// keeps that one strict sign on the box (each bounded on the box cut to its grown box, where
-// its weight lives), MayVanish otherwise, Unweighted when none reaches it. Every cell weighing
-// on a box inside k's box is among k and its neighbours. The root box's caps (f < 0 on a face
-// of the root, Blend::root_faces) are the caller's to add.
+// keeps that one strict sign on the box (weighted_sign_on_box), MayVanish otherwise, Unweighted
+// when none reaches it. Every cell weighing on a box inside k's box is among k and its neighbours.
+// The root box's caps (f < 0 on a face of the root, Blend::root_faces) are the caller's to add.
 BlendSign blend_sign_on_box(const Blend& blend, std::span<const LeafCell> cells, std::uint32_t k,
                             const Vec3& lo, const Vec3& hi);
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 namespace quadrics::mesh::detail {
@@ -58,10 +59,11 @@ std::optional<std::vector<std::array<std::uint32_t, 2>>> boundary_loop(
 }
 
 // Where the tangent planes (p_i, n_i) meet in the least-squares sense, keeping the `rank`
-// directions of largest eigenvalue (the others stay at the points' mean).
+// directions of largest eigenvalue (the others stay at the points' mean); `free_axis` receives
+// the direction of the smallest eigenvalue (along a crease, for rank 2).
 std::optional<Vec3> plane_meet(std::span<const std::uint32_t> vertices,
                                std::span<const Vec3> positions, std::span<const Vec3> normals,
-                               int rank) {
+                               int rank, Vec3& free_axis) {
   Vec3 mean = Vec3::Zero();
   for (const std::uint32_t v : vertices) mean += positions[v];
   mean /= double(vertices.size());
@@ -74,6 +76,7 @@ std::optional<Vec3> plane_meet(std::span<const std::uint32_t> vertices,
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(a);
   const Vec3 values = eigen.eigenvalues();  // ascending
+  free_axis = eigen.eigenvectors().col(0);
   if (values[3 - rank] < kRankFraction * values[2]) return std::nullopt;
   Vec3 x = mean;
   for (int i = 3 - rank; i < 3; ++i) {
@@ -81,6 +84,25 @@ std::optional<Vec3> plane_meet(std::span<const std::uint32_t> vertices,
     x += axis * (axis.dot(b) / values[i]);
   }
   return x;
+}
+
+// The point of the line x + s d inside the box nearest to x (s clamped to the line's part in
+// the box), or nothing when the line misses the box.
+std::optional<Vec3> line_in_box(const Vec3& x, const Vec3& d, const Box3& box) {
+  double lo = -std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0) {
+      if (!(x[a] >= box.lo[a] && x[a] <= box.hi[a])) return std::nullopt;
+      continue;
+    }
+    const double s0 = (box.lo[a] - x[a]) / d[a], s1 = (box.hi[a] - x[a]) / d[a];
+    lo = std::max(lo, std::min(s0, s1));
+    hi = std::min(hi, std::max(s0, s1));
+  }
+  if (!(lo <= hi)) return std::nullopt;
+  const Vec3 p = x + std::clamp(0.0, lo, hi) * d;
+  return Vec3{std::clamp(p[0], box.lo[0], box.hi[0]), std::clamp(p[1], box.lo[1], box.hi[1]),
+              std::clamp(p[2], box.lo[2], box.hi[2])};
 }
 
 Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c) { return (b - a).cross(c - a); }
@@ -107,9 +129,15 @@ std::optional<CreaseFan> crease_fan(std::span<const Triangle> patch,
   };
   Vec3 x = Vec3::Zero();
   bool found = false;
-  for (int rank = 3; rank >= 2 && !found; --rank)
-    if (const auto meet = plane_meet(vertices, positions, normals, rank); meet && in_cube(*meet))
-      x = *meet, found = true;
+  Vec3 free_axis = Vec3::Zero();
+  if (const auto corner = plane_meet(vertices, positions, normals, 3, free_axis);
+      corner && in_cube(*corner))
+    x = *corner, found = true;
+  // An edge's point: on the crease line, moved along it into the cube when the crease only
+  // clips the cube (the line's point nearest the vertices lies beyond it).
+  if (!found)
+    if (const auto line = plane_meet(vertices, positions, normals, 2, free_axis))
+      if (const auto on = line_in_box(*line, free_axis, cube)) x = *on, found = true;
   if (!found) return std::nullopt;
   for (const auto& [u, v] : *loop) {
     const Vec3 n = triangle_normal(x, positions[u], positions[v]);

@@ -6,7 +6,7 @@ seconds=${1:-30}
 top=$(cd "$(dirname "$0")/../.." && pwd)
 build="$top/build-fuzz"
 CXX=clang++ cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADRICS_FUZZ=ON \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DQUADRICS_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build" -j"$(nproc)" --target fuzz_ply fuzz_xyz fuzz_model fuzz_off fuzz_scene
 for f in fuzz_ply fuzz_xyz fuzz_model fuzz_off fuzz_scene; do

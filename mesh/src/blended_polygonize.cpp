@@ -38,6 +38,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #include <utility>
@@ -140,9 +141,11 @@ class BlockMesher {
   BlockMesh run() {
     sample();
     edges_.assign(std::size_t(m_[0]) * m_[1] * m_[2] * 7, kNone);
+    patches_.assign(std::size_t(m_[0] - 1) * (m_[1] - 1) * (m_[2] - 1), Patch{});
     for (int k = 0; k + 1 < m_[2]; ++k)
       for (int j = 0; j + 1 < m_[1]; ++j)
         for (int i = 0; i + 1 < m_[0]; ++i) cube(i, j, k);
+    if (crease_cos_ <= 1) sharpen();
     return std::move(out_);
   }
 
@@ -380,8 +383,10 @@ class BlockMesher {
       for (int t = 0; t < 4; ++t) ok = ok && !std::isnan(values_[corner[tet[t]]]);
       if (ok) tetrahedron(corner, tet);  // tetrahedra touching an undefined vertex: no surface
     }
-    if (crease_cos_ <= 1 && out_.triangles.size() - first >= 2 && near_feature(corner))
-      sharpen(i, j, k, first);
+    Patch& patch = patches_[cube_index(i, j, k)];
+    patch.first = first;
+    patch.count = out_.triangles.size() - first;
+    patch.near_feature = near_feature(corner);
   }
 
   // Some corner of the cube lies in a sharp-feature cell.
@@ -391,21 +396,80 @@ class BlockMesher {
     return false;
   }
 
-  // The cube's triangles (from `first` on) as a fan around its crease vertex, if it has one.
-  void sharpen(int i, int j, int k, std::size_t first) {
-    const int lo[3] = {i, j, k}, hi[3] = {i + 1, j + 1, k + 1};
-    const std::span<const Triangle> patch(out_.triangles.data() + first,
-                                          out_.triangles.size() - first);
-    const auto fan = crease_fan(patch, out_.positions, out_.normals,
-                                Box3(position(lo), position(hi)), crease_cos_);
-    if (!fan) return;
-    out_.triangles.resize(first);
-    const auto x = std::uint32_t(out_.positions.size());
-    out_.positions.push_back(fan->position);
-    out_.normals.push_back(fan->normal);
-    out_.keys.push_back(kNotShared);
-    out_.features.push_back(1);
-    for (const auto& [u, v] : fan->boundary) out_.triangles.push_back({x, u, v});
+  std::size_t cube_index(int i, int j, int k) const {
+    return (std::size_t(k) * (m_[1] - 1) + j) * (m_[0] - 1) + std::size_t(i);
+  }
+
+  // Each cube's patch near a feature cell as a fan around its crease vertex, when it has one
+  // (crease_fan), then the triangles rebuilt in cube order. A patch whose own normals do not
+  // spread (the crease only clips the cube, all its vertices on one sheet) is tried again with
+  // the planes of its neighbouring cubes' vertices too (within the block): the crease line then
+  // gets a vertex in every cube it crosses, so the chain of flipped edges along it has no gap.
+  void sharpen() {
+    std::vector<std::optional<CreaseFan>> fans(patches_.size());
+    std::vector<std::uint8_t> spread(patches_.size(), 0);
+    auto own = [&](const Patch& patch) {
+      return std::span<const Triangle>(out_.triangles.data() + patch.first, patch.count);
+    };
+    auto box = [&](int i, int j, int k) {
+      const int lo[3] = {i, j, k}, hi[3] = {i + 1, j + 1, k + 1};
+      return Box3(position(lo), position(hi));
+    };
+    for (int k = 0; k + 1 < m_[2]; ++k)
+      for (int j = 0; j + 1 < m_[1]; ++j)
+        for (int i = 0; i + 1 < m_[0]; ++i) {
+          const std::size_t c = cube_index(i, j, k);
+          const Patch& patch = patches_[c];
+          if (!patch.near_feature || patch.count < 2) continue;
+          spread[c] = patch_normals_spread(own(patch), out_.normals, crease_cos_);
+          if (spread[c])
+            fans[c] =
+                crease_fan(own(patch), {}, out_.positions, out_.normals, box(i, j, k), crease_cos_);
+        }
+    // Cubes beside a spread one, with their neighbours' planes.
+    std::vector<std::uint32_t> planes;
+    for (int k = 0; k + 1 < m_[2]; ++k)
+      for (int j = 0; j + 1 < m_[1]; ++j)
+        for (int i = 0; i + 1 < m_[0]; ++i) {
+          const std::size_t c = cube_index(i, j, k);
+          const Patch& patch = patches_[c];
+          if (!patch.near_feature || patch.count < 2 || fans[c]) continue;
+          planes.clear();
+          bool beside_spread = false;
+          for (int dk = -1; dk <= 1; ++dk)
+            for (int dj = -1; dj <= 1; ++dj)
+              for (int di = -1; di <= 1; ++di) {
+                const int n[3] = {i + di, j + dj, k + dk};
+                if ((di == 0 && dj == 0 && dk == 0) || n[0] < 0 || n[1] < 0 || n[2] < 0 ||
+                    n[0] + 1 >= m_[0] || n[1] + 1 >= m_[1] || n[2] + 1 >= m_[2])
+                  continue;
+                const std::size_t nc = cube_index(n[0], n[1], n[2]);
+                beside_spread = beside_spread || spread[nc];
+                const Patch& other = patches_[nc];
+                for (std::size_t t = other.first; t < other.first + other.count; ++t)
+                  for (const std::uint32_t v : out_.triangles[t]) planes.push_back(v);
+              }
+          if (beside_spread)
+            fans[c] = crease_fan(own(patch), planes, out_.positions, out_.normals, box(i, j, k),
+                                 crease_cos_);
+        }
+    std::vector<Triangle> triangles;
+    triangles.reserve(out_.triangles.size());
+    for (std::size_t c = 0; c < patches_.size(); ++c) {
+      const Patch& patch = patches_[c];
+      if (!fans[c]) {
+        triangles.insert(triangles.end(), out_.triangles.begin() + std::ptrdiff_t(patch.first),
+                         out_.triangles.begin() + std::ptrdiff_t(patch.first + patch.count));
+        continue;
+      }
+      const auto x = std::uint32_t(out_.positions.size());
+      out_.positions.push_back(fans[c]->position);
+      out_.normals.push_back(fans[c]->normal);
+      out_.keys.push_back(kNotShared);
+      out_.features.push_back(1);
+      for (const auto& [u, v] : fans[c]->boundary) triangles.push_back({x, u, v});
+    }
+    out_.triangles = std::move(triangles);
   }
 
   // As the per-leaf polygonizer's: winding from the orientation of the grid corners.
@@ -457,6 +521,11 @@ class BlockMesher {
   std::vector<std::uint32_t> owner_;
   std::vector<double> values_;
   std::vector<std::uint32_t> edges_;  // (lower vertex, direction - 1) -> local vertex
+  struct Patch {                      // a cube's triangles in out_.triangles
+    std::size_t first = 0, count = 0;
+    bool near_feature = false;
+  };
+  std::vector<Patch> patches_;  // per cube (cube_index)
   BlockMesh out_;
 };
 

@@ -109,17 +109,25 @@ Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c) { return (b - 
 
 }  // namespace
 
+bool patch_normals_spread(std::span<const Triangle> patch, std::span<const Vec3> normals,
+                          double cos_angle) {
+  return normals_spread(patch_vertices(patch), normals, cos_angle);
+}
+
 std::optional<CreaseFan> crease_fan(std::span<const Triangle> patch,
+                                    std::span<const std::uint32_t> more,
                                     std::span<const Vec3> positions, std::span<const Vec3> normals,
                                     const Box3& cube, double cos_angle) {
-  const std::vector<std::uint32_t> vertices = patch_vertices(patch);
+  std::vector<std::uint32_t> vertices = patch_vertices(patch);
+  const std::size_t own = vertices.size();
+  for (const std::uint32_t v : more)
+    if (std::find(vertices.begin(), vertices.end(), v) == vertices.end()) vertices.push_back(v);
   for (const std::uint32_t v : vertices)
     if (!(normals[v].squaredNorm() > 0.5)) return std::nullopt;  // no normal: no plane
   if (!normals_spread(vertices, normals, cos_angle)) return std::nullopt;
   auto loop = boundary_loop(patch);
   // A disk: V - E + F = 1, with E = (3F + boundary) / 2.
-  if (!loop || 2 * (vertices.size() + patch.size()) != 2 + 3 * patch.size() + loop->size())
-    return std::nullopt;
+  if (!loop || 2 * (own + patch.size()) != 2 + 3 * patch.size() + loop->size()) return std::nullopt;
   // A corner's point if the planes fix one inside the cube, else an edge's.
   const double slack = 1e-9 * cube.largest_extent();
   auto in_cube = [&](const Vec3& p) {

@@ -29,11 +29,17 @@ struct CreaseFan {
   std::vector<std::array<std::uint32_t, 2>> boundary;
 };
 
+// Whether the normals of the patch's vertices spread by more than acos(cos_angle).
+bool patch_normals_spread(std::span<const Triangle> patch, std::span<const Vec3> normals,
+                          double cos_angle);
+
 // The fan replacing one grid cube's patch (its triangles, indexing positions and unit
 // normals), or nothing when the normals spread by at most acos(cos_angle), the patch is not one
-// disk, the feature vertex falls outside `cube` or a fan triangle would face against its
-// boundary vertices' normals.
+// disk, no feature vertex lies in `cube` or a fan triangle would face against its boundary
+// vertices' normals. The tangent planes are those of the patch's vertices and of the `more`
+// vertices (the neighbouring cubes', for a cube the crease only clips).
 std::optional<CreaseFan> crease_fan(std::span<const Triangle> patch,
+                                    std::span<const std::uint32_t> more,
                                     std::span<const Vec3> positions, std::span<const Vec3> normals,
                                     const Box3& cube, double cos_angle);
 

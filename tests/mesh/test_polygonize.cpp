@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 
 #include "mesh/mesh_distance.hpp"
@@ -301,6 +303,60 @@ TEST(Polygonize, BlendedCreasesRunAlongTheCubesEdges) {
     EXPECT_EQ(one.crease, sharp.crease);
     EXPECT_EQ(one.triangles, sharp.triangles);
   }
+}
+
+// One cell over the unit cube holding the edge function max(n1.(p - c), n2.(p - c)) of two
+// planes through c = (0.5, 0.5, 0.5) whose crease runs obliquely through the grid: cubes that
+// the crease only clips need their vertex moved along it. Points of the crease more than a
+// few steps inside the root box, against the mesh: their mean distance in steps and the share
+// within 1e-3 step.
+struct CreaseError {
+  double mean = 0, exact = 0;
+};
+CreaseError oblique_crease_error(double crease_angle) {
+  const Vec3 n1 = Vec3(1, 0.5, 0.2).normalized(), n2 = Vec3(-0.3, 1, 0.4).normalized();
+  core::Model model = test::build_model(0, [](const Box3&) {
+    return test::ellipsoid({0.5, 0.5, 0.5}, {1, 1, 1});
+  });
+  core::ClippedQuadric& c = model.nodes[0].surface;
+  for (int s = 0; s < 2; ++s) {
+    const Vec3& n = s == 0 ? n1 : n2;
+    core::Quadric q;  // 2 b.x with b = n / 2: the plane n.x = 0 with a unit gradient
+    q.c[3] = 0.5 * n[0], q.c[6] = 0.5 * n[1], q.c[8] = 0.5 * n[2];
+    q.c[9] = -n.dot(c.frame.to_local(Vec3(0.5, 0.5, 0.5)));
+    c.sheet(s) = q;
+  }
+  c.sheet_count = 2;
+  c.outer = core::SheetOp::Max;
+  c.kind = core::CellKind::Edge;
+  model.nodes[0].point_count = 100;
+  mesh::PolygonizeOptions o;
+  o.resolution = 40;
+  o.crease_angle = crease_angle;
+  const io::TriangleMesh m = polygonize_model(model, std::nullopt, o);
+  EXPECT_TRUE(mesh::mesh_topology(m).watertight());
+  const mesh::MeshDistance to_mesh(m);
+  const Vec3 along = n1.cross(n2).normalized();
+  CreaseError e;
+  int points = 0;
+  for (int i = -100; i <= 100; ++i, ++points) {
+    const Vec3 p = Vec3(0.5, 0.5, 0.5) + along * (0.3 * i / 100);
+    const double steps = to_mesh.distance({p[0], p[1], p[2]}) * o.resolution;
+    e.mean += steps;
+    e.exact += steps < 1e-3;
+  }
+  e.mean /= points, e.exact /= points;
+  return e;
+}
+
+// Where the crease passes close to a grid edge (every few steps here) a gap of about a step
+// stays cut (README, known limitations); elsewhere the mesh follows it to rounding.
+TEST(Polygonize, BlendedObliqueCreaseIsMostlyAChainOfEdges) {
+  const CreaseError cut = oblique_crease_error(0), sharp = oblique_crease_error(30);
+  EXPECT_GT(cut.mean, 0.1);
+  EXPECT_LT(cut.exact, 0.05);
+  EXPECT_GT(sharp.exact, 0.6);
+  EXPECT_LT(sharp.mean, 0.4 * cut.mean);
 }
 
 TEST(Polygonize, TopologyCountsDefects) {

@@ -403,8 +403,10 @@ class BlockMesher {
   // Each cube's patch near a feature cell as a fan around its crease vertex, when it has one
   // (crease_fan), then the triangles rebuilt in cube order. A patch whose own normals do not
   // spread (the crease only clips the cube, all its vertices on one sheet) is tried again with
-  // the planes of its neighbouring cubes' vertices too (within the block): the crease line then
-  // gets a vertex in every cube it crosses, so the chain of flipped edges along it has no gap.
+  // the planes of its neighbouring cubes' vertices too (within the block), when one of them
+  // spreads: most cubes the crease line crosses then get a vertex on it and the chain of
+  // flipped edges along it has fewer gaps (an oblique crease passing close to a grid edge still
+  // keeps a cut of about a step there: README, known limitations).
   void sharpen() {
     std::vector<std::optional<CreaseFan>> fans(patches_.size());
     std::vector<std::uint8_t> spread(patches_.size(), 0);

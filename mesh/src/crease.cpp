@@ -58,33 +58,40 @@ std::optional<std::vector<std::array<std::uint32_t, 2>>> boundary_loop(
   return loop;
 }
 
-// Where the tangent planes (p_i, n_i) meet in the least-squares sense, keeping the `rank`
-// directions of largest eigenvalue (the others stay at the points' mean); `free_axis` receives
-// the direction of the smallest eigenvalue (along a crease, for rank 2).
-std::optional<Vec3> plane_meet(std::span<const std::uint32_t> vertices,
-                               std::span<const Vec3> positions, std::span<const Vec3> normals,
-                               int rank, Vec3& free_axis) {
-  Vec3 mean = Vec3::Zero();
-  for (const std::uint32_t v : vertices) mean += positions[v];
-  mean /= double(vertices.size());
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Vec3 b = Vec3::Zero();
-  for (const std::uint32_t v : vertices) {
-    const Vec3& n = normals[v];
-    a += n * n.transpose();
-    b += n * n.dot(positions[v] - mean);
+// The tangent planes (p_i, n_i) of a set of vertices, decomposed once: where they meet in the
+// least-squares sense keeping the `rank` directions of largest eigenvalue (the others stay at
+// the points' mean), and the direction of the smallest (along a crease, for rank 2).
+class TangentPlanes {
+ public:
+  TangentPlanes(std::span<const std::uint32_t> vertices, std::span<const Vec3> positions,
+                std::span<const Vec3> normals) {
+    for (const std::uint32_t v : vertices) mean_ += positions[v];
+    mean_ /= double(vertices.size());
+    Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+    for (const std::uint32_t v : vertices) {
+      const Vec3& n = normals[v];
+      a += n * n.transpose();
+      b_ += n * n.dot(positions[v] - mean_);
+    }
+    eigen_.compute(a);
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(a);
-  const Vec3 values = eigen.eigenvalues();  // ascending
-  free_axis = eigen.eigenvectors().col(0);
-  if (values[3 - rank] < kRankFraction * values[2]) return std::nullopt;
-  Vec3 x = mean;
-  for (int i = 3 - rank; i < 3; ++i) {
-    const Vec3 axis = eigen.eigenvectors().col(i);
-    x += axis * (axis.dot(b) / values[i]);
+
+  std::optional<Vec3> meet(int rank) const {
+    const Vec3 values = eigen_.eigenvalues();  // ascending
+    if (values[3 - rank] < kRankFraction * values[2]) return std::nullopt;
+    Vec3 x = mean_;
+    for (int i = 3 - rank; i < 3; ++i) {
+      const Vec3 axis = eigen_.eigenvectors().col(i);
+      x += axis * (axis.dot(b_) / values[i]);
+    }
+    return x;
   }
-  return x;
-}
+  Vec3 free_axis() const { return eigen_.eigenvectors().col(0); }
+
+ private:
+  Vec3 mean_ = Vec3::Zero(), b_ = Vec3::Zero();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen_;
+};
 
 // The point of the line x + s d inside the box nearest to x (s clamped to the line's part in
 // the box), or nothing when the line misses the box.
@@ -135,17 +142,15 @@ std::optional<CreaseFan> crease_fan(std::span<const Triangle> patch,
       if (!(p[a] >= cube.lo[a] - slack && p[a] <= cube.hi[a] + slack)) return false;
     return true;
   };
+  const TangentPlanes planes(vertices, positions, normals);
   Vec3 x = Vec3::Zero();
   bool found = false;
-  Vec3 free_axis = Vec3::Zero();
-  if (const auto corner = plane_meet(vertices, positions, normals, 3, free_axis);
-      corner && in_cube(*corner))
-    x = *corner, found = true;
+  if (const auto corner = planes.meet(3); corner && in_cube(*corner)) x = *corner, found = true;
   // An edge's point: on the crease line, moved along it into the cube when the crease only
   // clips the cube (the line's point nearest the vertices lies beyond it).
   if (!found)
-    if (const auto line = plane_meet(vertices, positions, normals, 2, free_axis))
-      if (const auto on = line_in_box(*line, free_axis, cube)) x = *on, found = true;
+    if (const auto line = planes.meet(2))
+      if (const auto on = line_in_box(*line, planes.free_axis(), cube)) x = *on, found = true;
   if (!found) return std::nullopt;
   for (const auto& [u, v] : *loop) {
     const Vec3 n = triangle_normal(x, positions[u], positions[v]);

@@ -1,5 +1,6 @@
 #include "quadric_core/blend.hpp"
 
+#include "quadric_core/box_grid.hpp"
 #include "quadric_core/face_contacts.hpp"
 
 #include <algorithm>
@@ -264,11 +265,6 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
   for (std::size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a)
       margin[i][a] = {margin_fraction * box(i).extent(a), margin_fraction * box(i).extent(a)};
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return box(a).lo[0] < box(b).lo[0] || (box(a).lo[0] == box(b).lo[0] && a < b);
-  });
   // lo_cell's hi face is hi_cell's lo face. A filler narrows only fillers' margins: the fitted
   // cells blend among themselves as if the empty leaves were not there.
   for_each_face_contact(n, box, [&](std::uint32_t lo_cell, std::uint32_t hi_cell, int a) {
@@ -288,14 +284,12 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
       if (box(i).lo[a] <= root.lo[a]) root_faces_[i] |= std::uint8_t(1u << (2 * a));
       if (box(i).hi[a] >= root.hi[a]) root_faces_[i] |= std::uint8_t(1u << (2 * a + 1));
     }
-  double max_margin = 0;
   for (std::size_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
       grown_[i].lo[a] = box(i).lo[a] - margin[i][a][0];
       grown_[i].hi[a] = box(i).hi[a] + margin[i][a][1];
       inner_[i].lo[a] = box(i).lo[a] + margin[i][a][0];
       inner_[i].hi[a] = box(i).hi[a] - margin[i][a][1];
-      max_margin = std::max({max_margin, margin[i][a][0], margin[i][a][1]});
     }
   }
   // Neighbours: j weighs on k's points when j's grown box meets k's box (open).
@@ -305,14 +299,13 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
     return true;
   };
   std::vector<std::vector<std::uint32_t>> lists(n);
-  for (std::size_t s = 0; s < n; ++s) {
-    const std::uint32_t i = order[s];
-    const double reach = box(i).hi[0] + max_margin;
-    for (std::size_t t = s + 1; t < n && box(order[t]).lo[0] < reach; ++t) {
-      const std::uint32_t j = order[t];
-      if (weighs_on(j, i)) lists[i].push_back(j);
-      if (weighs_on(i, j)) lists[j].push_back(i);
-    }
+  {
+    const BoxGrid grown_grid(n, [&](std::size_t i) -> const Box3& { return grown_[i]; });
+    std::vector<std::uint32_t> seen;
+    for (std::size_t k = 0; k < n; ++k)
+      grown_grid.for_each_candidate(box(k), seen, std::uint32_t(k + 1), [&](std::uint32_t j) {
+        if (j != k && weighs_on(j, std::uint32_t(k))) lists[k].push_back(j);
+      });
   }
   for (std::size_t k = 0; k < n; ++k) {
     std::sort(lists[k].begin(), lists[k].end());  // a fixed summation order

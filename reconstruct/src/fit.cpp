@@ -12,6 +12,16 @@ using Eigen::Vector3d;
 // Minimum-norm least-squares solution of the symmetric positive semi-definite system A x = b:
 // eigen-directions with eigenvalues below a relative tolerance are dropped, so rank-deficient
 // systems (degenerate point sets) give finite, well-defined coefficients instead of NaN.
+// A's lower triangle += weight x x^T. Written out: Eigen's rankUpdate on these fixed sizes took
+// most of the normal equations' time (a tenth of a fine reconstruction).
+template <int N, class Vector>
+void add_outer_lower(Eigen::Matrix<double, N, N>& A, const Vector& x, double weight) {
+  for (int i = 0; i < N; ++i) {
+    const double wx = weight * x[i];
+    for (int j = 0; j <= i; ++j) A(i, j) += wx * x[j];
+  }
+}
+
 template <int N>
 Eigen::Matrix<double, N, 1> solve_pseudo_inverse(const Eigen::Matrix<double, N, N>& A,
                                                  const Eigen::Matrix<double, N, 1>& b) {
@@ -150,7 +160,7 @@ HeightField fit_height_field(const FitSample& sample, const Vec3& center, const 
     const Vector3d d = (sample.points[i] - c) * inv_scale;
     const double pu = d.dot(u), pv = d.dot(v), pw = d.dot(w);
     const Vector6d basis{pu * pu, pu * pv, pv * pv, pu, pv, 1.0};
-    A.selfadjointView<Eigen::Lower>().rankUpdate(basis, weight);
+    add_outer_lower<6>(A, basis, weight);
     b += weight * pw * basis;
   }
   A = A.selfadjointView<Eigen::Lower>();
@@ -239,9 +249,8 @@ std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, c
     Eigen::Matrix3d cross;
     cross << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
     const Eigen::Matrix<double, 3, 10> tangential = cross * J;
-    auto update = A.selfadjointView<Eigen::Lower>();
-    update.rankUpdate(basis(x), weight);
-    for (int k = 0; k < 3; ++k) update.rankUpdate(tangential.row(k).transpose(), weight);
+    add_outer_lower<10>(A, basis(x), weight);
+    for (int k = 0; k < 3; ++k) add_outer_lower<10>(A, tangential.row(k), weight);
     normal_derivative += weight * (J.transpose() * n);
     weight_sum += weight;
   }

@@ -44,12 +44,13 @@ void print_stats(const ReconstructArgs& args, const reconstruction::ReconstructS
       "points %zu, depth reached %zu (max %u), nodes %zu, empty leaves %zu, leaves at max depth "
       "over the error %zu, leaves of under 8 points at the point spacing over the error %zu, fits "
       "rejected for a surface "
-      "away from the points %zu, estimated noise %.3g of the diagonal, leaves stopped at the "
+      "away from the points %zu, %s noise %.3g of the diagonal, leaves stopped at the "
       "noise floor %zu, max leaf error %.3g of the diagonal, peak memory %.1f MB, total with "
       "I/O %.2f s\n",
       s.points, s.depth_reached, args.options.max_depth, s.nodes, s.empty_leaves,
-      s.leaves_at_max_depth, s.leaves_few_points, s.rejected_fits, s.noise, s.noise_floor_leaves,
-      s.max_leaf_error, double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
+      s.leaves_at_max_depth, s.leaves_few_points, s.rejected_fits,
+      args.options.noise ? "given" : "estimated", s.noise, s.noise_floor_leaves, s.max_leaf_error,
+      double(s.peak_memory_bytes) / (1024.0 * 1024.0), total_seconds);
 }
 
 // Options are validated before the cloud is read, so a bad option costs no loading. --threads
@@ -136,6 +137,11 @@ void add_reconstruct_command(CLI::App& app) {
   sub->add_flag_callback(
       "--no-sharp", [args] { args->options.sharp_angle = 0; },
       "No sharp features (the same as --sharp-angle 0)");
+  sub->add_option("--noise", args->options.noise,
+                  "The cloud's noise, as a fraction of the diagonal, for the noise floor (a "
+                  "node whose points sit within it of the fit stops splitting): estimated from "
+                  "the cloud when not given; 0 turns the floor off")
+      ->check(non_negative_number());
   const std::map<std::string, core::WeightKernel> kernels{
       {"bspline", core::WeightKernel::BSpline},
       {"gaussian", core::WeightKernel::Gaussian},

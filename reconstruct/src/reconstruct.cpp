@@ -323,12 +323,13 @@ class TreeBuilder {
     std::vector<std::uint32_t> ids;
     std::vector<float> distances;
     pyramid_.index(level).nearest(q, kAuxNeighbours, ids, distances);
-    std::vector<Vec3> points, normals;
-    for (const std::uint32_t i : ids) {
-      points.push_back(source.point(i));
-      normals.push_back(source.normal(i));
+    std::array<Vec3, kAuxNeighbours> points, normals;  // no allocation: called per probe
+    const std::size_t count = std::min(ids.size(), points.size());
+    for (std::size_t l = 0; l < count; ++l) {
+      points[l] = source.point(ids[l]);
+      normals[l] = source.normal(ids[l]);
     }
-    return make_aux_point(q, points, normals);
+    return make_aux_point(q, std::span(points).first(count), std::span(normals).first(count));
   }
 
   // With `bivariate_only`, the bivariate fit even where the normals fold. `keep`: where the
@@ -625,6 +626,8 @@ void validate(const core::ReconstructOptions& options) {
   if (std::uint32_t(options.split) > 1) fail("unknown split rule");
   if (!(options.sharp_angle >= 0 && options.sharp_angle < 90))
     fail("--sharp-angle must be in [0, 90) degrees (0: no sharp features)");
+  if (options.noise && !(*options.noise >= 0 && std::isfinite(*options.noise)))
+    fail("--noise must be a finite fraction >= 0 of the bounding-box diagonal (0: no floor)");
 }
 
 core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& options,
@@ -660,7 +663,9 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   const int noise_level =
       pyramid.levels() > 1 && pyramid.cloud(1).size() >= kNoiseLevelMinPoints ? 1 : 0;
   if (noise_level == 0) pyramid.build_base_index();
-  const double noise = estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
+  const double noise = options.noise
+                           ? *options.noise * model.diagonal
+                           : estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);

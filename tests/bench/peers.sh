@@ -9,7 +9,8 @@
 #            the cloud's axis-aligned bounding box grown by 1% of its diagonal on every side
 #            (triangles with a vertex outside go); the accuracy and face counts are of the cropped
 #            mesh (the uncropped face count is in the run's log). No density trimming.
-#   quadrics reconstruct --error 0.001, 0.0003, 0.0001: "reconstruct s" and "peak MB" are the
+#   quadrics reconstruct --error 0.001, 0.0003, 0.0001, and on the clean clouds the fine setting
+#            --error 4e-5 --noise 0 --alpha 0.5 (README): "reconstruct s" and "peak MB" are the
 #            process's wall time and max RSS (/usr/bin/time; reading the cloud and writing the
 #            .qsm included); then quadrics mesh --resolution 512, timed separately ("mesh s").
 # Both use all cores (Open3D's n_threads -1, quadrics' --threads 0). Poisson runs with
@@ -34,9 +35,11 @@ py=/usr/bin/python3
 helper=tests/bench/peers.py
 out=out/peers
 if [ "$quick" = --quick ]; then
-  points=100000 depths=(6 7 8) errors=(0.003 0.001)
+  points=100000 depths=(6 7 8) errors=(0.003 0.001) fine=
 else
-  points=1000000 depths=(8 9 10) errors=(0.001 0.0003 0.0001)
+  # fine: a clean cloud refined past what the noise estimate calls noise, with smaller
+  # supports (README, "Against screened Poisson").
+  points=1000000 depths=(8 9 10) errors=(0.001 0.0003 0.0001) fine="4e-5 --noise 0 --alpha 0.5"
 fi
 
 install_python_packages() {  # Debian's Open3D and matplotlib for /usr/bin/python3
@@ -94,16 +97,20 @@ run_poisson() {  # cloud-label cloud.ply truth depth run
     "$(field "$5.txt" poisson seconds)" "$(tail -n 1 "$5-time.txt")" "$acc" \
     "$(field "$5.txt" faces)" >> "$rows"
 }
-run_quadrics() {  # cloud-label cloud.ply truth error run
-  local acc seconds peak
+run_quadrics() {  # cloud-label cloud.ply truth setting run: setting "ERROR[ OPTION VALUE ...]"
+  local acc seconds peak error extra label
+  read -r error extra <<< "$4"
+  label="error $error${extra:+, ${extra//--/}}"
+  # shellcheck disable=SC2086  # the extra options split into words on purpose
   /usr/bin/time -f '%e %M' -o "$5-time.txt" \
-    "$q" reconstruct "$2" -o "$5.qsm" --error "$4" --no-progress > "$5.txt" 2>&1 || return
+    "$q" reconstruct "$2" -o "$5.qsm" --error "$error" $extra --no-progress > "$5.txt" 2>&1 \
+    || return
   /usr/bin/time -f %e -o "$5-mesh-time.txt" \
     "$q" mesh "$5.qsm" -o "$5.ply" --resolution 512 > "$5-mesh.txt" 2>&1 || return
   "$q" info "$5.qsm" > "$5-info.txt" || return
   acc=$(accuracy "$5.ply" "$3" "$5") || return
   read -r seconds peak < <(tail -n 1 "$5-time.txt")
-  printf '%s\tquadrics\terror %s\t%s\t%s\t%s\t%s\t-\t%s\t%s\n' "$1" "$4" "$seconds" \
+  printf '%s\tquadrics\t%s\t%s\t%s\t%s\t%s\t-\t%s\t%s\n' "$1" "$label" "$seconds" \
     "$(tail -n 1 "$5-mesh-time.txt")" "$peak" "$acc" "$(field "$5-info.txt" functions)" \
     "$(stat -c %s "$5.qsm")" >> "$rows"
 }
@@ -124,10 +131,13 @@ for m in bunny00 armadillo; do
       run_poisson "$cloud" "$ply" "$truth" "$d" "$out/$name-poisson-d$d" \
         || failed_row "$cloud" poisson "depth $d" "$out/$name-poisson-d$d"
     done
-    for e in "${errors[@]}"; do
+    settings=("${errors[@]}")
+    [ "$noise" != 0 ] || [ -z "$fine" ] || settings+=("$fine")
+    for e in "${settings[@]}"; do
       echo "peers: $cloud, quadrics error $e" >&2
-      run_quadrics "$cloud" "$ply" "$truth" "$e" "$out/$name-quadrics-e$e" \
-        || failed_row "$cloud" quadrics "error $e" "$out/$name-quadrics-e$e"
+      run=$out/$name-quadrics-e${e// /}
+      run_quadrics "$cloud" "$ply" "$truth" "$e" "$run" \
+        || failed_row "$cloud" quadrics "error $e" "$run"
     done
   done
 done

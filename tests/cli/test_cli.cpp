@@ -815,6 +815,24 @@ TEST_F(Reconstruct, SharpFeaturesOnACube) {
         << bad;
 }
 
+// --noise: the floor's level replaces the estimate (--stats prints it); 0 turns it off; a
+// negative or non-finite value is refused.
+TEST_F(Reconstruct, NoiseOption) {
+  const std::string cloud = bunny_cloud();
+  const Outcome given = run(
+      {"reconstruct", cloud, "-o", path("n.qsm"), "--noise", "0.002", "--stats", "--no-progress"});
+  ASSERT_TRUE(Succeeded(given));
+  EXPECT_TRUE(contains(given.out, "given noise 0.002 of the diagonal")) << given;
+  const Outcome off =
+      run({"reconstruct", cloud, "-o", path("n.qsm"), "--noise", "0", "--stats", "--no-progress"});
+  ASSERT_TRUE(Succeeded(off));
+  EXPECT_TRUE(contains(off.out, "leaves stopped at the noise floor 0,")) << off;
+  for (const char* bad : {"-0.1", "nan", "inf"})
+    EXPECT_TRUE(
+        FailedNaming(run({"reconstruct", cloud, "-o", path("x.qsm"), "--noise", bad}), "--noise"))
+        << bad;
+}
+
 TEST_F(Reconstruct, IsByteIdenticalForOneAndTwoThreads) {
   const std::string cloud = bunny_cloud();
   for (const char* threads : {"1", "2"})

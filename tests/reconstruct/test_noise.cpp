@@ -51,6 +51,35 @@ TEST(Noise, NoisyCloudStopsAtItsNoiseNotAtTheDepthLimit) {
   EXPECT_LT(stats.depth_reached, options.max_depth);
 }
 
+// options.noise replaces the estimate: 0 turns the floor off (the cloud refines on, past the
+// noise), a given level is the one the floor uses and --stats reports.
+TEST(Noise, GivenNoiseReplacesTheEstimate) {
+  const io::PointCloud cloud = noisy_torus(60000, 0.0013, 5);
+  core::ReconstructOptions options;
+  options.error = 0.0003;
+  options.max_depth = 16;  // keeps the floorless run short
+  reconstruction::ReconstructStats estimated, off, given;
+  reconstruction::reconstruct(cloud, options, &estimated);
+  options.noise = 0.0;
+  reconstruction::reconstruct(cloud, options, &off);
+  options.noise = 0.002;
+  reconstruction::reconstruct(cloud, options, &given);
+  EXPECT_GT(estimated.noise_floor_leaves, estimated.leaves / 2);
+  EXPECT_EQ(off.noise, 0.0);
+  EXPECT_EQ(off.noise_floor_leaves, 0u);
+  // Without the floor the max error drives refinement to the (here shallow) depth limit.
+  EXPECT_GT(off.leaves, estimated.leaves * 5 / 4);
+  EXPECT_GT(off.leaves_at_max_depth, off.leaves / 4)
+      << off.leaves_at_max_depth << " of " << off.leaves << "; with the floor "
+      << estimated.leaves_at_max_depth << " of " << estimated.leaves;
+  EXPECT_LT(estimated.leaves_at_max_depth, estimated.leaves / 20)
+      << off.leaves_at_max_depth << " of " << off.leaves << "; with the floor "
+      << estimated.leaves_at_max_depth << " of " << estimated.leaves;
+  EXPECT_NEAR(given.noise, 0.002, 1e-12);
+  EXPECT_GT(given.noise_floor_leaves, estimated.leaves / 2);
+  EXPECT_LE(given.leaves, estimated.leaves);  // a higher floor stops sooner
+}
+
 TEST(Noise, CleanCloudIsNotStoppedByTheFloor) {
   core::ReconstructOptions options;
   options.error = 0.0005;

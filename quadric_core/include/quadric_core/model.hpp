@@ -1,11 +1,10 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <optional>
 
 #include "quadric_core/clipped_quadric.hpp"
 #include "quadric_core/model_transform.hpp"
@@ -29,6 +28,11 @@ struct ReconstructOptions {
   // Degrees: normals of a support more than this apart, in tight groups, make an edge or corner
   // function (reconstruct/features.hpp); 0 turns sharp features off. Not stored in the .qsm.
   double sharp_angle = 30;
+  // The noise floor's level (reconstruct.cpp: a node whose points sit at the noise stops
+  // splitting), as a fraction of the diagonal: unset, it is estimated from the cloud; 0 turns
+  // the floor off (a clean scan fitted below its fine detail, which the estimate takes for
+  // noise). Not stored in the .qsm.
+  std::optional<double> noise;
   WeightKernel kernel = WeightKernel::BSpline;
   SplitRule split = SplitRule::Median;
 };

@@ -23,7 +23,7 @@ struct ReconstructStats {
   std::size_t rejected_fits = 0;
   // Leaves over the error with nothing but noise left to fit (the noise floor, README).
   std::size_t noise_floor_leaves = 0;
-  double noise = 0;  // the cloud's estimated noise (estimate_noise), a fraction of the diagonal
+  double noise = 0;  // the floor's noise level (estimate_noise, or options.noise), of the diagonal
   std::size_t depth_reached = 0;
   double max_leaf_error = 0;  // largest leaf error, as a fraction of the diagonal
   double seconds = 0;

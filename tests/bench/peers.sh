@@ -9,10 +9,11 @@
 #            the cloud's axis-aligned bounding box grown by 1% of its diagonal on every side
 #            (triangles with a vertex outside go); the accuracy and face counts are of the cropped
 #            mesh (the uncropped face count is in the run's log). No density trimming.
-#   quadrics reconstruct --error 0.001, 0.0003, 0.0001, and on the clean clouds the fine setting
-#            --error 4e-5 --noise 0 --alpha 0.5 (README): "reconstruct s" and "peak MB" are the
-#            process's wall time and max RSS (/usr/bin/time; reading the cloud and writing the
-#            .qsm included); then quadrics mesh --resolution 512, timed separately ("mesh s").
+#   quadrics reconstruct --error 0.001, 0.0003, 0.0001, and on the clean clouds the fine settings
+#            --error 4e-5 and 2e-5 with --noise 0 --alpha 0.5 (README): "reconstruct s" and
+#            "peak MB" are the process's wall time and max RSS (/usr/bin/time; reading the cloud
+#            and writing the .qsm included); then quadrics mesh --resolution 512, timed
+#            separately ("mesh s").
 # Both use all cores (Open3D's n_threads -1, quadrics' --threads 0). Poisson runs with
 # OMP_WAIT_POLICY=passive: with another process on the cores, OpenMP's spinning waits made it up
 # to 10x slower (100k points, depth 8, 2 cores: 72 s, against 6 s single-threaded or passive).
@@ -35,11 +36,12 @@ py=/usr/bin/python3
 helper=tests/bench/peers.py
 out=out/peers
 if [ "$quick" = --quick ]; then
-  points=100000 depths=(6 7 8) errors=(0.003 0.001) fine=
+  points=100000 depths=(6 7 8) errors=(0.003 0.001) fine=()
 else
   # fine: a clean cloud refined past what the noise estimate calls noise, with smaller
   # supports (README, "Against screened Poisson").
-  points=1000000 depths=(8 9 10) errors=(0.001 0.0003 0.0001) fine="4e-5 --noise 0 --alpha 0.5"
+  points=1000000 depths=(8 9 10) errors=(0.001 0.0003 0.0001)
+  fine=("4e-5 --noise 0 --alpha 0.5" "2e-5 --noise 0 --alpha 0.5")
 fi
 
 install_python_packages() {  # Debian's Open3D and matplotlib for /usr/bin/python3
@@ -132,7 +134,7 @@ for m in bunny00 armadillo; do
         || failed_row "$cloud" poisson "depth $d" "$out/$name-poisson-d$d"
     done
     settings=("${errors[@]}")
-    [ "$noise" != 0 ] || [ -z "$fine" ] || settings+=("$fine")
+    [ "$noise" != 0 ] || settings+=("${fine[@]}")
     for e in "${settings[@]}"; do
       echo "peers: $cloud, quadrics error $e" >&2
       run=$out/$name-quadrics-e${e// /}

@@ -34,9 +34,15 @@
 namespace quadrics::reconstruction {
 namespace {
 
-// A fit uses about this many support points (between kFitTarget/2 and 2 kFitTarget):
-// coarse cells take their support from a subsample level of the pyramid.
-constexpr std::size_t kFitTarget = 1024;
+// A fit uses about this many support points (between target/2 and 2 target): coarse cells
+// take their support from a subsample level of the pyramid. A noisy cloud's fits average its
+// noise over kNoisyFitTarget; a clean cloud's gain nothing from so many (bunny 1M, defaults: the
+// same Chamfer, 6.5e-5, in 2/3 of the time with 512), so they take kCleanFitTarget.
+constexpr std::size_t kCleanFitTarget = 512;
+constexpr std::size_t kNoisyFitTarget = 1024;
+// Noisy: the noise floor's level above this fraction of --error (the clean bunny's facets read
+// 0.13 of the default error, 0.1 % noise 3.3).
+constexpr double kNoisyFraction = 0.5;
 // Nodes holding more points than this recurse into their children as parallel tasks.
 constexpr std::size_t kParallelGrain = 256;
 // Nodes with more points than this measure their error in parallel.
@@ -179,6 +185,13 @@ class Frontier {
   std::vector<Deferred> nodes_;
 };
 
+// The levels of `pyramid` holding at least `target` points (level 0 always counts).
+int usable_levels(const SupportPyramid& pyramid, std::size_t target) {
+  int levels = 1;
+  while (levels < pyramid.levels() && pyramid.cloud(levels).size() >= target) ++levels;
+  return levels;
+}
+
 class TreeBuilder {
  public:
   TreeBuilder(const io::PointCloud& cloud, const SupportPyramid& pyramid,
@@ -189,6 +202,8 @@ class TreeBuilder {
         options_(options),
         eps_(eps),
         noise_(noise),
+        fit_target_(noise > kNoisyFraction * eps ? kNoisyFitTarget : kCleanFitTarget),
+        levels_(usable_levels(pyramid, fit_target_)),
         progress_(progress) {}
 
   // `expected_support`: the parent's full-support size, a guess for this cell's. With a
@@ -257,7 +272,7 @@ class TreeBuilder {
   }
 
  private:
-  // The cell's support from the pyramid level that gives between kFitTarget/2 and 2 kFitTarget
+  // The cell's support from the pyramid level that gives between fit_target_/2 and 2 fit_target_
   // points (level 0 below that), weighted by the kernel around the cell center. `expected` is
   // a guess of the full support's size (from the parent's) to start at the right level; it is
   // updated to this cell's measured full-support estimate for the children. Returns the level
@@ -272,15 +287,15 @@ class TreeBuilder {
     int level = 0;
     // The support holds at least the cell's points (they lie within diagonal/2 of the center).
     double guess = std::max(expected, double(cell_points));
-    for (; level + 1 < pyramid_.levels() && guess > 2.0 * kFitTarget; guess /= 4) ++level;
+    for (; level + 1 < levels_ && guess > 2.0 * double(fit_target_); guess /= 4) ++level;
     if (level == 0 && !allow_base) return std::nullopt;
     std::vector<std::uint32_t> ids;
     int direction = 0;  // moves between levels go one way only, so the loop ends
     for (int attempt = 0; attempt < 64; ++attempt) {
       pyramid_.index(level).within_radius(center, radius, ids);
-      if (ids.size() > 2 * kFitTarget && level + 1 < pyramid_.levels() && direction >= 0) {
+      if (ids.size() > 2 * fit_target_ && level + 1 < levels_ && direction >= 0) {
         ++level, direction = 1;
-      } else if (ids.size() < kFitTarget / 2 && level > 0 && direction <= 0) {
+      } else if (ids.size() < fit_target_ / 2 && level > 0 && direction <= 0) {
         if (level == 1 && !allow_base) return std::nullopt;
         --level, direction = -1;
       } else if (level == 0 && ids.size() < options_.min_points && radius < kCoverAllRadius) {
@@ -554,7 +569,9 @@ class TreeBuilder {
   const SupportPyramid& pyramid_;
   const core::ReconstructOptions& options_;
   double eps_;
-  double noise_;  // estimate_noise of the cloud
+  double noise_;            // estimate_noise of the cloud
+  std::size_t fit_target_;  // support points a fit aims at
+  int levels_;              // the pyramid's levels of at least fit_target_ points
   util::ProgressBar& progress_;
   mutable std::atomic<std::size_t> rejected_{0};
 
@@ -656,7 +673,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   sort_spatially(cloud);
   const double eps = options.error * model.diagonal;
 
-  SupportPyramid pyramid(cloud, kFitTarget);
+  SupportPyramid pyramid(cloud, std::min(kCleanFitTarget, kNoisyFitTarget));
   // The noise, from the first subsample level when it is dense enough that 64 neighbours stay
   // local (level 0's index is built alongside phase 1); a smaller cloud builds level 0's index
   // now, cheaply, and uses it.

@@ -234,6 +234,29 @@ struct PointIndex::Impl {
   }
 };
 
+namespace {
+// Ascending, by bytes (least significant first), skipping bytes every index shares: a support
+// of a thousand indices sorts several times faster than by comparisons, which took a tenth of
+// a reconstruction.
+void sort_indices(std::vector<std::uint32_t>& ids) {
+  if (ids.size() < 64) {
+    std::sort(ids.begin(), ids.end());
+    return;
+  }
+  std::uint32_t all_or = 0, all_and = ~0u;
+  for (const std::uint32_t i : ids) all_or |= i, all_and &= i;
+  std::vector<std::uint32_t> scratch(ids.size());
+  for (int shift = 0; shift < 32; shift += 8) {
+    if ((((all_or ^ all_and) >> shift) & 0xff) == 0) continue;  // one value of this byte
+    std::size_t start[257] = {};
+    for (const std::uint32_t i : ids) ++start[((i >> shift) & 0xff) + 1];
+    for (int b = 0; b < 256; ++b) start[b + 1] += start[b];
+    for (const std::uint32_t i : ids) scratch[start[(i >> shift) & 0xff]++] = i;
+    ids.swap(scratch);
+  }
+}
+}  // namespace
+
 PointIndex::PointIndex(const io::PointCloud& cloud) {
   if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
     quadrics::fail("point index", "" + std::to_string(cloud.size()) +
@@ -259,7 +282,7 @@ void PointIndex::within_radius(const Vec3& center, double radius,
   const auto query = to_float(center);
   RadiusResult result(static_cast<float>(radius * radius), impl_->points.original.data(), out);
   impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
-  std::sort(out.begin(), out.end());
+  sort_indices(out);
 }
 
 void PointIndex::nearest(const Vec3& center, std::size_t k, std::vector<std::uint32_t>& indices,

@@ -569,7 +569,7 @@ class TreeBuilder {
   const SupportPyramid& pyramid_;
   const core::ReconstructOptions& options_;
   double eps_;
-  double noise_;            // estimate_noise of the cloud
+  double noise_;            // the noise floor's level: estimate_noise, or options.noise
   std::size_t fit_target_;  // support points a fit aims at
   int levels_;              // the pyramid's levels of at least fit_target_ points
   util::ProgressBar& progress_;

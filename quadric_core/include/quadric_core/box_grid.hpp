@@ -2,7 +2,7 @@
 // Which of many boxes may meet a query box: a uniform grid of buckets over their bounds, each
 // box listed in every bucket its closed extent reaches. The cells of a fine model number in the
 // hundreds of thousands; a sweep along one axis compared each with every box of its slab
-// (minutes for 280k cells), the grid with the few that share its buckets.
+// (minutes for 174k cells), the grid with the few that share its buckets.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

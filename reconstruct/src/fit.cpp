@@ -9,9 +9,6 @@ namespace {
 
 using Eigen::Vector3d;
 
-// Minimum-norm least-squares solution of the symmetric positive semi-definite system A x = b:
-// eigen-directions with eigenvalues below a relative tolerance are dropped, so rank-deficient
-// systems (degenerate point sets) give finite, well-defined coefficients instead of NaN.
 // A's lower triangle += weight x x^T. Written out: Eigen's rankUpdate on these fixed sizes took
 // most of the normal equations' time (a tenth of a fine reconstruction).
 template <int N, class Vector>
@@ -22,6 +19,9 @@ void add_outer_lower(Eigen::Matrix<double, N, N>& A, const Vector& x, double wei
   }
 }
 
+// Minimum-norm least-squares solution of the symmetric positive semi-definite system A x = b:
+// eigen-directions with eigenvalues below a relative tolerance are dropped, so rank-deficient
+// systems (degenerate point sets) give finite, well-defined coefficients instead of NaN.
 template <int N>
 Eigen::Matrix<double, N, 1> solve_pseudo_inverse(const Eigen::Matrix<double, N, N>& A,
                                                  const Eigen::Matrix<double, N, 1>& b) {

@@ -141,7 +141,7 @@ class BlockMesher {
   BlockMesh run() {
     sample();
     edges_.assign(std::size_t(m_[0]) * m_[1] * m_[2] * 7, kNone);
-    patches_.assign(std::size_t(m_[0] - 1) * (m_[1] - 1) * (m_[2] - 1), Patch{});
+    if (crease_cos_ <= 1) patches_.assign(std::size_t(m_[0] - 1) * (m_[1] - 1) * (m_[2] - 1), {});
     for (int k = 0; k + 1 < m_[2]; ++k)
       for (int j = 0; j + 1 < m_[1]; ++j)
         for (int i = 0; i + 1 < m_[0]; ++i) cube(i, j, k);
@@ -383,6 +383,7 @@ class BlockMesher {
       for (int t = 0; t < 4; ++t) ok = ok && !std::isnan(values_[corner[tet[t]]]);
       if (ok) tetrahedron(corner, tet);  // tetrahedra touching an undefined vertex: no surface
     }
+    if (crease_cos_ > 1) return;  // creases off: no patch is sharpened
     Patch& patch = patches_[cube_index(i, j, k)];
     patch.first = first;
     patch.count = out_.triangles.size() - first;

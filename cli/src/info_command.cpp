@@ -34,6 +34,8 @@ const char* kernel_name(core::WeightKernel k) {
       return "gaussian";
     case core::WeightKernel::Linear:
       return "linear";
+    case core::WeightKernel::Epanechnikov:
+      return "epanechnikov";
   }
   return "unknown";
 }
@@ -113,7 +115,8 @@ void run_info(const InfoArgs& args) {
   std::printf(
       "options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
       "--split %s\n",
-      o.error, o.max_depth, o.min_points, o.alpha, kernel_name(o.kernel), split_name(o.split));
+      o.error, o.max_depth, o.min_points, o.alpha,
+      kernel_name(o.kernel.value_or(core::WeightKernel::BSpline)), split_name(o.split));
   std::printf("transform   input = normalized * %.17g + (%.17g, %.17g, %.17g)\n",
               m.transform.scale(), m.transform.offset()[0], m.transform.offset()[1],
               m.transform.offset()[2]);

@@ -145,11 +145,13 @@ void add_reconstruct_command(CLI::App& app) {
   const std::map<std::string, core::WeightKernel> kernels{
       {"bspline", core::WeightKernel::BSpline},
       {"gaussian", core::WeightKernel::Gaussian},
-      {"linear", core::WeightKernel::Linear}};
+      {"linear", core::WeightKernel::Linear},
+      {"epanechnikov", core::WeightKernel::Epanechnikov}};
   sub->add_option("--kernel", args->options.kernel,
-                  "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear")
-      ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case))
-      ->default_str("bspline");
+                  "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear, "
+                  "epanechnikov (1 - r^2/R^2); default: epanechnikov on a noisy cloud (noise "
+                  "above half of --error), bspline otherwise")
+      ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case));
   const std::map<std::string, core::SplitRule> splits{
       {"median", core::SplitRule::Median}, {"point-median", core::SplitRule::PointMedian}};
   sub->add_option("--split", args->options.split,

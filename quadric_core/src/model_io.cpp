@@ -172,8 +172,8 @@ void validate_header(const Model& m, const Validator& v) {
   if (!(o.error >= 0)) v.fail("option error is negative");
   v.finite(o.alpha, "option alpha");
   if (!(o.alpha > 0)) v.fail("option alpha is not positive");
-  if (std::uint32_t(o.kernel) > std::uint32_t(WeightKernel::Linear))
-    v.fail("unknown weight kernel " + std::to_string(std::uint32_t(o.kernel)));
+  if (o.kernel && std::uint32_t(*o.kernel) > std::uint32_t(WeightKernel::Epanechnikov))
+    v.fail("unknown weight kernel " + std::to_string(std::uint32_t(*o.kernel)));
   if (std::uint32_t(o.split) > std::uint32_t(SplitRule::PointMedian))
     v.fail("unknown split rule " + std::to_string(std::uint32_t(o.split)));
   if (m.nodes.empty()) v.fail("the tree has no root node");
@@ -286,7 +286,7 @@ std::vector<std::byte> serialize(const Model& m) {
   w.u32(m.options.max_depth);
   w.u32(m.options.min_points);
   w.f64(m.options.alpha);
-  w.u32(std::uint32_t(m.options.kernel));
+  w.u32(std::uint32_t(m.options.kernel.value_or(WeightKernel::BSpline)));
   w.u32(std::uint32_t(m.options.split));
   w.u32(std::uint32_t(featured));  // also keeps the records 8-byte aligned
   for (const TreeNode& n : m.nodes) {

@@ -79,6 +79,16 @@ void tangent_frame(const Vector3d& w, Vector3d& u, Vector3d& v) {
   v = w.cross(u);
 }
 
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+// A height field's slope rows (fit_height_field) need the normal this close to its axis: the
+// slope of a normal near the tangent plane is unbounded.
+constexpr double kMinSlopeCos = 0.2;
+// The slope rows' weight against the height rows is at most this (in the frame's units): the
+// offset, which only the heights fix, stays well conditioned beside exact normals.
+constexpr double kMaxSlopeWeight = 100;
+
 }  // namespace
 
 double sample_extent(const FitSample& sample, const Vec3& center) {
@@ -138,7 +148,8 @@ WeightedMoments weighted_moments(const FitSample& sample) {
   return m;
 }
 
-HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal) {
+HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal,
+                             bool slopes) {
   HeightField field;
   field.origin = center;
   Vector3d w = normal;
@@ -150,21 +161,46 @@ HeightField fit_height_field(const FitSample& sample, const Vec3& center, const 
   field.scale = sample_extent(sample, center);
   const double inv_scale = 1.0 / field.scale;
 
-  using Vector6d = Eigen::Matrix<double, 6, 1>;
-  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-  Vector6d b = Vector6d::Zero();
+  // Each kind of row: its normal equations A x = b and the weighted sums that give its
+  // residual's mean square for any x, (x^T A x - 2 x^T b + target_squares) / weight_sum.
+  struct Rows {
+    Matrix6d A = Matrix6d::Zero();
+    Vector6d b = Vector6d::Zero();
+    double target_squares = 0, weight_sum = 0;
+    void add(const Vector6d& row, double target, double weight) {
+      add_outer_lower<6>(A, row, weight);
+      b += weight * target * row;
+      target_squares += weight * target * target;
+      weight_sum += weight;
+    }
+    double mean_square(const Vector6d& x) const {
+      return std::max(0.0, (x.dot(A * x) - 2 * x.dot(b) + target_squares) / weight_sum);
+    }
+  };
+  Rows heights, slope_rows;
   const Vector3d c = center;
   for (std::size_t i = 0; i < sample.size(); ++i) {
     const double weight = sample.weights[i];
     if (!(weight > 0)) continue;
     const Vector3d d = (sample.points[i] - c) * inv_scale;
     const double pu = d.dot(u), pv = d.dot(v), pw = d.dot(w);
-    const Vector6d basis{pu * pu, pu * pv, pv * pv, pu, pv, 1.0};
-    add_outer_lower<6>(A, basis, weight);
-    b += weight * pw * basis;
+    heights.add(Vector6d{pu * pu, pu * pv, pv * pv, pu, pv, 1.0}, pw, weight);
+    const Vector3d& n = sample.normals[i];
+    const double nw = n.dot(w);
+    if (!slopes || !(nw > kMinSlopeCos)) continue;
+    // d h / d u and d h / d v of the basis at the point.
+    slope_rows.add(Vector6d{2 * pu, pv, 0, 1, 0, 0}, -n.dot(u) / nw, weight * nw * nw);
+    slope_rows.add(Vector6d{0, pu, 2 * pv, 0, 1, 0}, -n.dot(v) / nw, weight * nw * nw);
   }
-  A = A.selfadjointView<Eigen::Lower>();
-  const Vector6d x = solve_pseudo_inverse<6>(A, b);
+  heights.A = heights.A.selfadjointView<Eigen::Lower>();
+  Vector6d x = solve_pseudo_inverse<6>(heights.A, heights.b);
+  if (slope_rows.weight_sum > 0 && heights.weight_sum > 0) {
+    slope_rows.A = slope_rows.A.selfadjointView<Eigen::Lower>();
+    const double slope_error = slope_rows.mean_square(x);
+    const double ratio = slope_error > 0 ? heights.mean_square(x) / slope_error : kMaxSlopeWeight;
+    const double mu = std::min(ratio, kMaxSlopeWeight);
+    x = solve_pseudo_inverse<6>(heights.A + mu * slope_rows.A, heights.b + mu * slope_rows.b);
+  }
   for (int k = 0; k < 6; ++k) field.coef[std::size_t(k)] = std::isfinite(x[k]) ? x[k] : 0.0;
   return field;
 }
@@ -186,8 +222,8 @@ reconstruction::QuadricFit bivariate_quadric(const HeightField& field) {
 }
 
 reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center,
-                                         const Vec3& normal) {
-  QuadricFit fit = bivariate_quadric(fit_height_field(sample, center, normal));
+                                         const Vec3& normal, bool slopes) {
+  QuadricFit fit = bivariate_quadric(fit_height_field(sample, center, normal, slopes));
   orient_outward(fit, sample);
   return fit;
 }

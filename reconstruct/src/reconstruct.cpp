@@ -23,6 +23,7 @@
 #include "reconstruct/fit.hpp"
 #include "reconstruct/morton.hpp"
 #include "reconstruct/noise.hpp"
+#include "reconstruct/point_errors.hpp"
 #include "reconstruct/subdivision.hpp"
 #include "reconstruct/support_pyramid.hpp"
 #include "reconstruct/weights.hpp"
@@ -41,12 +42,15 @@ namespace {
 constexpr std::size_t kCleanFitTarget = 512;
 constexpr std::size_t kNoisyFitTarget = 1024;
 // Noisy: the noise floor's level above this fraction of --error (the clean bunny's facets read
-// 0.13 of the default error, 0.1 % noise 3.3).
+// 0.13 of the default error, 0.1 % noise 3.3). The noisy regime's fits also take the normals'
+// slopes (fit_height_field) and, unless --kernel says otherwise, the flatter Epanechnikov
+// kernel: bunny 1M, 0.1 % noise, Chamfer 1.20e-4 -> 9.6e-5 with the looser noise floor
+// (point_errors.cpp; README, "Noise floor"). Clean clouds keep positions only and the
+// B-spline: there both cost accuracy (6.46e-5 -> 6.72e-5 with slopes, 6.90e-5 with
+// Epanechnikov).
 constexpr double kNoisyFraction = 0.5;
 // Nodes holding more points than this recurse into their children as parallel tasks.
 constexpr std::size_t kParallelGrain = 256;
-// Nodes with more points than this measure their error in parallel.
-constexpr std::size_t kParallelErrorGrain = 32768;
 constexpr std::size_t kAuxNeighbours = 6;  // MPU's k for the auxiliary points' distances
 constexpr double kSupportGrowth = 1.5;
 // A support radius this large covers the unit cube from any cell center inside it.
@@ -59,10 +63,6 @@ constexpr std::size_t kSpacingProbes = 8;
 constexpr double kSpacingAllowance = 3;
 constexpr int kSideProbes = 3;             // per axis, for wrong_side
 constexpr double kMinCheckedSpacings = 8;  // cells narrower than this many spacings pass
-// The noise floor (at_noise_floor): RMS distance within this many times the cloud's noise
-// estimate (estimate_noise), octant means over at least this many points.
-constexpr double kNoiseFloor = 1.5;
-constexpr std::size_t kMinOctantPoints = 8;
 constexpr std::size_t kNoiseLevelMinPoints = 100000;
 // A node with fewer points than kMinSplitPoints and no wider than kMinSplitSpacings point
 // spacings does not split for its points' error: its children would be about the spacing,
@@ -185,6 +185,11 @@ class Frontier {
   std::vector<Deferred> nodes_;
 };
 
+bool is_noisy(double noise, double eps) { return noise > kNoisyFraction * eps; }
+core::WeightKernel default_kernel(bool noisy) {
+  return noisy ? core::WeightKernel::Epanechnikov : core::WeightKernel::BSpline;
+}
+
 // The levels of `pyramid` holding at least `target` points (level 0 always counts).
 int usable_levels(const SupportPyramid& pyramid, std::size_t target) {
   int levels = 1;
@@ -202,7 +207,9 @@ class TreeBuilder {
         options_(options),
         eps_(eps),
         noise_(noise),
-        fit_target_(noise > kNoisyFraction * eps ? kNoisyFitTarget : kCleanFitTarget),
+        noisy_(is_noisy(noise, eps)),
+        kernel_(options.kernel.value_or(default_kernel(noisy_))),
+        fit_target_(noisy_ ? kNoisyFitTarget : kCleanFitTarget),
         levels_(usable_levels(pyramid, fit_target_)),
         progress_(progress) {}
 
@@ -230,7 +237,7 @@ class TreeBuilder {
     node.error = errors.max;
     // The points say stop when they meet the error, or when nothing but noise is left to fit
     // (at_noise_floor). A node whose one point is off its surface cannot be helped by a split.
-    const bool points_fit = !(node.error > eps_) || at_noise_floor(errors, points.size());
+    const bool points_fit = !(node.error > eps_) || at_noise_floor(errors, noise_, eps_);
     const bool below_limit = depth < int(options_.max_depth);
     if (points_fit || !below_limit || points.size() < 2 || at_spacing(box, points, frontier)) {
       // A leaf, if its surface is near the points too: that needs level 0's index (phase 2).
@@ -314,8 +321,7 @@ class TreeBuilder {
       const Vec3 p{source.x[i], source.y[i], source.z[i]};
       const double dx = p[0] - center[0], dy = p[1] - center[1], dz = p[2] - center[2];
       const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      sample.add(p, {source.nx[i], source.ny[i], source.nz[i]},
-                 kernel_weight(options_.kernel, r, radius));
+      sample.add(p, {source.nx[i], source.ny[i], source.nz[i]}, kernel_weight(kernel_, r, radius));
     }
     return level;
   }
@@ -365,7 +371,7 @@ class TreeBuilder {
       const std::vector<AuxPoint> aux = aux_points(box, *level);
       if (auto general = fit_general(sample, moments.center, aux)) return *general;
     }
-    return fit_bivariate(sample, moments.center, moments.normal);
+    return fit_bivariate(sample, moments.center, moments.normal, noisy_);
   }
 
   // The two-sided error of a node about to become a leaf (node.error holds the points' side):
@@ -487,60 +493,9 @@ class TreeBuilder {
     return worst;
   }
 
-  // The Taubin distances of the node's points to the fit: max, root mean square, and the mean
-  // signed distance in each octant of the box (a misfit shows there; noise averages out).
-  struct PointErrors {
-    double max = 0, sum_squares = 0;
-    std::array<double, 8> octant_sum{};
-    std::array<std::size_t, 8> octant_count{};
-    double rms(std::size_t n) const { return n ? std::sqrt(sum_squares / double(n)) : 0.0; }
-    PointErrors& operator+=(const PointErrors& o) {
-      max = std::max(max, o.max);
-      sum_squares += o.sum_squares;
-      for (std::size_t b = 0; b < 8; ++b)
-        octant_sum[b] += o.octant_sum[b], octant_count[b] += o.octant_count[b];
-      return *this;
-    }
-  };
   PointErrors point_errors(const reconstruction::QuadricFit& fit, const Box3& box,
                            std::span<const std::uint32_t> points) const {
-    const Vec3 mid = box.center();
-    auto range = [&](std::size_t begin, std::size_t end, PointErrors e) {
-      for (std::size_t k = begin; k < end; ++k) {
-        const Vec3 p = cloud_.point(points[k]);
-        const double d = fit.taubin_distance(p);
-        e.max = std::max(e.max, d);
-        e.sum_squares += d * d;
-        const std::size_t octant = (p[0] >= mid[0]) | (p[1] >= mid[1]) << 1 | (p[2] >= mid[2]) << 2;
-        e.octant_sum[octant] += fit.eval(p) > 0 ? d : -d;
-        ++e.octant_count[octant];
-      }
-      return e;
-    };
-    if (points.size() <= kParallelErrorGrain) return range(0, points.size(), {});
-    // Fixed chunks combined in a fixed tree: the sums are the same for any thread count.
-    return tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<std::size_t>(0, points.size(), 4096), PointErrors{},
-        [&](const tbb::blocked_range<std::size_t>& r, PointErrors e) {
-          return range(r.begin(), r.end(), e);
-        },
-        [](PointErrors x, const PointErrors& y) { return x += y; }, tbb::simple_partitioner());
-  }
-  // Whether a node over the error has nothing left to fit but noise: its points' RMS distance
-  // is within kNoiseFloor of the cloud's noise, and the mean signed distance in each octant
-  // (with kMinOctantPoints or more) is within eps / 2, or within 3 standard errors of the noise
-  // where that is larger. A max distance never falls below the noise; a systematic misfit
-  // still shows in the octants' means, which the noise barely moves.
-  bool at_noise_floor(const PointErrors& e, std::size_t n) const {
-    if (!(noise_ > 0) || e.rms(n) > kNoiseFloor * noise_) return false;
-    for (std::size_t b = 0; b < 8; ++b) {
-      const std::size_t count = e.octant_count[b];
-      if (count < kMinOctantPoints) continue;
-      const double mean = e.octant_sum[b] / double(count);
-      const double tolerance = std::max(0.5 * eps_, 3 * noise_ / std::sqrt(double(count)));
-      if (std::abs(mean) > tolerance) return false;
-    }
-    return true;
+    return reconstruction::point_errors(fit, box, cloud_, points);
   }
   double max_error(const reconstruction::QuadricFit& fit,
                    std::span<const std::uint32_t> points) const {
@@ -569,7 +524,9 @@ class TreeBuilder {
   const SupportPyramid& pyramid_;
   const core::ReconstructOptions& options_;
   double eps_;
-  double noise_;            // the noise floor's level: estimate_noise, or options.noise
+  double noise_;  // the noise floor's level: estimate_noise, or options.noise
+  bool noisy_;    // the noisy regime (kNoisyFraction)
+  core::WeightKernel kernel_;
   std::size_t fit_target_;  // support points a fit aims at
   int levels_;              // the pyramid's levels of at least fit_target_ points
   util::ProgressBar& progress_;
@@ -639,7 +596,7 @@ void validate(const core::ReconstructOptions& options) {
   if (options.max_depth > 64) fail("--max-depth must be at most 64");
   if (options.min_points < 1) fail("--min-points must be at least 1");
   if (!(options.alpha > 0) || !std::isfinite(options.alpha)) fail("--alpha must be > 0");
-  if (std::uint32_t(options.kernel) > 2) fail("unknown kernel");
+  if (options.kernel && std::uint32_t(*options.kernel) > 3) fail("unknown kernel");
   if (std::uint32_t(options.split) > 1) fail("unknown split rule");
   if (!(options.sharp_angle >= 0 && options.sharp_angle < 90))
     fail("--sharp-angle must be in [0, 90) degrees (0: no sharp features)");
@@ -683,6 +640,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   const double noise = options.noise
                            ? *options.noise * model.diagonal
                            : estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
+  model.options.kernel = options.kernel.value_or(default_kernel(is_noisy(noise, eps)));
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);

@@ -182,7 +182,8 @@ void expect_identical(const core::Model& a, const core::Model& b) {
   EXPECT_EQ(a.options.max_depth, b.options.max_depth);
   EXPECT_EQ(a.options.min_points, b.options.min_points);
   EXPECT_TRUE(same_bits(a.options.alpha, b.options.alpha));
-  EXPECT_EQ(a.options.kernel, b.options.kernel);
+  // A model not made by reconstruct may leave the kernel unset: it is stored as the B-spline.
+  EXPECT_EQ(a.options.kernel.value_or(core::WeightKernel::BSpline), b.options.kernel);
   EXPECT_EQ(a.options.split, b.options.split);
   ASSERT_EQ(a.nodes.size(), b.nodes.size());
   for (std::size_t i = 0; i < a.nodes.size(); ++i) {

@@ -3,7 +3,7 @@
 # executables of their own, the kd-tree index (PointIndex) and normal estimation / orientation
 # on analytic shapes and on sampled meshes (mesh_truth.hpp).
 add_executable(test_reconstruct test_weights.cpp test_fit.cpp test_subdivision.cpp test_zero_set.cpp test_noise.cpp test_outliers.cpp
-  test_reconstruct.cpp)
+  test_point_errors.cpp test_reconstruct.cpp)
 target_link_libraries(test_reconstruct PRIVATE quadrics_reconstruct quadric_core GTest::gtest_main
   TBB::tbb)
 target_compile_definitions(test_reconstruct PRIVATE QUADRICS_DATA_DIR="${PROJECT_SOURCE_DIR}/scenes/data")

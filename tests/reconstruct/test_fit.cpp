@@ -59,6 +59,56 @@ void expect_recovers_height_field(const test::HeightPatch& patch) {
   for (int i = 0; i < 10; ++i) EXPECT_NEAR(poly[i], expected[i], 1e-6) << "coefficient " << i;
 }
 
+// The RMS distance, over a grid of the patch, from the true surface to a bivariate fit of
+// `cloud` (heights only, or heights and the normals' slopes).
+double patch_misfit(const test::HeightPatch& patch, const io::PointCloud& cloud, bool slopes) {
+  const reconstruction::FitSample sample = weighted_sample(cloud, {0, 0, patch.z(0, 0)}, 0.5);
+  const reconstruction::WeightedMoments m = weighted_moments(sample);
+  const reconstruction::QuadricFit fit = fit_bivariate(sample, m.center, {0, 0, 1}, slopes);
+  double sum = 0;
+  int count = 0;
+  for (double x = -0.25; x <= 0.25; x += 0.025)
+    for (double y = -0.25; y <= 0.25; y += 0.025, ++count) {
+      const double d = fit.taubin_distance({x, y, patch.z(x, y)});
+      sum += d * d;
+    }
+  return std::sqrt(sum / count);
+}
+
+// The patch sampled with Gaussian noise of `height_noise` on z and, on each normal, a random
+// tangential tilt of up to `normal_tilt` (a slope error of that size).
+io::PointCloud noisy_patch(const test::HeightPatch& patch, double height_noise,
+                           double normal_tilt) {
+  io::PointCloud cloud = test::sample_patch(patch, 0.3, 2000, 9);
+  std::mt19937_64 rng(10);
+  std::normal_distribution<double> noise(0.0, height_noise);
+  std::uniform_real_distribution<double> tilt(-normal_tilt, normal_tilt);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    cloud.z[i] += float(noise(rng));
+    cloud.nx[i] += float(tilt(rng)), cloud.ny[i] += float(tilt(rng));
+  }
+  return cloud;
+}
+
+TEST(BivariateFit, ExactNormalsFixTheShapeOfNoisyHeights) {
+  const test::HeightPatch patch{{0.8, 0.3, -0.5, 0.2, -0.1, 0.05}};
+  const io::PointCloud cloud = noisy_patch(patch, 0.01, 0.0);
+  const double heights = patch_misfit(patch, cloud, false);
+  const double with_slopes = patch_misfit(patch, cloud, true);
+  // Only the offset is left to the heights' noise.
+  EXPECT_LT(with_slopes, 0.5 * heights) << heights << " from the heights alone";
+}
+
+TEST(BivariateFit, NoisyNormalsWeighLittleBesideExactHeights) {
+  const test::HeightPatch patch{{0.8, 0.3, -0.5, 0.2, -0.1, 0.05}};
+  // Heights to 1e-4, slopes off by up to 0.3: the residuals' weighing trusts the heights.
+  const io::PointCloud cloud = noisy_patch(patch, 1e-4, 0.3);
+  const double heights = patch_misfit(patch, cloud, false);
+  const double with_slopes = patch_misfit(patch, cloud, true);
+  EXPECT_LT(with_slopes, 1.5 * heights) << heights << " from the heights alone";
+  EXPECT_LT(with_slopes, 1e-4);
+}
+
 TEST(BivariateFit, RecoversATiltedPlaneInTheWeightedNormalFrame) {
   const test::HeightPatch plane{{0, 0, 0, 0.7, -0.4, 0.2}};
   const io::PointCloud cloud = test::sample_patch(plane, 0.3, 300, 8);

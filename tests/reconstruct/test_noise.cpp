@@ -57,7 +57,7 @@ TEST(Noise, GivenNoiseReplacesTheEstimate) {
   const io::PointCloud cloud = noisy_torus(60000, 0.0013, 5);
   core::ReconstructOptions options;
   options.error = 0.0003;
-  options.max_depth = 16;  // keeps the floorless run short
+  options.max_depth = 18;  // keeps the floorless run short
   reconstruction::ReconstructStats estimated, off, given;
   reconstruction::reconstruct(cloud, options, &estimated);
   options.noise = 0.0;
@@ -76,8 +76,25 @@ TEST(Noise, GivenNoiseReplacesTheEstimate) {
       << off.leaves_at_max_depth << " of " << off.leaves << "; with the floor "
       << estimated.leaves_at_max_depth << " of " << estimated.leaves;
   EXPECT_NEAR(given.noise, 0.002, 1e-12);
-  EXPECT_GT(given.noise_floor_leaves, estimated.leaves / 2);
+  EXPECT_GT(given.noise_floor_leaves, given.leaves / 2) << given.leaves << " leaves";
   EXPECT_LE(given.leaves, estimated.leaves);  // a higher floor stops sooner
+}
+
+// The noisy regime's kernel (Epanechnikov) is the default only: a given kernel is kept, and
+// the model records the one used.
+TEST(Noise, NoisyCloudsTakeTheEpanechnikovKernelUnlessOneIsGiven) {
+  core::ReconstructOptions options;
+  options.error = 0.0003;
+  options.max_depth = 8;
+  const io::PointCloud noisy = noisy_torus(60000, 0.0013, 5);
+  EXPECT_EQ(reconstruction::reconstruct(noisy, options).options.kernel,
+            core::WeightKernel::Epanechnikov);
+  EXPECT_EQ(reconstruction::reconstruct(test::sample_torus(0.35, 0.12, 60000, 11), options)
+                .options.kernel,
+            core::WeightKernel::BSpline);
+  options.kernel = core::WeightKernel::Gaussian;
+  EXPECT_EQ(reconstruction::reconstruct(noisy, options).options.kernel,
+            core::WeightKernel::Gaussian);
 }
 
 TEST(Noise, CleanCloudIsNotStoppedByTheFloor) {

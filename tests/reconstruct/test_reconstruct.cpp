@@ -194,8 +194,8 @@ TEST(Reconstruct, BitIdenticalForOneAndTwoThreads) {
 
 TEST(Reconstruct, KernelsAndSplitRulesAllMeetTheThreshold) {
   const io::PointCloud cloud = test::sample_torus(0.35, 0.12, 8000, 21);
-  for (core::WeightKernel kernel :
-       {core::WeightKernel::BSpline, core::WeightKernel::Gaussian, core::WeightKernel::Linear})
+  for (core::WeightKernel kernel : {core::WeightKernel::BSpline, core::WeightKernel::Gaussian,
+                                    core::WeightKernel::Linear, core::WeightKernel::Epanechnikov})
     for (core::SplitRule split : {core::SplitRule::Median, core::SplitRule::PointMedian}) {
       core::ReconstructOptions options;
       options.error = 0.002;

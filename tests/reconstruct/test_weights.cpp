@@ -25,9 +25,11 @@ TEST(Weights, MatchFormulas) {
     EXPECT_DOUBLE_EQ(reconstruction::kernel_weight(core::WeightKernel::BSpline, r, R), bspline);
     EXPECT_DOUBLE_EQ(reconstruction::kernel_weight(core::WeightKernel::Gaussian, r, R),
                      std::exp(-r * r / (0.25 * R * R)));
+    EXPECT_DOUBLE_EQ(reconstruction::kernel_weight(core::WeightKernel::Epanechnikov, r, R),
+                     1 - t * t);
   }
-  for (auto k :
-       {core::WeightKernel::Linear, core::WeightKernel::BSpline, core::WeightKernel::Gaussian}) {
+  for (auto k : {core::WeightKernel::Linear, core::WeightKernel::BSpline,
+                 core::WeightKernel::Gaussian, core::WeightKernel::Epanechnikov}) {
     EXPECT_EQ(reconstruction::kernel_weight(k, R, R), 0.0);
     EXPECT_EQ(reconstruction::kernel_weight(k, 2 * R, R), 0.0);
   }

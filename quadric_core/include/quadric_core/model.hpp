@@ -11,7 +11,7 @@
 
 namespace quadrics::core {
 
-enum class WeightKernel : std::uint32_t { BSpline = 0, Gaussian = 1, Linear = 2 };
+enum class WeightKernel : std::uint32_t { BSpline = 0, Gaussian = 1, Linear = 2, Epanechnikov = 3 };
 enum class SplitRule : std::uint32_t {
   Median = 0 /* spatial median of the longest axis */,
   PointMedian = 1 /* median of the points' coordinate */
@@ -33,7 +33,9 @@ struct ReconstructOptions {
   // the floor off (a clean scan fitted below its fine detail, which the estimate takes for
   // noise). Not stored in the .qsm.
   std::optional<double> noise;
-  WeightKernel kernel = WeightKernel::BSpline;
+  // Unset: Epanechnikov on a noisy cloud, the B-spline on a clean one (reconstruct.cpp, "the
+  // noisy regime"); a reconstructed model holds the kernel it used.
+  std::optional<WeightKernel> kernel;
   SplitRule split = SplitRule::Median;
 };
 

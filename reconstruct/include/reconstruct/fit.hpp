@@ -55,12 +55,18 @@ using QuadricFit = core::ClippedQuadric;
 // Weighted least squares height field in the frame (u, v, w = normal) at `center`. Never fails:
 // rank-deficient systems (collinear or coincident points, a single point) get the minimum-norm
 // solution, which sets the undetermined curvature/slope terms to zero (a plane through one point).
-HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal);
+// With `slopes`, the normals weigh in too: each normal within acos(0.2) of w asks for the slope
+// -(n.u, n.v) / n.w at its point, beside the height of the point (weighted by w n.w^2, so slanted
+// normals, whose slope is the least certain, count less). The two kinds of residual are
+// weighed by the inverse of their mean squares in the heights-only fit: exact normals on a
+// noisy cloud then fix the shape and the heights only the offset; noisy normals add little.
+HeightField fit_height_field(const FitSample& sample, const Vec3& center, const Vec3& normal,
+                             bool slopes = false);
 // The height field as the implicit F = w - h(u, v), expanded into the 10-coefficient form in a
 // frame centered at the height field's origin (so grad F points along +w, the normals' side).
 reconstruction::QuadricFit bivariate_quadric(const HeightField& field);
 reconstruction::QuadricFit fit_bivariate(const FitSample& sample, const Vec3& center,
-                                         const Vec3& normal);
+                                         const Vec3& normal, bool slopes = false);
 
 // MPU auxiliary point: a cell corner or center q with its estimated signed distance d.
 struct AuxPoint {

@@ -28,8 +28,19 @@ inline double gaussian_weight(double r, double R) {
   return std::exp(-(r * r) / (h * h));
 }
 
+// Epanechnikov, C0 at R: 1 - (r/R)^2. Flatter than the B-spline inside the support, so more of
+// its points count: the noisy regime's kernel (reconstruct.cpp), where averaging the noise
+// matters more than a smooth fall-off.
+inline double epanechnikov_weight(double r, double R) {
+  if (r >= R) return 0.0;
+  const double t = r / R;
+  return 1.0 - t * t;
+}
+
 inline double kernel_weight(core::WeightKernel kernel, double r, double R) {
   switch (kernel) {
+    case core::WeightKernel::Epanechnikov:
+      return epanechnikov_weight(r, R);
     case core::WeightKernel::Linear:
       return linear_weight(r, R);
     case core::WeightKernel::Gaussian:

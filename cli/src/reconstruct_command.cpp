@@ -149,8 +149,8 @@ void add_reconstruct_command(CLI::App& app) {
       {"epanechnikov", core::WeightKernel::Epanechnikov}};
   sub->add_option("--kernel", args->options.kernel,
                   "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear, "
-                  "epanechnikov (1 - r^2/R^2); default: epanechnikov on a noisy cloud (noise "
-                  "above half of --error), bspline otherwise")
+                  "epanechnikov (1 - r^2/R^2); default: epanechnikov on a cloud whose noise "
+                  "is above --error, bspline otherwise")
       ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case));
   const std::map<std::string, core::SplitRule> splits{
       {"median", core::SplitRule::Median}, {"point-median", core::SplitRule::PointMedian}};

@@ -43,12 +43,17 @@ constexpr std::size_t kCleanFitTarget = 512;
 constexpr std::size_t kNoisyFitTarget = 1024;
 // Noisy: the noise floor's level above this fraction of --error (the clean bunny's facets read
 // 0.13 of the default error, 0.1 % noise 3.3). The noisy regime's fits also take the normals'
-// slopes (fit_height_field) and, unless --kernel says otherwise, the flatter Epanechnikov
-// kernel: bunny 1M, 0.1 % noise, Chamfer 1.20e-4 -> 9.6e-5 with the looser noise floor
-// (point_errors.cpp; README, "Noise floor"). Clean clouds keep positions only and the
-// B-spline: there both cost accuracy (6.46e-5 -> 6.72e-5 with slopes, 6.90e-5 with
+// slopes (fit_height_field). Above kFlatKernelFraction of --error, where the noise is most of
+// the error, the support kernel defaults to the flatter Epanechnikov (unless --kernel says
+// otherwise): more of its points average the noise, for some bias. Bunny 1M, 0.1 % noise,
+// defaults: Chamfer 1.20e-4 -> 1.11e-4 with slopes and the B-spline, 9.6e-5 with Epanechnikov
+// (and the looser noise floor, point_errors.cpp; README, "Noisy regime"). The armadillo scan's
+// own roughness reads 1.9e-4: slopes and the B-spline there give 9.6e-5 (before 9.7e-5),
+// Epanechnikov 1.01e-4 and twice the Hausdorff. Clean clouds keep positions only and the
+// B-spline: there either costs accuracy (bunny 6.46e-5 -> 6.72e-5 with slopes, 6.90e-5 with
 // Epanechnikov).
 constexpr double kNoisyFraction = 0.5;
+constexpr double kFlatKernelFraction = 1.0;
 // Nodes holding more points than this recurse into their children as parallel tasks.
 constexpr std::size_t kParallelGrain = 256;
 constexpr std::size_t kAuxNeighbours = 6;  // MPU's k for the auxiliary points' distances
@@ -186,8 +191,9 @@ class Frontier {
 };
 
 bool is_noisy(double noise, double eps) { return noise > kNoisyFraction * eps; }
-core::WeightKernel default_kernel(bool noisy) {
-  return noisy ? core::WeightKernel::Epanechnikov : core::WeightKernel::BSpline;
+core::WeightKernel default_kernel(double noise, double eps) {
+  return noise > kFlatKernelFraction * eps ? core::WeightKernel::Epanechnikov
+                                           : core::WeightKernel::BSpline;
 }
 
 // The levels of `pyramid` holding at least `target` points (level 0 always counts).
@@ -208,7 +214,7 @@ class TreeBuilder {
         eps_(eps),
         noise_(noise),
         noisy_(is_noisy(noise, eps)),
-        kernel_(options.kernel.value_or(default_kernel(noisy_))),
+        kernel_(options.kernel.value_or(default_kernel(noise, eps))),
         fit_target_(noisy_ ? kNoisyFitTarget : kCleanFitTarget),
         levels_(usable_levels(pyramid, fit_target_)),
         progress_(progress) {}
@@ -640,7 +646,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   const double noise = options.noise
                            ? *options.noise * model.diagonal
                            : estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
-  model.options.kernel = options.kernel.value_or(default_kernel(is_noisy(noise, eps)));
+  model.options.kernel = options.kernel.value_or(default_kernel(noise, eps));
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);

@@ -80,8 +80,8 @@ TEST(Noise, GivenNoiseReplacesTheEstimate) {
   EXPECT_LE(given.leaves, estimated.leaves);  // a higher floor stops sooner
 }
 
-// The noisy regime's kernel (Epanechnikov) is the default only: a given kernel is kept, and
-// the model records the one used.
+// The flat kernel (Epanechnikov) is the default where the noise is above --error, and only the
+// default: a given kernel is kept, and the model records the one used.
 TEST(Noise, NoisyCloudsTakeTheEpanechnikovKernelUnlessOneIsGiven) {
   core::ReconstructOptions options;
   options.error = 0.0003;
@@ -91,6 +91,10 @@ TEST(Noise, NoisyCloudsTakeTheEpanechnikovKernelUnlessOneIsGiven) {
             core::WeightKernel::Epanechnikov);
   EXPECT_EQ(reconstruction::reconstruct(test::sample_torus(0.35, 0.12, 60000, 11), options)
                 .options.kernel,
+            core::WeightKernel::BSpline);
+  // Noise (0.001) between half of --error and --error: slopes, but the B-spline.
+  options.error = 0.0015;
+  EXPECT_EQ(reconstruction::reconstruct(noisy, options).options.kernel,
             core::WeightKernel::BSpline);
   options.kernel = core::WeightKernel::Gaussian;
   EXPECT_EQ(reconstruction::reconstruct(noisy, options).options.kernel,

@@ -33,8 +33,8 @@ struct ReconstructOptions {
   // the floor off (a clean scan fitted below its fine detail, which the estimate takes for
   // noise). Not stored in the .qsm.
   std::optional<double> noise;
-  // Unset: Epanechnikov on a noisy cloud, the B-spline on a clean one (reconstruct.cpp, "the
-  // noisy regime"); a reconstructed model holds the kernel it used.
+  // Unset: Epanechnikov on a cloud whose noise is above the error, the B-spline otherwise
+  // (reconstruct.cpp, kFlatKernelFraction); a reconstructed model holds the kernel it used.
   std::optional<WeightKernel> kernel;
   SplitRule split = SplitRule::Median;
 };

@@ -74,7 +74,8 @@ void run_reconstruct(const ReconstructArgs& args) {
                  removed, removed + cloud.size(), outliers.neighbours, outliers.ratio);
     if (cloud.empty()) fail(args.cloud, "no points left after removing outliers");
   }
-  if (args.estimate_normals || !cloud.has_normals()) {
+  const bool estimated_normals = args.estimate_normals || !cloud.has_normals();
+  if (estimated_normals) {
     reconstruction::NormalReport normals;
     naming_file(args.cloud,
                 [&] { estimate_normals(cloud, reconstruction::NormalOptions{}, &normals); });
@@ -83,10 +84,14 @@ void run_reconstruct(const ReconstructArgs& args) {
                  "%zu points disagreeing with their neighbours)\n",
                  normals.k, normals.degenerate, normals.disagreeing);
   }
+  core::ReconstructOptions options = args.options;
+  // The flat kernel a noisy cloud gets by default averages the noise over far points, which
+  // pays with exact normals only: on the 0.1 % noisy bunny with estimated normals it gave
+  // Chamfer 1.13e-3 against the B-spline's 7.9e-4 (README, "Noisy regime").
+  if (estimated_normals && !options.kernel) options.kernel = core::WeightKernel::BSpline;
   reconstruction::ReconstructStats stats;
-  const core::Model model = naming_file(args.cloud, [&] {
-    return reconstruct(std::move(cloud), args.options, &stats, args.progress);
-  });
+  const core::Model model = naming_file(
+      args.cloud, [&] { return reconstruct(std::move(cloud), options, &stats, args.progress); });
   save_model(args.output, model);
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -150,7 +155,8 @@ void add_reconstruct_command(CLI::App& app) {
   sub->add_option("--kernel", args->options.kernel,
                   "Distance-weight kernel: bspline (quadratic B-spline, C1), gaussian, linear, "
                   "epanechnikov (1 - r^2/R^2); default: epanechnikov on a cloud whose noise "
-                  "is above --error, bspline otherwise")
+                  "is above --error and whose normals are given (not estimated), bspline "
+                  "otherwise")
       ->transform(CLI::CheckedTransformer(kernels, CLI::ignore_case));
   const std::map<std::string, core::SplitRule> splits{
       {"median", core::SplitRule::Median}, {"point-median", core::SplitRule::PointMedian}};

@@ -833,6 +833,27 @@ TEST_F(Reconstruct, NoiseOption) {
         << bad;
 }
 
+// The flat kernel is the default where the noise is above --error, unless the normals were
+// estimated or a kernel is given; `info` shows the one the model used.
+TEST_F(Reconstruct, KernelDefaultFollowsTheNoiseAndTheNormals) {
+  const std::string cloud = bunny_cloud();
+  const auto kernel_of = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args{"reconstruct", cloud,   "-o",           path("k.qsm"),
+                                  "--noise",     "0.002", "--error",      "0.001",
+                                  "--max-depth", "6",     "--no-progress"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    EXPECT_TRUE(Succeeded(run(args)));
+    const Outcome info = run({"info", path("k.qsm")});
+    const std::size_t at = info.out.find("--kernel ");
+    return at == std::string::npos ? std::string("?")
+                                   : info.out.substr(at + 9, info.out.find(' ', at + 9) - at - 9);
+  };
+  EXPECT_EQ(kernel_of({}), "epanechnikov");
+  EXPECT_EQ(kernel_of({"--estimate-normals"}), "bspline");
+  EXPECT_EQ(kernel_of({"--kernel", "gaussian"}), "gaussian");
+  EXPECT_EQ(kernel_of({"--estimate-normals", "--kernel", "epanechnikov"}), "epanechnikov");
+}
+
 TEST_F(Reconstruct, IsByteIdenticalForOneAndTwoThreads) {
   const std::string cloud = bunny_cloud();
   for (const char* threads : {"1", "2"})

@@ -20,11 +20,13 @@ constexpr double kNoiseFloor = 1.5;
 constexpr std::size_t kMinOctantPoints = 8;
 constexpr double kOctantStandardErrors = 1.5;
 
-Vec3 foot_point(const QuadricFit& fit, const Vec3& p) {
+// p moved along grad F to the first-order zero of F, given F's value there (p where grad F
+// vanishes).
+Vec3 foot_point(const QuadricFit& fit, const Vec3& p, double value) {
   const Vec3 g = fit.gradient(p);
   const double g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
   if (!(g2 > 0)) return p;
-  const double t = fit.eval(p) / g2;
+  const double t = value / g2;
   return {p[0] - t * g[0], p[1] - t * g[1], p[2] - t * g[2]};
 }
 
@@ -58,9 +60,10 @@ PointErrors point_errors(const QuadricFit& fit, const Box3& box, const io::Point
       const double d = fit.taubin_distance(p);
       e.max = std::max(e.max, d);
       e.sum_squares += d * d;
-      const Vec3 o = foot_point(fit, p);
+      const double value = fit.eval(p);
+      const Vec3 o = foot_point(fit, p, value);
       const std::size_t octant = (o[0] >= mid[0]) | (o[1] >= mid[1]) << 1 | (o[2] >= mid[2]) << 2;
-      e.octant_sum[octant] += fit.eval(p) > 0 ? d : -d;
+      e.octant_sum[octant] += value > 0 ? d : -d;
       ++e.octant_count[octant];
     }
     return e;

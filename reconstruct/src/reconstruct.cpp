@@ -214,7 +214,6 @@ class TreeBuilder {
         eps_(eps),
         noise_(noise),
         noisy_(is_noisy(noise, eps)),
-        kernel_(options.kernel.value_or(default_kernel(noise, eps))),
         fit_target_(noisy_ ? kNoisyFitTarget : kCleanFitTarget),
         levels_(usable_levels(pyramid, fit_target_)),
         progress_(progress) {}
@@ -327,7 +326,8 @@ class TreeBuilder {
       const Vec3 p{source.x[i], source.y[i], source.z[i]};
       const double dx = p[0] - center[0], dy = p[1] - center[1], dz = p[2] - center[2];
       const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      sample.add(p, {source.nx[i], source.ny[i], source.nz[i]}, kernel_weight(kernel_, r, radius));
+      sample.add(p, {source.nx[i], source.ny[i], source.nz[i]},
+                 kernel_weight(*options_.kernel, r, radius));
     }
     return level;
   }
@@ -530,9 +530,8 @@ class TreeBuilder {
   const SupportPyramid& pyramid_;
   const core::ReconstructOptions& options_;
   double eps_;
-  double noise_;  // the noise floor's level: estimate_noise, or options.noise
-  bool noisy_;    // the noisy regime (kNoisyFraction)
-  core::WeightKernel kernel_;
+  double noise_;            // the noise floor's level: estimate_noise, or options.noise
+  bool noisy_;              // the noisy regime (kNoisyFraction)
   std::size_t fit_target_;  // support points a fit aims at
   int levels_;              // the pyramid's levels of at least fit_target_ points
   util::ProgressBar& progress_;
@@ -652,7 +651,8 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);
   BuildNode root;
   const Box3 unit_cube{{0, 0, 0}, {1, 1, 1}};
-  const TreeBuilder builder(cloud, pyramid, options, eps, noise, progress);
+  // The builder reads the resolved options: the kernel, once chosen, lives in the model only.
+  const TreeBuilder builder(cloud, pyramid, model.options, eps, noise, progress);
   // Phase 1: the coarse nodes, whose supports come from subsample levels, while level 0's
   // index builds alongside. Phase 2: the deferred nodes that need level 0, in parallel.
   // Which phase fits a node changes nothing in its result.

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace quadrics::reconstruction {
 namespace {
@@ -88,6 +89,35 @@ constexpr double kMinSlopeCos = 0.2;
 // The slope rows' weight against the height rows is at most this (in the frame's units): the
 // offset, which only the heights fix, stays well conditioned beside exact normals.
 constexpr double kMaxSlopeWeight = 100;
+// The least weight fit_general gives the normals' residual against the points' when balancing.
+// A 1024-facet cylinder's face normals (up to 1.5e-3 rad off the round surface's) with the
+// weight fixed at 1e-2 left the side's sheets 1.2e-5 of the diagonal from the truth at most;
+// at 1e-3, 1.4e-6 (the facets' own deviation).
+constexpr double kMinNormalWeight = 1e-3;
+
+constexpr double kRegularization = 1e-14;  // of the trace, for constrained_minimum
+
+using Vector10d = Eigen::Matrix<double, 10, 1>;
+using Matrix10d = Eigen::Matrix<double, 10, 10>;
+
+// Among the quadrics c, the one minimizing the shape energy c^T A c per unit of agreement with
+// the auxiliary points' signed distances, min c^T A c subject to agreement . c = 1, that is
+// c = A^-1 agreement / (agreement . A^-1 agreement). Unlike adding (F(q_j) - d_j)^2 to the
+// energy, this does not trade the points' fit for matching the corners' distances, which a
+// quadric's algebraic distance cannot do exactly: an exact quadric (A's null vector) is
+// recovered exactly. A is regularized by 1e-14 of its trace, which a null vector's component
+// then dominates. Factored by LDLT: the eigen-decomposition it replaces took 4% of a clean
+// bunny's reconstruction.
+std::optional<Vector10d> constrained_minimum(const Matrix10d& A, const Vector10d& agreement) {
+  const double trace = A.trace();
+  if (!(trace > 0) || !std::isfinite(trace)) return std::nullopt;
+  const Eigen::LDLT<Matrix10d> factors(A + Matrix10d::Identity() * (kRegularization * trace));
+  if (factors.info() != Eigen::Success) return std::nullopt;
+  const Vector10d x = factors.solve(agreement);
+  const double denominator = agreement.dot(x);
+  if (!(denominator > 0) || !std::isfinite(denominator)) return std::nullopt;
+  return Vector10d(x / denominator);
+}
 
 }  // namespace
 
@@ -246,13 +276,24 @@ std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neig
   return AuxPoint{q, sum / count};
 }
 
+std::vector<AuxPoint> offset_aux_points(const FitSample& sample, double offset) {
+  constexpr std::size_t kSpread = 8;
+  std::vector<AuxPoint> aux;
+  if (sample.size() == 0) return aux;
+  for (std::size_t j = 0; j < kSpread; ++j) {
+    const std::size_t i = j * sample.size() / kSpread;
+    aux.push_back({sample.points[i] + offset * sample.normals[i], offset});
+    aux.push_back({sample.points[i] - offset * sample.normals[i], -offset});
+  }
+  return aux;
+}
+
 std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
-                                                      std::span<const AuxPoint> aux) {
+                                                      std::span<const AuxPoint> aux,
+                                                      bool balance_normals) {
   if (aux.empty()) return std::nullopt;
   const double scale = sample_extent(sample, center);
   const double inv_scale = 1.0 / scale;
-  using Vector10d = Eigen::Matrix<double, 10, 1>;
-  using Matrix10d = Eigen::Matrix<double, 10, 10>;
   auto local = [&](const Vec3& p) {
     return Vector3d{(p[0] - center[0]) * inv_scale, (p[1] - center[1]) * inv_scale,
                     (p[2] - center[2]) * inv_scale};
@@ -263,60 +304,63 @@ std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, c
         2 * x.y() * x.z(), 2 * x.y(), x.z() * x.z(), 2 * x.z(), 1.0;
     return phi;
   };
-  // Rows: d phi / dx, d phi / dy, d phi / dz (grad F = J c).
-  auto jacobian = [](const Vector3d& x) {
-    Eigen::Matrix<double, 3, 10> J = Eigen::Matrix<double, 3, 10>::Zero();
-    J(0, 0) = 2 * x.x(), J(0, 1) = 2 * x.y(), J(0, 2) = 2 * x.z(), J(0, 3) = 2;
-    J(1, 1) = 2 * x.x(), J(1, 4) = 2 * x.y(), J(1, 5) = 2 * x.z(), J(1, 6) = 2;
-    J(2, 2) = 2 * x.x(), J(2, 5) = 2 * x.y(), J(2, 7) = 2 * x.z(), J(2, 8) = 2;
-    return J;
-  };
-  // Shape: sum w [F(p)^2 + |n x grad F(p)|^2] (the zero set through the points, the gradient
-  // along their normals). Homogeneous, and zero for an exact quadric whatever its scale.
-  Matrix10d A = Matrix10d::Zero();
-  Vector10d normal_derivative = Vector10d::Zero();  // sum w n . grad F, as a functional of c
+  // grad F = 2 (R_0 h, R_1 h, R_2 h) with h = (x, y, z, 1): row k of the gradient takes the
+  // four coefficients kGradientRows[k] of c.
+  static constexpr int kGradientRows[3][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}};
+  // Shape energies: sum w F(p)^2 (the zero set through the points) and sum w |n x grad F(p)|^2
+  // (the gradient along their normals), each homogeneous and zero for an exact quadric whatever
+  // its scale. The second is sum w (|n|^2 |grad F|^2 - (n . grad F)^2): |grad F|^2 needs only
+  // the points' second moments (h h^T), and n . grad F = c . g with g linear in p. (|n|^2, not
+  // 1: a float normal's length is 1 only to 1e-7, far more than an exact fit's residual.)
+  Matrix10d on_points = Matrix10d::Zero(), along_normals = Matrix10d::Zero();
+  Eigen::Matrix4d moments = Eigen::Matrix4d::Zero();  // sum w |n|^2 h h^T, lower triangle
+  Vector10d normal_derivative = Vector10d::Zero();    // sum w g: sum w n . grad F as c . it
   double weight_sum = 0;
   for (std::size_t i = 0; i < sample.size(); ++i) {
     const double weight = sample.weights[i];
     if (!(weight > 0)) continue;
     const Vector3d x = local(sample.points[i]);
     const Vector3d n = sample.normals[i];
-    const Eigen::Matrix<double, 3, 10> J = jacobian(x);
-    Eigen::Matrix3d cross;
-    cross << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
-    const Eigen::Matrix<double, 3, 10> tangential = cross * J;
-    add_outer_lower<10>(A, basis(x), weight);
-    for (int k = 0; k < 3; ++k) add_outer_lower<10>(A, tangential.row(k), weight);
-    normal_derivative += weight * (J.transpose() * n);
+    const Eigen::Vector4d h(x.x(), x.y(), x.z(), 1.0);
+    Vector10d g = Vector10d::Zero();
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 4; ++a) g[kGradientRows[k][a]] += 2 * h[a] * n[k];
+    add_outer_lower<10>(on_points, basis(x), weight);
+    add_outer_lower<10>(along_normals, g, -weight);
+    add_outer_lower<4>(moments, h, weight * n.squaredNorm());
+    normal_derivative += weight * g;
     weight_sum += weight;
   }
+  moments = moments.selfadjointView<Eigen::Lower>();
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) {
+        const int i = kGradientRows[k][a], j = kGradientRows[k][b];
+        if (j <= i) along_normals(i, j) += 4 * moments(a, b);
+      }
   if (!(weight_sum > 0)) return std::nullopt;
-  A = A.selfadjointView<Eigen::Lower>();
-  A /= weight_sum;
+  on_points = on_points.selfadjointView<Eigen::Lower>();
+  along_normals = along_normals.selfadjointView<Eigen::Lower>();
+  on_points /= weight_sum, along_normals /= weight_sum;
   normal_derivative /= weight_sum;
-  // MPU's auxiliary points fix the sign and rule out the zero function: among the shapes, the
-  // one minimizing the shape energy per unit of agreement with their signed distances,
-  //   min c^T A c  subject to  sum_j d_j F(q_j) = 1.
-  // Unlike adding (F(q_j) - d_j)^2 to the energy, this does not trade the points' fit for
-  // matching the corners' distances, which a quadric's algebraic distance cannot do exactly:
-  // an exact quadric is recovered exactly.
+  // MPU's auxiliary points fix the sign and rule out the zero function (see constrained_minimum).
   Vector10d agreement = Vector10d::Zero();
   for (const AuxPoint& a : aux) agreement += (a.distance * inv_scale) * basis(local(a.q));
-  Eigen::SelfAdjointEigenSolver<Matrix10d> eig(A);
-  if (eig.info() != Eigen::Success) return std::nullopt;
-  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
-  if (!(largest > 0) || !std::isfinite(largest)) return std::nullopt;
-  const double floor = largest * 1e-14;
-  Vector10d x = Vector10d::Zero();
-  double denominator = 0;
-  for (int k = 0; k < 10; ++k) {
-    const double g = eig.eigenvectors().col(k).dot(agreement);
-    const double lambda = std::max(eig.eigenvalues()[k], floor);
-    x += eig.eigenvectors().col(k) * (g / lambda);
-    denominator += g * g / lambda;
+  std::optional<Vector10d> solved = constrained_minimum(on_points + along_normals, agreement);
+  if (!solved) return std::nullopt;
+  // The two energies at one to one trust a normal's angle as much as a point's distance in units
+  // of the support's extent. Where the points are the more accurate (a clean scan; a mesh's
+  // face normals, constant across each facet), the normals' residual outweighs the points' and
+  // pulls the surface off them: weigh the normals by the ratio of the two mean squares of that
+  // first fit (never up: a noisy cloud keeps the normals' full weight), and fit again.
+  const double points_residual = solved->dot(on_points * *solved);
+  const double normals_residual = solved->dot(along_normals * *solved);
+  if (balance_normals && normals_residual > points_residual && normals_residual > 0) {
+    const double weight = std::max(kMinNormalWeight, points_residual / normals_residual);
+    solved = constrained_minimum(on_points + weight * along_normals, agreement);
+    if (!solved) return std::nullopt;
   }
-  if (!(denominator > 0) || !std::isfinite(denominator)) return std::nullopt;
-  x /= denominator;
+  Vector10d x = *solved;
   // Scale F so its mean normal derivative on the points is 1 (F ~ signed distance near the
   // surface, in model units after the frame's scaling); a negative mean (normals and auxiliary
   // distances disagree) flips F so grad F points outward, along the normals.

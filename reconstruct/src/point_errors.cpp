@@ -77,6 +77,13 @@ PointErrors point_errors(const QuadricFit& fit, const Box3& box, const io::Point
       [](PointErrors x, const PointErrors& y) { return x += y; }, tbb::simple_partitioner());
 }
 
+bool fits_within(const QuadricFit& fit, const io::PointCloud& cloud,
+                 std::span<const std::uint32_t> points, double bound) {
+  for (std::uint32_t i : points)
+    if (!(fit.taubin_distance(cloud.point(i)) < bound)) return false;
+  return true;
+}
+
 bool at_noise_floor(const PointErrors& e, double noise, double eps) {
   if (!(noise > 0) || e.rms() > kNoiseFloor * noise) return false;
   for (std::size_t b = 0; b < 8; ++b) {

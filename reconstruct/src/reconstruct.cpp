@@ -66,7 +66,15 @@ constexpr double kCoverAllRadius = 2.0;
 constexpr int kZeroSetLines = 5;
 constexpr std::size_t kSpacingProbes = 8;
 constexpr double kSpacingAllowance = 3;
-constexpr int kSideProbes = 3;             // per axis, for wrong_side
+constexpr int kSideProbes = 3;  // per axis, for wrong_side
+// try_general_quadric: a general quadric replaces a height field that fits kGeneralGain times
+// farther from the cell's points; not tried where the height field is within 1e-3 of the error
+// already.
+constexpr double kGeneralGain = 4;
+constexpr double kExactFraction = 1e-3;
+constexpr double kAuxOffset = 0.25;  // of the cell's diagonal, for offset_aux_points
+constexpr int kSignProbes = 5;       // per axis, for same_sides
+constexpr std::size_t kScreenPoints = 128;
 constexpr double kMinCheckedSpacings = 8;  // cells narrower than this many spacings pass
 constexpr std::size_t kNoiseLevelMinPoints = 100000;
 // A node with fewer points than kMinSplitPoints and no wider than kMinSplitSpacings point
@@ -238,6 +246,7 @@ class TreeBuilder {
     node.surface = *fit;
     node.surface.box = box;
     PointErrors errors = point_errors(*fit, box, points);
+    try_general_quadric(node.surface, errors, support, points);
     if (errors.max > eps_) try_feature(node.surface, errors, support, points);
     node.error = errors.max;
     // The points say stop when they meet the error, or when nothing but noise is left to fit
@@ -431,11 +440,7 @@ class TreeBuilder {
     // fraction of the cell's own extent): its surface there counts too. A sample outside the
     // box may lie as far again from the points as from the box (a surface running past the
     // data's edge, as an open scan's border, is not an error).
-    Box3 reach = fit.box;
-    for (int a = 0; a < 3; ++a) {
-      const double margin = core::Blend::kMarginFraction * fit.box.extent(a);
-      reach.lo[a] -= margin, reach.hi[a] += margin;
-    }
+    const Box3 reach = blend_reach(fit.box);
     std::vector<Vec3> samples;
     sample_zero_set(fit, reach, kZeroSetLines, samples);
     double worst = 0;
@@ -449,6 +454,16 @@ class TreeBuilder {
     }
     const double allowance = kSpacingAllowance * spacing;
     return std::max({0.0, worst - allowance, wrong_side(fit, reach, allowance)});
+  }
+
+  // The box grown by the blend's largest margin, where the blend weighs the cell's function.
+  static Box3 blend_reach(const Box3& box) {
+    Box3 reach = box;
+    for (int a = 0; a < 3; ++a) {
+      const double margin = core::Blend::kMarginFraction * box.extent(a);
+      reach.lo[a] -= margin, reach.hi[a] += margin;
+    }
+    return reach;
   }
 
   // The mean distance from up to kSpacingProbes of the points (spread over the list) to their
@@ -506,6 +521,60 @@ class TreeBuilder {
   double max_error(const reconstruction::QuadricFit& fit,
                    std::span<const std::uint32_t> points) const {
     return point_errors(fit, fit.box, points).max;
+  }
+
+  // A general quadric in place of a height field `surface` where it fits the cell's points
+  // kGeneralGain times closer: a cylinder, a cone, a sphere, which a height field only
+  // approximates (to the error, where the quadric is exact). It must keep the height field's inside
+  // and outside wherever the blend weighs the cell, beyond twice the height field's error: a
+  // quadric curving back within the margin (at an open scan's border) would claim the empty
+  // neighbours' side and cap them. `errors` follows.
+  void try_general_quadric(core::ClippedQuadric& surface, PointErrors& errors,
+                           const FitSample& support, std::span<const std::uint32_t> points) const {
+    if (surface.kind != core::CellKind::Bivariate || support.size() <= options_.min_points) return;
+    if (!(errors.max > kExactFraction * eps_)) return;  // a plane stays one plane
+    const std::vector<AuxPoint> aux =
+        offset_aux_points(support, kAuxOffset * surface.box.diagonal());
+    const Vec3 center = weighted_moments(support).center;
+    const double bound = errors.max / kGeneralGain;
+    auto fit = [&](const FitSample& sample) {
+      std::optional<reconstruction::QuadricFit> general = fit_general(sample, center, aux, true);
+      if (general) general->box = surface.box;
+      return general;
+    };
+    // Screened on kScreenPoints of the support first (within twice the bound): most height
+    // fields are not beaten, and the screen costs a fraction of the full fit.
+    if (support.size() > 2 * kScreenPoints) {
+      FitSample sparse;
+      const std::size_t stride = support.size() / kScreenPoints;
+      for (std::size_t i = 0; i < support.size(); i += stride)
+        sparse.add(support.points[i], support.normals[i], support.weights[i]);
+      const std::optional<reconstruction::QuadricFit> rough = fit(sparse);
+      if (!rough || !fits_within(*rough, cloud_, points, 2 * bound)) return;
+    }
+    std::optional<reconstruction::QuadricFit> general = fit(support);
+    if (!general) return;
+    if (!fits_within(*general, cloud_, points, bound)) return;
+    if (!same_sides(surface, *general, blend_reach(surface.box), 2 * errors.max)) return;
+    surface = *general;
+    errors = point_errors(surface, surface.box, points);
+  }
+
+  // Whether `b` has `a`'s sign at the probes of a kSignProbes^3 grid over `reach` (corners
+  // included) that lie farther than `tolerance` from a's surface (Taubin distance).
+  static bool same_sides(const core::ClippedQuadric& a, const core::ClippedQuadric& b,
+                         const Box3& reach, double tolerance) {
+    for (int i = 0; i < kSignProbes; ++i)
+      for (int j = 0; j < kSignProbes; ++j)
+        for (int k = 0; k < kSignProbes; ++k) {
+          const int cell[3] = {i, j, k};
+          Vec3 q;
+          for (int x = 0; x < 3; ++x)
+            q[x] = reach.lo[x] + double(cell[x]) / (kSignProbes - 1) * (reach.hi[x] - reach.lo[x]);
+          if (!(a.taubin_distance(q) > tolerance)) continue;
+          if ((a.eval(q) > 0) != (b.eval(q) > 0)) return false;
+        }
+    return true;
   }
 
   // A sharp-feature fit (features.hpp) in place of the smooth `surface` when the support's

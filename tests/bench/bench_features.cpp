@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include "io/cloud_io.hpp"
+#include "io/triangle_mesh.hpp"
 #include "mesh/mesh_distance.hpp"
 #include "mesh/polygonize.hpp"
 #include "mesh/sampler.hpp"
@@ -45,7 +47,8 @@ struct Options {
   std::size_t points = 200000;
   int resolution = 512;
   int size = 384;
-  std::string solid;  // only this one (solids.hpp's name), or all
+  std::string solid;           // only this one (solids.hpp's name), or all
+  std::filesystem::path keep;  // where to leave each solid's mesh, cloud and models, if set
 };
 
 struct Segment {
@@ -130,6 +133,9 @@ Row measure(const test::NamedSolid& solid, const io::PointCloud& cloud, bool fea
   const auto qsm = std::filesystem::temp_directory_path() /
                    ("bench_features_" + std::to_string(::getpid()) + ".qsm");
   core::save_model(qsm, model);
+  if (!opt.keep.empty())
+    std::filesystem::copy_file(qsm, opt.keep / (solid.name + (features ? ".on.qsm" : ".off.qsm")),
+                               std::filesystem::copy_options::overwrite_existing);
   const renderer::World world = load(qsm, true);
   const renderer::World truth = load(truth_file, false);
   renderer::RenderStats ignored, timed;
@@ -194,6 +200,8 @@ Options parse(int argc, char** argv) {
       o.size = std::stoi(argv[++i]);
     else if (a == "--solid")
       o.solid = argv[++i];
+    else if (a == "--keep")
+      o.keep = argv[++i];
     else
       throw std::runtime_error("bench_features: unknown option " + a);
   }
@@ -218,6 +226,11 @@ int main(int argc, char** argv) try {
     so.count = opt.points;
     so.seed = 1;
     const io::PointCloud cloud = mesh::sample_mesh(solid.mesh, so);
+    if (!opt.keep.empty()) {
+      std::filesystem::create_directories(opt.keep);
+      io::write_mesh(opt.keep / (solid.name + ".off"), solid.mesh);
+      io::write_ply_cloud(opt.keep / (solid.name + ".ply"), cloud);
+    }
     const Row on = measure(solid, cloud, true, truth_file, opt);
     const Row off = measure(solid, cloud, false, truth_file, opt);
     for (const auto& [name, r] : {std::pair{"on", on}, std::pair{"off", off}})

@@ -77,11 +77,24 @@ struct AuxPoint {
 // when the signs disagree (q is too close to, or ambiguous with respect to, the surface).
 std::optional<AuxPoint> make_aux_point(const Vec3& q, std::span<const Vec3> neighbour_points,
                                        std::span<const Vec3> neighbour_normals);
+// Auxiliary points of a sample that is one sheet (no fold): 8 of its points spread over it, each
+// moved by +offset and -offset along its normal, at those signed distances. No neighbour
+// queries; the distances hold where offset is below the sheet's radii of curvature.
+std::vector<AuxPoint> offset_aux_points(const FitSample& sample, double offset);
 
-// General quadric minimizing (1/sum w) sum w F(p)^2 + (1/m) sum (F(q_j) - d_j)^2 in a frame
-// centered at `center` and scaled by the sample's extent. Nothing without auxiliary points (the
+// General quadric in a frame centered at `center` and scaled by the sample's extent: the
+// quadric c minimizing the shape energy
+//   sum w F(p)^2 + lambda sum w |n x grad F(p)|^2
+// per unit of agreement with the auxiliary points, sum_j d_j F(q_j) = 1, then scaled so grad F
+// averages 1 along the normals. An exact quadric is recovered exactly. lambda is 1, or with
+// `balance_normals` the ratio of the two residuals' mean squares in that fit where the
+// normals' is the larger (points more accurate than their normals, as a mesh's face normals:
+// at lambda 1 they pull the surface off the points), at least 1e-3. Balancing is for a
+// surface the quadric can follow (a cell's one sheet): where it cannot (a torus in one cell),
+// the residuals are its misfit, not the data's noise. Nothing without auxiliary points (the
 // system would be homogeneous) or when the result is not finite.
 std::optional<reconstruction::QuadricFit> fit_general(const FitSample& sample, const Vec3& center,
-                                                      std::span<const AuxPoint> aux);
+                                                      std::span<const AuxPoint> aux,
+                                                      bool balance_normals = false);
 
 }  // namespace quadrics::reconstruction

@@ -33,6 +33,11 @@ struct PointErrors {
 PointErrors point_errors(const QuadricFit& fit, const Box3& box, const io::PointCloud& cloud,
                          std::span<const std::uint32_t> points);
 
+// Whether every one of `points` lies within `bound` of `fit` (Taubin distance): the check
+// alone, stopping at the first point beyond.
+bool fits_within(const QuadricFit& fit, const io::PointCloud& cloud,
+                 std::span<const std::uint32_t> points, double bound);
+
 // The noise floor: whether errors over the `eps` threshold are only the cloud's `noise` (both in
 // normalized units; noise 0: never). The points' RMS distance is within 1.5 noise, and the mean
 // signed distance in each octant of 8 or more points is within eps / 2, or within 1.5

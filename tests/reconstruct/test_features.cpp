@@ -197,6 +197,46 @@ double first_hit(const io::TriangleMesh& mesh, const Vec3& o, const Vec3& d) {
   return best;
 }
 
+// Rays at the solid from outside, aimed within 0.8 of its box: the blended surface's hits
+// against the solid's own.
+struct RayCheck {
+  int hits = 0, wrong_first_hit = 0;
+  double worst = 0, mean = 0;  // hits' distances to the solid, of its diagonal
+};
+
+RayCheck shoot_rays(const core::Model& model, const io::TriangleMesh& solid) {
+  const auto set = core::CellSet::cut(model);
+  const mesh::MeshDistance truth(solid);
+  const double diagonal = mesh::vertex_box_diagonal(solid);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> g(0, 1);
+  RayCheck check;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 dir = Vec3(g(rng), g(rng), g(rng)).normalized();
+    const Vec3 target = 0.8 * Vec3(g(rng), g(rng), g(rng)).cwiseMin(1).cwiseMax(-1);
+    const Ray ray{set->transform().to_normalized(Vec3(target - 4 * dir)),
+                  set->transform().to_normalized(Vec3(target)) -
+                      set->transform().to_normalized(Vec3(target - 4 * dir))};
+    double best = std::numeric_limits<double>::infinity();
+    for (std::uint32_t k = 0; k < set->size(); ++k)
+      if (auto h = set->intersect(k, ray, 0, best)) best = h->t;
+    // The first hit is the solid's first hit (a surface missed, as a face lying on the root
+    // box was, shows as a later hit on the far side, still on the solid).
+    const double truth_t = first_hit(solid, target - 4 * dir, 4 * dir);
+    if (std::isfinite(best) != std::isfinite(truth_t) ||
+        (std::isfinite(best) && std::abs(best - truth_t) > 1e-3))
+      ++check.wrong_first_hit;
+    if (!std::isfinite(best)) continue;
+    ++check.hits;
+    const Vec3 p = set->transform().to_input(Vec3(ray.origin + best * ray.direction));
+    const double d = truth.distance({p[0], p[1], p[2]}) / diagonal;
+    check.worst = std::max(check.worst, d);
+    check.mean += d;
+  }
+  if (check.hits) check.mean /= check.hits;
+  return check;
+}
+
 TEST(SharpSolids, FeatureCellsFitWithFewerFunctionsAndStayOnTheSolid) {
   for (const test::NamedSolid& solid : test::sharp_solids()) {
     SCOPED_TRACE(solid.name);
@@ -206,39 +246,24 @@ TEST(SharpSolids, FeatureCellsFitWithFewerFunctionsAndStayOnTheSolid) {
     EXPECT_EQ(off.stats.edge + off.stats.corner, 0u);
     EXPECT_LT(on.stats.leaves, off.stats.leaves);
     EXPECT_LT(on.stats.max_leaf_error, off.stats.max_leaf_error);
-    // Rays at the solid from outside: every hit of the blended surface lies on the solid.
-    const auto set = core::CellSet::cut(on.model);
-    const mesh::MeshDistance truth(solid.mesh);
-    const double diagonal = mesh::vertex_box_diagonal(solid.mesh);
-    std::mt19937_64 rng(9);
-    std::normal_distribution<double> g(0, 1);
-    int hits = 0, wrong_first_hit = 0;
-    double worst = 0;
-    for (int i = 0; i < 1000; ++i) {
-      const Vec3 dir = Vec3(g(rng), g(rng), g(rng)).normalized();
-      const Vec3 target = 0.8 * Vec3(g(rng), g(rng), g(rng)).cwiseMin(1).cwiseMax(-1);
-      const Ray ray{set->transform().to_normalized(Vec3(target - 4 * dir)),
-                    set->transform().to_normalized(Vec3(target)) -
-                        set->transform().to_normalized(Vec3(target - 4 * dir))};
-      double best = std::numeric_limits<double>::infinity();
-      for (std::uint32_t k = 0; k < set->size(); ++k)
-        if (auto h = set->intersect(k, ray, 0, best)) best = h->t;
-      // The first hit is the solid's first hit (a surface missed, as a face lying on the root
-      // box was, shows as a later hit on the far side, still on the solid).
-      const double truth_t = first_hit(solid.mesh, target - 4 * dir, 4 * dir);
-      if (std::isfinite(best) != std::isfinite(truth_t) ||
-          (std::isfinite(best) && std::abs(best - truth_t) > 1e-3))
-        ++wrong_first_hit;
-      if (!std::isfinite(best)) continue;
-      ++hits;
-      const Vec3 p = set->transform().to_input(Vec3(ray.origin + best * ray.direction));
-      worst = std::max(worst, truth.distance({p[0], p[1], p[2]}) / diagonal);
-    }
-    EXPECT_GT(hits, 300);
-    EXPECT_LT(worst, 5e-4);
+    const RayCheck check = shoot_rays(on.model, solid.mesh);
+    EXPECT_GT(check.hits, 300);
+    EXPECT_LT(check.worst, 5e-4);
     // Rays grazing a crease within the reconstruction's error may disagree.
-    EXPECT_LE(wrong_first_hit, 3);
+    EXPECT_LE(check.wrong_first_hit, 3);
   }
+}
+
+// The capped cylinder's side is a quadric: general quadrics fit it exactly where height fields
+// stop at the error, and the edges' feature cells then leave the model several times closer to
+// the solid than without them (issue 14's 2x; height fields on the side gave 1.15x).
+TEST(SharpSolids, CappedCylinderIsCloserWithFeaturesOnQuadricSides) {
+  const io::TriangleMesh solid = test::capped_cylinder();
+  const SolidRun on = reconstruct_solid(solid, true, 40000);
+  const SolidRun off = reconstruct_solid(solid, false, 40000);
+  EXPECT_GT(on.stats.general, 0u);
+  const RayCheck with = shoot_rays(on.model, solid), without = shoot_rays(off.model, solid);
+  EXPECT_LT(2 * with.mean, without.mean) << with.mean << " vs " << without.mean;
 }
 
 TEST(SharpSolids, SmoothSurfacesGetNoFeatureCells) {

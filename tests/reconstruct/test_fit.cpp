@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "reconstruct/fit.hpp"
@@ -173,6 +174,50 @@ TEST(GeneralFit, NeedsAuxiliaryPoints) {
   reconstruction::FitSample s;
   s.add({0, 0, 0}, {0, 0, 1}, 1);
   EXPECT_FALSE(reconstruction::fit_general(s, {0, 0, 0}, {}));
+}
+
+// Points of the plane z = 0.2 moved along their normals: auxiliary points at exactly their
+// signed distances, half above and half below.
+TEST(OffsetAuxPoints, LieAtTheirSignedDistancesFromAPlane) {
+  reconstruction::FitSample s;
+  for (int i = 0; i < 40; ++i) s.add({0.01 * i, 0.02 * (i % 7), 0.2}, {0, 0, 1}, 1);
+  const std::vector<reconstruction::AuxPoint> aux = reconstruction::offset_aux_points(s, 0.05);
+  ASSERT_EQ(aux.size(), 16u);
+  int above = 0;
+  for (const reconstruction::AuxPoint& a : aux) {
+    EXPECT_NEAR(a.q[2] - 0.2, a.distance, 1e-12);
+    EXPECT_DOUBLE_EQ(std::abs(a.distance), 0.05);
+    above += a.distance > 0;
+  }
+  EXPECT_EQ(above, 8);
+  EXPECT_TRUE(reconstruction::offset_aux_points({}, 0.05).empty());
+}
+
+// A patch of the cylinder x^2 + y^2 = r^2 whose points lie on it exactly but whose normals are
+// those of 256 facets (up to 0.7 degrees off, as a mesh's face normals). Weighed one to one,
+// the normals pull the quadric off the points; balanced, the fit follows the points.
+TEST(GeneralFit, BalancedNormalsFollowThePointsOverFacetNormals) {
+  const double r = 0.5, facet = 2 * std::numbers::pi / 256;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-0.5, 0.5), height(-0.3, 0.3);
+  reconstruction::FitSample s;
+  for (int i = 0; i < 2000; ++i) {
+    const double a = angle(rng), flat = (std::floor(a / facet) + 0.5) * facet;
+    s.add({r * std::cos(a), r * std::sin(a), height(rng)}, {std::cos(flat), std::sin(flat), 0}, 1);
+  }
+  const std::vector<reconstruction::AuxPoint> aux = reconstruction::offset_aux_points(s, 0.1);
+  const auto fixed = reconstruction::fit_general(s, {r, 0, 0}, aux);
+  const auto balanced = reconstruction::fit_general(s, {r, 0, 0}, aux, true);
+  ASSERT_TRUE(fixed && balanced);
+  auto worst = [&](const reconstruction::QuadricFit& fit) {
+    double d = 0;
+    for (const Vec3& p : s.points) d = std::max(d, fit.taubin_distance(p));
+    return d;
+  };
+  EXPECT_LT(worst(*balanced), 2e-5 * r);
+  EXPECT_GT(worst(*fixed), 10 * worst(*balanced)) << worst(*fixed) << " vs " << worst(*balanced);
+  for (std::size_t i = 0; i < s.size(); i += 50)  // still oriented along the normals
+    EXPECT_GT(balanced->gradient(s.points[i]).dot(s.normals[i]), 0);
 }
 
 // One reconstruction with a huge error threshold: the root's single general quadric.

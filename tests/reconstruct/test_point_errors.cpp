@@ -81,5 +81,18 @@ TEST(PointErrors, NoiseFloorNeedsTheNoiseAndNoSystematicMisfit) {
   EXPECT_TRUE(reconstruction::at_noise_floor(errors(0.5 + 0.5 * kSigma), kSigma, 0.004));
 }
 
+// fits_within: every point strictly within the bound, decided at the first one beyond it.
+TEST(FitsWithin, IsWhetherTheFarthestPointIsInsideTheBound) {
+  io::PointCloud cloud;
+  for (double z : {0.5, 0.51, 0.47, 0.52}) test::add_point(cloud, {0.3, 0.6, z}, {0, 0, 1});
+  const std::vector<std::uint32_t> ids = all_points(cloud);
+  const reconstruction::QuadricFit fit = plane_fit(0.5);
+  EXPECT_TRUE(reconstruction::fits_within(fit, cloud, ids, 0.0301));
+  EXPECT_FALSE(reconstruction::fits_within(fit, cloud, ids, 0.0299));
+  EXPECT_FALSE(reconstruction::fits_within(fit, cloud, std::span(ids).first(3), 0.0299));
+  EXPECT_TRUE(reconstruction::fits_within(fit, cloud, std::span(ids).first(2), 0.0299));
+  EXPECT_TRUE(reconstruction::fits_within(fit, cloud, {}, 0.0));
+}
+
 }  // namespace
 }  // namespace quadrics

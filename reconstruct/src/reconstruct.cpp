@@ -531,7 +531,9 @@ class TreeBuilder {
   // neighbours' side and cap them. `errors` follows.
   void try_general_quadric(core::ClippedQuadric& surface, PointErrors& errors,
                            const FitSample& support, std::span<const std::uint32_t> points) const {
-    if (surface.kind != core::CellKind::Bivariate || support.size() <= options_.min_points) return;
+    // Judged on the cell's own points: at least --min-points of them (a max over a few says
+    // nothing of the quadric's sheets between them).
+    if (surface.kind != core::CellKind::Bivariate || points.size() < options_.min_points) return;
     if (!(errors.max > kExactFraction * eps_)) return;  // a plane stays one plane
     const std::vector<AuxPoint> aux =
         offset_aux_points(support, kAuxOffset * surface.box.diagonal());

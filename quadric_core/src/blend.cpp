@@ -229,21 +229,9 @@ struct Sums {
 };
 
 // The x where two sheets' quadratics along a ray (f[0] + f[1] x + f[2] x^2) are equal, as
-// real roots of their difference (at most two; none when it is identically zero).
+// real roots of their difference (at most two, ascending; none when it is identically zero).
 int sheet_crossings(const double* f, const double* g, double x[2]) {
-  const double a = f[2] - g[2], b = f[1] - g[1], c = f[0] - g[0];
-  if (a == 0) {
-    if (b == 0) return 0;
-    x[0] = -c / b;
-    return 1;
-  }
-  const double d = b * b - 4 * a * c;
-  if (!(d >= 0)) return 0;
-  const double q = -0.5 * (b + std::copysign(std::sqrt(d), b));
-  x[0] = q / a;
-  if (q == 0) return 1;
-  x[1] = c / q;
-  return 2;
+  return quadratic_roots(f[0] - g[0], f[1] - g[1], f[2] - g[2], x);
 }
 
 }  // namespace

@@ -172,10 +172,9 @@ void validate_header(const Model& m, const Validator& v) {
   if (!(o.error >= 0)) v.fail("option error is negative");
   v.finite(o.alpha, "option alpha");
   if (!(o.alpha > 0)) v.fail("option alpha is not positive");
-  if (o.kernel && std::uint32_t(*o.kernel) > std::uint32_t(WeightKernel::Epanechnikov))
+  if (o.kernel && !is_known(*o.kernel))
     v.fail("unknown weight kernel " + std::to_string(std::uint32_t(*o.kernel)));
-  if (std::uint32_t(o.split) > std::uint32_t(SplitRule::PointMedian))
-    v.fail("unknown split rule " + std::to_string(std::uint32_t(o.split)));
+  if (!is_known(o.split)) v.fail("unknown split rule " + std::to_string(std::uint32_t(o.split)));
   if (m.nodes.empty()) v.fail("the tree has no root node");
   if (m.nodes.size() > 0xFFFFFFFFull) v.fail("too many nodes for 32-bit indices");
 }

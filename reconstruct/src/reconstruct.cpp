@@ -672,8 +672,8 @@ void validate(const core::ReconstructOptions& options) {
   if (options.max_depth > 64) fail("--max-depth must be at most 64");
   if (options.min_points < 1) fail("--min-points must be at least 1");
   if (!(options.alpha > 0) || !std::isfinite(options.alpha)) fail("--alpha must be > 0");
-  if (options.kernel && std::uint32_t(*options.kernel) > 3) fail("unknown kernel");
-  if (std::uint32_t(options.split) > 1) fail("unknown split rule");
+  if (options.kernel && !core::is_known(*options.kernel)) fail("unknown kernel");
+  if (!core::is_known(options.split)) fail("unknown split rule");
   if (!(options.sharp_angle >= 0 && options.sharp_angle < 90))
     fail("--sharp-angle must be in [0, 90) degrees (0: no sharp features)");
   if (options.noise && !(*options.noise >= 0 && std::isfinite(*options.noise)))

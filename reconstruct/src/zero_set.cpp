@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "quadric_core/quadratic.hpp"
+
 namespace quadrics::reconstruction {
 namespace {
 
@@ -24,25 +26,13 @@ void line_quadratic(const core::ClippedQuadric& cell, int sheet, const Vec3& ori
        u[1] * (c[4] * u[1] + 2 * c[5] * u[2]) + u[2] * c[7] * u[2];
 }
 
-// Roots of a0 + a1 s + a2 s^2 in [0, 1], ascending (numerically stable form).
+// Roots of a0 + a1 s + a2 s^2 in [0, 1], ascending, a double root once.
 int roots_in_unit(double a0, double a1, double a2, double out[2]) {
+  double x[2];
+  const int found = core::quadratic_roots(a0, a1, a2, x);
   int n = 0;
-  auto keep = [&](double s) {
-    if (s >= 0 && s <= 1) out[n++] = s;
-  };
-  const double scale = std::abs(a0) + std::abs(a1) + std::abs(a2);
-  if (!(scale > 0)) return 0;
-  if (std::abs(a2) <= 1e-12 * scale) {
-    if (a1 != 0) keep(-a0 / a1);
-    return n;
-  }
-  const double disc = a1 * a1 - 4 * a2 * a0;
-  if (disc < 0) return 0;
-  const double qv = -0.5 * (a1 + std::copysign(std::sqrt(disc), a1));
-  double r0 = qv / a2, r1 = qv != 0 ? a0 / qv : r0;
-  if (r0 > r1) std::swap(r0, r1);
-  keep(r0);
-  if (r1 != r0) keep(r1);
+  for (int k = 0; k < found; ++k)
+    if (x[k] >= 0 && x[k] <= 1 && (n == 0 || x[k] != out[n - 1])) out[n++] = x[k];
   return n;
 }
 

@@ -16,6 +16,13 @@ enum class SplitRule : std::uint32_t {
   Median = 0 /* spatial median of the longest axis */,
   PointMedian = 1 /* median of the points' coordinate */
 };
+// Whether a value read or given is one of the enumerators (the last one is the bound).
+constexpr bool is_known(WeightKernel k) {
+  return std::uint32_t(k) <= std::uint32_t(WeightKernel::Epanechnikov);
+}
+constexpr bool is_known(SplitRule r) {
+  return std::uint32_t(r) <= std::uint32_t(SplitRule::PointMedian);
+}
 
 // The options a model was reconstructed with, stored in the file.
 struct ReconstructOptions {

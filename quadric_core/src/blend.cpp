@@ -2,6 +2,7 @@
 
 #include "quadric_core/box_grid.hpp"
 #include "quadric_core/face_contacts.hpp"
+#include "quadric_core/quadratic.hpp"
 
 #include <algorithm>
 #include <cmath>

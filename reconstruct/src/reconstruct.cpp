@@ -204,6 +204,24 @@ core::WeightKernel default_kernel(double noise, double eps) {
                                            : core::WeightKernel::BSpline;
 }
 
+// Calls visit(q) at the points of an n^3 grid over `box` (n >= 2 with `nodes`) while it
+// returns true: the centres of its n^3 cells, or with `nodes` its nodes from corner to corner.
+// Returns whether every call returned true.
+template <class Visit>
+bool visit_grid(const Box3& box, int n, bool nodes, Visit visit) {
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const int cell[3] = {i, j, k};
+        Vec3 q;
+        for (int a = 0; a < 3; ++a)
+          q[a] = box.lo[a] + (nodes ? double(cell[a]) / (n - 1) : (cell[a] + 0.5) / n) *
+                                 (box.hi[a] - box.lo[a]);
+        if (!visit(q)) return false;
+      }
+  return true;
+}
+
 // The levels of `pyramid` holding at least `target` points (level 0 always counts).
 int usable_levels(const SupportPyramid& pyramid, std::size_t target) {
   int levels = 1;
@@ -499,18 +517,12 @@ class TreeBuilder {
   double wrong_side(const reconstruction::QuadricFit& fit, const Box3& reach,
                     double allowance) const {
     double worst = 0;
-    for (int i = 0; i < kSideProbes; ++i)
-      for (int j = 0; j < kSideProbes; ++j)
-        for (int k = 0; k < kSideProbes; ++k) {
-          const int cell[3] = {i, j, k};
-          Vec3 q;
-          for (int a = 0; a < 3; ++a)
-            q[a] = reach.lo[a] + (cell[a] + 0.5) / kSideProbes * (reach.hi[a] - reach.lo[a]);
-          const std::optional<AuxPoint> side = side_at(q, 0);
-          if (!side || !(std::abs(side->distance) > allowance)) continue;
-          if ((fit.eval(q) > 0) != (side->distance > 0))
-            worst = std::max(worst, std::abs(side->distance));
-        }
+    visit_grid(reach, kSideProbes, false, [&](const Vec3& q) {
+      const std::optional<AuxPoint> side = side_at(q, 0);
+      if (side && std::abs(side->distance) > allowance && (fit.eval(q) > 0) != (side->distance > 0))
+        worst = std::max(worst, std::abs(side->distance));
+      return true;
+    });
     return worst;
   }
 
@@ -566,17 +578,9 @@ class TreeBuilder {
   // included) that lie farther than `tolerance` from a's surface (Taubin distance).
   static bool same_sides(const core::ClippedQuadric& a, const core::ClippedQuadric& b,
                          const Box3& reach, double tolerance) {
-    for (int i = 0; i < kSignProbes; ++i)
-      for (int j = 0; j < kSignProbes; ++j)
-        for (int k = 0; k < kSignProbes; ++k) {
-          const int cell[3] = {i, j, k};
-          Vec3 q;
-          for (int x = 0; x < 3; ++x)
-            q[x] = reach.lo[x] + double(cell[x]) / (kSignProbes - 1) * (reach.hi[x] - reach.lo[x]);
-          if (!(a.taubin_distance(q) > tolerance)) continue;
-          if ((a.eval(q) > 0) != (b.eval(q) > 0)) return false;
-        }
-    return true;
+    return visit_grid(reach, kSignProbes, true, [&](const Vec3& q) {
+      return !(a.taubin_distance(q) > tolerance) || (a.eval(q) > 0) == (b.eval(q) > 0);
+    });
   }
 
   // A sharp-feature fit (features.hpp) in place of the smooth `surface` when the support's

@@ -549,7 +549,8 @@ class TreeBuilder {
     if (!(errors.max > kExactFraction * eps_)) return;  // a plane stays one plane
     const std::vector<AuxPoint> aux =
         offset_aux_points(support, kAuxOffset * surface.box.diagonal());
-    const Vec3 center = weighted_moments(support).center;
+    // The support's center of approximation, where fit_cell centred the height field's frame.
+    const Vec3 center = surface.frame.center;
     const double bound = errors.max / kGeneralGain;
     auto fit = [&](const FitSample& sample) {
       std::optional<reconstruction::QuadricFit> general = fit_general(sample, center, aux, true);

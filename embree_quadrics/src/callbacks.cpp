@@ -1,9 +1,10 @@
 // The Embree user-geometry callbacks. Hot path: no allocation, no virtual calls. The lanes of a
 // packet run the vector kernel eight at a time (quadrics::core::intersect_packet8, with the
-// cell's padded box precomputed in GeometryData; for a blended set, the blend's first test
-// blend_may_hit8, then the band search lane by lane), single rays the scalar form of the same
-// kernels; both compute the same IEEE operations per lane on the same float inputs, so single
-// rays, packets and streams give bit-identical hits whatever the packet width Embree chooses.
+// cell's padded box precomputed in GeometryData; for a blended set, whose primitives are the
+// blend's regions, the region's first test region_may_hit8, then the search lane by lane), single
+// rays the scalar form of the same kernels; both compute the same IEEE operations per lane on the
+// same float inputs, so single rays, packets and streams give bit-identical hits whatever the
+// packet width Embree chooses.
 #include <cmath>
 #include <limits>
 
@@ -110,21 +111,23 @@ struct Lanes {
         at(field, i) = 0;
   }
 
-  // Lane i alone through the scalar form of the surface's kernel (CellSet::intersect): single
-  // rays (rtcIntersect1 / rtcOccluded1) and every lane of a blended surface, whose band search
-  // walks a different number of pieces per lane. The same arithmetic as the packet kernel on a
-  // clipped cell, so lanes agree bit for bit whichever path they take.
-  // With `tested`, the lane has passed the blend's first test (blend_may_hit8) for this cell.
-  bool intersect_lane(const quadrics::core::CellSet& set, unsigned prim_id, unsigned i,
-                      bool tested = false) {
+  // Lane i alone through the scalar form of the surface's kernel (CellSet::intersect, or
+  // intersect_region on a blended set): single rays (rtcIntersect1 / rtcOccluded1) and every
+  // lane of a blended surface, whose search walks a different number of pieces per lane. The
+  // same arithmetic as the packet kernel on a clipped cell, so lanes agree bit for bit
+  // whichever path they take. With `tested`, the lane has passed the region's first test
+  // (region_may_hit8).
+  bool intersect_lane(const GeometryData& g, unsigned prim_id, unsigned i, bool tested = false) {
+    const quadrics::core::CellSet& set = *g.cell_set;
     using P = quadrics::core::RayPacket8;
     using H = quadrics::core::HitPacket8;
     quadrics::core::LaneHit<double> h;
     const quadrics::core::LaneRay<double> r{at(&P::ox, i),    at(&P::oy, i),  at(&P::oz, i),
                                             at(&P::dx, i),    at(&P::dy, i),  at(&P::dz, i),
                                             at(&P::tnear, i), at(&P::tfar, i)};
-    if (!(tested ? set.intersect_tested(prim_id, r, h) : set.intersect(prim_id, r, h)))
-      return false;
+    const bool found = g.regions.empty() ? set.intersect(prim_id, r, h)
+                                         : set.intersect_region(g.regions[prim_id], r, h, tested);
+    if (!found) return false;
     H& out = hit[i / 8];
     const unsigned l = i % 8;
     out.t[l] = h.t, out.gx[l] = h.gx, out.gy[l] = h.gy, out.gz[l] = h.gz;
@@ -140,17 +143,18 @@ struct Lanes {
     using H = quadrics::core::HitPacket8;
     const quadrics::core::CellSet& set = *g.cell_set;
     if (N == 1) {
-      pending = pending != 0 && intersect_lane(set, prim_id, 0) ? 1u : 0u;
+      pending = pending != 0 && intersect_lane(g, prim_id, 0) ? 1u : 0u;
     } else if (const quadrics::core::Blend* blend = set.blend()) {
-      // Eight lanes at a time through the blend's first test, which most lanes fail; the rest
-      // one by one through the band search.
+      // Eight lanes at a time through the region's first test, which most lanes fail; the rest
+      // one by one through the search.
+      const std::uint32_t region = g.regions[prim_id];
       unsigned found = 0;
       for (unsigned p = 0; p < packets; ++p) {
         const unsigned active = (pending >> (8 * p)) & 0xFFu;
         if (active == 0) continue;
-        const unsigned may = g.blend_may_hit(*blend, g.cells, prim_id, ray[p], active) << (8 * p);
+        const unsigned may = g.region_may_hit(*blend, g.cells, region, ray[p], active) << (8 * p);
         for_each_lane(may, [&](unsigned i) {
-          if (intersect_lane(set, prim_id, i, true)) found |= 1u << i;
+          if (intersect_lane(g, prim_id, i, true)) found |= 1u << i;
         });
       }
       pending = found;
@@ -165,10 +169,11 @@ struct Lanes {
       pending = found;
     }
     if (pending == 0) return false;
+    const unsigned cell = cell_of(g, prim_id);  // the hits' primID
     for (unsigned i = 0; i < N; ++i) offered[i] = 0;
     for_each_lane(pending, [&](unsigned i) {
       write_candidate(candidates.get(), N, i, hit_at(&H::gx, i), hit_at(&H::gy, i),
-                      hit_at(&H::gz, i), hit_at(&H::u, i), hit_at(&H::v, i), prim_id, geom_id,
+                      hit_at(&H::gz, i), hit_at(&H::u, i), hit_at(&H::v, i), cell, geom_id,
                       context);
       offered[i] = -1;
       float& ray_tfar = RTCRayN_tfar(rays, N, i);
@@ -197,7 +202,7 @@ struct Lanes {
 bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, RTCHitN* hits,
                      unsigned N, const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::core::ClippedQuadric& cell = g.cells[args->primID].surface;
+  const quadrics::core::ClippedQuadric& cell = g.cells[cell_of(g, args->primID)].surface;
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   bool accepted = false;
@@ -221,7 +226,7 @@ bool intersect_lanes(const RTCIntersectFunctionNArguments* args, RTCRayN* rays, 
 void occluded_lanes(const RTCOccludedFunctionNArguments* args, RTCRayN* rays, unsigned N,
                     const int* valid) {
   const GeometryData& g = data_of(args->geometryUserPtr);
-  const quadrics::core::ClippedQuadric& cell = g.cells[args->primID].surface;
+  const quadrics::core::ClippedQuadric& cell = g.cells[cell_of(g, args->primID)].surface;
   Lanes lanes;
   lanes.load(g, rays, N, valid);
   while (lanes.offer(g, rays, N, args->primID, args->geomID, args->context)) {
@@ -259,7 +264,7 @@ void bounds(const RTCBoundsFunctionArguments* args) {
   const quadrics::core::ModelTransform& t = g.transform;
   // Pad by a small fraction of the cell (far above the roots' rounding) so Embree's float
   // culling never drops a hit the kernel would report.
-  const double pad = 1e-6 * g.cells[args->primID].surface.box.diagonal() * t.scale();
+  const double pad = 1e-6 * g.cells[cell_of(g, args->primID)].surface.box.diagonal() * t.scale();
   float lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     lo[a] = round_down(t.to_input(box.lo[a], a) - pad);

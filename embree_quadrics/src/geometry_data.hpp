@@ -2,6 +2,7 @@
 // Internal: what the Embree callbacks read, and the callbacks themselves.
 #include <embree3/rtcore.h>
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -18,18 +19,27 @@ struct GeometryData {
   // Where the geometry is placed: object space = normalized * scale + offset (the cell set's own
   // transform, its input coordinates, unless the application gave another).
   quadrics::core::ModelTransform transform;
-  const quadrics::core::LeafCell* cells =
-      nullptr;  // cell_set's cells, primID order, normalized frame
+  const quadrics::core::LeafCell* cells = nullptr;  // cell_set's cells, normalized frame
   // cell_set's padded boxes: the kernel's first (and, for most calls, only) test.
   const quadrics::Box3* padded_boxes = nullptr;
-  // Per cell, a box (normalized frame) holding every hit the kernel can return: where the
-  // quadric may vanish in the padded box (see surface_box). What the bounds callback reports.
+  // Per primitive, a box (normalized frame) holding every hit the kernel can return: where the
+  // surface may vanish in the cell's padded box, or, on a blended set, in the blend's region
+  // (see SurfaceBounder). What the bounds callback reports.
   std::vector<quadrics::Box3> surface_boxes;
+  // A blended set's primitives are the blend's regions where the surface may lie (the rest are
+  // not handed to Embree): primID -> region. Empty for a clipped set (primID = cell).
+  std::vector<std::uint32_t> regions;
   unsigned mask = 0xFFFFFFFFu;  // geometry mask, tested by the callbacks
   // The packet kernel for this CPU's widest vectors, chosen once when the geometry is made.
   quadrics::core::PacketKernelFn packet_kernel = quadrics::core::best_packet_kernel().intersect;
-  quadrics::core::BlendMayHitFn blend_may_hit = quadrics::core::best_packet_kernel().blend_may_hit;
+  quadrics::core::RegionMayHitFn region_may_hit =
+      quadrics::core::best_packet_kernel().region_may_hit;
 };
+
+// The cell a primitive's hits belong to (their primID).
+inline unsigned cell_of(const GeometryData& g, unsigned prim) {
+  return g.regions.empty() ? prim : g.cell_set->blend()->region(g.regions[prim]).cell;
+}
 
 namespace callbacks {
 void bounds(const RTCBoundsFunctionArguments* args);

@@ -20,31 +20,28 @@
 namespace embree_quadrics {
 namespace {
 
-// Where the surface can lie in cell k: a conservative test (quadric_core/box_sign.hpp) on
-// octree sub-boxes of the box the kernel searches (the padded box for a clipped cell, the box
-// itself for a blended one). A clipped cell may vanish on a sub-box where its F may; the blend
-// where the quadrics weighing on the sub-box do not all keep one strict sign on it, or it is
-// negative on a face of the root box (a cap). A quadric keeping a strict sign on a box keeps it
-// on the box's children: only the cells undecided on the parent are bounded again.
+// Where the surface can lie in one primitive: a conservative test (quadric_core/box_sign.hpp) on
+// octree sub-boxes of the box the kernel searches: a clipped cell's padded box, where its F may
+// vanish (a sign strict on a box is strict on its children: not bounded again); or a blend's
+// region, where the bounds of f do not keep one strict sign (region_sign_on_box), or a cap may
+// lie (a jump face, or f < 0 on a root face).
 class SurfaceBounder {
  public:
-  SurfaceBounder(const quadrics::core::CellSet& set, std::uint32_t k) : set_(set), k_(k) {}
+  // Cell k of a clipped set.
+  SurfaceBounder(const quadrics::core::CellSet& set, std::uint32_t k)
+      : set_(set), searched_(set.padded_boxes()[k]), signs_{{k, 0}} {}
+  // Region `region` of a blended set.
+  SurfaceBounder(const quadrics::core::CellSet& set, const quadrics::core::Blend::Region& region)
+      : set_(set), searched_(region.box), region_(&region) {}
 
   // The union of the depth-`depth` sub-boxes on which the surface may lie (refining only those
-  // that may), or a point box when it cannot lie anywhere in the cell.
+  // that may); empty when it cannot lie anywhere in the box.
   quadrics::Box3 surface_box(int depth) {
     constexpr double inf = std::numeric_limits<double>::infinity();
     out_.lo = {inf, inf, inf};
     out_.hi = {-inf, -inf, -inf};
-    const quadrics::Box3& box = set_[k_].surface.box;
-    const quadrics::Box3 searched = set_.blend() ? box : set_.padded_boxes()[k_];
     levels_.assign(std::size_t(depth) + 1, {});
-    std::vector<CellSign> all{{k_, 0}};
-    if (set_.blend())
-      for (const std::uint32_t j : set_.blend()->neighbors(k_)) all.push_back({j, 0});
-    refine(searched.lo, searched.hi, depth, all);
-    if (out_.lo[0] > out_.hi[0])  // no hit is possible; any valid box will do
-      for (int a = 0; a < 3; ++a) out_.lo[a] = out_.hi[a] = box.center(a);
+    refine(searched_.lo, searched_.hi, depth, signs_);
     return out_;
   }
 
@@ -55,32 +52,27 @@ class SurfaceBounder {
     int sign;  // strict sign on the box it was last bounded on, 0: may vanish there
   };
 
-  // Whether the surface may lie in the box; for the blend, `here` receives the cells weighing
-  // on it with their signs (those of `parent` kept, the undecided ones bounded again).
+  // Whether the surface may lie in the box; `here` receives the clipped cell's sign on it (kept
+  // from `parent` when strict there). On a region: f's sign bounded on the box
+  // (region_sign_on_box), and its caps: a jump face, or f < 0 on a root face.
   bool may_vanish(const Vec& lo, const Vec& hi, std::span<const CellSign> parent,
                   std::vector<CellSign>& here) const {
-    const quadrics::core::Blend* blend = set_.blend();
-    if (!blend) return quadrics::core::strict_sign_on_box(set_[k_].surface, lo, hi) == 0;
     here.clear();
-    bool undecided = false, positive = false, negative = false;
-    for (const CellSign& c : parent) {
-      if (!quadrics::core::weighs_on_box(*blend, c.cell, lo, hi)) continue;
+    if (!region_) {
+      const CellSign& c = parent.front();
       const int s =
-          c.sign != 0 ? c.sign
-                      : *quadrics::core::weighted_sign_on_box(*blend, set_.cells(), c.cell, lo, hi);
+          c.sign != 0 ? c.sign : quadrics::core::strict_sign_on_box(set_[c.cell].surface, lo, hi);
       here.push_back({c.cell, s});
-      undecided |= s == 0, positive |= s > 0, negative |= s < 0;
+      return s == 0;
     }
-    if (undecided || (positive && negative)) return true;
-    // f < 0 on a face of the root box is a cap (Blend::root_faces).
-    if (negative) {
-      const quadrics::Box3& box = set_[k_].surface.box;
-      const unsigned faces = blend->root_faces(k_);
-      for (int a = 0; a < 3; ++a)
-        if (((faces >> (2 * a)) & 1 && lo[a] <= box.lo[a]) ||
-            ((faces >> (2 * a + 1)) & 1 && hi[a] >= box.hi[a]))
-          return true;
-    }
+    const int sign =
+        quadrics::core::region_sign_on_box(*set_.blend(), set_.cells(), *region_, lo, hi);
+    if (sign == 0) return true;
+    const unsigned caps = region_->jump_faces | (sign < 0 ? region_->root_faces : 0u);
+    for (int a = 0; a < 3; ++a)
+      if (((caps >> (2 * a)) & 1 && lo[a] <= searched_.lo[a]) ||
+          ((caps >> (2 * a + 1)) & 1 && hi[a] >= searched_.hi[a]))
+        return true;
     return false;
   }
 
@@ -112,15 +104,19 @@ class SurfaceBounder {
   }
 
   const quadrics::core::CellSet& set_;
-  std::uint32_t k_;
+  quadrics::Box3 searched_;
+  const quadrics::core::Blend::Region* region_ = nullptr;  // null: a clipped cell
+  std::vector<CellSign> signs_;
   quadrics::Box3 out_;
-  std::vector<std::vector<CellSign>> levels_;  // per depth: the cells weighing on its box
+  std::vector<std::vector<CellSign>> levels_;  // per depth: the cells' signs on its box
 };
 
-// Octree depth of the surface test: 2^-6 of the cell per axis. Every hit the kernel accepts
-// lies on the surface inside the searched box, hence inside this box, which is usually a thin
-// slab of the cell: Embree then culls most rays that cross the cell but not its surface.
-constexpr int kSurfaceBoxDepth = 6;
+// Octree depth of the surface test: 2^-6 of a clipped cell per axis, 2^-4 of a region (a
+// fraction of its cell). Every hit the kernel accepts lies on the surface inside the searched
+// box, hence inside this box, which is usually a thin slab of it: Embree then culls most rays
+// that cross the box but not its surface.
+constexpr int kCellBoxDepth = 6;
+constexpr int kRegionBoxDepth = 2;
 
 void throw_if_embree_failed(RTCDevice device, const char* what) {
   const RTCError code = rtcGetDeviceError(device);
@@ -148,9 +144,12 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
   const quadrics::core::CellSet& set = *data_->cell_set;
   data_->cells = set.cells().data();
   data_->padded_boxes = set.padded_boxes().data();
-  data_->surface_boxes.resize(set.size());
-  // Each box depends on its cell alone: computed on every core, runs of 64 cells handed out in
-  // order by an atomic counter (cells differ widely in cost), the same boxes for any split.
+  // A blended set's primitives are its blend's regions, a clipped set's its cells.
+  const quadrics::core::Blend* blend = set.blend();
+  const std::size_t count = blend ? blend->regions().size() : set.size();
+  std::vector<quadrics::Box3> boxes(count);
+  // Each box depends on its primitive alone: computed on every core, runs of 64 handed out in
+  // order by an atomic counter (they differ widely in cost), the same boxes for any split.
   // std::thread: the installed plugin needs Embree and Eigen only. One core took 1.3 s of the
   // 5M-point statue's 9,897 cells, most of the time from launch to its first image.
   constexpr std::size_t kRun = 64;
@@ -160,10 +159,11 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
   std::mutex error_mutex;
   const auto work = [&] {
     try {
-      for (std::size_t begin; !failed && (begin = next.fetch_add(kRun)) < set.size();)
-        for (std::size_t k = begin; k < std::min(begin + kRun, set.size()); ++k)
-          data_->surface_boxes[k] =
-              SurfaceBounder(set, std::uint32_t(k)).surface_box(kSurfaceBoxDepth);
+      for (std::size_t begin; !failed && (begin = next.fetch_add(kRun)) < count;)
+        for (std::size_t i = begin; i < std::min(begin + kRun, count); ++i)
+          boxes[i] = blend ? SurfaceBounder(set, blend->region(std::uint32_t(i)))
+                                 .surface_box(kRegionBoxDepth)
+                           : SurfaceBounder(set, std::uint32_t(i)).surface_box(kCellBoxDepth);
     } catch (...) {
       const std::lock_guard<std::mutex> lock(error_mutex);
       error = std::current_exception();
@@ -171,12 +171,23 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
     }
   };
   const std::size_t threads = std::clamp<std::size_t>(
-      set.size() / (4 * kRun), 1, std::max(1u, std::thread::hardware_concurrency()));
+      count / (4 * kRun), 1, std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::thread> workers;
   for (std::size_t t = 1; t < threads; ++t) workers.emplace_back(work);
   work();
   for (std::thread& w : workers) w.join();
   if (error) std::rethrow_exception(error);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (boxes[i].lo[0] > boxes[i].hi[0]) {
+      // No hit is possible: a region is left out; a cell keeps a point box (primID = cell).
+      if (blend) continue;
+      for (int a = 0; a < 3; ++a) boxes[i].lo[a] = boxes[i].hi[a] = set[i].surface.box.center(a);
+    }
+    data_->surface_boxes.push_back(boxes[i]);
+    if (blend) data_->regions.push_back(std::uint32_t(i));
+  }
+  data_->surface_boxes.shrink_to_fit();
+  data_->regions.shrink_to_fit();
   create(device);
 }
 
@@ -201,7 +212,7 @@ void QuadricGeometry::create(RTCDevice device) {
     throw_if_embree_failed(device, "rtcNewGeometry(RTC_GEOMETRY_TYPE_USER)");
     quadrics::fail("embree_quadrics", "rtcNewGeometry(RTC_GEOMETRY_TYPE_USER) failed");
   }
-  rtcSetGeometryUserPrimitiveCount(geometry_, unsigned(data_->cell_set->size()));
+  rtcSetGeometryUserPrimitiveCount(geometry_, unsigned(data_->surface_boxes.size()));
   rtcSetGeometryUserData(geometry_, data_.get());
   rtcSetGeometryBoundsFunction(geometry_, &callbacks::bounds, data_.get());
   rtcSetGeometryIntersectFunction(geometry_, &callbacks::intersect);
@@ -253,6 +264,8 @@ std::span<const quadrics::core::LeafCell> QuadricGeometry::cells() const {
   return data_->cell_set->cells();
 }
 
+std::size_t QuadricGeometry::primitive_count() const { return data_->surface_boxes.size(); }
+
 const std::shared_ptr<const quadrics::core::CellSet>& QuadricGeometry::cell_set() const {
   return data_->cell_set;
 }
@@ -262,7 +275,8 @@ const quadrics::core::ModelTransform& QuadricGeometry::transform() const {
 }
 
 std::size_t QuadricGeometry::memory_bytes() const {
-  return data_->surface_boxes.capacity() * sizeof(quadrics::Box3);
+  return data_->surface_boxes.capacity() * sizeof(quadrics::Box3) +
+         data_->regions.capacity() * sizeof(std::uint32_t);
 }
 
 quadrics::Box3 QuadricGeometry::bounds() const {

@@ -1,6 +1,7 @@
 #include "quadric_core/blend.hpp"
 
 #include "quadric_core/box_grid.hpp"
+#include "quadric_core/box_sign.hpp"
 #include "quadric_core/face_contacts.hpp"
 #include "quadric_core/quadratic.hpp"
 
@@ -15,12 +16,8 @@ namespace quadrics::core {
 namespace {
 
 constexpr int kMaxDegree = 11;  // quadric (2) times a cubic ramp on each of three axes
-// Cells weighing on one ray's span in one cell (a 64-bit mask per piece; ~7 on real models).
-// More: the span is halved, up to kMaxSplits times (then the cells past the 64th in index
-// order are left out of the search).
+// Cells weighing on one region (a 64-bit mask; a handful on real models).
 constexpr int kMaxCandidates = 64;
-constexpr int kMaxSplits = 10;
-constexpr int kMaxBreaks = 4 * 3 * kMaxCandidates + 2;
 constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket is taken as is
 constexpr int kIllinoisSteps = 40;
 constexpr int kBisectionSteps = 80;
@@ -123,13 +120,6 @@ int strict_sign(const Poly& q, double tau) {
   return 0;
 }
 
-// Narrows [t0, t1] to the ray's span in the box (closed), as blend_may_hit clips.
-bool clip_box(const Box3& b, const LaneRay<double>& r, const double inv[3], double& t0,
-              double& t1) {
-  detail::clip_box_inv(r, inv, b, t0, t1);
-  return t0 <= t1;
-}
-
 // The first s in [0, 1] where p vanishes, from its Bernstein coefficients: sub-intervals whose
 // coefficients have one sign are dropped (convex hull), one with a single sign change holds
 // exactly one root, which Illinois steps on the polynomial find. Front to back, fixed depth.
@@ -215,9 +205,8 @@ bool decisive_ends(const Poly& g, double magnitude) {
 // part [a, b] of the span inside each one's grown box.
 struct Candidate {
   std::uint32_t cell;
-  double a, b;
-  // The cell's F at t = a + x: f[0] + f[1] x + f[2] x^2, per sheet (a feature cell's F is
-  // the combination of its sheets', cell.combine).
+  // The cell's F at t = t0 + x (t0: the span's start): f[0] + f[1] x + f[2] x^2, per sheet (a
+  // feature cell's F is the combination of its sheets', cell.combine).
   double f[kMaxSheets][3];
 };
 
@@ -329,7 +318,11 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
   }
   ids_.reserve(first_[n]);
   for (const auto& l : lists) ids_.insert(ids_.end(), l.begin(), l.end());
-  build_plane_tables(cells);
+  build_regions(cells);
+}
+
+double Blend::ramp(std::uint32_t j, int a, double x) const {
+  return axis_ramp(grown_[j], inner_[j], a, x).value;
 }
 
 std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
@@ -338,14 +331,10 @@ std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
 
 std::size_t Blend::memory_bytes() const {
   return (grown_.capacity() + inner_.capacity() + core_.capacity()) * sizeof(Box3) +
-         (first_.capacity() + ids_.capacity()) * sizeof(std::uint32_t) + plane_tabled_.capacity() +
-         [this] {
-           std::size_t bytes = 0;
-           for (int a = 0; a < 3; ++a)
-             bytes += plane_first_[a].capacity() * sizeof(std::uint32_t) +
-                      planes_[a].capacity() * sizeof(PlaneEntry);
-           return bytes;
-         }();
+         (first_.capacity() + ids_.capacity() + region_first_.capacity() +
+          region_cells_.capacity()) *
+             sizeof(std::uint32_t) +
+         regions_.capacity() * sizeof(Region);
 }
 
 namespace {
@@ -363,38 +352,160 @@ void for_each_cell(std::span<const std::uint32_t> neighbors, std::uint32_t k, Fn
 
 }  // namespace
 
-void Blend::build_plane_tables(std::span<const LeafCell> cells) {
+void Blend::build_regions(std::span<const LeafCell> cells) {
   const std::size_t n = grown_.size();
-  plane_tabled_.assign(n, 0);
-  std::vector<std::uint32_t> local;
-  std::vector<PlaneEntry> entries;
-  for (int a = 0; a < 3; ++a) plane_first_[a].assign(n + 1, 0);
+  region_first_.assign(n + 1, 0);
+  std::vector<std::uint32_t> local, weighers;
+  // Per local cell, its strict sign on the part of k's box it weighs on (0: may vanish there):
+  // every region inherits it, so only the undecided ones are bounded again per region.
+  std::vector<std::int8_t> local_sign, signs;
+  std::vector<double> coords[3];
+  // cover[a][s]: bit l (in 64-bit words) when local[l]'s grown box covers slab s's inside.
+  std::vector<std::uint64_t> cover[3];
+  std::vector<std::uint64_t> both;
   for (std::size_t k = 0; k < n; ++k) {
     local.clear();
     for_each_cell(neighbors(std::uint32_t(k)), std::uint32_t(k),
                   [&](std::uint32_t j) { local.push_back(j); });
-    const bool tabled = local.size() <= 64;
-    plane_tabled_[k] = tabled ? 1 : 0;
-    for (int a = 0; a < 3; ++a) {
-      entries.clear();
-      const double lo = cells[k].surface.box.lo[a], hi = cells[k].surface.box.hi[a];
-      for (std::size_t l = 0; tabled && l < local.size(); ++l) {
-        for (const double plane : weight_planes(local[l], a))
-          if (plane >= lo && plane <= hi) entries.push_back({plane, std::uint64_t(1) << l});
+    const std::size_t words = (local.size() + 63) / 64;
+    const Box3& box = cells[k].surface.box;
+    local_sign.assign(local.size(), 0);
+    for (std::size_t l = 0; l < local.size(); ++l) {
+      Box3 part;
+      for (int a = 0; a < 3; ++a) {
+        part.lo[a] = std::max(box.lo[a], grown_[local[l]].lo[a]);
+        part.hi[a] = std::min(box.hi[a], grown_[local[l]].hi[a]);
       }
-      std::sort(entries.begin(), entries.end(),
-                [](const PlaneEntry& x, const PlaneEntry& y) { return x.coord < y.coord; });
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < entries.size(); ++i) {
-        if (kept > 0 && entries[kept - 1].coord == entries[i].coord)
-          entries[kept - 1].owners |= entries[i].owners;
-        else
-          entries[kept++] = entries[i];
-      }
-      planes_[a].insert(planes_[a].end(), entries.begin(), entries.begin() + long(kept));
-      plane_first_[a][k + 1] = std::uint32_t(planes_[a].size());
+      local_sign[l] = std::int8_t(strict_sign_on_box(cells[local[l]].surface, part.lo, part.hi));
     }
+    for (int a = 0; a < 3; ++a) {
+      std::vector<double>& c = coords[a];
+      c.assign({box.lo[a], box.hi[a]});
+      for (const std::uint32_t j : local)
+        for (const double plane : weight_planes(j, a))
+          if (plane > box.lo[a] && plane < box.hi[a]) c.push_back(plane);
+      std::sort(c.begin(), c.end());
+      c.erase(std::unique(c.begin(), c.end()), c.end());
+      const std::size_t slabs = c.size() - 1;
+      cover[a].assign(slabs * words, 0);
+      for (std::size_t s = 0; s < slabs; ++s) {
+        const double mid = 0.5 * c[s] + 0.5 * c[s + 1];
+        for (std::size_t l = 0; l < local.size(); ++l)
+          if (grown_[local[l]].lo[a] < mid && mid < grown_[local[l]].hi[a])
+            cover[a][s * words + l / 64] |= std::uint64_t(1) << (l % 64);
+      }
+    }
+    const Box3& core = core_[k];
+    const bool has_core = !core.is_empty() && core.smallest_extent() > 0;
+    both.resize(words);
+    for (std::size_t i = 0; i + 1 < coords[0].size(); ++i)
+      for (std::size_t j = 0; j + 1 < coords[1].size(); ++j)
+        for (std::size_t l = 0; l + 1 < coords[2].size(); ++l) {
+          const std::size_t slab[3] = {i, j, l};
+          Box3 r;
+          for (int a = 0; a < 3; ++a)
+            r.lo[a] = coords[a][slab[a]], r.hi[a] = coords[a][slab[a] + 1];
+          if (has_core && core.contains(r)) continue;  // the core is one region
+          weighers.clear();
+          signs.clear();
+          for (std::size_t w = 0; w < words; ++w) {
+            std::uint64_t bits =
+                cover[0][i * words + w] & cover[1][j * words + w] & cover[2][l * words + w];
+            for (; bits != 0; bits &= bits - 1) {
+              const std::size_t at = 64 * w + std::size_t(__builtin_ctzll(bits));
+              weighers.push_back(local[at]);
+              signs.push_back(local_sign[at]);
+            }
+          }
+          add_region(cells, std::uint32_t(k), r, local, weighers, signs);
+        }
+    if (has_core) {
+      const std::uint32_t own = std::uint32_t(k);
+      const std::int8_t own_sign =
+          local_sign[std::size_t(std::find(local.begin(), local.end(), own) - local.begin())];
+      add_region(cells, own, core, local, std::span<const std::uint32_t>(&own, 1),
+                 std::span<const std::int8_t>(&own_sign, 1));
+    }
+    region_first_[k + 1] = std::uint32_t(regions_.size());
   }
+  regions_.shrink_to_fit();
+  region_cells_.shrink_to_fit();
+}
+
+void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const Box3& box,
+                       std::span<const std::uint32_t> local,
+                       std::span<const std::uint32_t> weighers,
+                       std::span<const std::int8_t> known_signs) {
+  // Past the 64th (in index order) a weigher is left out: no real model comes near (a point is
+  // weighed on by a handful of cells).
+  const std::size_t count = std::min<std::size_t>(weighers.size(), kMaxCandidates);
+  if (count == 0) return;  // no weight: f is not defined here (not inside a cell's box)
+  Region r{box, k, std::uint32_t(region_cells_.size()), std::uint32_t(count), 0, 0, 0};
+  bool fitted = false;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (is_filler(cells[weighers[i]].surface))
+      r.fillers |= std::uint64_t(1) << i;
+    else
+      fitted = true;
+  }
+  const Box3& cell_box = cells[k].surface.box;
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < 2; ++side) {
+      const int bit = 2 * a + side;
+      const double face = side ? box.hi[a] : box.lo[a];
+      const bool on_cell_face = face == (side ? cell_box.hi[a] : cell_box.lo[a]);
+      if (on_cell_face && (root_faces_[k] >> bit) & 1) {
+        r.root_faces |= std::uint8_t(1u << bit);
+        continue;  // nothing beyond
+      }
+      if (!fitted) continue;
+      // Whether a fitted cell weighs just beyond the face (over its inside): else f leaves the
+      // fitted cells' blend there for the fillers' sign.
+      bool beyond = false;
+      for (const std::uint32_t j : local) {
+        if (is_filler(cells[j].surface)) continue;
+        const Box3& g = grown_[j];
+        bool meets =
+            side ? (g.lo[a] <= face && face < g.hi[a]) : (g.lo[a] < face && face <= g.hi[a]);
+        for (int b = 0; b < 3 && meets; ++b) {
+          if (b == a) continue;
+          const double mid = 0.5 * box.lo[b] + 0.5 * box.hi[b];
+          meets = g.lo[b] < mid && mid < g.hi[b];
+        }
+        if (meets) {
+          beyond = true;
+          break;
+        }
+      }
+      if (!beyond) r.jump_faces |= std::uint8_t(1u << bit);
+    }
+  // The strict sign every fitted cell weighing keeps on the box (0: none, or they may vanish or
+  // differ), and the fillers' (fillers are constants).
+  auto common_sign = [&](bool of_fillers) {
+    int common = 2;
+    for (std::size_t i = 0; i < count && common != 0; ++i) {
+      if (((r.fillers >> i) & 1) != std::uint64_t(of_fillers)) continue;
+      const int s = known_signs[i] != 0
+                        ? known_signs[i]
+                        : strict_sign_on_box(cells[weighers[i]].surface, box.lo, box.hi);
+      common = common == 2 || common == s ? s : 0;
+    }
+    return common == 2 ? 0 : common;
+  };
+  // f's strict sign on the box, when the weighers' own signs do not show one: from their
+  // weights' and values' ranges (region_sign_on_box).
+  region_cells_.insert(region_cells_.end(), weighers.begin(), weighers.begin() + long(count));
+  int sign = common_sign(!fitted);
+  if (sign == 0) sign = region_sign_on_box(*this, cells, r, box.lo, box.hi);
+  // f jumps at a jump face from the fitted cells' sign to the fillers': no hit where they agree.
+  if (r.jump_faces != 0 && sign != 0 && common_sign(true) == sign) r.jump_faces = 0;
+  // Left out when f keeps one strict sign on the box, unless that sign is negative on a root
+  // face, or f may jump (caps).
+  if (r.jump_faces == 0 && (sign == 1 || (sign == -1 && r.root_faces == 0))) {
+    region_cells_.resize(r.first);
+    return;
+  }
+  regions_.push_back(r);
 }
 
 // The sums at p over the cells `visit` hands out, ascending; with `derivatives`, their gradients.
@@ -457,70 +568,71 @@ Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec
   return gradient_of(cells, s, p);
 }
 
-bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& r,
+bool Blend::intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
                       LaneHit<double>& hit) const {
-  return intersect_span(cells, k, r, hit, 0, false);
+  // Regions are disjoint boxes: a nearer hit only cuts off the spans of regions behind it.
+  LaneRay<double> r = ray;
+  bool found = false;
+  for (std::uint32_t i = region_first_[k]; i < region_first_[k + 1]; ++i) {
+    LaneHit<double> h;
+    if (!intersect_region(cells, i, r, h)) continue;
+    if (found && !(h.t < hit.t)) continue;
+    hit = h, found = true, r.tfar = h.t;
+  }
+  return found;
 }
 
-bool Blend::intersect_tested(std::span<const LeafCell> cells, std::uint32_t k,
+bool Blend::intersect_region(std::span<const LeafCell> cells, std::uint32_t region,
                              const LaneRay<double>& r, LaneHit<double>& hit) const {
-  return intersect_span(cells, k, r, hit, 0, true);
+  double t0, t1;
+  if (!region_may_hit(*this, cells.data(), region, r, true, t0, t1)) return false;
+  return search_region(cells, regions_[region], r, t0, t1, hit);
 }
 
-bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
-                           const LaneRay<double>& r, LaneHit<double>& hit, int depth,
-                           bool tested) const {
+bool Blend::intersect_region_tested(std::span<const LeafCell> cells, std::uint32_t region,
+                                    const LaneRay<double>& r, LaneHit<double>& hit) const {
+  // The span region_may_hit clipped (the same arithmetic), which it found not empty.
+  const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
+                         detail::inverse_direction(r.dz)};
+  double t0 = r.tnear, t1 = r.tfar;
+  detail::clip_box_inv(r, inv, regions_[region].box, t0, t1);
+  return search_region(cells, regions_[region], r, t0, t1, hit);
+}
+
+bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
+                          const LaneRay<double>& r, double t0, double t1,
+                          LaneHit<double>& hit) const {
+  const std::uint32_t k = region.cell;
   const Box3& box = cells[k].surface.box;
   const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
   const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
                          detail::inverse_direction(r.dz)};
-  double t0, t1;
-  if (tested) {
-    // The span blend_may_hit clipped (the same arithmetic), which it found not empty.
-    t0 = r.tnear, t1 = r.tfar;
-    detail::clip_box_inv(r, inv, box, t0, t1);
-  } else if (!blend_may_hit(*this, cells.data(), k, r, true, t0, t1)) {
-    return false;
-  }
-  // The cells weighing on the span (ascending), each with its part [a, b] of it and its F
-  // along the ray as a quadratic in t - a, computed once.
+  // The cells weighing on the region (ascending), each with its F along the ray as a quadratic
+  // in t - t0, computed once. Along an axis the ray is parallel to, a cell weighs only strictly
+  // inside its grown box: a ray on the region's face may lie on a weigher's grown face.
   Candidate cand[kMaxCandidates];
   int count = 0;
-  bool overflow = false;
-  std::uint64_t candidate_bits = 0;  // the candidates' positions among k and its neighbours
   std::uint64_t filler_mask = 0, feature_mask = 0;  // bit c: cand[c] is a filler / has sheets
-  int local = -1;
-  for_each_cell(neighbors(k), k, [&](std::uint32_t j) {
-    ++local;
-    double a = t0, b = t1;
-    if (!clip_box(grown_[j], r, inv, a, b)) return;
-    // Along an axis the ray is parallel to, j weighs only strictly inside its grown box.
+  const std::uint32_t* ids = region_cells_.data() + region.first;
+  for (std::uint32_t i = 0; i < region.count; ++i) {
+    const std::uint32_t j = ids[i];
+    bool weighs = true;
     for (int axis = 0; axis < 3; ++axis)
       if (dir[axis] == 0 && !(org[axis] > grown_[j].lo[axis] && org[axis] < grown_[j].hi[axis]))
-        return;
-    if (count == kMaxCandidates) {
-      overflow = true;
-      return;
-    }
+        weighs = false;
+    if (!weighs) continue;
     Candidate& c = cand[count++];
-    c.cell = j, c.a = a, c.b = b;
-    if (local < 64) candidate_bits |= std::uint64_t(1) << local;
+    c.cell = j;
     const ClippedQuadric& q = cells[j].surface;
     if (is_filler(q)) filler_mask |= std::uint64_t(1) << (count - 1);
     if (q.has_sheets()) feature_mask |= std::uint64_t(1) << (count - 1);
     for (int sheet = 0; sheet < q.sheet_count; ++sheet)
-      detail::ray_quadratic(q, r, a, 1.0, c.f[sheet][0], c.f[sheet][1], c.f[sheet][2], sheet);
-  });
-  if (overflow && depth < kMaxSplits) {
-    // More cells weigh on the span than one search holds (a big cell's face against many
-    // small ones): each half of the span meets fewer of them. Front half first.
-    const double tm = 0.5 * t0 + 0.5 * t1;
-    LaneRay<double> half = r;
-    half.tnear = t0, half.tfar = tm;
-    if (intersect_span(cells, k, half, hit, depth + 1, false)) return true;
-    half.tnear = tm, half.tfar = t1;
-    return intersect_span(cells, k, half, hit, depth + 1, false);
+      detail::ray_quadratic(q, r, t0, 1.0, c.f[sheet][0], c.f[sheet][1], c.f[sheet][2], sheet);
   }
+  if (count == 0) return false;
+  const std::uint64_t all = count == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
+  // Fillers weigh only where no fitted cell does (blend_sums).
+  const std::uint64_t active = (all & ~filler_mask) != 0 ? all & ~filler_mask : all;
 
   auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
   auto visit = [&](auto fn) {
@@ -534,124 +646,59 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
   auto active_sheet_on = [&](const Candidate& c, double t) {
     const ClippedQuadric& q = cells[c.cell].surface;
     if (!q.has_sheets()) return 0;
-    const double x = t - c.a;
+    const double x = t - t0;
     double v[kMaxSheets] = {};
-    for (int k = 0; k < q.sheet_count; ++k) v[k] = c.f[k][0] + x * (c.f[k][1] + x * c.f[k][2]);
+    for (int s = 0; s < q.sheet_count; ++s) v[s] = c.f[s][0] + x * (c.f[s][1] + x * c.f[s][2]);
     return q.active_of(v);
   };
 
-  // The planes inside (t0, t1) where some candidate's weight changes form, ascending: the
-  // pieces' ends. Each is computed as clip_slab computes a face, so a plane shared with a
-  // neighbouring cell's box gives the same t in both cells.
+  // The pieces: the span, cut where two sheets of a feature cell cross (F switches from one to
+  // the other there). No weight changes form inside a region.
+  constexpr int kMaxBreaks = 2 + 2 * kMaxCandidates;
   double breaks[kMaxBreaks];
-  int break_axis[kMaxBreaks];  // the axis of the plane each break lies on (-1: the span's ends)
   int break_count = 0;
-  // Sorted and unique by t (a t shared by planes of several axes keeps the smallest), built by
-  // insertion: the candidates' boxes are a kD-tree's, so most of their planes coincide and the
-  // list stays short.
-  struct Plane {  // no initializer: the array lives on the hot path's stack
-    double t;
-    int axis;
-  };
-  Plane planes[kMaxBreaks];
-  int plane_count = 0;
-  auto add_plane = [&](double tp, int axis) {
-    if (!(tp > t0 && tp < t1)) return;
-    int i = plane_count;
-    while (i > 0 && planes[i - 1].t > tp) --i;
-    if (i > 0 && planes[i - 1].t == tp) {
-      planes[i - 1].axis = std::min(planes[i - 1].axis, axis);
-      return;
-    }
-    if (plane_count == kMaxBreaks - 2) return;
-    for (int j = plane_count; j > i; --j) planes[j] = planes[j - 1];
-    planes[i] = {tp, axis};
-    ++plane_count;
-  };
-  for (int a = 0; a < 3; ++a) {
-    if (dir[a] == 0) continue;
-    if (plane_tabled_[k]) {
-      // The table holds every candidate's planes that can lie in the span (those inside k's
-      // box), once per coordinate, in the order of t along the ray.
-      const PlaneEntry* first = planes_[a].data() + plane_first_[a][k];
-      const PlaneEntry* last = planes_[a].data() + plane_first_[a][k + 1];
-      if (dir[a] > 0) {
-        for (const PlaneEntry* e = first; e != last; ++e)
-          if (e->owners & candidate_bits) add_plane((e->coord - org[a]) * inv[a], a);
-      } else {
-        for (const PlaneEntry* e = last; e != first; --e)
-          if (e[-1].owners & candidate_bits) add_plane((e[-1].coord - org[a]) * inv[a], a);
-      }
-      continue;
-    }
-    for (int c = 0; c < count; ++c)
-      for (const double plane : weight_planes(cand[c].cell, a))
-        add_plane((plane - org[a]) * inv[a], a);
-  }
-  // Where two sheets of a feature cell cross, F switches from one to the other: a break too
-  // (axis -1: no plane).
-  for (std::uint64_t m = feature_mask; m != 0; m &= m - 1) {
+  breaks[break_count++] = t0;
+  for (std::uint64_t m = feature_mask & active; m != 0; m &= m - 1) {
     const int c = __builtin_ctzll(m);
     const ClippedQuadric& q = cells[cand[c].cell].surface;
     for (int i = 0; i < q.sheet_count; ++i)
       for (int j = i + 1; j < q.sheet_count; ++j) {
         double x[2];
         const int n = sheet_crossings(cand[c].f[i], cand[c].f[j], x);
-        for (int m = 0; m < n; ++m) add_plane(cand[c].a + x[m], -1);
+        for (int e = 0; e < n; ++e) {
+          const double tp = t0 + x[e];
+          if (!(tp > t0 && tp < t1) || break_count == kMaxBreaks - 1) continue;
+          int at = break_count;
+          while (breaks[at - 1] > tp) --at;  // breaks[0] = t0 < tp
+          if (breaks[at - 1] == tp) continue;
+          for (int b = break_count; b > at; --b) breaks[b] = breaks[b - 1];
+          breaks[at] = tp;
+          ++break_count;
+        }
       }
   }
-  breaks[break_count] = t0, break_axis[break_count++] = -1;
-  for (int i = 0; i < plane_count; ++i)
-    breaks[break_count] = planes[i].t, break_axis[break_count++] = planes[i].axis;
-  breaks[break_count] = t1, break_axis[break_count++] = -1;
-  // Which candidates weigh on each piece (bit c: cand[c]), from the piece's middle. Consecutive
-  // pieces covered by one and the same cell alone are one piece: the planes between them change
-  // no weight that counts (f is that cell's quadric there), and the quadratic formula on the
-  // whole span in a cell's core is the clipped kernel's, bit for bit.
-  std::uint64_t active[kMaxBreaks];
-  // A candidate's span [a, b] in its grown box ends on breaks (its faces' planes, or t0, t1), so
-  // a piece lies either inside it or outside it. Fillers weigh only where no fitted cell does
-  // (blend_sums).
-  auto active_on = [&](double ta, double tb) {
-    std::uint64_t inside = 0;
-    for (int c = 0; c < count; ++c)
-      inside |= std::uint64_t((ta >= cand[c].a) & (tb <= cand[c].b)) << c;
-    const std::uint64_t fitted = inside & ~filler_mask;
-    return fitted != 0 ? fitted : inside;
-  };
-  {
-    auto single = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
-    int kept = 1;
-    active[0] = active_on(breaks[0], breaks[1]);
-    for (int i = 1; i + 1 < break_count; ++i) {
-      const std::uint64_t current = active_on(breaks[i], breaks[i + 1]);
-      if (single(current) && current == active[kept - 1]) continue;  // joins two such pieces
-      active[kept] = current;
-      break_axis[kept] = break_axis[i];
-      breaks[kept++] = breaks[i];
-    }
-    break_axis[kept] = break_axis[break_count - 1];
-    breaks[kept++] = breaks[break_count - 1];
-    break_count = kept;
-  }
+  breaks[break_count++] = t1;
 
-  // What g is on the piece [ta, tb] (whose candidates are `mask`): kNoRoot when it cannot vanish
-  // there (every cell weighing on it keeps one strict sign on it), kOneCell when one cell alone
-  // weighs on it (f is that cell's quadric: `only`), else kBlend with g as a polynomial in s.
+  // What g is on the piece [ta, tb]: kNoRoot when it cannot vanish there (every cell weighing
+  // on it keeps one strict sign on it), kOneCell when one cell alone weighs on it (f is that
+  // cell's quadric: `only`), else kBlend with g as a polynomial in s.
   enum Piece { kNoRoot, kOneCell, kBlend, kBlendBounded };
-  auto piece_polynomial = [&](double ta, double tb, std::uint64_t mask, Poly& g,
-                              std::uint32_t& only, int& sign_out, double& magnitude) {
+  const Vec3 center{0.5 * region.box.lo[0] + 0.5 * region.box.hi[0],
+                    0.5 * region.box.lo[1] + 0.5 * region.box.hi[1],
+                    0.5 * region.box.lo[2] + 0.5 * region.box.hi[2]};
+  auto piece_polynomial = [&](double ta, double tb, Poly& g, std::uint32_t& only, int& sign_out,
+                              double& magnitude) {
     const double h = tb - ta;
-    int ids[kMaxCandidates];
+    int idx[kMaxCandidates];
     Poly quadratic[kMaxCandidates];
     int n_active = 0, common_sign = 0;
     bool mixed = false;
-    for (std::uint64_t m = mask; m != 0; m &= m - 1) {
+    for (std::uint64_t m = active; m != 0; m &= m - 1) {
       const int c = __builtin_ctzll(m);
-      // F on the piece in s: the candidate's quadratic in t - a, moved to ta and scaled by h
+      // F on the piece in s: the candidate's quadratic in t - t0, moved to ta and scaled by h
       // (a feature cell's: the sheet active at the piece's middle, which is F on the whole
       // piece when other cells weigh on it too: such pieces end at every crossing).
-      const double u = ta - cand[c].a;
+      const double u = ta - t0;
       auto on_piece = [&](const double* f, Poly& q) {
         q.n = 2;
         q.a[0] = f[0] + u * (f[1] + u * f[2]);
@@ -663,31 +710,31 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
       int sign = strict_sign(q, detail::kBlendSignTolerance);
       const ClippedQuadric& cell = cells[cand[c].cell].surface;
       if (cell.has_sheets()) {
-        // A piece of one cell alone spans its crossings (kOneCell pieces are joined): F's sign
-        // on it is its sheets' strict signs combined as F combines them.
+        // A piece of one cell alone spans its crossings: F's sign on it is its sheets' strict
+        // signs combined as F combines them.
         int signs[kMaxSheets] = {};
-        for (int k = 0; k < cell.sheet_count; ++k) {
+        for (int s = 0; s < cell.sheet_count; ++s) {
           Poly sheet;
-          on_piece(cand[c].f[k], sheet);
-          signs[k] = strict_sign(sheet, detail::kBlendSignTolerance);
+          on_piece(cand[c].f[s], sheet);
+          signs[s] = strict_sign(sheet, detail::kBlendSignTolerance);
         }
         sign = cell.combine(signs);
       }
       if (sign == 0 || (n_active > 0 && sign != common_sign)) mixed = true;
       common_sign = sign;
-      ids[n_active++] = c;
+      idx[n_active++] = c;
     }
     sign_out = common_sign;
     if (!mixed) return kNoRoot;
     if (n_active == 1) {
-      only = cand[ids[0]].cell;
+      only = cand[idx[0]].cell;
       return kOneCell;
     }
-    const Vec3 pm = point(0.5 * ta + 0.5 * tb);
     const Vec3 pa = point(ta);
     // Cell j's weight on axis a along the piece: false where it is 1, else smoothstep(u0 + du s).
+    // The region's center tells which part of j's ramp it lies in.
     auto ramp_on_piece = [&](std::uint32_t j, int a, double& u0, double& du) {
-      const double x = pm[a];
+      const double x = center[a];
       if (!(x < inner_[j].lo[a] || x > inner_[j].hi[a])) return false;
       const bool low = x < inner_[j].lo[a];
       const double width =
@@ -704,10 +751,9 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     {
       double lower = 0, upper = 0, size = 0;
       for (int i = 0; i < n_active; ++i) {
-        const std::uint32_t j = cand[ids[i]].cell;
+        const std::uint32_t j = cand[idx[i]].cell;
         const double scale = 1 / cells[j].surface.frame.inv_scale;
-        const Poly& q = quadratic[i];
-        const auto [b0, b1, b2] = quadratic_bernstein(q);
+        const auto [b0, b1, b2] = quadratic_bernstein(quadratic[i]);
         const double qmin = scale * std::min({b0, b1, b2});
         const double qmax = scale * std::max({b0, b1, b2});
         double wmin = 1, wmax = 1;
@@ -732,7 +778,7 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     std::fill(g.a, g.a + kMaxDegree + 1, 0.0);
     magnitude = 0;
     for (int i = 0; i < n_active; ++i) {
-      const std::uint32_t j = cand[ids[i]].cell;
+      const std::uint32_t j = cand[idx[i]].cell;
       // The term w_j G_j: G_j (F_j / inv_scale), times the ramp of each axis where j's weight
       // is not 1 on the piece.
       Poly term;
@@ -757,56 +803,71 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
     return kBlend;
   };
 
-  // Pieces front to back. A piece whose cells keep one strict sign has no root and the same
-  // sign at both ends (the tolerance is far above rounding); on another one the polynomial's
-  // roots are searched, and if it shows none while the point values at the piece's ends differ
-  // in sign (a root within rounding of an end), f itself is bisected: a sign change between
-  // consecutive breakpoints, seen the same from both cells at a shared face, is never lost.
-  //
-  // f jumps where the last fitted cell's weight ends and a filler's sign takes over: two pieces
-  // of strict, opposite signs meet there, and the jump is the hit (a flat cap on that plane).
-  double t_hit = 0;
-  bool found = false;
-  int jump_axis = -1;
-  int previous_sign = 0;  // the strict sign the previous piece ended with (0: unknown)
-  // The root box's face the span enters (at t0) or leaves (at t1) through, if any.
-  auto root_face_at = [&](double t, bool entering) {
-    const unsigned faces = root_faces_[k];
+  // The face of the region's box the span enters (at t0) or leaves (at t1) through among
+  // `faces` (bit 2a / 2a + 1: lo / hi on axis a), if any: computed as the clip computes it.
+  auto face_at = [&](unsigned faces, double t, bool entering) {
     for (int a = 0; a < 3 && faces != 0; ++a) {
       if (dir[a] == 0) continue;
       const bool hi_side = (dir[a] < 0) == entering;  // entering through hi when moving down
       if (!(faces & (1u << (2 * a + (hi_side ? 1 : 0))))) continue;
-      const double plane = hi_side ? box.hi[a] : box.lo[a];
+      const double plane = hi_side ? region.box.hi[a] : region.box.lo[a];
       if ((plane - org[a]) * inv[a] == t) return 2 * a + (hi_side ? 1 : 0);
     }
     return -1;
   };
-  int cap_face = -1;
-  // A surface lying on the root face (a cube's face is its bounding box's) has f within
-  // rounding of 0 there, of either sign: the face is the hit then, not a miss when f rounds
-  // to just above 0 and the root falls just outside the span (in normalized length units, as g).
+  // The fillers' sign at t (on a jump face: where the fitted cells' weights end).
+  auto fillers_sign = [&](double t) {
+    const Vec3 p = point(t);
+    double sum = 0;
+    for (std::uint64_t m = filler_mask; m != 0; m &= m - 1) {
+      const int c = __builtin_ctzll(m);
+      const std::uint32_t j = cand[c].cell;
+      double w = 1;
+      for (int a = 0; a < 3; ++a) w *= axis_ramp(grown_[j], inner_[j], a, p[a]).value;
+      sum += w * scaled_value(cells[j].surface, p);
+    }
+    return sum > 0 ? 1 : sum < 0 ? -1 : 0;
+  };
+
+  // Pieces front to back. A piece whose cells keep one strict sign has no root and the same
+  // sign at both ends (the tolerance is far above rounding); on another one the polynomial's
+  // roots are searched, and if it shows none while the point values at the piece's ends differ
+  // in sign (a root within rounding of an end), f itself is bisected: a sign change between
+  // the region's ends, seen the same from a neighbouring region at a shared face, is never lost.
+  //
+  // f jumps where the fitted cells' weights end and a filler's sign takes over: a jump face.
+  // A strict sign of the fitted cells at the face against the fillers' opposite sign there is
+  // a hit (a flat cap on that plane).
+  double t_hit = 0;
+  bool found = false;
+  int cap_face = -1;   // a root face hit: its outward normal
+  int jump_face = -1;  // a jump face hit: its axis' normal, toward the positive side
+  int sign_before = 0;
   const double cap_tolerance = box_face_tolerance(box);
-  if (root_faces_[k] != 0) {
-    const int face = root_face_at(t0, true);
+  if (region.root_faces != 0) {
+    const int face = face_at(region.root_faces, t0, true);
     if (face >= 0 && canonical(t0) < cap_tolerance) t_hit = t0, found = true, cap_face = face;
   }
+  const bool fitted = (active & ~filler_mask) != 0;
+  const int entry_jump =
+      fitted && region.jump_faces != 0 && t0 > r.tnear ? face_at(region.jump_faces, t0, true) : -1;
+  int last_sign = 0;  // the strict sign of the last piece searched (0: none)
   for (int i = 0; i + 1 < break_count && !found; ++i) {
     const double ta = breaks[i], tb = breaks[i + 1];
     Poly g;
     double s = 0, magnitude = 0;
     std::uint32_t only = 0;
     int sign = 0;
-    const Piece piece = piece_polynomial(ta, tb, active[i], g, only, sign, magnitude);
-    if (piece == kNoRoot) {
-      if (previous_sign != 0 && sign != previous_sign) {
-        t_hit = ta, found = true, jump_axis = break_axis[i];
+    const Piece piece = piece_polynomial(ta, tb, g, only, sign, magnitude);
+    last_sign = piece == kNoRoot ? sign : 0;
+    if (i == 0 && entry_jump >= 0 && piece == kNoRoot) {
+      const int before = fillers_sign(t0);
+      if (before != 0 && before != sign) {
+        t_hit = t0, found = true, jump_face = entry_jump, sign_before = before;
         break;
       }
-      previous_sign = sign;
-      continue;
     }
-    previous_sign = 0;
-    if (piece == kBlendBounded) continue;  // no root, and no sign change at its ends
+    if (piece == kNoRoot || piece == kBlendBounded) continue;  // no root, no sign change
     if (piece == kOneCell) {
       // Today's clipped kernel on the piece: the quadratic formula.
       LaneHit<double> h;
@@ -837,22 +898,58 @@ bool Blend::intersect_span(std::span<const LeafCell> cells, std::uint32_t k,
       t_hit = hi, found = true;
     }
   }
-  if (!found && root_faces_[k] != 0) {
-    const int face = root_face_at(t1, false);
+  if (found && cap_face < 0 && jump_face < 0) {
+    // A root within rounding of a face the region shares with another box (of this cell or
+    // the next) may be found from both sides, each at its own bits. It belongs to the side the
+    // crossing lies on by f's value at the face, which both sides compute alike (a function of
+    // the point): the other side drops it, so whichever box a tracer tries first, one hit is
+    // reported. Decided on the box's own faces, whatever tnear and tfar cut off the span. Not
+    // on a root or jump face: no box lies beyond those.
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    double f0 = -inf, f1 = inf;
+    detail::clip_box_inv(r, inv, region.box, f0, f1);
+    const double delta = 1e-9 * ((f1 - f0) + std::abs(f1));
+    const unsigned shared = 0x3Fu & ~unsigned(region.root_faces | region.jump_faces);
+    auto sign_at = [&](double t) {
+      const double v = canonical(t);
+      return v > 0 ? 1 : v < 0 ? -1 : 0;
+    };
+    if (t_hit >= f1 - delta && t_hit - 2 * delta >= f0 && face_at(shared, f1, false) >= 0 &&
+        sign_at(f1) == sign_at(t_hit - 2 * delta))
+      return false;  // f has not changed sign at the face yet: the next box's crossing
+    if (t_hit <= f0 + delta && f0 + 2 * delta <= f1 && face_at(shared, f0, true) >= 0) {
+      const int at_face = sign_at(f0);
+      if (at_face == 0 || at_face == sign_at(t_hit + 2 * delta)) {  // the previous box's
+        const double start = f0 + 2 * delta;
+        return start <= t1 && search_region(cells, region, r, start, t1, hit);
+      }
+    }
+  }
+  if (!found && fitted && last_sign != 0 && region.jump_faces != 0 && t1 < r.tfar) {
+    const int face = face_at(region.jump_faces, t1, false);
+    const int after = face >= 0 ? fillers_sign(t1) : 0;
+    if (after != 0 && after != last_sign)
+      t_hit = t1, found = true, jump_face = face, sign_before = last_sign;
+  }
+  if (!found && region.root_faces != 0) {
+    const int face = face_at(region.root_faces, t1, false);
     if (face >= 0 && canonical(t1) < cap_tolerance) t_hit = t1, found = true, cap_face = face;
   }
   if (!found) return false;
 
   const Vec3 p = point(t_hit);
-  Vec3 grad = gradient_of(cells, blend_sums<true>(cells, grown_, inner_, p, visit), p);
+  Vec3 grad;
   if (cap_face >= 0) {
     grad = Vec3::Zero();  // the root face's outward normal
     grad[cap_face / 2] = cap_face % 2 ? 1.0 : -1.0;
-  } else if (jump_axis >= 0) {
+  } else if (jump_face >= 0) {
     // The cap's normal: its plane's axis, toward the positive side (the ray goes from sign
-    // `previous_sign` to the other one).
+    // `sign_before` to the other one).
+    const int a = jump_face / 2;
     grad = Vec3::Zero();
-    grad[jump_axis] = (dir[jump_axis] > 0) == (previous_sign < 0) ? 1.0 : -1.0;
+    grad[a] = (dir[a] > 0) == (sign_before < 0) ? 1.0 : -1.0;
+  } else {
+    grad = gradient_of(cells, blend_sums<true>(cells, grown_, inner_, p, visit), p);
   }
   hit.t = t_hit;
   hit.gx = grad[0], hit.gy = grad[1], hit.gz = grad[2];

@@ -1,12 +1,20 @@
 #include "quadric_core/box_sign.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace quadrics::core {
 namespace {
 
-int sheet_strict_sign(const ClippedQuadric& cell, int sheet, const Vec3& lo, const Vec3& hi) {
+// The sheet's F at the box's center, and a bound on |F - F(center)| over the box: on a box with
+// half-extents h (local coordinates), F(x + e) = F(x) + grad F(x).e + e^T M e exactly, so the
+// change is at most sum |g_a| h_a + sum |M_ab| h_a h_b, widened for rounding (in the box's size
+// and in F's terms).
+struct SheetSpread {
+  double center, spread;
+};
+SheetSpread sheet_spread(const ClippedQuadric& cell, int sheet, const Vec3& lo, const Vec3& hi) {
   const Quadric& q = cell.sheet(sheet);
   Vec3 p, h;
   for (int a = 0; a < 3; ++a) {
@@ -28,7 +36,11 @@ int sheet_strict_sign(const ClippedQuadric& cell, int sheet, const Vec3& lo, con
       terms += std::abs(m[a][b]) * std::abs(x[a] * x[b]);
     }
   }
-  const double bound = reach * (1 + 1e-6) + 1e-9 * terms;
+  return {f, reach * (1 + 1e-6) + 1e-9 * terms};
+}
+
+int sheet_strict_sign(const ClippedQuadric& cell, int sheet, const Vec3& lo, const Vec3& hi) {
+  const auto [f, bound] = sheet_spread(cell, sheet, lo, hi);
   return f > bound ? 1 : f < -bound ? -1 : 0;
 }
 
@@ -38,6 +50,42 @@ int strict_sign_on_box(const ClippedQuadric& cell, const Vec3& lo, const Vec3& h
   int signs[kMaxSheets] = {};
   for (int s = 0; s < cell.sheet_count; ++s) signs[s] = sheet_strict_sign(cell, s, lo, hi);
   return cell.combine(signs);
+}
+
+std::array<double, 2> value_range_on_box(const ClippedQuadric& cell, const Vec3& lo,
+                                         const Vec3& hi) {
+  double low[kMaxSheets] = {}, high[kMaxSheets] = {};
+  for (int s = 0; s < cell.sheet_count; ++s) {
+    const auto [f, bound] = sheet_spread(cell, s, lo, hi);
+    low[s] = f - bound, high[s] = f + bound;
+  }
+  // max and min are monotone: the combination of the ends bounds the combination.
+  const double scale = 1 / cell.frame.inv_scale;
+  return {cell.combine(low) * scale, cell.combine(high) * scale};
+}
+
+int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
+                       const Blend::Region& region, const Vec3& lo, const Vec3& hi) {
+  const std::uint32_t* ids = blend.region_weighers(region);
+  const std::uint64_t all =
+      region.count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << region.count) - 1;
+  const std::uint64_t weighing = (all & ~region.fillers) != 0 ? all & ~region.fillers : all;
+  double lower = 0, upper = 0, size = 0;
+  for (std::uint64_t m = weighing; m != 0; m &= m - 1) {
+    const std::uint32_t j = ids[__builtin_ctzll(m)];
+    const auto [gmin, gmax] = value_range_on_box(cells[j].surface, lo, hi);
+    // The weight's range: each axis ramp is monotone on a box inside one region.
+    double wmin = 1, wmax = 1;
+    for (int a = 0; a < 3; ++a) {
+      const double r0 = blend.ramp(j, a, lo[a]), r1 = blend.ramp(j, a, hi[a]);
+      wmin *= std::min(r0, r1), wmax *= std::max(r0, r1);
+    }
+    lower += gmin >= 0 ? wmin * gmin : wmax * gmin;
+    upper += gmax >= 0 ? wmax * gmax : wmin * gmax;
+    size += std::max(std::abs(gmin), std::abs(gmax));
+  }
+  const double margin = 1e-9 * size;
+  return lower > margin ? 1 : upper < -margin ? -1 : 0;
 }
 
 bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi) {

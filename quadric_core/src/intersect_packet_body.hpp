@@ -2,9 +2,10 @@
 // The packet kernel's body, compiled once per instruction set by intersect_packet_<isa>.cpp,
 // each with its own -m flags, QUADRICS_PACKET_ISA naming the namespace it lives in and
 // QUADRICS_PACKET_LANE the vector type that fills one register. Only the two kernels below are
-// defined with external linkage: everything they call is always inlined (Blend::neighbors is an
-// ordinary call into baseline code), so no function compiled for one instruction set can be
-// picked by the linker for another (the test PacketKernelObjects checks the objects' symbols).
+// defined with external linkage: everything they call is always inlined (or a trivial accessor
+// of Blend's arrays, which the optimizer inlines), so no function compiled for one instruction set
+// can be picked by the linker for another (the test PacketKernelObjects checks the objects'
+// symbols).
 #include <cstring>
 
 #include "quadric_core/intersect_packet.hpp"
@@ -43,8 +44,8 @@ static_assert(8 % kWidth == 0);
   return found;
 }
 
-unsigned blend_may_hit8(const Blend& blend, const LeafCell* cells, std::uint32_t k,
-                        const RayPacket8& rays, unsigned active) {
+unsigned region_may_hit8(const Blend& blend, const LeafCell* cells, std::uint32_t region,
+                         const RayPacket8& rays, unsigned active) {
   constexpr unsigned chunk_mask = (1u << kWidth) - 1;
   unsigned may = 0;
   for (int c = 0; c < 8; c += kWidth) {
@@ -54,7 +55,8 @@ unsigned blend_may_hit8(const Blend& blend, const LeafCell* cells, std::uint32_t
                             load(rays.dx + c),    load(rays.dy + c),  load(rays.dz + c),
                             load(rays.tnear + c), load(rays.tfar + c)};
     Lane t0, t1;
-    may |= lanes::bits(blend_may_hit(blend, cells, k, ray, lanes::from_bits<Lane>(a), t0, t1)) << c;
+    may |= lanes::bits(region_may_hit(blend, cells, region, ray, lanes::from_bits<Lane>(a), t0, t1))
+           << c;
   }
   return may;
 }

@@ -357,22 +357,24 @@ TEST(Blend, CoreBoxHitsAreTheClippedKernelsBitwise) {
   EXPECT_EQ(differ, 0) << "of " << hits << " hits in core boxes";
 }
 
-// The plugin's packet lanes enter through intersect_tested once blend_may_hit has passed them:
-// the same hits, bit for bit, as intersect (which runs the first test itself).
+// The plugin's packet lanes enter through intersect_region_tested once region_may_hit has passed
+// them: the same hits, bit for bit, as intersect_region (which runs the first test itself).
 TEST(Blend, IntersectTestedGivesIntersectsBitsOnRaysThatPassTheFirstTest) {
   const auto set = CellSet::cut(test::sphere_model(9));
+  const core::Blend& blend = *set->blend();
   std::mt19937_64 rng(21);
   int passed = 0, hits = 0, differ = 0;
   for (int n = 0; n < 4000; ++n) {
     const Vec3 o = kCenter + uniform(rng, 0.5, 1.2) * random_unit(rng);
     const Vec3 d = (kCenter + 0.4 * random_unit(rng) - o).normalized();
     const core::LaneRay<double> r{o[0], o[1], o[2], d[0], d[1], d[2], 0, kInf};
-    for (std::uint32_t k = 0; k < set->size(); ++k) {
+    for (std::uint32_t i = 0; i < blend.regions().size(); ++i) {
       double t0, t1;
-      if (!core::blend_may_hit(*set->blend(), set->cells().data(), k, r, true, t0, t1)) continue;
+      if (!core::region_may_hit(blend, set->cells().data(), i, r, true, t0, t1)) continue;
       ++passed;
       core::LaneHit<double> a, b;
-      const bool hit_a = set->intersect(k, r, a), hit_b = set->intersect_tested(k, r, b);
+      const bool hit_a = set->intersect_region(i, r, a),
+                 hit_b = set->intersect_region(i, r, b, true);
       if (hit_a != hit_b) {
         ++differ;
         continue;
@@ -385,7 +387,7 @@ TEST(Blend, IntersectTestedGivesIntersectsBitsOnRaysThatPassTheFirstTest) {
   }
   EXPECT_GT(passed, 1000);
   EXPECT_GT(hits, 500);
-  EXPECT_EQ(differ, 0) << "of " << passed << " cell queries that passed the first test";
+  EXPECT_EQ(differ, 0) << "of " << passed << " region queries that passed the first test";
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -614,7 +616,8 @@ TEST(Blend, TJunctionReproducesAPlaneWithPerFaceMargins) {
 }
 
 // A big cell's face against 200 thin cells holding another plane: a ray along the face, in the
-// band, meets more cells than one search holds (64), and the span is halved until it does not.
+// band, meets more cells than one search could hold (64); the thin cells' planes cut the big
+// cell into regions, each weighed on by a few of them.
 // Its hit is f's first zero found by marching and bisecting f itself (CellSet::value, which sums
 // every neighbour).
 TEST(Blend, RayAlongAFaceOfManySmallCellsFindsTheBlendedZero) {

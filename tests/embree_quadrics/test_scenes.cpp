@@ -162,20 +162,31 @@ TEST(MixedScene, NearestSurfaceOfEitherKindWins) {
   EXPECT_LT(h.ng[2], -0.99f) << "outward normal at the bottom pole";
 }
 
-// What the geometry keeps of its own: one surface box per non-empty cell, no more than the
-// vector's growth slack. The cells and padded boxes are the shared CellSet's (one LeafCell and
-// one padded box per cell), which the geometry reads in place.
-TEST(QuadricGeometryMemory, CountsThePerCellArrays) {
+// What the geometry keeps of its own: one surface box per primitive (per non-empty cell of a
+// clipped set; per region where the surface may lie, with the region's index, of a blended
+// one), no more. The cells and padded boxes are the shared CellSet's (one LeafCell and one
+// padded box per cell, and the blend's regions), which the geometry reads in place.
+TEST(QuadricGeometryMemory, CountsThePerPrimitiveArrays) {
   embree_quadrics::Device device;
-  const auto cells = quadrics::core::CellSet::cut(quadrics::test::sphere_model(7));
-  embree_quadrics::QuadricGeometry geometry(device.get(), cells);
-  const std::size_t n = geometry.cells().size();
-  ASSERT_GT(n, 50u);
-  EXPECT_GE(geometry.memory_bytes(), n * sizeof(quadrics::Box3));
-  EXPECT_LT(geometry.memory_bytes(), 2 * n * sizeof(quadrics::Box3));
   const std::size_t per_cell = sizeof(quadrics::core::LeafCell) + sizeof(quadrics::Box3);
-  EXPECT_GE(cells->memory_bytes(), n * per_cell);
-  EXPECT_LT(cells->memory_bytes(), 2 * n * per_cell);
+  {
+    const auto cells = quadrics::core::CellSet::cut(quadrics::test::sphere_model(7), {}, false);
+    const embree_quadrics::QuadricGeometry geometry(device.get(), cells);
+    const std::size_t n = geometry.cells().size();
+    ASSERT_GT(n, 50u);
+    EXPECT_EQ(geometry.primitive_count(), n);
+    EXPECT_EQ(geometry.memory_bytes(), n * sizeof(quadrics::Box3));
+    EXPECT_GE(cells->memory_bytes(), n * per_cell);
+    EXPECT_LT(cells->memory_bytes(), 2 * n * per_cell);
+  }
+  const auto cells = quadrics::core::CellSet::cut(quadrics::test::sphere_model(7));
+  const embree_quadrics::QuadricGeometry geometry(device.get(), cells);
+  const std::size_t n = geometry.cells().size(), p = geometry.primitive_count();
+  const std::size_t regions = cells->blend()->regions().size();
+  EXPECT_GT(p, n);  // the surface crosses several regions of most cells
+  EXPECT_LE(p, regions);
+  EXPECT_EQ(geometry.memory_bytes(), p * (sizeof(quadrics::Box3) + sizeof(std::uint32_t)));
+  EXPECT_GE(cells->memory_bytes(), n * per_cell + regions * sizeof(quadrics::core::Blend::Region));
 }
 
 // The geometry shares the application's cells: no copy, the same array.

@@ -178,17 +178,20 @@ class QuadricGeometry {
   void set_mask(unsigned mask);
   unsigned mask() const;
 
-  /// The cells, in primID order, in the model's normalized frame.
+  /// The cells, in the model's normalized frame; a hit's primID is its index here.
   std::span<const quadrics::core::LeafCell> cells() const;
+  /// The user primitives Embree holds: one per cell of a clipped set; for a blended set, one
+  /// per region of the blend where the surface may lie (quadrics::core::Blend::Region).
+  std::size_t primitive_count() const;
   const std::shared_ptr<const quadrics::core::CellSet>& cell_set() const;
   /// The placement: the set's transform unless the constructor was given another.
   const quadrics::core::ModelTransform& transform() const;
   /// Bounds of the fitted cells in object space (the placement's coordinates; empty box when
   /// there are none).
   quadrics::Box3 bounds() const;
-  /// Bytes of the geometry's own per-cell array (the surface boxes the bounds callback
-  /// reports). The shared cells and padded boxes are counted by CellSet::memory_bytes(), and
-  /// Embree's BVH by the device's memory monitor.
+  /// Bytes of the geometry's own per-primitive arrays (the surface boxes the bounds callback
+  /// reports, and a blended set's region of each). The shared cells, padded boxes and blend
+  /// are counted by CellSet::memory_bytes(), and Embree's BVH by the device's memory monitor.
   std::size_t memory_bytes() const;
 
  private:

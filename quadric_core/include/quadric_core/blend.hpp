@@ -21,9 +21,10 @@
 // The root box's own faces cap f < 0 the same way (root_faces). Deep inside a cell (its core
 // box: no other cell's weight reaches there)
 // f is that cell's own quadric and is traced by the quadratic formula; elsewhere the numerator
-// g = sum_j w_j G_j (whose zeros are f's) is a polynomial of degree <= 11 along a ray between
-// the planes where some weight changes form, and its roots are found exactly from its Bernstein
-// coefficients (see intersect).
+// g = sum_j w_j G_j (whose zeros are f's) is a polynomial of degree <= 11 along a ray inside
+// each region (a box of the cell between the planes where some weight changes form), and its
+// roots are found exactly from its Bernstein coefficients (see intersect_region). The regions
+// where f may vanish are what the Embree plugin hands to Embree as primitives.
 //
 // Every value is a function of the point alone: the cells covering p are summed in increasing
 // index order, whichever cell asks, so f on a face shared by two cells is bit-identical from
@@ -33,6 +34,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "quadric_core/clipped_quadric.hpp"
@@ -63,21 +65,56 @@ class Blend {
 
   // The nearest zero of f on the ray inside cell k's (closed) box with t in [tnear, tfar]:
   // hit.t, hit.g* = grad f there, hit.u, v as the clipped kernel's (the position in the box).
-  // Exact: every piece where g changes sign, or whose Bernstein polygon does, is searched; a
-  // sign change between two consecutive breakpoints always yields a hit. A cap (where f jumps
-  // to a filler's sign, or f < 0 on a root face) is a hit with that plane's normal.
+  // The nearest hit of k's regions (intersect_region), the first region's on a tie.
   bool intersect(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
                  LaneHit<double>& hit) const;
-  // The same hit, for a ray that blend_may_hit (or blend_may_hit8) has already passed for cell
-  // k: the first test is not run again. It only drops rays on which no hit is possible, so
-  // both entries give the same bits.
-  bool intersect_tested(std::span<const LeafCell> cells, std::uint32_t k,
+
+  // Cell k's box cut by every plane inside it where the weight of k or of a neighbour changes
+  // form (the grown and inner boxes' faces): on each such box the cells weighing are fixed and
+  // each weight is one polynomial, so g along a ray in it is one polynomial (split only where
+  // a feature cell's sheets cross). The boxes where f cannot vanish (every cell weighing keeps
+  // one strict sign on it, strict_sign_on_box) and hold no cap are left out; k's core box is
+  // one region. The regions partition the rest of k's box: every zero of f in it is in one.
+  struct Region {
+    Box3 box;
+    std::uint32_t cell;   // the cell whose box holds it
+    std::uint32_t first;  // its weighers (region_weighers) in the blend's list
+    std::uint32_t count;
+    std::uint64_t fillers;    // bit i: weigher i is a filler (fillers count only alone)
+    std::uint8_t root_faces;  // bit 2a / 2a + 1: its lo / hi face on axis a lies on the root box
+    std::uint8_t jump_faces;  // same bits: beyond the face no fitted cell weighs (f may jump)
+  };
+  std::span<const Region> regions() const { return regions_; }
+  const Region& region(std::uint32_t i) const { return regions_[i]; }
+  // Cell k's regions: regions()[region_range(k).first, .second).
+  std::pair<std::uint32_t, std::uint32_t> region_range(std::uint32_t k) const {
+    return {region_first_[k], region_first_[k + 1]};
+  }
+  // The cells weighing on the region's inside: region.count of them, ascending.
+  const std::uint32_t* region_weighers(const Region& r) const {
+    return region_cells_.data() + r.first;
+  }
+
+  // The nearest zero of f on the ray inside region `region` (closed) with t in [tnear, tfar],
+  // as intersect. Exact: the piece where g changes sign, or whose Bernstein polygon does, is
+  // searched; a sign change between the region's ends always yields a hit, so two regions
+  // sharing a face never both miss a zero on it. A cap (where f jumps from the fitted cells'
+  // sign to a filler's, or f < 0 on a root face) is a hit with that plane's normal.
+  bool intersect_region(std::span<const LeafCell> cells, std::uint32_t region,
                         const LaneRay<double>& ray, LaneHit<double>& hit) const;
+  // The same hit, for a ray that region_may_hit (or region_may_hit8) has already passed: the
+  // first test is not run again. It only drops rays on which no hit is possible, so both
+  // entries give the same bits.
+  bool intersect_region_tested(std::span<const LeafCell> cells, std::uint32_t region,
+                               const LaneRay<double>& ray, LaneHit<double>& hit) const;
 
   // Cells whose grown box meets cell k's box (the only ones weighing on its points), ascending,
   // without k.
   std::span<const std::uint32_t> neighbors(std::uint32_t k) const;
   const Box3& grown_box(std::uint32_t k) const { return grown_[k]; }
+  // Cell j's weight factor along axis a at coordinate x (its weight is the product over the
+  // axes): smoothstep from 0 on its grown box's face to 1 on its inner box's.
+  double ramp(std::uint32_t j, int a, double x) const;
   const Box3& inner_box(std::uint32_t k) const { return inner_[k]; }
   // Where f is cell k's own quadric: k's box minus every neighbour's grown box (a box inside
   // it; empty when the bands cover the cell).
@@ -90,9 +127,12 @@ class Blend {
   std::size_t memory_bytes() const;
 
  private:
-  bool intersect_span(std::span<const LeafCell> cells, std::uint32_t k, const LaneRay<double>& ray,
-                      LaneHit<double>& hit, int depth, bool tested) const;
-  void build_plane_tables(std::span<const LeafCell> cells);
+  bool search_region(std::span<const LeafCell> cells, const Region& region,
+                     const LaneRay<double>& ray, double t0, double t1, LaneHit<double>& hit) const;
+  void build_regions(std::span<const LeafCell> cells);
+  void add_region(std::span<const LeafCell> cells, std::uint32_t k, const Box3& box,
+                  std::span<const std::uint32_t> local, std::span<const std::uint32_t> weighers,
+                  std::span<const std::int8_t> known_signs);
   // Where cell j's weight changes form along axis a, ascending.
   std::array<double, 4> weight_planes(std::uint32_t j, int a) const {
     return {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]};
@@ -103,19 +143,9 @@ class Blend {
   double margin_fraction_ = kMarginFraction;
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
   std::vector<std::uint32_t> ids_;
-  // Per axis, CSR over the cells like ids_: the distinct coordinates inside k's (closed) box of
-  // the planes where the weight of k or of a neighbour changes form, ascending, each with the
-  // cells it belongs to (bit l: the l-th of k and its neighbours in ascending order). The band
-  // search reads a ray's breaks from them instead of from every candidate's four planes. A
-  // cell with more than 64 such cells has none (plane_tabled_ 0) and takes the planes from its
-  // candidates.
-  struct PlaneEntry {
-    double coord;
-    std::uint64_t owners;
-  };
-  std::vector<std::uint32_t> plane_first_[3];
-  std::vector<PlaneEntry> planes_[3];
-  std::vector<std::uint8_t> plane_tabled_;
+  std::vector<Region> regions_;  // cell by cell: k's are regions_[region_first_[k] .. [k+1])
+  std::vector<std::uint32_t> region_first_;
+  std::vector<std::uint32_t> region_cells_;
 };
 
 namespace detail {
@@ -168,12 +198,13 @@ inline constexpr double kBlendSignTolerance = 1e-9;
 
 }  // namespace detail
 
-// The first test of Blend::intersect, written once over the lane type (one ray, or the lanes of
-// a packet, bit-identical): clips the lanes' [tnear, tfar] to cell k's box into [t0, t1] and
-// returns the lanes on which f may vanish there. A lane is cleared when it misses the box, or
-// when every cell whose grown box its span meets has a quadric whose Bernstein coefficients on
-// that part of the span all exceed kBlendSignTolerance with one common sign: f, a positive
-// combination of them, then keeps that sign (most rays that reach a cell pass it this way).
+// The first test of Blend::intersect_region, written once over the lane type (one ray, or the
+// lanes of a packet, bit-identical): clips the lanes' [tnear, tfar] to the region's box into
+// [t0, t1] and returns the lanes on which f may vanish there. A lane is cleared when it misses
+// the box, or when every cell weighing on the region (the fitted ones, if any) has a quadric
+// whose Bernstein coefficients on the span all exceed kBlendSignTolerance with one common sign:
+// f, a positive combination of them, then keeps that sign (most rays that reach a region pass
+// it this way). A region with a jump face keeps every lane that meets it.
 namespace detail {
 
 template <class V>
@@ -184,78 +215,92 @@ template <class V>
   clip_slab_inv(r.oz, r.dz, inv[2], b.lo[2], b.hi[2], t0, t1);
 }
 
-// One cell j of blend_may_hit: clears from `positive` / `negative` the lanes whose span meets
-// j's grown box where j's quadric is not strictly of that sign.
+// The range of the cell's F (local units) on the span [t0, t1] from its quadratic's Bernstein
+// coefficients there: [lo, hi]; a feature cell's sheets' ranges combined as F combines the
+// sheets (max and min are monotone).
 template <class V>
-[[gnu::always_inline]] inline void strict_sign_of_cell(const Box3& grown, const ClippedQuadric& q,
-                                                       const LaneRay<V>& r, const V inv[3], V t0,
-                                                       V t1, lanes::Mask<V> live,
-                                                       lanes::Mask<V>& positive,
-                                                       lanes::Mask<V>& negative) {
-  V a = t0, c = t1;
-  clip_box_inv(r, inv, grown, a, c);
-  const lanes::Mask<V> meets = live & (a <= c);
-  if (!lanes::any(meets)) return;
-  constexpr double tau = kBlendSignTolerance;
-  lanes::Mask<V> above, below;
-  if (!q.has_sheets()) {
+[[gnu::always_inline]] inline void span_range(const ClippedQuadric& q, const LaneRay<V>& r, V t0,
+                                              V t1, V& lo, V& hi) {
+  V low[kMaxSheets] = {}, high[kMaxSheets] = {};
+  for (int k = 0; k < q.sheet_count; ++k) {
     V a0, a1, a2;
-    ray_quadratic(q, r, a, c - a, a0, a1, a2);
+    ray_quadratic(q, r, t0, t1 - t0, a0, a1, a2, k);
     const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
-    above = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
-    below = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
-  } else {
-    // Each sheet's strict sign (+1, -1, or 0: may vanish), combined as F combines the sheets.
-    V sign[kMaxSheets] = {};
-    for (int k = 0; k < q.sheet_count; ++k) {
-      V a0, a1, a2;
-      ray_quadratic(q, r, a, c - a, a0, a1, a2, k);
-      const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
-      const lanes::Mask<V> up = (a0 >= tau) & (b1 >= tau) & (b2 >= tau);
-      const lanes::Mask<V> down = (a0 <= -tau) & (b1 <= -tau) & (b2 <= -tau);
-      sign[k] =
-          lanes::select(up, lanes::broadcast<V>(1.0),
-                        lanes::select(down, lanes::broadcast<V>(-1.0), lanes::broadcast<V>(0.0)));
-    }
-    const V combined = q.combine(sign);
-    above = combined == 1.0, below = combined == -1.0;
+    low[k] = lanes::min(a0, lanes::min(b1, b2));
+    high[k] = lanes::max(a0, lanes::max(b1, b2));
   }
-  positive = positive & (lanes::negate(meets) | above);
-  negative = negative & (lanes::negate(meets) | below);
+  if (!q.has_sheets()) {
+    lo = low[0], hi = high[0];
+  } else {
+    lo = q.combine(low), hi = q.combine(high);
+  }
+}
+
+// smoothstep of u clamped to [0, 1].
+template <class V>
+[[gnu::always_inline]] inline V smoothstep(V u) {
+  u = lanes::max(lanes::min(u, lanes::broadcast<V>(1.0)), lanes::broadcast<V>(0.0));
+  return u * u * (3.0 - 2.0 * u);
 }
 
 }  // namespace detail
 
-// The first test of Blend::intersect, written once over the lane type (one ray, or the lanes of
-// a packet, bit-identical): clips the lanes' [tnear, tfar] to cell k's box into [t0, t1] and
-// returns the lanes on which f may vanish there. A lane is cleared when it misses the box, or
-// when every cell whose grown box its span meets has a quadric whose Bernstein coefficients on
-// that part of the span all exceed kBlendSignTolerance with one common sign: f, a positive
-// combination of them, then keeps that sign (most rays that reach a cell pass it this way).
 template <class V>
-[[gnu::always_inline]] inline lanes::Mask<V> blend_may_hit(const Blend& blend,
-                                                           const LeafCell* cells, std::uint32_t k,
-                                                           const LaneRay<V>& r, lanes::Mask<V> live,
-                                                           V& t0, V& t1) {
+[[gnu::always_inline]] inline lanes::Mask<V> region_may_hit(const Blend& blend,
+                                                            const LeafCell* cells,
+                                                            std::uint32_t region,
+                                                            const LaneRay<V>& r,
+                                                            lanes::Mask<V> live, V& t0, V& t1) {
+  const Blend::Region& g = blend.region(region);
   const V inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
                     detail::inverse_direction(r.dz)};
   t0 = r.tnear, t1 = r.tfar;
-  detail::clip_box_inv(r, inv, cells[k].surface.box, t0, t1);
+  detail::clip_box_inv(r, inv, g.box, t0, t1);
   const lanes::Mask<V> moving = (r.dx != 0.0) | (r.dy != 0.0) | (r.dz != 0.0);
   live = live & moving & (t0 <= t1);
-  if (!lanes::any(live)) return live;
-  // Lanes on which every cell met so far is strictly of that sign.
+  if (!lanes::any(live) || g.jump_faces != 0) return live;
+  // Lanes on which every weigher's F keeps that strict sign (beyond kBlendSignTolerance), or
+  // bounds of g keep it: each term w_j G_j lies between its weight's bounds (each axis ramp is
+  // monotone on the region, so its range is that of its values at the span's ends) times its
+  // quadratic's Bernstein bounds, and the sum's bounds far beyond their rounding.
   lanes::Mask<V> positive = live, negative = live;
-  detail::strict_sign_of_cell(blend.grown_box(k), cells[k].surface, r, inv, t0, t1, live, positive,
-                              negative);
-  const std::span<const std::uint32_t> ids = blend.neighbors(k);
-  const std::uint32_t* id = ids.data();
-  const std::size_t count = ids.size();
-  for (std::size_t i = 0; i < count && lanes::any(positive | negative); ++i)
-    detail::strict_sign_of_cell(blend.grown_box(id[i]), cells[id[i]].surface, r, inv, t0, t1, live,
-                                positive, negative);
-  // A cell on the root box's boundary caps f < 0 on its root faces: a negative span may hit.
-  if (blend.root_faces(k) != 0) return live & lanes::negate(positive);
+  const std::uint32_t* id = blend.region_weighers(g);
+  const std::uint64_t all = g.count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << g.count) - 1;
+  const std::uint64_t weighing = (all & ~g.fillers) != 0 ? all & ~g.fillers : all;
+  const V o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
+  const V zero = lanes::broadcast<V>(0.0);
+  V lower = zero, upper = zero, size = zero;
+  for (std::uint64_t m = weighing; m != 0; m &= m - 1) {
+    const std::uint32_t j = id[__builtin_ctzll(m)];
+    const ClippedQuadric& q = cells[j].surface;
+    V lo, hi;
+    detail::span_range(q, r, t0, t1, lo, hi);
+    positive = positive & (lo >= detail::kBlendSignTolerance);
+    negative = negative & (hi <= -detail::kBlendSignTolerance);
+    const double scale = 1 / q.frame.inv_scale;
+    lo = lo * scale, hi = hi * scale;
+    V wmin = lanes::broadcast<V>(1.0), wmax = wmin;
+    const Box3& grown = blend.grown_box(j);
+    const Box3& inner = blend.inner_box(j);
+    for (int a = 0; a < 3; ++a) {
+      const double c = 0.5 * g.box.lo[a] + 0.5 * g.box.hi[a];
+      if (!(c < inner.lo[a] || c > inner.hi[a])) continue;  // factor 1 on the region
+      const bool low = c < inner.lo[a];
+      const double from = low ? grown.lo[a] : grown.hi[a];
+      const double slope = low ? 1 / (inner.lo[a] - grown.lo[a]) : -1 / (grown.hi[a] - inner.hi[a]);
+      const V r0 = detail::smoothstep<V>((o[a] + t0 * d[a] - from) * slope);
+      const V r1 = detail::smoothstep<V>((o[a] + t1 * d[a] - from) * slope);
+      wmin = wmin * lanes::min(r0, r1), wmax = wmax * lanes::max(r0, r1);
+    }
+    lower = lower + lanes::select(lo >= 0.0, wmin * lo, wmax * lo);
+    upper = upper + lanes::select(hi >= 0.0, wmax * hi, wmin * hi);
+    size = size + lanes::max(lanes::abs(lo), lanes::abs(hi));
+  }
+  const V margin = 1e-9 * size;
+  positive = positive | (live & (lower > margin));
+  negative = negative | (live & (upper < -margin));
+  // A region on the root box's boundary caps f < 0 on its root faces: a negative span may hit.
+  if (g.root_faces != 0) return live & lanes::negate(positive);
   return live & lanes::negate(positive | negative);
 }
 

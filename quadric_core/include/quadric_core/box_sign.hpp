@@ -2,6 +2,7 @@
 // Conservative signs of the surface's functions over boxes: where no surface can be. The Embree
 // plugin's surface boxes (the BVH bounds of a cell's surface) and the polygonizer's skipped
 // blocks use them.
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -18,6 +19,17 @@ namespace quadrics::core {
 // sum |g_a| h_a + sum |M_ab| h_a h_b, widened for rounding (in the box's size and in F's
 // terms). A feature cell's sheets' signs are combined as its F combines them.
 int strict_sign_on_box(const ClippedQuadric& cell, const Vec3& lo, const Vec3& hi);
+
+// Bounds of the cell's G = F / inv_scale (normalized length units) over the box, as
+// strict_sign_on_box bounds F: {lowest, highest}.
+std::array<double, 2> value_range_on_box(const ClippedQuadric& cell, const Vec3& lo,
+                                         const Vec3& hi);
+
+// +1 or -1 when f keeps that strict sign on the box [lo, hi] inside the region (closed): the
+// sum over its weighers (the fitted ones, if any) of each one's weight range (its axis ramps are
+// monotone there) times its value range; 0 when f may vanish there. Caps are the caller's.
+int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
+                       const Blend::Region& region, const Vec3& lo, const Vec3& hi);
 
 // Whether cell j's weight reaches into the box [lo, hi] (its grown box meets the box's inside).
 bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi);

@@ -43,10 +43,13 @@ class CellSet {
     if (blend_) return blend_->intersect(cells_, k, ray, hit);
     return intersect_lanes(padded_boxes_[k], cells_[k].surface, ray, hit);
   }
-  // The same hit for a ray on a blended set that blend_may_hit8 has passed for cell k (the
-  // plugin's packets): the first test is not repeated.
-  bool intersect_tested(std::uint32_t k, const LaneRay<double>& ray, LaneHit<double>& hit) const {
-    return blend_->intersect_tested(cells_, k, ray, hit);
+  // A blended set's hit in one of its regions (Blend::intersect_region: the plugin's
+  // primitives); with `tested`, for a ray that region_may_hit8 has passed (the plugin's
+  // packets): the first test is not repeated.
+  bool intersect_region(std::uint32_t region, const LaneRay<double>& ray, LaneHit<double>& hit,
+                        bool tested = false) const {
+    return tested ? blend_->intersect_region_tested(cells_, region, ray, hit)
+                  : blend_->intersect_region(cells_, region, ray, hit);
   }
   std::optional<QuadricHit> intersect(std::uint32_t k, const Ray& ray, double tnear,
                                       double tfar) const;

@@ -27,16 +27,16 @@ struct HitPacket8 {
 using PacketKernelFn = unsigned (*)(const Box3& box, const ClippedQuadric& cell,
                                     const RayPacket8& rays, unsigned active, HitPacket8& hits);
 
-// blend_may_hit on the lanes of `rays` whose bit is set in `active`: the bit mask of those on
-// which the blended surface may vanish in cell k (the others certainly miss it), bit-identical
-// to blend_may_hit<double> on each lane. One per instruction set, as PacketKernelFn.
-using BlendMayHitFn = unsigned (*)(const Blend& blend, const LeafCell* cells, std::uint32_t k,
-                                   const RayPacket8& rays, unsigned active);
+// region_may_hit on the lanes of `rays` whose bit is set in `active`: the bit mask of those on
+// which the blended surface may vanish in the blend's region `region` (the others certainly
+// miss it), bit-identical to region_may_hit<double> on each lane. One per instruction set.
+using RegionMayHitFn = unsigned (*)(const Blend& blend, const LeafCell* cells, std::uint32_t region,
+                                    const RayPacket8& rays, unsigned active);
 
 struct PacketKernel {
   const char* name;  // "baseline", "avx2" or "avx512"
   PacketKernelFn intersect;
-  BlendMayHitFn blend_may_hit;
+  RegionMayHitFn region_may_hit;
 };
 
 // The kernels this CPU can run, narrowest first (baseline is always there).

@@ -1,14 +1,10 @@
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <limits>
-#include <mutex>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
@@ -16,6 +12,7 @@
 #include "geometry_data.hpp"
 #include "quadric_core/box_sign.hpp"
 #include "util/error.hpp"
+#include "util/parallel_runs.hpp"
 
 namespace embree_quadrics {
 namespace {
@@ -111,12 +108,13 @@ class SurfaceBounder {
   std::vector<std::vector<CellSign>> levels_;  // per depth: the cells' signs on its box
 };
 
-// Octree depth of the surface test: 2^-6 of a clipped cell per axis, 2^-4 of a region (a
-// fraction of its cell). Every hit the kernel accepts lies on the surface inside the searched
-// box, hence inside this box, which is usually a thin slab of it: Embree then culls most rays
-// that cross the box but not its surface.
+// Octree depth of the surface test: 2^-6 of a clipped cell per axis; 2^-1 of a region (a
+// fraction of its cell: deeper bounds cost twice the build per level for 2-3 % of tracing on
+// the bunny and statue, whose rays region_may_hit drops cheaply). Every hit the kernel accepts
+// lies on the surface inside the searched box, hence inside this box: Embree then culls most
+// rays that cross the box but not its surface.
 constexpr int kCellBoxDepth = 6;
-constexpr int kRegionBoxDepth = 2;
+constexpr int kRegionBoxDepth = 1;
 
 void throw_if_embree_failed(RTCDevice device, const char* what) {
   const RTCError code = rtcGetDeviceError(device);
@@ -148,35 +146,13 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
   const quadrics::core::Blend* blend = set.blend();
   const std::size_t count = blend ? blend->regions().size() : set.size();
   std::vector<quadrics::Box3> boxes(count);
-  // Each box depends on its primitive alone: computed on every core, runs of 64 handed out in
-  // order by an atomic counter (they differ widely in cost), the same boxes for any split.
-  // std::thread: the installed plugin needs Embree and Eigen only. One core took 1.3 s of the
-  // 5M-point statue's 9,897 cells, most of the time from launch to its first image.
-  constexpr std::size_t kRun = 64;
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto work = [&] {
-    try {
-      for (std::size_t begin; !failed && (begin = next.fetch_add(kRun)) < count;)
-        for (std::size_t i = begin; i < std::min(begin + kRun, count); ++i)
-          boxes[i] = blend ? SurfaceBounder(set, blend->region(std::uint32_t(i)))
-                                 .surface_box(kRegionBoxDepth)
-                           : SurfaceBounder(set, std::uint32_t(i)).surface_box(kCellBoxDepth);
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(error_mutex);
-      error = std::current_exception();
-      failed = true;
-    }
-  };
-  const std::size_t threads = std::clamp<std::size_t>(
-      count / (4 * kRun), 1, std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> workers;
-  for (std::size_t t = 1; t < threads; ++t) workers.emplace_back(work);
-  work();
-  for (std::thread& w : workers) w.join();
-  if (error) std::rethrow_exception(error);
+  // Each box depends on its primitive alone, so any split gives the same boxes. One core took
+  // 1.3 s of the 5M-point statue's 9,897 cells, most of the time from launch to its first image.
+  quadrics::util::parallel_runs(count, 64, [&](std::size_t i) {
+    boxes[i] =
+        blend ? SurfaceBounder(set, blend->region(std::uint32_t(i))).surface_box(kRegionBoxDepth)
+              : SurfaceBounder(set, std::uint32_t(i)).surface_box(kCellBoxDepth);
+  });
   for (std::size_t i = 0; i < count; ++i) {
     if (boxes[i].lo[0] > boxes[i].hi[0]) {
       // No hit is possible: a region is left out; a cell keeps a point box (primID = cell).

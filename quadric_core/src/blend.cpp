@@ -4,6 +4,7 @@
 #include "quadric_core/box_sign.hpp"
 #include "quadric_core/face_contacts.hpp"
 #include "quadric_core/quadratic.hpp"
+#include "util/parallel_runs.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -321,10 +322,6 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
   build_regions(cells);
 }
 
-double Blend::ramp(std::uint32_t j, int a, double x) const {
-  return axis_ramp(grown_[j], inner_[j], a, x).value;
-}
-
 std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
   return std::span<const std::uint32_t>(ids_).subspan(first_[k], first_[k + 1] - first_[k]);
 }
@@ -354,93 +351,115 @@ void for_each_cell(std::span<const std::uint32_t> neighbors, std::uint32_t k, Fn
 
 void Blend::build_regions(std::span<const LeafCell> cells) {
   const std::size_t n = grown_.size();
+  // Cells in chunks of a fixed size, each chunk's regions built apart (on any thread) and
+  // joined in order: the same regions for any thread count.
+  constexpr std::size_t kChunk = 32;
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<RegionBuffer> buffers(chunks);
+  std::vector<std::uint32_t> counts(n, 0);
+  util::parallel_runs(chunks, 1, [&](std::size_t c) {
+    RegionScratch scratch;
+    for (std::size_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
+      const std::size_t before = buffers[c].regions.size();
+      cell_regions(cells, std::uint32_t(k), scratch, buffers[c]);
+      counts[k] = std::uint32_t(buffers[c].regions.size() - before);
+    }
+  });
   region_first_.assign(n + 1, 0);
-  std::vector<std::uint32_t> local, weighers;
+  for (std::size_t k = 0; k < n; ++k) region_first_[k + 1] = region_first_[k] + counts[k];
+  regions_.clear();
+  regions_.reserve(region_first_[n]);
+  std::size_t weighers = 0;
+  for (const RegionBuffer& b : buffers) weighers += b.cells.size();
+  region_cells_.clear();
+  region_cells_.reserve(weighers);
+  for (const RegionBuffer& b : buffers) {
+    const std::uint32_t offset = std::uint32_t(region_cells_.size());
+    for (Region r : b.regions) {
+      r.first += offset;
+      regions_.push_back(r);
+    }
+    region_cells_.insert(region_cells_.end(), b.cells.begin(), b.cells.end());
+  }
+}
+
+void Blend::cell_regions(std::span<const LeafCell> cells, std::uint32_t k, RegionScratch& s,
+                         RegionBuffer& out) const {
+  s.local.clear();
+  for_each_cell(neighbors(k), k, [&](std::uint32_t j) { s.local.push_back(j); });
+  const std::vector<std::uint32_t>& local = s.local;
+  const std::size_t words = (local.size() + 63) / 64;
+  const Box3& box = cells[k].surface.box;
   // Per local cell, its strict sign on the part of k's box it weighs on (0: may vanish there):
   // every region inherits it, so only the undecided ones are bounded again per region.
-  std::vector<std::int8_t> local_sign, signs;
-  std::vector<double> coords[3];
-  // cover[a][s]: bit l (in 64-bit words) when local[l]'s grown box covers slab s's inside.
-  std::vector<std::uint64_t> cover[3];
-  std::vector<std::uint64_t> both;
-  for (std::size_t k = 0; k < n; ++k) {
-    local.clear();
-    for_each_cell(neighbors(std::uint32_t(k)), std::uint32_t(k),
-                  [&](std::uint32_t j) { local.push_back(j); });
-    const std::size_t words = (local.size() + 63) / 64;
-    const Box3& box = cells[k].surface.box;
-    local_sign.assign(local.size(), 0);
-    for (std::size_t l = 0; l < local.size(); ++l) {
-      Box3 part;
-      for (int a = 0; a < 3; ++a) {
-        part.lo[a] = std::max(box.lo[a], grown_[local[l]].lo[a]);
-        part.hi[a] = std::min(box.hi[a], grown_[local[l]].hi[a]);
-      }
-      local_sign[l] = std::int8_t(strict_sign_on_box(cells[local[l]].surface, part.lo, part.hi));
-    }
+  s.local_sign.assign(local.size(), 0);
+  for (std::size_t l = 0; l < local.size(); ++l) {
+    Box3 part;
     for (int a = 0; a < 3; ++a) {
-      std::vector<double>& c = coords[a];
-      c.assign({box.lo[a], box.hi[a]});
-      for (const std::uint32_t j : local)
-        for (const double plane : weight_planes(j, a))
-          if (plane > box.lo[a] && plane < box.hi[a]) c.push_back(plane);
-      std::sort(c.begin(), c.end());
-      c.erase(std::unique(c.begin(), c.end()), c.end());
-      const std::size_t slabs = c.size() - 1;
-      cover[a].assign(slabs * words, 0);
-      for (std::size_t s = 0; s < slabs; ++s) {
-        const double mid = 0.5 * c[s] + 0.5 * c[s + 1];
-        for (std::size_t l = 0; l < local.size(); ++l)
-          if (grown_[local[l]].lo[a] < mid && mid < grown_[local[l]].hi[a])
-            cover[a][s * words + l / 64] |= std::uint64_t(1) << (l % 64);
-      }
+      part.lo[a] = std::max(box.lo[a], grown_[local[l]].lo[a]);
+      part.hi[a] = std::min(box.hi[a], grown_[local[l]].hi[a]);
     }
-    const Box3& core = core_[k];
-    const bool has_core = !core.is_empty() && core.smallest_extent() > 0;
-    both.resize(words);
-    for (std::size_t i = 0; i + 1 < coords[0].size(); ++i)
-      for (std::size_t j = 0; j + 1 < coords[1].size(); ++j)
-        for (std::size_t l = 0; l + 1 < coords[2].size(); ++l) {
-          const std::size_t slab[3] = {i, j, l};
-          Box3 r;
-          for (int a = 0; a < 3; ++a)
-            r.lo[a] = coords[a][slab[a]], r.hi[a] = coords[a][slab[a] + 1];
-          if (has_core && core.contains(r)) continue;  // the core is one region
-          weighers.clear();
-          signs.clear();
-          for (std::size_t w = 0; w < words; ++w) {
-            std::uint64_t bits =
-                cover[0][i * words + w] & cover[1][j * words + w] & cover[2][l * words + w];
-            for (; bits != 0; bits &= bits - 1) {
-              const std::size_t at = 64 * w + std::size_t(__builtin_ctzll(bits));
-              weighers.push_back(local[at]);
-              signs.push_back(local_sign[at]);
-            }
-          }
-          add_region(cells, std::uint32_t(k), r, local, weighers, signs);
-        }
-    if (has_core) {
-      const std::uint32_t own = std::uint32_t(k);
-      const std::int8_t own_sign =
-          local_sign[std::size_t(std::find(local.begin(), local.end(), own) - local.begin())];
-      add_region(cells, own, core, local, std::span<const std::uint32_t>(&own, 1),
-                 std::span<const std::int8_t>(&own_sign, 1));
-    }
-    region_first_[k + 1] = std::uint32_t(regions_.size());
+    s.local_sign[l] = std::int8_t(strict_sign_on_box(cells[local[l]].surface, part.lo, part.hi));
   }
-  regions_.shrink_to_fit();
-  region_cells_.shrink_to_fit();
+  // Per axis the planes inside k's box, and cover[a][slab]: bit l (in 64-bit words) when
+  // local[l]'s grown box covers the slab's inside.
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double>& c = s.coords[a];
+    c.assign({box.lo[a], box.hi[a]});
+    for (const std::uint32_t j : local)
+      for (const double plane : weight_planes(j, a))
+        if (plane > box.lo[a] && plane < box.hi[a]) c.push_back(plane);
+    std::sort(c.begin(), c.end());
+    c.erase(std::unique(c.begin(), c.end()), c.end());
+    const std::size_t slabs = c.size() - 1;
+    s.cover[a].assign(slabs * words, 0);
+    for (std::size_t slab = 0; slab < slabs; ++slab) {
+      const double mid = 0.5 * c[slab] + 0.5 * c[slab + 1];
+      for (std::size_t l = 0; l < local.size(); ++l)
+        if (grown_[local[l]].lo[a] < mid && mid < grown_[local[l]].hi[a])
+          s.cover[a][slab * words + l / 64] |= std::uint64_t(1) << (l % 64);
+    }
+  }
+  const Box3& core = core_[k];
+  const bool has_core = !core.is_empty() && core.smallest_extent() > 0;
+  for (std::size_t i = 0; i + 1 < s.coords[0].size(); ++i)
+    for (std::size_t j = 0; j + 1 < s.coords[1].size(); ++j)
+      for (std::size_t l = 0; l + 1 < s.coords[2].size(); ++l) {
+        const std::size_t slab[3] = {i, j, l};
+        Box3 r;
+        for (int a = 0; a < 3; ++a)
+          r.lo[a] = s.coords[a][slab[a]], r.hi[a] = s.coords[a][slab[a] + 1];
+        if (has_core && core.contains(r)) continue;  // the core is one region
+        s.weighers.clear();
+        s.signs.clear();
+        for (std::size_t w = 0; w < words; ++w) {
+          std::uint64_t bits =
+              s.cover[0][i * words + w] & s.cover[1][j * words + w] & s.cover[2][l * words + w];
+          for (; bits != 0; bits &= bits - 1) {
+            const std::size_t at = 64 * w + std::size_t(__builtin_ctzll(bits));
+            s.weighers.push_back(local[at]);
+            s.signs.push_back(s.local_sign[at]);
+          }
+        }
+        add_region(cells, k, r, local, s.weighers, s.signs, out);
+      }
+  if (has_core) {
+    const std::int8_t own_sign =
+        s.local_sign[std::size_t(std::find(local.begin(), local.end(), k) - local.begin())];
+    add_region(cells, k, core, local, std::span<const std::uint32_t>(&k, 1),
+               std::span<const std::int8_t>(&own_sign, 1), out);
+  }
 }
 
 void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const Box3& box,
                        std::span<const std::uint32_t> local,
                        std::span<const std::uint32_t> weighers,
-                       std::span<const std::int8_t> known_signs) {
+                       std::span<const std::int8_t> known_signs, RegionBuffer& out) const {
   // Past the 64th (in index order) a weigher is left out: no real model comes near (a point is
   // weighed on by a handful of cells).
   const std::size_t count = std::min<std::size_t>(weighers.size(), kMaxCandidates);
   if (count == 0) return;  // no weight: f is not defined here (not inside a cell's box)
-  Region r{box, k, std::uint32_t(region_cells_.size()), std::uint32_t(count), 0, 0, 0};
+  Region r{box, k, std::uint32_t(out.cells.size()), std::uint32_t(count), 0, 0, 0};
   bool fitted = false;
   for (std::size_t i = 0; i < count; ++i) {
     if (is_filler(cells[weighers[i]].surface))
@@ -449,6 +468,8 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
       fitted = true;
   }
   const Box3& cell_box = cells[k].surface.box;
+  // A fitted cell's own weight reaches beyond every face of its regions: jumps lie in fillers.
+  const bool may_jump = fitted && is_filler(cells[k].surface);
   for (int a = 0; a < 3; ++a)
     for (int side = 0; side < 2; ++side) {
       const int bit = 2 * a + side;
@@ -458,7 +479,7 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
         r.root_faces |= std::uint8_t(1u << bit);
         continue;  // nothing beyond
       }
-      if (!fitted) continue;
+      if (!may_jump) continue;
       // Whether a fitted cell weighs just beyond the face (over its inside): else f leaves the
       // fitted cells' blend there for the fillers' sign.
       bool beyond = false;
@@ -494,18 +515,16 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
   };
   // f's strict sign on the box, when the weighers' own signs do not show one: from their
   // weights' and values' ranges (region_sign_on_box).
-  region_cells_.insert(region_cells_.end(), weighers.begin(), weighers.begin() + long(count));
   int sign = common_sign(!fitted);
-  if (sign == 0) sign = region_sign_on_box(*this, cells, r, box.lo, box.hi);
+  if (sign == 0)
+    sign = region_sign_on_box(*this, cells, weighers.first(count), r.fillers, box.lo, box.hi);
   // f jumps at a jump face from the fitted cells' sign to the fillers': no hit where they agree.
   if (r.jump_faces != 0 && sign != 0 && common_sign(true) == sign) r.jump_faces = 0;
   // Left out when f keeps one strict sign on the box, unless that sign is negative on a root
   // face, or f may jump (caps).
-  if (r.jump_faces == 0 && (sign == 1 || (sign == -1 && r.root_faces == 0))) {
-    region_cells_.resize(r.first);
-    return;
-  }
-  regions_.push_back(r);
+  if (r.jump_faces == 0 && (sign == 1 || (sign == -1 && r.root_faces == 0))) return;
+  out.regions.push_back(r);
+  out.cells.insert(out.cells.end(), weighers.begin(), weighers.begin() + long(count));
 }
 
 // The sums at p over the cells `visit` hands out, ascending; with `derivatives`, their gradients.

@@ -66,10 +66,18 @@ std::array<double, 2> value_range_on_box(const ClippedQuadric& cell, const Vec3&
 
 int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
                        const Blend::Region& region, const Vec3& lo, const Vec3& hi) {
-  const std::uint32_t* ids = blend.region_weighers(region);
+  return region_sign_on_box(
+      blend, cells, std::span<const std::uint32_t>(blend.region_weighers(region), region.count),
+      region.fillers, lo, hi);
+}
+
+int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
+                       std::span<const std::uint32_t> weighers, std::uint64_t fillers,
+                       const Vec3& lo, const Vec3& hi) {
+  const std::uint32_t* ids = weighers.data();
   const std::uint64_t all =
-      region.count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << region.count) - 1;
-  const std::uint64_t weighing = (all & ~region.fillers) != 0 ? all & ~region.fillers : all;
+      weighers.size() >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << weighers.size()) - 1;
+  const std::uint64_t weighing = (all & ~fillers) != 0 ? all & ~fillers : all;
   double lower = 0, upper = 0, size = 0;
   for (std::uint64_t m = weighing; m != 0; m &= m - 1) {
     const std::uint32_t j = ids[__builtin_ctzll(m)];

@@ -114,7 +114,14 @@ class Blend {
   const Box3& grown_box(std::uint32_t k) const { return grown_[k]; }
   // Cell j's weight factor along axis a at coordinate x (its weight is the product over the
   // axes): smoothstep from 0 on its grown box's face to 1 on its inner box's.
-  double ramp(std::uint32_t j, int a, double x) const;
+  double ramp(std::uint32_t j, int a, double x) const {
+    const Box3 &grown = grown_[j], &inner = inner_[j];
+    if (!(x > grown.lo[a] && x < grown.hi[a])) return 0;
+    double u = 1;
+    if (x < inner.lo[a]) u = (x - grown.lo[a]) / (inner.lo[a] - grown.lo[a]);
+    if (x > inner.hi[a]) u = (grown.hi[a] - x) / (grown.hi[a] - inner.hi[a]);
+    return u * u * (3 - 2 * u);
+  }
   const Box3& inner_box(std::uint32_t k) const { return inner_[k]; }
   // Where f is cell k's own quadric: k's box minus every neighbour's grown box (a box inside
   // it; empty when the bands cover the cell).
@@ -129,10 +136,23 @@ class Blend {
  private:
   bool search_region(std::span<const LeafCell> cells, const Region& region,
                      const LaneRay<double>& ray, double t0, double t1, LaneHit<double>& hit) const;
+  // Regions under construction (a run of cells'), and the vectors one cell's build reuses.
+  struct RegionBuffer {
+    std::vector<Region> regions;  // first: into cells
+    std::vector<std::uint32_t> cells;
+  };
+  struct RegionScratch {
+    std::vector<std::uint32_t> local, weighers;
+    std::vector<std::int8_t> local_sign, signs;
+    std::vector<double> coords[3];
+    std::vector<std::uint64_t> cover[3];
+  };
   void build_regions(std::span<const LeafCell> cells);
+  void cell_regions(std::span<const LeafCell> cells, std::uint32_t k, RegionScratch& scratch,
+                    RegionBuffer& out) const;
   void add_region(std::span<const LeafCell> cells, std::uint32_t k, const Box3& box,
                   std::span<const std::uint32_t> local, std::span<const std::uint32_t> weighers,
-                  std::span<const std::int8_t> known_signs);
+                  std::span<const std::int8_t> known_signs, RegionBuffer& out) const;
   // Where cell j's weight changes form along axis a, ascending.
   std::array<double, 4> weight_planes(std::uint32_t j, int a) const {
     return {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]};

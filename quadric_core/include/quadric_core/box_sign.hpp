@@ -30,6 +30,11 @@ std::array<double, 2> value_range_on_box(const ClippedQuadric& cell, const Vec3&
 // monotone there) times its value range; 0 when f may vanish there. Caps are the caller's.
 int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
                        const Blend::Region& region, const Vec3& lo, const Vec3& hi);
+// The same for the cells `weighers` (ascending, at most 64; bit i of `fillers`: weighers[i] is
+// a filler) of a box being made a region.
+int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
+                       std::span<const std::uint32_t> weighers, std::uint64_t fillers,
+                       const Vec3& lo, const Vec3& hi);
 
 // Whether cell j's weight reaches into the box [lo, hi] (its grown box meets the box's inside).
 bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi);

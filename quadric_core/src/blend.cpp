@@ -645,13 +645,17 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     const ClippedQuadric& q = cells[j].surface;
     if (is_filler(q)) filler_mask |= std::uint64_t(1) << (count - 1);
     if (q.has_sheets()) feature_mask |= std::uint64_t(1) << (count - 1);
-    for (int sheet = 0; sheet < q.sheet_count; ++sheet)
-      detail::ray_quadratic(q, r, t0, 1.0, c.f[sheet][0], c.f[sheet][1], c.f[sheet][2], sheet);
   }
   if (count == 0) return false;
   const std::uint64_t all = count == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
   // Fillers weigh only where no fitted cell does (blend_sums).
   const std::uint64_t active = (all & ~filler_mask) != 0 ? all & ~filler_mask : all;
+  for (std::uint64_t m = active; m != 0; m &= m - 1) {
+    Candidate& c = cand[__builtin_ctzll(m)];
+    const ClippedQuadric& q = cells[c.cell].surface;
+    for (int sheet = 0; sheet < q.sheet_count; ++sheet)
+      detail::ray_quadratic(q, r, t0, 1.0, c.f[sheet][0], c.f[sheet][1], c.f[sheet][2], sheet);
+  }
 
   auto point = [&](double t) { return Vec3{r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz}; };
   auto visit = [&](auto fn) {
@@ -765,9 +769,9 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     // Bounds of g on the piece: each term w_j G_j lies between its weight's bounds (w_j >= 0,
     // and each axis ramp is monotone between the piece's ends) times its quadratic's Bernstein
     // bounds. When they keep g of one sign far beyond the rounding of its terms, the polynomial
-    // would show no root and leave the piece as kBlendBounded does; it is not built (most
-    // pieces at a shadow ray's start, where a neighbour's sheet lies just above the surface).
-    {
+    // would show no root and leave the piece as kBlendBounded does; it is not built. A piece
+    // that is the whole span has passed the same bounds in region_may_hit.
+    if (break_count > 2) {
       double lower = 0, upper = 0, size = 0;
       for (int i = 0; i < n_active; ++i) {
         const std::uint32_t j = cand[idx[i]].cell;
@@ -814,7 +818,7 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
         multiply_by_cubic(term, ramp);
       }
       g.n = std::max(g.n, term.n);
-      for (int d = 0; d <= kMaxDegree; ++d) {
+      for (int d = 0; d <= term.n; ++d) {  // the terms beyond its degree are zeros
         g.a[d] += term.a[d];
         magnitude += std::abs(term.a[d]);
       }

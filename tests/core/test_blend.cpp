@@ -786,5 +786,101 @@ TEST(Blend, TwoPlanesJoinContinuouslyAcrossTheBand) {
   EXPECT_NEAR(0.6 + mid->t, 1.0, 1e-9);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Regions: the boxes between weight planes that the tracers search.
+
+// The regions of a cell lie in its box with disjoint insides, and hold every zero of f in it:
+// along random segments inside one cell, each sign change of f (sampled finely, then bisected)
+// lies in one of the cell's regions. The boxes left out are those where f keeps one sign.
+TEST(BlendRegions, PartitionTheCellsAndHoldEveryZero) {
+  const auto set = CellSet::cut(test::jittered_sphere_model(6, 0.01));
+  const core::Blend& blend = *set->blend();
+  int overlaps = 0, outside = 0;
+  for (std::uint32_t k = 0; k < set->size(); ++k) {
+    const Box3& box = set->cells()[k].surface.box;
+    const auto [first, last] = blend.region_range(k);
+    for (std::uint32_t i = first; i < last; ++i) {
+      const Box3& a = blend.region(i).box;
+      EXPECT_EQ(blend.region(i).cell, k);
+      outside += !box.contains(a);
+      for (std::uint32_t j = i + 1; j < last; ++j) {
+        const Box3& b = blend.region(j).box;
+        bool meet = true;
+        for (int ax = 0; ax < 3; ++ax) meet &= a.lo[ax] < b.hi[ax] && b.lo[ax] < a.hi[ax];
+        overlaps += meet;
+      }
+    }
+  }
+  EXPECT_EQ(outside, 0);
+  EXPECT_EQ(overlaps, 0);
+
+  std::mt19937_64 rng(31);
+  int zeros = 0, uncovered = 0;
+  for (int n = 0; n < 8000; ++n) {
+    const std::uint32_t k = std::uint32_t(rng() % set->size());
+    const Box3& box = set->cells()[k].surface.box;
+    auto inside = [&] {
+      return Vec3{uniform(rng, box.lo[0], box.hi[0]), uniform(rng, box.lo[1], box.hi[1]),
+                  uniform(rng, box.lo[2], box.hi[2])};
+    };
+    const Vec3 a = inside(), b = inside();
+    constexpr int kSteps = 64;
+    for (int step = 0; step < kSteps; ++step) {
+      double lo = double(step) / kSteps, hi = double(step + 1) / kSteps;
+      const double f_lo = set->value(k, a + lo * (b - a));
+      if ((f_lo > 0) == (set->value(k, a + hi * (b - a)) > 0)) continue;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        ((set->value(k, a + mid * (b - a)) > 0) == (f_lo > 0) ? lo : hi) = mid;
+      }
+      const Vec3 zero = a + 0.5 * (lo + hi) * (b - a);
+      ++zeros;
+      bool covered = false;
+      const auto [first, last] = blend.region_range(k);
+      for (std::uint32_t i = first; i < last && !covered; ++i)
+        covered = blend.region(i).box.grown(1e-9).contains(zero);
+      uncovered += !covered;
+    }
+  }
+  std::printf("%zu regions for %zu cells; %d zeros of f on segments, %d outside every region\n",
+              blend.regions().size(), set->size(), zeros, uncovered);
+  EXPECT_GT(zeros, 500);
+  EXPECT_EQ(uncovered, 0);
+}
+
+// A surface lying on a plane between two regions (the cube's faces lie on weight planes of its
+// cells): rays crossing it there get the root from both regions' searches at their own bits,
+// and the one the crossing belongs to keeps it. Exactly one region reports each crossing, so a
+// tracer trying the regions in any order returns the same hit.
+TEST(BlendRegions, ARootOnASharedFaceBelongsToOneRegion) {
+  const auto set = CellSet::cut(test::cube_model(7, 0.3));
+  const core::Blend& blend = *set->blend();
+  // The cube's face x = 0.8 lies on region faces: the test is about those roots.
+  int on_plane = 0;
+  for (const core::Blend::Region& r : blend.regions()) on_plane += r.box.hi[0] == 0.8;
+  ASSERT_GT(on_plane, 0);
+  std::mt19937_64 rng(41);
+  int rays = 0, duplicates = 0, misses = 0;
+  for (int n = 0; n < 3000; ++n) {
+    // From outside the cube's +x face toward a point of it, away from its edges.
+    const Vec3 target{0.8, uniform(rng, 0.25, 0.75), uniform(rng, 0.25, 0.75)};
+    const Vec3 o =
+        target + Vec3{uniform(rng, 0.05, 0.15), uniform(rng, -0.1, 0.1), uniform(rng, -0.1, 0.1)};
+    const Vec3 d = (target - o).normalized();
+    const core::LaneRay<double> r{o[0], o[1], o[2], d[0], d[1], d[2], 0, kInf};
+    const double t_face = (target - o).norm();
+    int reported = 0;
+    for (std::uint32_t i = 0; i < blend.regions().size(); ++i) {
+      core::LaneHit<double> h;
+      if (set->intersect_region(i, r, h) && std::abs(h.t - t_face) < 1e-9) ++reported;
+    }
+    ++rays;
+    misses += reported == 0;
+    duplicates += reported > 1;
+  }
+  EXPECT_EQ(misses, 0) << "of " << rays;
+  EXPECT_EQ(duplicates, 0) << "of " << rays;
+}
+
 }  // namespace
 }  // namespace quadrics

@@ -422,26 +422,53 @@ void Blend::cell_regions(std::span<const LeafCell> cells, std::uint32_t k, Regio
   }
   const Box3& core = core_[k];
   const bool has_core = !core.is_empty() && core.smallest_extent() > 0;
+  // The boxes of the planes' grid, each with the cells whose grown box covers it. Along z, a
+  // run of boxes with the same weighers is one region where no weigher's plane lies between
+  // them (the planes there are other cells': no weight changes form).
+  const std::vector<double>& zs = s.coords[2];
+  auto weighers_at = [&](std::size_t i, std::size_t j, std::size_t l, std::uint64_t* bits) {
+    for (std::size_t w = 0; w < words; ++w)
+      bits[w] = s.cover[0][i * words + w] & s.cover[1][j * words + w] & s.cover[2][l * words + w];
+  };
+  auto in_core = [&](const Box3& r) { return has_core && core.contains(r); };
+  s.run.resize(2 * words);
+  std::uint64_t* bits = s.run.data();
+  std::uint64_t* next = bits + words;
   for (std::size_t i = 0; i + 1 < s.coords[0].size(); ++i)
     for (std::size_t j = 0; j + 1 < s.coords[1].size(); ++j)
-      for (std::size_t l = 0; l + 1 < s.coords[2].size(); ++l) {
-        const std::size_t slab[3] = {i, j, l};
+      for (std::size_t l = 0; l + 1 < zs.size();) {
         Box3 r;
-        for (int a = 0; a < 3; ++a)
-          r.lo[a] = s.coords[a][slab[a]], r.hi[a] = s.coords[a][slab[a] + 1];
-        if (has_core && core.contains(r)) continue;  // the core is one region
+        r.lo[0] = s.coords[0][i], r.hi[0] = s.coords[0][i + 1];
+        r.lo[1] = s.coords[1][j], r.hi[1] = s.coords[1][j + 1];
+        r.lo[2] = zs[l], r.hi[2] = zs[l + 1];
+        if (in_core(r)) {  // the core is one region
+          ++l;
+          continue;
+        }
+        weighers_at(i, j, l, bits);
         s.weighers.clear();
         s.signs.clear();
-        for (std::size_t w = 0; w < words; ++w) {
-          std::uint64_t bits =
-              s.cover[0][i * words + w] & s.cover[1][j * words + w] & s.cover[2][l * words + w];
-          for (; bits != 0; bits &= bits - 1) {
-            const std::size_t at = 64 * w + std::size_t(__builtin_ctzll(bits));
+        for (std::size_t w = 0; w < words; ++w)
+          for (std::uint64_t m = bits[w]; m != 0; m &= m - 1) {
+            const std::size_t at = 64 * w + std::size_t(__builtin_ctzll(m));
             s.weighers.push_back(local[at]);
             s.signs.push_back(s.local_sign[at]);
           }
+        std::size_t end = l + 1;  // the run is [l, end)
+        for (; end + 1 < zs.size(); ++end) {
+          Box3 following = r;
+          following.lo[2] = zs[end], following.hi[2] = zs[end + 1];
+          if (in_core(following)) break;
+          weighers_at(i, j, end, next);
+          if (!std::equal(bits, bits + words, next)) break;
+          bool plane_of_a_weigher = false;
+          for (const std::uint32_t w : s.weighers)
+            for (const double plane : weight_planes(w, 2)) plane_of_a_weigher |= plane == zs[end];
+          if (plane_of_a_weigher) break;
         }
+        r.hi[2] = zs[end];
         add_region(cells, k, r, local, s.weighers, s.signs, out);
+        l = end;
       }
   if (has_core) {
     const std::int8_t own_sign =

@@ -146,6 +146,7 @@ class Blend {
     std::vector<std::int8_t> local_sign, signs;
     std::vector<double> coords[3];
     std::vector<std::uint64_t> cover[3];
+    std::vector<std::uint64_t> run;  // two weigher masks (the run's and the next box's)
   };
   void build_regions(std::span<const LeafCell> cells);
   void cell_regions(std::span<const LeafCell> cells, std::uint32_t k, RegionScratch& scratch,

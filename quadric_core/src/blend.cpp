@@ -76,25 +76,7 @@ void to_bernstein(const Poly& p, double* b) {
   }
 }
 
-// Cell j's weight factor along one axis at coordinate x, and its derivative: smoothstep from
-// the grown box's face (0) to the inner box's face (1).
-struct Ramp {
-  double value, slope;
-};
-Ramp axis_ramp(const Box3& grown, const Box3& inner, int a, double x) {
-  if (!(x > grown.lo[a] && x < grown.hi[a])) return {0, 0};
-  if (x < inner.lo[a]) {
-    const double width = inner.lo[a] - grown.lo[a];
-    const double u = (x - grown.lo[a]) / width;
-    return {u * u * (3 - 2 * u), 6 * u * (1 - u) / width};
-  }
-  if (x > inner.hi[a]) {
-    const double width = grown.hi[a] - inner.hi[a];
-    const double u = (grown.hi[a] - x) / width;
-    return {u * u * (3 - 2 * u), -6 * u * (1 - u) / width};
-  }
-  return {1, 0};
-}
+using detail::axis_ramp;
 
 bool is_filler(const ClippedQuadric& q) { return q.kind == CellKind::Filler; }
 
@@ -561,7 +543,7 @@ static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>&
   // Fitted cells and fillers summed apart: fillers count only where no fitted cell weighs.
   Sums fitted, fillers;
   visit([&](std::uint32_t j) {
-    Ramp r[3];
+    detail::Ramp r[3];
     for (int a = 0; a < 3; ++a) {
       r[a] = axis_ramp(grown[j], inner[j], a, p[a]);
       if (r[a].value == 0) return;

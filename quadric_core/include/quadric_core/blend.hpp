@@ -42,6 +42,30 @@
 
 namespace quadrics::core {
 
+namespace detail {
+
+// A cell's weight factor along axis a at coordinate x, and its derivative: smoothstep from the
+// grown box's face (0) to the inner box's face (1), 1 between the inner box's faces.
+struct Ramp {
+  double value, slope;
+};
+inline Ramp axis_ramp(const Box3& grown, const Box3& inner, int a, double x) {
+  if (!(x > grown.lo[a] && x < grown.hi[a])) return {0, 0};
+  if (x < inner.lo[a]) {
+    const double width = inner.lo[a] - grown.lo[a];
+    const double u = (x - grown.lo[a]) / width;
+    return {u * u * (3 - 2 * u), 6 * u * (1 - u) / width};
+  }
+  if (x > inner.hi[a]) {
+    const double width = grown.hi[a] - inner.hi[a];
+    const double u = (grown.hi[a] - x) / width;
+    return {u * u * (3 - 2 * u), -6 * u * (1 - u) / width};
+  }
+  return {1, 0};
+}
+
+}  // namespace detail
+
 class Blend {
  public:
   // The default margin fraction. Wider bands blend more smoothly (bunny 1M, mean normal angle
@@ -72,9 +96,11 @@ class Blend {
   // Cell k's box cut by every plane inside it where the weight of k or of a neighbour changes
   // form (the grown and inner boxes' faces): on each such box the cells weighing are fixed and
   // each weight is one polynomial, so g along a ray in it is one polynomial (split only where
-  // a feature cell's sheets cross). The boxes where f cannot vanish (every cell weighing keeps
-  // one strict sign on it, strict_sign_on_box) and hold no cap are left out; k's core box is
-  // one region. The regions partition the rest of k's box: every zero of f in it is in one.
+  // a feature cell's sheets cross). A run of such boxes along z with the same weighers and no
+  // weigher's plane between them is one region; k's core box is one region. The regions where
+  // f cannot vanish (every weigher keeps one strict sign there, strict_sign_on_box, or bounds
+  // of g do, region_sign_on_box) and no cap can lie are left out: the regions kept partition
+  // the rest of k's box, and every zero of f in it is in one.
   struct Region {
     Box3 box;
     std::uint32_t cell;   // the cell whose box holds it
@@ -115,12 +141,7 @@ class Blend {
   // Cell j's weight factor along axis a at coordinate x (its weight is the product over the
   // axes): smoothstep from 0 on its grown box's face to 1 on its inner box's.
   double ramp(std::uint32_t j, int a, double x) const {
-    const Box3 &grown = grown_[j], &inner = inner_[j];
-    if (!(x > grown.lo[a] && x < grown.hi[a])) return 0;
-    double u = 1;
-    if (x < inner.lo[a]) u = (x - grown.lo[a]) / (inner.lo[a] - grown.lo[a]);
-    if (x > inner.hi[a]) u = (grown.hi[a] - x) / (grown.hi[a] - inner.hi[a]);
-    return u * u * (3 - 2 * u);
+    return detail::axis_ramp(grown_[j], inner_[j], a, x).value;
   }
   const Box3& inner_box(std::uint32_t k) const { return inner_[k]; }
   // Where f is cell k's own quadric: k's box minus every neighbour's grown box (a box inside

@@ -257,25 +257,27 @@ template <class V>
   clip_slab_inv(r.oz, r.dz, inv[2], b.lo[2], b.hi[2], t0, t1);
 }
 
+// One sheet's part of span_range.
+template <class V>
+[[gnu::always_inline]] inline void sheet_span_range(const ClippedQuadric& q, const LaneRay<V>& r,
+                                                    V t0, V t1, int sheet, V& lo, V& hi) {
+  V a0, a1, a2;
+  ray_quadratic(q, r, t0, t1 - t0, a0, a1, a2, sheet);
+  const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
+  lo = lanes::min(a0, lanes::min(b1, b2));
+  hi = lanes::max(a0, lanes::max(b1, b2));
+}
+
 // The range of the cell's F (local units) on the span [t0, t1] from its quadratic's Bernstein
 // coefficients there: [lo, hi]; a feature cell's sheets' ranges combined as F combines the
 // sheets (max and min are monotone).
 template <class V>
 [[gnu::always_inline]] inline void span_range(const ClippedQuadric& q, const LaneRay<V>& r, V t0,
                                               V t1, V& lo, V& hi) {
+  if (!q.has_sheets()) return sheet_span_range(q, r, t0, t1, 0, lo, hi);
   V low[kMaxSheets] = {}, high[kMaxSheets] = {};
-  for (int k = 0; k < q.sheet_count; ++k) {
-    V a0, a1, a2;
-    ray_quadratic(q, r, t0, t1 - t0, a0, a1, a2, k);
-    const V b1 = a0 + 0.5 * a1, b2 = a0 + a1 + a2;
-    low[k] = lanes::min(a0, lanes::min(b1, b2));
-    high[k] = lanes::max(a0, lanes::max(b1, b2));
-  }
-  if (!q.has_sheets()) {
-    lo = low[0], hi = high[0];
-  } else {
-    lo = q.combine(low), hi = q.combine(high);
-  }
+  for (int k = 0; k < q.sheet_count; ++k) sheet_span_range(q, r, t0, t1, k, low[k], high[k]);
+  lo = q.combine(low), hi = q.combine(high);
 }
 
 // smoothstep of u clamped to [0, 1].

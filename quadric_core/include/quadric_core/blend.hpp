@@ -306,11 +306,20 @@ template <class V>
   // Lanes on which every weigher's F keeps that strict sign (beyond kBlendSignTolerance), or
   // bounds of g keep it: each term w_j G_j lies between its weight's bounds (each axis ramp is
   // monotone on the region, so its range is that of its values at the span's ends) times its
-  // quadratic's Bernstein bounds, and the sum's bounds far beyond their rounding.
+  // quadratic's Bernstein bounds, and the sum's bounds far beyond their rounding. The bounds
+  // are computed only when the strict signs leave a lane undecided.
   lanes::Mask<V> positive = live, negative = live;
   const std::uint32_t* id = blend.region_weighers(g);
   const std::uint64_t all = g.count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << g.count) - 1;
   const std::uint64_t weighing = (all & ~g.fillers) != 0 ? all & ~g.fillers : all;
+  for (std::uint64_t m = weighing; m != 0 && lanes::any(positive | negative); m &= m - 1) {
+    V lo, hi;
+    detail::span_range(cells[id[__builtin_ctzll(m)]].surface, r, t0, t1, lo, hi);
+    positive = positive & (lo >= detail::kBlendSignTolerance);
+    negative = negative & (hi <= -detail::kBlendSignTolerance);
+  }
+  const lanes::Mask<V> strict = g.root_faces != 0 ? positive : positive | negative;
+  if (!lanes::any(live & lanes::negate(strict))) return live & lanes::negate(strict);
   const V o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
   const V zero = lanes::broadcast<V>(0.0);
   V lower = zero, upper = zero, size = zero;
@@ -319,8 +328,6 @@ template <class V>
     const ClippedQuadric& q = cells[j].surface;
     V lo, hi;
     detail::span_range(q, r, t0, t1, lo, hi);
-    positive = positive & (lo >= detail::kBlendSignTolerance);
-    negative = negative & (hi <= -detail::kBlendSignTolerance);
     const double scale = 1 / q.frame.inv_scale;
     lo = lo * scale, hi = hi * scale;
     V wmin = lanes::broadcast<V>(1.0), wmax = wmin;

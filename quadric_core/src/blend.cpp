@@ -635,9 +635,10 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
   const double dir[3] = {r.dx, r.dy, r.dz}, org[3] = {r.ox, r.oy, r.oz};
   const double inv[3] = {detail::inverse_direction(r.dx), detail::inverse_direction(r.dy),
                          detail::inverse_direction(r.dz)};
-  // The cells weighing on the region (ascending), each with its F along the ray as a quadratic
-  // in t - t0, computed once. Along an axis the ray is parallel to, a cell weighs only strictly
-  // inside its grown box: a ray on the region's face may lie on a weigher's grown face.
+  // The cells weighing on the region (ascending); those that count (the fitted ones, or the
+  // fillers where none is fitted) with their F along the ray as a quadratic in t - t0. Along an
+  // axis the ray is parallel to, a cell weighs only strictly inside its grown box: a ray on the
+  // region's face may lie on a weigher's grown face.
   Candidate cand[kMaxCandidates];
   int count = 0;
   std::uint64_t filler_mask = 0, feature_mask = 0;  // bit c: cand[c] is a filler / has sheets
@@ -742,8 +743,7 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
       int sign = strict_sign(q, detail::kBlendSignTolerance);
       const ClippedQuadric& cell = cells[cand[c].cell].surface;
       if (cell.has_sheets()) {
-        // A piece of one cell alone spans its crossings: F's sign on it is its sheets' strict
-        // signs combined as F combines them.
+        // F's sign on the piece: its sheets' strict signs combined as F combines them.
         int signs[kMaxSheets] = {};
         for (int s = 0; s < cell.sheet_count; ++s) {
           Poly sheet;

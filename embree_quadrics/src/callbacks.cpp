@@ -125,8 +125,8 @@ struct Lanes {
     const quadrics::core::LaneRay<double> r{at(&P::ox, i),    at(&P::oy, i),  at(&P::oz, i),
                                             at(&P::dx, i),    at(&P::dy, i),  at(&P::dz, i),
                                             at(&P::tnear, i), at(&P::tfar, i)};
-    const bool found = g.regions.empty() ? set.intersect(prim_id, r, h)
-                                         : set.intersect_region(g.regions[prim_id], r, h, tested);
+    const bool found = set.blend() ? set.intersect_region(g.regions[prim_id], r, h, tested)
+                                   : set.intersect(prim_id, r, h);
     if (!found) return false;
     H& out = hit[i / 8];
     const unsigned l = i % 8;

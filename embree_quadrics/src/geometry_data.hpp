@@ -27,7 +27,7 @@ struct GeometryData {
   // (see SurfaceBounder). What the bounds callback reports.
   std::vector<quadrics::Box3> surface_boxes;
   // A blended set's primitives are the blend's regions where the surface may lie (the rest are
-  // not handed to Embree): primID -> region. Empty for a clipped set (primID = cell).
+  // not handed to Embree): primID -> region. Unused for a clipped set (primID = cell).
   std::vector<std::uint32_t> regions;
   unsigned mask = 0xFFFFFFFFu;  // geometry mask, tested by the callbacks
   // The packet kernel for this CPU's widest vectors, chosen once when the geometry is made.
@@ -38,7 +38,8 @@ struct GeometryData {
 
 // The cell a primitive's hits belong to (their primID).
 inline unsigned cell_of(const GeometryData& g, unsigned prim) {
-  return g.regions.empty() ? prim : g.cell_set->blend()->region(g.regions[prim]).cell;
+  const quadrics::core::Blend* blend = g.cell_set->blend();
+  return blend ? blend->region(g.regions[prim]).cell : prim;
 }
 
 namespace callbacks {

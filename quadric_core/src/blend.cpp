@@ -20,9 +20,9 @@ constexpr int kMaxDegree = 11;  // quadric (2) times a cubic ramp on each of thr
 // Cells weighing on one region (a 64-bit mask; a handful on real models).
 constexpr int kMaxCandidates = 64;
 constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket is taken as is
-constexpr int kIllinoisSteps = 40;
+constexpr int kNewtonSteps = 40;
 constexpr int kBisectionSteps = 80;
-constexpr double kRootWidth = 1e-15;  // of a piece: where the Illinois steps stop
+constexpr double kRootWidth = 1e-15;  // of a piece: where the Newton steps stop
 
 // A polynomial in the piece parameter s in [0, 1], power basis, degree `n`.
 struct Poly {
@@ -47,6 +47,16 @@ double horner(const Poly& p, double s) {
   double v = p.a[p.n];
   for (int k = p.n - 1; k >= 0; --k) v = v * s + p.a[k];
   return v;
+}
+
+// p(s) and p'(s), by one Horner pass.
+std::pair<double, double> horner_with_derivative(const Poly& p, double s) {
+  double v = p.a[p.n], d = 0;
+  for (int k = p.n - 1; k >= 0; --k) {
+    d = d * s + v;
+    v = v * s + p.a[k];
+  }
+  return {v, d};
 }
 
 // C(k, i) / C(n, i) for 0 <= i <= k <= n <= kMaxDegree: the power-to-Bernstein weights.
@@ -105,7 +115,7 @@ int strict_sign(const Poly& q, double tau) {
 
 // The first s in [0, 1] where p vanishes, from its Bernstein coefficients: sub-intervals whose
 // coefficients have one sign are dropped (convex hull), one with a single sign change holds
-// exactly one root, which Illinois steps on the polynomial find. Front to back, fixed depth.
+// exactly one root, which Newton steps on the polynomial find. Front to back, fixed depth.
 bool first_root(const Poly& p, double& root) {
   struct Node {
     double b[kMaxDegree + 1];
@@ -135,23 +145,24 @@ bool first_root(const Poly& p, double& root) {
     const bool bracket = b[n] != 0 && ((b[0] > 0) != (b[n] > 0));
     if (changes == 1 || node.depth == kSubdivisionDepth) {
       if (!bracket) continue;  // a touching pair of roots closer than 2^-depth, or noise
-      double a = node.lo, c = node.hi, fa = b[0], fc = b[n];
-      double x = 0.5 * (a + c);
-      int side = 0;
-      for (int i = 0; i < kIllinoisSteps && c - a > kRootWidth; ++i) {
-        x = (a * fc - c * fa) / (fc - fa);
-        if (!(x > a && x < c)) x = 0.5 * (a + c);
-        const double fx = horner(p, x);
+      // Newton steps from the secant of the bracket's ends, kept inside the bracket (which
+      // every value narrows; a step leaving it is a halving): quadratic convergence, about
+      // four values of p and p' where Illinois steps took six or seven values.
+      double a = node.lo, c = node.hi, fc = b[n];
+      double x = (a * fc - c * b[0]) / (fc - b[0]);
+      if (!(x > a && x < c)) x = 0.5 * (a + c);
+      for (int i = 0; i < kNewtonSteps; ++i) {
+        const auto [fx, dfx] = horner_with_derivative(p, x);
         if (fx == 0) break;
-        if ((fx > 0) == (fc > 0)) {
+        if ((fx > 0) == (fc > 0))
           c = x, fc = fx;
-          if (side == -1) fa *= 0.5;
-          side = -1;
-        } else {
-          a = x, fa = fx;
-          if (side == 1) fc *= 0.5;
-          side = 1;
-        }
+        else
+          a = x;
+        double next = x - fx / dfx;
+        if (!(next > a && next < c)) next = 0.5 * (a + c);
+        const bool converged = std::abs(next - x) <= kRootWidth || c - a <= kRootWidth;
+        x = next;
+        if (converged) break;
       }
       root = x;
       return true;
@@ -808,7 +819,9 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     }
     g.n = 0;
     std::fill(g.a, g.a + kMaxDegree + 1, 0.0);
-    magnitude = 0;
+    // The terms' magnitudes summed per degree: one long chain of additions would cost more
+    // than the terms themselves.
+    double magnitudes[kMaxDegree + 1] = {};
     for (int i = 0; i < n_active; ++i) {
       const std::uint32_t j = cand[idx[i]].cell;
       // The term w_j G_j: G_j (F_j / inv_scale), times the ramp of each axis where j's weight
@@ -829,9 +842,10 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
       g.n = std::max(g.n, term.n);
       for (int d = 0; d <= term.n; ++d) {  // the terms beyond its degree are zeros
         g.a[d] += term.a[d];
-        magnitude += std::abs(term.a[d]);
+        magnitudes[d] += std::abs(term.a[d]);
       }
     }
+    magnitude = std::accumulate(magnitudes, magnitudes + g.n + 1, 0.0);
     return kBlend;
   };
 

@@ -312,22 +312,31 @@ template <class V>
   const std::uint32_t* id = blend.region_weighers(g);
   const std::uint64_t all = g.count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << g.count) - 1;
   const std::uint64_t weighing = (all & ~g.fillers) != 0 ? all & ~g.fillers : all;
+  // The ranges of the first weighers, kept for the bounds.
+  constexpr int kKept = 16;
+  V kept_lo[kKept], kept_hi[kKept];
+  int kept = 0;
   for (std::uint64_t m = weighing; m != 0 && lanes::any(positive | negative); m &= m - 1) {
     V lo, hi;
     detail::span_range(cells[id[__builtin_ctzll(m)]].surface, r, t0, t1, lo, hi);
     positive = positive & (lo >= detail::kBlendSignTolerance);
     negative = negative & (hi <= -detail::kBlendSignTolerance);
+    if (kept < kKept) kept_lo[kept] = lo, kept_hi[kept] = hi, ++kept;
   }
   const lanes::Mask<V> strict = g.root_faces != 0 ? positive : positive | negative;
   if (!lanes::any(live & lanes::negate(strict))) return live & lanes::negate(strict);
   const V o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
   const V zero = lanes::broadcast<V>(0.0);
   V lower = zero, upper = zero, size = zero;
-  for (std::uint64_t m = weighing; m != 0; m &= m - 1) {
+  int visited = 0;
+  for (std::uint64_t m = weighing; m != 0; m &= m - 1, ++visited) {
     const std::uint32_t j = id[__builtin_ctzll(m)];
     const ClippedQuadric& q = cells[j].surface;
     V lo, hi;
-    detail::span_range(q, r, t0, t1, lo, hi);
+    if (visited < kept)
+      lo = kept_lo[visited], hi = kept_hi[visited];
+    else
+      detail::span_range(q, r, t0, t1, lo, hi);
     const double scale = 1 / q.frame.inv_scale;
     lo = lo * scale, hi = hi * scale;
     V wmin = lanes::broadcast<V>(1.0), wmax = wmin;

@@ -38,7 +38,9 @@ class SurfaceBounder {
     out_.lo = {inf, inf, inf};
     out_.hi = {-inf, -inf, -inf};
     levels_.assign(std::size_t(depth) + 1, {});
-    refine(searched_.lo, searched_.hi, depth, signs_);
+    // A region the blend kept may hold the surface (or a cap): Blend::add_region has proved it,
+    // by the same bounds on the same box; its sub-boxes are bounded from depth 1.
+    refine(searched_.lo, searched_.hi, depth, signs_, region_ != nullptr && depth > 0);
     return out_;
   }
 
@@ -78,9 +80,11 @@ class SurfaceBounder {
            (hi[0] <= out_.hi[0]) & (hi[1] <= out_.hi[1]) & (hi[2] <= out_.hi[2]);
   }
 
-  void refine(const Vec& lo, const Vec& hi, int depth, std::span<const CellSign> parent) {
+  void refine(const Vec& lo, const Vec& hi, int depth, std::span<const CellSign> parent,
+              bool kept_by_the_blend = false) {
     std::vector<CellSign>& here = levels_[std::size_t(depth)];
-    if (inside_out(lo, hi) || !may_vanish(lo, hi, parent, here)) return;  // nothing to add
+    if (inside_out(lo, hi) || (!kept_by_the_blend && !may_vanish(lo, hi, parent, here)))
+      return;  // nothing to add
     if (depth == 0) {
       for (int a = 0; a < 3; ++a) {
         out_.lo[a] = std::min(out_.lo[a], lo[a]);

@@ -520,15 +520,28 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
       }
       if (!beyond) r.jump_faces |= std::uint8_t(1u << bit);
     }
+  // The weighers' value ranges on the box (value_range_on_box), each bounded once: a strict
+  // sign, when not known, is the range's, and f's bounds are made of the ranges.
+  std::array<double, 2> ranges[kMaxCandidates];
+  std::uint64_t ranged = 0;
+  auto range_of = [&](std::size_t i) -> const std::array<double, 2>& {
+    if (!((ranged >> i) & 1)) {
+      ranges[i] = value_range_on_box(cells[weighers[i]].surface, box.lo, box.hi);
+      ranged |= std::uint64_t(1) << i;
+    }
+    return ranges[i];
+  };
   // The strict sign every fitted cell weighing keeps on the box (0: none, or they may vanish or
   // differ), and the fillers' (fillers are constants).
   auto common_sign = [&](bool of_fillers) {
     int common = 2;
     for (std::size_t i = 0; i < count && common != 0; ++i) {
       if (((r.fillers >> i) & 1) != std::uint64_t(of_fillers)) continue;
-      const int s = known_signs[i] != 0
-                        ? known_signs[i]
-                        : strict_sign_on_box(cells[weighers[i]].surface, box.lo, box.hi);
+      int s = known_signs[i];
+      if (s == 0) {
+        const auto [low, high] = range_of(i);
+        s = low > 0 ? 1 : high < 0 ? -1 : 0;
+      }
       common = common == 2 || common == s ? s : 0;
     }
     return common == 2 ? 0 : common;
@@ -536,8 +549,13 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
   // f's strict sign on the box, when the weighers' own signs do not show one: from their
   // weights' and values' ranges (region_sign_on_box).
   int sign = common_sign(!fitted);
-  if (sign == 0)
-    sign = region_sign_on_box(*this, cells, weighers.first(count), r.fillers, box.lo, box.hi);
+  if (sign == 0) {
+    for (std::size_t i = 0; i < count; ++i)
+      if (((r.fillers >> i) & 1) == std::uint64_t(!fitted)) range_of(i);
+    sign =
+        region_sign_on_box(*this, weighers.first(count), r.fillers,
+                           std::span<const std::array<double, 2>>(ranges, count), box.lo, box.hi);
+  }
   // f jumps at a jump face from the fitted cells' sign to the fillers': no hit where they agree.
   if (r.jump_faces != 0 && sign != 0 && common_sign(true) == sign) r.jump_faces = 0;
   // Left out when f keeps one strict sign on the box, unless that sign is negative on a root

@@ -35,6 +35,11 @@ int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
 int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
                        std::span<const std::uint32_t> weighers, std::uint64_t fillers,
                        const Vec3& lo, const Vec3& hi);
+// The same from the weighers' value ranges on the box (value_range_on_box; value_ranges[i] is
+// weighers[i]'s, read only for the cells that count: the fitted ones, or the fillers if none is).
+int region_sign_on_box(const Blend& blend, std::span<const std::uint32_t> weighers,
+                       std::uint64_t fillers, std::span<const std::array<double, 2>> value_ranges,
+                       const Vec3& lo, const Vec3& hi);
 
 // Whether cell j's weight reaches into the box [lo, hi] (its grown box meets the box's inside).
 bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi);

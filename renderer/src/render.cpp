@@ -556,42 +556,73 @@ Accumulation::~Accumulation() = default;
 Accumulation::Accumulation(Accumulation&&) noexcept = default;
 Accumulation& Accumulation::operator=(Accumulation&&) noexcept = default;
 
-// Each task owns whole tiles, as in render(): a tile's sums are one contiguous run of sums_.
+int Accumulation::tiles() const {
+  return tiles_across(options_.width) * tiles_across(options_.height);
+}
+
+namespace {
+// Samples [s0, s1) of tiles [first, last) into `sums` (the frame's, tile by tile). Each task owns
+// whole tiles, as in render(): a tile's sums are one contiguous run.
+void trace_tiles(const Integrator& integrator, const RenderOptions& options, PixelSum* sums,
+                 int first, int last, int s0, int s1, RenderStats& stats) {
+  const int tiles_x = tiles_across(options.width);
+  std::atomic<std::uint64_t> primary{0}, shadow{0}, ao{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(first, last, 1), [&](const tbb::blocked_range<int>& range) {
+          RayCounts counts;
+          for (int t = range.begin(); t != range.end(); ++t)
+            integrator.trace(t % tiles_x, t / tiles_x, s0, s1,
+                             sums + std::size_t(t) * std::size_t(kTile * kTile), counts);
+          primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
+        });
+  });
+  stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
+}
+}  // namespace
+
 int render_samples(const World& world, const Tracer& tracer, const Camera& camera,
                    const Lighting& lighting, int count, Accumulation& acc, RenderStats& stats) {
   const RenderOptions& opt = acc.options_;
   const int s0 = acc.samples_, s1 = std::min(opt.spp, s0 + std::max(count, 0));
   if (s1 <= s0) return 0;
   const Integrator integrator(world, tracer, camera, lighting, opt);
-  const int tiles_x = tiles_across(opt.width), tiles = tiles_x * tiles_across(opt.height);
-  std::atomic<std::uint64_t> primary{0}, shadow{0}, ao{0};
-  const auto t0 = std::chrono::steady_clock::now();
-  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
-          RayCounts counts;
-          for (int t = range.begin(); t != range.end(); ++t)
-            integrator.trace(t % tiles_x, t / tiles_x, s0, s1,
-                             &acc.sums_[std::size_t(t) * std::size_t(kTile * kTile)], counts);
-          primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
-        });
-  });
-  stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
+  int from = s0;
+  if (acc.pass_tiles_ > 0) {  // the pass in parts first: its other tiles
+    trace_tiles(integrator, opt, acc.sums_.data(), acc.pass_tiles_, acc.tiles(), s0, s0 + 1, stats);
+    acc.pass_tiles_ = 0;
+    from = s0 + 1;
+  }
+  if (from < s1) trace_tiles(integrator, opt, acc.sums_.data(), 0, acc.tiles(), from, s1, stats);
   acc.samples_ = s1;
   return s1 - s0;
+}
+
+int render_pass_part(const World& world, const Tracer& tracer, const Camera& camera,
+                     const Lighting& lighting, int tile_count, Accumulation& acc,
+                     RenderStats& stats) {
+  if (acc.complete()) return 0;
+  const int first = acc.pass_tiles_, last = std::min(acc.tiles(), first + std::max(tile_count, 0));
+  if (last <= first) return 0;
+  const Integrator integrator(world, tracer, camera, lighting, acc.options_);
+  trace_tiles(integrator, acc.options_, acc.sums_.data(), first, last, acc.samples_,
+              acc.samples_ + 1, stats);
+  acc.pass_tiles_ = last;
+  if (last == acc.tiles()) acc.pass_tiles_ = 0, ++acc.samples_;
+  return last - first;
 }
 
 Framebuffer Accumulation::resolve() const {
   if (samples_ < 1) throw std::logic_error("Accumulation::resolve: no samples traced yet");
   Framebuffer fb(options_.width, options_.height);
   const int tiles_x = tiles_across(options_.width);
-  const int tiles = tiles_x * tiles_across(options_.height);
   tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(
-        tbb::blocked_range<int>(0, tiles, 16), [&](const tbb::blocked_range<int>& range) {
+        tbb::blocked_range<int>(0, tiles(), 16), [&](const tbb::blocked_range<int>& range) {
           for (int t = range.begin(); t != range.end(); ++t)
             store_tile(options_, t % tiles_x, t / tiles_x,
                        &sums_[std::size_t(t) * std::size_t(kTile * kTile)], samples_, fb);

@@ -240,6 +240,45 @@ TEST(RenderSphere, AccumulatingOnePlusOnePlusTwoSamplesEqualsAFourSampleRender) 
   }
 }
 
+// A pass traced in parts (render_pass_part: the viewer's first full-size sample), then finished
+// by render_samples, and a last pass in one part: render()'s image bit for bit, with the same
+// rays. Until a part reaches the last tile the frame's sample count does not grow.
+TEST(RenderSphere, APassTracedInPartsEqualsTheSameSampleInOne) {
+  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);
+  const renderer::EmbreeTracer tracer(w, 16, 0);
+  const renderer::Camera cam = test_camera();
+  renderer::SceneDesc scene;
+  scene.ao.samples = 2;
+  const renderer::Lighting lighting = make_lighting(scene, cam, w.bounds);
+  renderer::RenderOptions o;
+  o.width = 100, o.height = 75;  // 7 x 5 tiles, not whole ones at the right and bottom
+  o.spp = 4;
+  o.threads = 2;
+  o.progress = false;
+  o.seed = 5;
+  renderer::RenderStats once, parts;
+  const renderer::Framebuffer reference = renderer::render(w, tracer, cam, lighting, o, once);
+  renderer::Accumulation acc(o);
+  ASSERT_EQ(acc.tiles(), 35);
+  EXPECT_EQ(renderer::render_pass_part(w, tracer, cam, lighting, 10, acc, parts), 10);
+  EXPECT_EQ(acc.samples(), 0);
+  EXPECT_EQ(acc.pass_tiles(), 10);
+  EXPECT_EQ(renderer::render_pass_part(w, tracer, cam, lighting, 12, acc, parts), 12);
+  EXPECT_EQ(acc.pass_tiles(), 22);
+  EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 3, acc, parts), 3);
+  EXPECT_EQ(acc.samples(), 3);
+  EXPECT_EQ(acc.pass_tiles(), 0);
+  EXPECT_EQ(renderer::render_pass_part(w, tracer, cam, lighting, 100, acc, parts), 35);
+  EXPECT_TRUE(acc.complete());
+  EXPECT_EQ(renderer::render_pass_part(w, tracer, cam, lighting, 1, acc, parts), 0);
+  const renderer::Framebuffer fb = acc.resolve();
+  EXPECT_EQ(fb.rgb, reference.rgb);
+  EXPECT_EQ(fb.alpha, reference.alpha);
+  EXPECT_EQ(fb.normal, reference.normal);
+  EXPECT_EQ(fb.depth, reference.depth);
+  EXPECT_EQ(parts.rays(), once.rays());
+}
+
 // The thread count does not change an accumulated image either.
 TEST(RenderSphere, AccumulationIsTheSameForAnyThreadCount) {
   const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);

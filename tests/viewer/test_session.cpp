@@ -81,13 +81,40 @@ TEST_F(SessionTest, LoadsInTheBackgroundThenRefinesToTheFullFrame) {
   EXPECT_EQ(s.frame_stats().samples, 1);
   EXPECT_EQ(s.image().width, 24);
   int steps = 1;
-  while (s.step()) ++steps;
+  for (; !s.idle() && steps < 1000; ++steps) s.step();
   EXPECT_TRUE(s.idle());
   EXPECT_EQ(s.image().width, 96);
   EXPECT_EQ(s.frame_stats().samples, 4);
   EXPECT_GE(steps, 2);
   EXPECT_EQ(s.display_rgb().size(), std::size_t(96 * 64 * 3));
   EXPECT_NE(s.title().find("4/4 spp"), std::string::npos) << s.title();
+}
+
+// When the view comes to rest, its full-size first sample is traced a few tiles a step, as many
+// as fit the frame budget (one here: a budget of a nanosecond), so the window answers between
+// them; the moving view's image stays shown until the last tile, and the resting frame is
+// render()'s.
+TEST_F(SessionTest, AResolvedViewsFirstSampleIsTracedInParts) {
+  ViewOptions o = options();
+  o.frame_budget = 1e-9;
+  Session s(o, writer());
+  s.wait();
+  ASSERT_TRUE(s.loaded());
+  ASSERT_TRUE(s.step());  // the first frame: a quarter of the size (its cost is not known yet)
+  EXPECT_EQ(s.image().width, 24);
+  int parts = 0;
+  while (!s.step()) {
+    ASSERT_LT(++parts, 100);
+    EXPECT_EQ(s.image().width, 24);  // still the moving frame
+  }
+  EXPECT_EQ(parts, 6 * 4 - 1);  // 96 x 64 is 6 x 4 tiles: the last part shows the frame
+  EXPECT_EQ(s.image().width, 96);
+  EXPECT_EQ(s.frame_stats().samples, 1);
+  while (!s.idle()) s.step();
+  const renderer::Framebuffer reference =
+      render_like(s, s.camera().camera(), s.level(), s.ao(), s.shadows());
+  EXPECT_EQ(s.image().rgb, reference.rgb);
+  EXPECT_EQ(s.image().alpha, reference.alpha);
 }
 
 // The kD-tree reference traces the first frames of a quadrics input while Embree builds; a mesh

@@ -470,6 +470,35 @@ void Session::trace(int samples) {
       render_samples(*world_->world, *world_->tracer, camera, lighting(camera), samples, *acc_, rs);
   if (added > 0 && rs.seconds > 0)
     seconds_per_pixel_sample_ = rs.seconds / (double(added) * double(o.width) * double(o.height));
+  show(t0, rs);
+}
+
+// The full-size frame's first sample, as many tiles a step as fit the frame budget: the window
+// answers between them (one step of the whole sample took 0.3-0.4 s on the bunny at 1280x720).
+// The moving view's image stays shown until every tile has its sample.
+bool Session::trace_first_pass_part() {
+  const auto t0 = Clock::now();
+  const renderer::RenderOptions& o = acc_->options();
+  const renderer::Camera camera(acc_camera_, o.width, o.height);
+  constexpr double kTilePixels = 16 * 16;
+  const double per_tile = seconds_per_pixel_sample_ * kTilePixels;
+  const int tiles =
+      per_tile > 0 ? int(std::clamp(options_.frame_budget / per_tile, 1.0, double(acc_->tiles())))
+                   : acc_->tiles();
+  renderer::RenderStats rs;
+  const int traced =
+      render_pass_part(*world_->world, *world_->tracer, camera, lighting(camera), tiles, *acc_, rs);
+  if (traced > 0 && rs.seconds > 0)
+    seconds_per_pixel_sample_ = rs.seconds / (double(traced) * kTilePixels);
+  if (acc_->samples() == 0) return false;  // the pass goes on: the image is unchanged
+  show(t0, rs);
+  return true;
+}
+
+// The accumulated frame becomes the shown image; its last step's time and throughput go to the
+// title bar.
+void Session::show(Clock::time_point t0, const renderer::RenderStats& rs) {
+  const renderer::RenderOptions& o = acc_->options();
   image_ = acc_->resolve();
   stats_.seconds = seconds_since(t0);
   stats_.mrays = rs.seconds > 0 ? double(rs.rays()) * 1e-6 / rs.seconds : 0;
@@ -489,9 +518,9 @@ bool Session::step() {
   const renderer::RenderOptions& o = acc_->options();
   if (o.width != width_ || o.height != height_) {  // the view came to rest: full size
     restart_frame(true);
-    trace(1);
-    return true;
+    return trace_first_pass_part();
   }
+  if (acc_->samples() == 0) return trace_first_pass_part();
   if (acc_->complete()) return false;
   const double per_sample = seconds_per_pixel_sample_ * double(o.width) * double(o.height);
   int n = per_sample > 0 ? int(options_.frame_budget / per_sample) : 1;

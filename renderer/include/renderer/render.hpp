@@ -70,8 +70,12 @@ class Accumulation {
   Accumulation& operator=(Accumulation&&) noexcept;
 
   const RenderOptions& options() const { return options_; }
-  int samples() const { return samples_; }  // traced so far, in [0, spp]
+  int samples() const { return samples_; }  // traced in every pixel so far, in [0, spp]
   bool complete() const { return samples_ >= options_.spp; }
+  // The frame's tiles (16 x 16 pixels, row-major), and how many of them, from the first, hold
+  // the next sample already (a pass traced in parts, render_pass_part; 0 when none is begun).
+  int tiles() const;
+  int pass_tiles() const { return pass_tiles_; }
   // The image of the samples so far, stored as render() stores its pixels (averaged over the
   // samples traced) with the AOV shown. Needs at least one sample.
   Framebuffer resolve() const;
@@ -79,8 +83,11 @@ class Accumulation {
  private:
   friend int render_samples(const World&, const Tracer&, const Camera&, const Lighting&, int,
                             Accumulation&, RenderStats&);
+  friend int render_pass_part(const World&, const Tracer&, const Camera&, const Lighting&, int,
+                              Accumulation&, RenderStats&);
   RenderOptions options_;
   int samples_ = 0;
+  int pass_tiles_ = 0;
   std::vector<Pixel> sums_;  // tile by tile, 16 x 16 pixels each, row-major within a tile
 };
 
@@ -89,6 +96,16 @@ class Accumulation {
 // and seconds to `stats`.
 int render_samples(const World& world, const Tracer& tracer, const Camera& camera,
                    const Lighting& lighting, int count, Accumulation& acc, RenderStats& stats);
+
+// The next sample of the next `tile_count` tiles of the frame (fewer at its end): one pass
+// traced in parts, so that a caller on a time budget (the viewer, at a large frame's first
+// sample) answers between them. Once the last tile has it, acc.samples() grows by one;
+// render_samples finishes a pass begun here first. Each pixel's samples are summed in index
+// order as render_samples sums them, so the frame stays render()'s bit for bit. Returns the
+// tiles traced (0 when the frame is complete).
+int render_pass_part(const World& world, const Tracer& tracer, const Camera& camera,
+                     const Lighting& lighting, int tile_count, Accumulation& acc,
+                     RenderStats& stats);
 
 // Color of a leaf index for the `cells` AOV, and of a cell kind for `kind` (linear RGB).
 Vec3 cell_color(std::uint32_t index);

@@ -6,10 +6,11 @@
 //
 // Progressive refinement: every change of the camera or of a setting starts the frame again
 // with 1 sample per pixel, at a fraction of the resolution when a full frame would take longer
-// than the frame budget; once nothing changes the frame is traced at full size and gathers
-// samples, as many per step as fit the budget, up to `spp`. Samples come from
-// renderer::render_samples, so the complete frame is `quadrics render --spp spp` of the same
-// view, bit for bit (screenshots finish the frame first, and print that command).
+// than the frame budget; once nothing changes the frame is traced at full size (its first
+// sample a few tiles a step, renderer::render_pass_part, the moving view's image shown until
+// it is whole) and gathers samples, as many per step as fit the budget, up to `spp`. Samples
+// come from renderer::render_samples, so the complete frame is `quadrics render --spp spp` of
+// the same view, bit for bit (screenshots finish the frame first, and print that command).
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -151,6 +152,8 @@ class Session {
   void init_levels();
   void restart_frame(bool full_size);
   void trace(int samples);
+  bool trace_first_pass_part();
+  void show(std::chrono::steady_clock::time_point t0, const renderer::RenderStats& rs);
   std::filesystem::path next_screenshot(const char* extension) const;
 
   ViewOptions options_;

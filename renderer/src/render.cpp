@@ -158,7 +158,13 @@ void store(const PixelSum& s, int samples, std::size_t i, Framebuffer& fb) {
   const float inv = 1.f / float(samples);
   for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = s.color[c] * inv;
   fb.alpha[i] = float(s.hits) * inv;
-  if (s.hits == 0) return;
+  if (s.hits == 0) {  // a new Framebuffer's values: fb may be a reused one
+    for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = 0;
+    fb.depth[i] = std::numeric_limits<float>::infinity();
+    fb.cell[i] = -1;
+    fb.kind[i] = 0;
+    return;
+  }
   const V3f n = s.normal.norm() > 0 ? V3f(s.normal.normalized()) : V3f::Zero();
   for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = n[c];
   fb.depth[i] = s.depth / float(s.hits);
@@ -545,13 +551,16 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
   return fb;
 }
 
-Accumulation::Accumulation(const RenderOptions& options) : options_(options) {
-  check_options(options_);
+Accumulation::Accumulation(const RenderOptions& options) { restart(options); }
+
+void Accumulation::restart(const RenderOptions& options) {
+  check_options(options);
+  options_ = options;
   options_.progress = false;
-  const std::size_t tiles =
-      std::size_t(tiles_across(options_.width)) * std::size_t(tiles_across(options_.height));
-  sums_.resize(tiles * std::size_t(kTile * kTile));
+  samples_ = 0, pass_tiles_ = 0;
+  sums_.resize(std::size_t(tiles()) * std::size_t(kTile * kTile));
 }
+
 Accumulation::~Accumulation() = default;
 Accumulation::Accumulation(Accumulation&&) noexcept = default;
 Accumulation& Accumulation::operator=(Accumulation&&) noexcept = default;
@@ -570,14 +579,18 @@ void trace_tiles(const Integrator& integrator, const RenderOptions& options, Pix
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<int>(first, last, 1), [&](const tbb::blocked_range<int>& range) {
-          RayCounts counts;
-          for (int t = range.begin(); t != range.end(); ++t)
-            integrator.trace(t % tiles_x, t / tiles_x, s0, s1,
-                             sums + std::size_t(t) * std::size_t(kTile * kTile), counts);
-          primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
-        });
+    tbb::parallel_for(tbb::blocked_range<int>(first, last, 1),
+                      [&](const tbb::blocked_range<int>& range) {
+                        RayCounts counts;
+                        for (int t = range.begin(); t != range.end(); ++t) {
+                          PixelSum* tile = sums + std::size_t(t) * std::size_t(kTile * kTile);
+                          // A frame's first sample starts its sums (Accumulation::restart keeps old
+                          // ones).
+                          if (s0 == 0) std::fill(tile, tile + kTile * kTile, PixelSum{});
+                          integrator.trace(t % tiles_x, t / tiles_x, s0, s1, tile, counts);
+                        }
+                        primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
+                      });
   });
   stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
@@ -616,8 +629,15 @@ int render_pass_part(const World& world, const Tracer& tracer, const Camera& cam
 }
 
 Framebuffer Accumulation::resolve() const {
+  Framebuffer fb;
+  resolve(fb);
+  return fb;
+}
+
+void Accumulation::resolve(Framebuffer& fb) const {
   if (samples_ < 1) throw std::logic_error("Accumulation::resolve: no samples traced yet");
-  Framebuffer fb(options_.width, options_.height);
+  if (fb.width != options_.width || fb.height != options_.height)
+    fb = Framebuffer(options_.width, options_.height);
   const int tiles_x = tiles_across(options_.width);
   tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
   arena.execute([&] {
@@ -629,7 +649,6 @@ Framebuffer Accumulation::resolve() const {
         });
   });
   show_aov(fb, options_.aov);
-  return fb;
 }
 
 }  // namespace quadrics::renderer

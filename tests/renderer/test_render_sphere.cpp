@@ -279,6 +279,47 @@ TEST(RenderSphere, APassTracedInPartsEqualsTheSameSampleInOne) {
   EXPECT_EQ(parts.rays(), once.rays());
 }
 
+// A restarted accumulation (the viewer's next frame: the same memory) and a framebuffer resolved
+// into again give a fresh render's image in every channel: pixels the old view hit and the new
+// one misses get the empty pixel's depth, cell and normal back.
+TEST(RenderSphere, ARestartedAccumulationResolvedIntoAnOldFramebufferIsAFreshRender) {
+  const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);
+  const renderer::EmbreeTracer tracer(w, 16, 0);
+  const renderer::Camera near = test_camera();
+  renderer::CameraDesc far_desc;
+  far_desc.eye = Vec3(1.5, 0.5, 3 * kDistance);  // the sphere small and off center
+  far_desc.look_at = Vec3(0, 0, 0);
+  far_desc.fov = kFov;
+  const renderer::Camera far(far_desc, kSize, kSize);
+  const renderer::SceneDesc scene;
+  renderer::RenderOptions o;
+  o.width = o.height = kSize;
+  o.spp = 2;
+  o.threads = 2;
+  o.progress = false;
+  o.aov = renderer::Aov::Cells;
+  renderer::RenderStats stats;
+  renderer::Accumulation acc(o);
+  const renderer::Lighting near_light = make_lighting(scene, near, w.bounds);
+  renderer::render_samples(w, tracer, near, near_light, 2, acc, stats);
+  renderer::Framebuffer fb;
+  acc.resolve(fb);
+  const renderer::Lighting far_light = make_lighting(scene, far, w.bounds);
+  acc.restart(o);
+  EXPECT_EQ(acc.samples(), 0);
+  renderer::render_samples(w, tracer, far, far_light, 2, acc, stats);
+  acc.resolve(fb);
+  const renderer::Framebuffer reference = renderer::render(w, tracer, far, far_light, o, stats);
+  EXPECT_LT(std::count(reference.alpha.begin(), reference.alpha.end(), 0.f),
+            std::ptrdiff_t(reference.pixels()));
+  EXPECT_EQ(fb.rgb, reference.rgb);
+  EXPECT_EQ(fb.alpha, reference.alpha);
+  EXPECT_EQ(fb.normal, reference.normal);
+  EXPECT_EQ(fb.depth, reference.depth);
+  EXPECT_EQ(fb.cell, reference.cell);
+  EXPECT_EQ(fb.kind, reference.kind);
+}
+
 // The thread count does not change an accumulated image either.
 TEST(RenderSphere, AccumulationIsTheSameForAnyThreadCount) {
   const renderer::World w = sphere_world({renderer::Affine::Identity()}, true);

@@ -456,8 +456,11 @@ void Session::restart_frame(bool full_size) {
                                   options_.frame_budget)));
     d = std::clamp(d, 1, 8);
   }
-  acc_ = std::make_unique<renderer::Accumulation>(
-      render_options((width_ + d - 1) / d, (height_ + d - 1) / d));
+  const renderer::RenderOptions o = render_options((width_ + d - 1) / d, (height_ + d - 1) / d);
+  if (acc_)
+    acc_->restart(o);
+  else
+    acc_ = std::make_unique<renderer::Accumulation>(o);
   acc_camera_ = control_->camera();
 }
 
@@ -499,7 +502,7 @@ bool Session::trace_first_pass_part() {
 // title bar.
 void Session::show(Clock::time_point t0, const renderer::RenderStats& rs) {
   const renderer::RenderOptions& o = acc_->options();
-  image_ = acc_->resolve();
+  acc_->resolve(image_);
   stats_.seconds = seconds_since(t0);
   stats_.mrays = rs.seconds > 0 ? double(rs.rays()) * 1e-6 / rs.seconds : 0;
   stats_.samples = acc_->samples();

@@ -69,6 +69,11 @@ class Accumulation {
   Accumulation(Accumulation&&) noexcept;
   Accumulation& operator=(Accumulation&&) noexcept;
 
+  // A new frame with `options` and no sample, in this one's memory (each tile's sums start
+  // afresh at its first sample): the viewer's frames, 40 MB of sums at 1280x720, are not
+  // allocated and cleared again at every move. Throws as the constructor does.
+  void restart(const RenderOptions& options);
+
   const RenderOptions& options() const { return options_; }
   int samples() const { return samples_; }  // traced in every pixel so far, in [0, spp]
   bool complete() const { return samples_ >= options_.spp; }
@@ -79,6 +84,8 @@ class Accumulation {
   // The image of the samples so far, stored as render() stores its pixels (averaged over the
   // samples traced) with the AOV shown. Needs at least one sample.
   Framebuffer resolve() const;
+  // The same into `fb`, whose memory is reused when it has the frame's size (the viewer's).
+  void resolve(Framebuffer& fb) const;
 
  private:
   friend int render_samples(const World&, const Tracer&, const Camera&, const Lighting&, int,

@@ -6,4 +6,4 @@ find_package(glfw3 3.3 REQUIRED)
 find_package(OpenGL REQUIRED)
 quadrics_add_library(quadrics_viewer quadrics::viewer)
 target_link_libraries(quadrics_viewer PUBLIC quadrics_renderer quadrics_util
-  PRIVATE glfw OpenGL::GL)
+  PRIVATE glfw OpenGL::GL TBB::tbb)

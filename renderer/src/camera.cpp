@@ -77,12 +77,4 @@ Camera::Camera(const CameraDesc& desc, int width, int height) : width_(width), h
   aspect_ = double(width) / double(height);
 }
 
-// Pixel (x, y) to [-1, 1] on both axes (y up), scaled by the half field of view's tangent,
-// times the aspect ratio horizontally: the fov is vertical.
-Eigen::Vector3d Camera::direction(double x, double y) const {
-  const double sx = (2 * x / width_ - 1) * tan_half_ * aspect_;
-  const double sy = (1 - 2 * y / height_) * tan_half_;
-  return (forward_ + sx * right_ + sy * up_).normalized();
-}
-
 }  // namespace quadrics::renderer

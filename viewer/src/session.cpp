@@ -9,6 +9,10 @@
 #include <set>
 #include <sstream>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "renderer/camera.hpp"
 #include "renderer/embree_tracer.hpp"
 #include "renderer/kdtree_scene_tracer.hpp"
@@ -538,17 +542,30 @@ bool Session::idle() const {
 }
 
 std::vector<std::uint8_t> Session::display_rgb() const {
+  std::vector<std::uint8_t> out;
+  display_rgb(out);
+  return out;
+}
+
+void Session::display_rgb(std::vector<std::uint8_t>& out) const {
   const renderer::Framebuffer& fb = image_;
-  std::vector<std::uint8_t> out(fb.pixels() * 3);
+  out.resize(fb.pixels() * 3);
   const Vec3& bg = scene_.image.background;
   const float steps = float(srgb_.size() - 1);
-  for (std::size_t i = 0; i < fb.pixels(); ++i)
-    for (std::size_t c = 0; c < 3; ++c) {
-      const float over = fb.rgb[3 * i + c] + (1 - fb.alpha[i]) * float(bg[Eigen::Index(c)]);
-      const float x = std::clamp(over, 0.f, 1.f);
-      out[3 * i + c] = srgb_[std::size_t(std::lround(x * steps))];
-    }
-  return out;
+  // By rows on the tracing threads: a 1280x720 frame on one core took about a tenth of a
+  // moving frame's time in the window.
+  tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, fb.height, 16), [&](const auto& rows) {
+      for (std::size_t i = std::size_t(rows.begin()) * std::size_t(fb.width);
+           i < std::size_t(rows.end()) * std::size_t(fb.width); ++i)
+        for (std::size_t c = 0; c < 3; ++c) {
+          const float over = fb.rgb[3 * i + c] + (1 - fb.alpha[i]) * float(bg[Eigen::Index(c)]);
+          const float x = std::clamp(over, 0.f, 1.f);
+          out[3 * i + c] = srgb_[std::size_t(std::lround(x * steps))];
+        }
+    });
+  });
 }
 
 std::string Session::screenshot(const std::filesystem::path& path) {

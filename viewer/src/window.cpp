@@ -239,6 +239,7 @@ void Window::run(Session& session, std::optional<Script> script) {
   std::fflush(stdout);
 
   ImageQuad quad;
+  std::vector<std::uint8_t> rgb;  // the texture's pixels, reused frame to frame
   auto last_title = Clock::now() - std::chrono::seconds(1);
   while (!state.quit && !glfwWindowShouldClose(window)) {
     if (runner && session.loaded() && !runner->next(session)) break;
@@ -256,7 +257,8 @@ void Window::run(Session& session, std::optional<Script> script) {
     } else {
       if (changed) {
         const renderer::Framebuffer& fb = session.image();
-        quad.upload(session.display_rgb(), fb.width, fb.height);
+        session.display_rgb(rgb);
+        quad.upload(rgb, fb.width, fb.height);
       }
       quad.draw(fw, fh);
       glfwSwapBuffers(window);

@@ -24,7 +24,14 @@ class Camera {
 
   // Unit direction of the ray through image position (x, y) in pixels, (0, 0) being the top
   // left corner of the image and (width, height) the bottom right one.
-  Eigen::Vector3d direction(double x, double y) const;
+  // Pixel (x, y) to [-1, 1] on both axes (y up), scaled by the half field of view's tangent,
+  // times the aspect ratio horizontally (the fov is vertical). Inline: once per primary ray,
+  // it was 4-6 % of a frame as a call.
+  Eigen::Vector3d direction(double x, double y) const {
+    const double sx = (2 * x / width_ - 1) * tan_half_ * aspect_;
+    const double sy = (1 - 2 * y / height_) * tan_half_;
+    return (forward_ + sx * right_ + sy * up_).normalized();
+  }
   const Eigen::Vector3d& eye() const { return eye_; }
   const Eigen::Vector3d& forward() const { return forward_; }
   const Eigen::Vector3d& right() const { return right_; }

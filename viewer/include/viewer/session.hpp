@@ -112,6 +112,7 @@ class Session {
   const FrameStats& frame_stats() const { return stats_; }
   // The shown image as 8-bit sRGB over the background, rows top to bottom (the texture).
   std::vector<std::uint8_t> display_rgb() const;
+  void display_rgb(std::vector<std::uint8_t>& out) const;  // into `out`, resized (the window's)
   // Finishes the frame at full size with all spp samples, writes it to `path` (.png, .jpg or
   // .exr) and returns the `quadrics render` command line that writes the same image.
   std::string screenshot(const std::filesystem::path& path);

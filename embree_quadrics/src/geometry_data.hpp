@@ -24,7 +24,7 @@ struct GeometryData {
   const quadrics::Box3* padded_boxes = nullptr;
   // Per primitive, a box (normalized frame) holding every hit the kernel can return: where the
   // surface may vanish in the cell's padded box, or, on a blended set, in the blend's region
-  // (see SurfaceBounder). What the bounds callback reports.
+  // (see surface_box in quadric_geometry.cpp). What the bounds callback reports.
   std::vector<quadrics::Box3> surface_boxes;
   // A blended set's primitives are the blend's regions where the surface may lie (the rest are
   // not handed to Embree): primID -> region. Unused for a clipped set (primID = cell).

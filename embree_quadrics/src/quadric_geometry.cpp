@@ -17,79 +17,27 @@
 namespace embree_quadrics {
 namespace {
 
-// Where the surface can lie in one primitive: a conservative test (quadric_core/box_sign.hpp) on
-// octree sub-boxes of the box the kernel searches: a clipped cell's padded box, where its F may
-// vanish (a sign strict on a box is strict on its children: not bounded again); or a blend's
-// region, where the bounds of f do not keep one strict sign (region_sign_on_box), or a cap may
-// lie (a jump face, or f < 0 on a root face).
-class SurfaceBounder {
- public:
-  // Cell k of a clipped set.
-  SurfaceBounder(const quadrics::core::CellSet& set, std::uint32_t k)
-      : set_(set), searched_(set.padded_boxes()[k]), signs_{{k, 0}} {}
-  // Region `region` of a blended set.
-  SurfaceBounder(const quadrics::core::CellSet& set, const quadrics::core::Blend::Region& region)
-      : set_(set), searched_(region.box), region_(&region) {}
+using Vec = quadrics::Vec3;
 
-  // The union of the depth-`depth` sub-boxes on which the surface may lie (refining only those
-  // that may); empty when it cannot lie anywhere in the box.
-  quadrics::Box3 surface_box(int depth) {
-    constexpr double inf = std::numeric_limits<double>::infinity();
-    out_.lo = {inf, inf, inf};
-    out_.hi = {-inf, -inf, -inf};
-    levels_.assign(std::size_t(depth) + 1, {});
-    // A region the blend kept may hold the surface (or a cap): Blend::add_region has proved it,
-    // by the same bounds on the same box; its sub-boxes are bounded from depth 1.
-    refine(searched_.lo, searched_.hi, depth, signs_, region_ != nullptr && depth > 0);
-    return out_;
-  }
-
- private:
-  using Vec = quadrics::Vec3;
-  struct CellSign {
-    std::uint32_t cell;
-    int sign;  // strict sign on the box it was last bounded on, 0: may vanish there
+// The union of the depth-`depth` octree sub-boxes of `box` on which the surface may lie,
+// refining only those where it may (where it cannot, it cannot in their children either);
+// empty when it lies nowhere. `may_lie(lo, hi)` is a conservative test on one sub-box; `known`
+// skips it on `box` itself (the caller has made it).
+template <class MayLie>
+quadrics::Box3 surface_box(const quadrics::Box3& box, int depth, bool known, MayLie may_lie) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  quadrics::Box3 out;
+  out.lo = {inf, inf, inf};
+  out.hi = {-inf, -inf, -inf};
+  auto inside_out = [&](const Vec& lo, const Vec& hi) {
+    return (lo[0] >= out.lo[0]) & (lo[1] >= out.lo[1]) & (lo[2] >= out.lo[2]) &
+           (hi[0] <= out.hi[0]) & (hi[1] <= out.hi[1]) & (hi[2] <= out.hi[2]);
   };
-
-  // Whether the surface may lie in the box; `here` receives the clipped cell's sign on it (kept
-  // from `parent` when strict there). On a region: f's sign bounded on the box
-  // (region_sign_on_box), and its caps: a jump face, or f < 0 on a root face.
-  bool may_vanish(const Vec& lo, const Vec& hi, std::span<const CellSign> parent,
-                  std::vector<CellSign>& here) const {
-    here.clear();
-    if (!region_) {
-      const CellSign& c = parent.front();
-      const int s =
-          c.sign != 0 ? c.sign : quadrics::core::strict_sign_on_box(set_[c.cell].surface, lo, hi);
-      here.push_back({c.cell, s});
-      return s == 0;
-    }
-    const int sign =
-        quadrics::core::region_sign_on_box(*set_.blend(), set_.cells(), *region_, lo, hi);
-    if (sign == 0) return true;
-    const unsigned caps = region_->jump_faces | (sign < 0 ? region_->root_faces : 0u);
-    for (int a = 0; a < 3; ++a)
-      if (((caps >> (2 * a)) & 1 && lo[a] <= searched_.lo[a]) ||
-          ((caps >> (2 * a + 1)) & 1 && hi[a] >= searched_.hi[a]))
-        return true;
-    return false;
-  }
-
-  bool inside_out(const Vec& lo, const Vec& hi) const {
-    return (lo[0] >= out_.lo[0]) & (lo[1] >= out_.lo[1]) & (lo[2] >= out_.lo[2]) &
-           (hi[0] <= out_.hi[0]) & (hi[1] <= out_.hi[1]) & (hi[2] <= out_.hi[2]);
-  }
-
-  void refine(const Vec& lo, const Vec& hi, int depth, std::span<const CellSign> parent,
-              bool kept_by_the_blend = false) {
-    std::vector<CellSign>& here = levels_[std::size_t(depth)];
-    if (inside_out(lo, hi) || (!kept_by_the_blend && !may_vanish(lo, hi, parent, here)))
-      return;  // nothing to add
-    if (depth == 0) {
-      for (int a = 0; a < 3; ++a) {
-        out_.lo[a] = std::min(out_.lo[a], lo[a]);
-        out_.hi[a] = std::max(out_.hi[a], hi[a]);
-      }
+  auto refine = [&](auto& self, const Vec& lo, const Vec& hi, int level, bool tested) -> void {
+    if (inside_out(lo, hi) || (!tested && !may_lie(lo, hi))) return;  // nothing to add
+    if (level == 0) {
+      for (int a = 0; a < 3; ++a) out.lo[a] = std::min(out.lo[a], lo[a]);
+      for (int a = 0; a < 3; ++a) out.hi[a] = std::max(out.hi[a], hi[a]);
       return;
     }
     const Vec mid = {0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
@@ -100,17 +48,38 @@ class SurfaceBounder {
         clo[a] = upper ? mid[a] : lo[a];
         chi[a] = upper ? hi[a] : mid[a];
       }
-      refine(clo, chi, depth - 1, here);
+      self(self, clo, chi, level - 1, false);
     }
-  }
+  };
+  refine(refine, box.lo, box.hi, depth, known && depth > 0);
+  return out;
+}
 
-  const quadrics::core::CellSet& set_;
-  quadrics::Box3 searched_;
-  const quadrics::core::Blend::Region* region_ = nullptr;  // null: a clipped cell
-  std::vector<CellSign> signs_;
-  quadrics::Box3 out_;
-  std::vector<std::vector<CellSign>> levels_;  // per depth: the cells' signs on its box
-};
+// A clipped cell's padded box, where its F may vanish (quadric_core/box_sign.hpp).
+quadrics::Box3 cell_surface_box(const quadrics::core::CellSet& set, std::uint32_t k, int depth) {
+  const quadrics::core::ClippedQuadric& cell = set[k].surface;
+  return surface_box(set.padded_boxes()[k], depth, false, [&](const Vec& lo, const Vec& hi) {
+    return quadrics::core::strict_sign_on_box(cell, lo, hi) == 0;
+  });
+}
+
+// A blend's region, where the bounds of f do not keep one strict sign (region_sign_on_box), or
+// a cap may lie (a jump face, or f < 0 on a root face). Blend::add_region has made the same test
+// on the whole region to keep it, so the bounds start from its children.
+quadrics::Box3 region_surface_box(const quadrics::core::CellSet& set,
+                                  const quadrics::core::Blend::Region& region, int depth) {
+  const quadrics::Box3& box = region.box;
+  return surface_box(box, depth, true, [&](const Vec& lo, const Vec& hi) {
+    const int sign = quadrics::core::region_sign_on_box(*set.blend(), set.cells(), region, lo, hi);
+    if (sign == 0) return true;
+    const unsigned caps = region.jump_faces | (sign < 0 ? region.root_faces : 0u);
+    for (int a = 0; a < 3; ++a)
+      if (((caps >> (2 * a)) & 1 && lo[a] <= box.lo[a]) ||
+          ((caps >> (2 * a + 1)) & 1 && hi[a] >= box.hi[a]))
+        return true;
+    return false;
+  });
+}
 
 // Octree depth of the surface test: 2^-6 of a clipped cell per axis; 2^-1 of a region (a
 // fraction of its cell: deeper bounds cost twice the build per level for 2-3 % of tracing on
@@ -153,9 +122,8 @@ QuadricGeometry::QuadricGeometry(RTCDevice device,
   // Each box depends on its primitive alone, so any split gives the same boxes. One core took
   // 1.3 s of the 5M-point statue's 9,897 cells, most of the time from launch to its first image.
   quadrics::util::parallel_runs(count, 64, [&](std::size_t i) {
-    boxes[i] =
-        blend ? SurfaceBounder(set, blend->region(std::uint32_t(i))).surface_box(kRegionBoxDepth)
-              : SurfaceBounder(set, std::uint32_t(i)).surface_box(kCellBoxDepth);
+    boxes[i] = blend ? region_surface_box(set, blend->region(std::uint32_t(i)), kRegionBoxDepth)
+                     : cell_surface_box(set, std::uint32_t(i), kCellBoxDepth);
   });
   for (std::size_t i = 0; i < count; ++i) {
     if (boxes[i].lo[0] > boxes[i].hi[0]) {

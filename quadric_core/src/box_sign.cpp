@@ -83,13 +83,14 @@ int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
                        std::span<const std::uint32_t> weighers, std::uint64_t fillers,
                        const Vec3& lo, const Vec3& hi) {
   std::array<double, 2> ranges[64];
-  for (std::uint64_t m = counting_weighers(weighers.size(), fillers); m != 0; m &= m - 1) {
+  const std::span<const std::uint32_t> counted =
+      weighers.first(std::min<std::size_t>(weighers.size(), 64));
+  for (std::uint64_t m = counting_weighers(counted.size(), fillers); m != 0; m &= m - 1) {
     const int i = __builtin_ctzll(m);
-    ranges[i] = value_range_on_box(cells[weighers[std::size_t(i)]].surface, lo, hi);
+    ranges[i] = value_range_on_box(cells[counted[std::size_t(i)]].surface, lo, hi);
   }
-  return region_sign_on_box(blend, weighers, fillers,
-                            std::span<const std::array<double, 2>>(ranges, weighers.size()), lo,
-                            hi);
+  return region_sign_on_box(blend, counted, fillers,
+                            std::span<const std::array<double, 2>>(ranges, counted.size()), lo, hi);
 }
 
 int region_sign_on_box(const Blend& blend, std::span<const std::uint32_t> weighers,

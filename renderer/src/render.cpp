@@ -558,7 +558,10 @@ void Accumulation::restart(const RenderOptions& options) {
   options_ = options;
   options_.progress = false;
   samples_ = 0, pass_tiles_ = 0;
-  sums_.resize(std::size_t(tiles()) * std::size_t(kTile * kTile));
+  // Never shrunk: a viewer going between smaller moving frames and the full size would
+  // construct the full size's sums again every time.
+  const std::size_t needed = std::size_t(tiles()) * std::size_t(kTile * kTile);
+  if (sums_.size() < needed) sums_.resize(needed);
 }
 
 Accumulation::~Accumulation() = default;
@@ -578,20 +581,17 @@ void trace_tiles(const Integrator& integrator, const RenderOptions& options, Pix
   std::atomic<std::uint64_t> primary{0}, shadow{0}, ao{0};
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(first, last, 1),
-                      [&](const tbb::blocked_range<int>& range) {
-                        RayCounts counts;
-                        for (int t = range.begin(); t != range.end(); ++t) {
-                          PixelSum* tile = sums + std::size_t(t) * std::size_t(kTile * kTile);
-                          // A frame's first sample starts its sums (Accumulation::restart keeps old
-                          // ones).
-                          if (s0 == 0) std::fill(tile, tile + kTile * kTile, PixelSum{});
-                          integrator.trace(t % tiles_x, t / tiles_x, s0, s1, tile, counts);
-                        }
-                        primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
-                      });
-  });
+  auto trace_range = [&](const tbb::blocked_range<int>& range) {
+    RayCounts counts;
+    for (int t = range.begin(); t != range.end(); ++t) {
+      PixelSum* tile = sums + std::size_t(t) * std::size_t(kTile * kTile);
+      // A frame's first sample starts its sums (Accumulation::restart leaves the old ones).
+      if (s0 == 0) std::fill(tile, tile + kTile * kTile, PixelSum{});
+      integrator.trace(t % tiles_x, t / tiles_x, s0, s1, tile, counts);
+    }
+    primary += counts.primary, shadow += counts.shadow, ao += counts.ao;
+  };
+  arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(first, last, 1), trace_range); });
   stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats.primary_rays += primary, stats.shadow_rays += shadow, stats.ao_rays += ao;
 }

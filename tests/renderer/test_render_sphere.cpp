@@ -305,6 +305,11 @@ TEST(RenderSphere, ARestartedAccumulationResolvedIntoAnOldFramebufferIsAFreshRen
   renderer::Framebuffer fb;
   acc.resolve(fb);
   const renderer::Lighting far_light = make_lighting(scene, far, w.bounds);
+  renderer::RenderOptions smaller = o;  // a moving view's frame in between
+  smaller.width = smaller.height = kSize / 3;
+  acc.restart(smaller);
+  renderer::render_samples(w, tracer, near, near_light, 1, acc, stats);
+  EXPECT_EQ(acc.resolve().width, kSize / 3);
   acc.restart(o);
   EXPECT_EQ(acc.samples(), 0);
   renderer::render_samples(w, tracer, far, far_light, 2, acc, stats);

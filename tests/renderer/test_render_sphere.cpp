@@ -199,6 +199,26 @@ TEST(RenderSphere, MixedTopLevelAndInstancedQuadricsWithShadows) {
   EXPECT_GT(r.psnr, 60);
 }
 
+// Every channel of two framebuffers, bit for bit (progressive frames against render()).
+void expect_same_channels(const renderer::Framebuffer& a, const renderer::Framebuffer& b) {
+  EXPECT_EQ(a.rgb, b.rgb);
+  EXPECT_EQ(a.alpha, b.alpha);
+  EXPECT_EQ(a.normal, b.normal);
+  EXPECT_EQ(a.depth, b.depth);
+  EXPECT_EQ(a.cell, b.cell);
+  EXPECT_EQ(a.kind, b.kind);
+}
+
+// Options of the progressive tests: 2 threads, no progress bar.
+renderer::RenderOptions frame_options(int width, int height, int spp) {
+  renderer::RenderOptions o;
+  o.width = width, o.height = height;
+  o.spp = spp;
+  o.threads = 2;
+  o.progress = false;
+  return o;
+}
+
 // Progressive rendering (render_samples): samples 0, 1 and 2-3 of a 4-sample frame, traced in
 // three calls, resolve to render()'s 4-sample image bit for bit, in every channel, with shadows
 // (the plane), ambient occlusion (each sample's stream goes on into its AO rays) and each AOV.
@@ -211,11 +231,7 @@ TEST(RenderSphere, AccumulatingOnePlusOnePlusTwoSamplesEqualsAFourSampleRender) 
   const renderer::Lighting lighting = make_lighting(scene, cam, w.bounds);
   for (const renderer::Aov aov :
        {renderer::Aov::Color, renderer::Aov::Depth, renderer::Aov::Cells}) {
-    renderer::RenderOptions o;
-    o.width = 100, o.height = 75;  // not whole tiles
-    o.spp = 4;
-    o.threads = 2;
-    o.progress = false;
+    renderer::RenderOptions o = frame_options(100, 75, 4);  // not whole tiles
     o.aov = aov;
     o.seed = 3;
     renderer::RenderStats once, parts;
@@ -228,13 +244,7 @@ TEST(RenderSphere, AccumulatingOnePlusOnePlusTwoSamplesEqualsAFourSampleRender) 
     EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 5, acc, parts), 2);  // clamped
     EXPECT_TRUE(acc.complete());
     EXPECT_EQ(renderer::render_samples(w, tracer, cam, lighting, 1, acc, parts), 0);
-    const renderer::Framebuffer fb = acc.resolve();
-    EXPECT_EQ(fb.rgb, reference.rgb);
-    EXPECT_EQ(fb.alpha, reference.alpha);
-    EXPECT_EQ(fb.normal, reference.normal);
-    EXPECT_EQ(fb.depth, reference.depth);
-    EXPECT_EQ(fb.cell, reference.cell);
-    EXPECT_EQ(fb.kind, reference.kind);
+    expect_same_channels(acc.resolve(), reference);
     EXPECT_EQ(parts.rays(), once.rays());
     EXPECT_NE(first.rgb, reference.rgb);  // one sample is not four
   }
@@ -248,13 +258,10 @@ TEST(RenderSphere, APassTracedInPartsEqualsTheSameSampleInOne) {
   const renderer::EmbreeTracer tracer(w, 16, 0);
   const renderer::Camera cam = test_camera();
   renderer::SceneDesc scene;
-  scene.ao.samples = 2;
+  scene.ao.samples = 2;  // each sample's stream goes on into its AO rays
   const renderer::Lighting lighting = make_lighting(scene, cam, w.bounds);
-  renderer::RenderOptions o;
-  o.width = 100, o.height = 75;  // 7 x 5 tiles, not whole ones at the right and bottom
-  o.spp = 4;
-  o.threads = 2;
-  o.progress = false;
+  // 7 x 5 tiles, not whole ones at the right and bottom.
+  renderer::RenderOptions o = frame_options(100, 75, 4);
   o.seed = 5;
   renderer::RenderStats once, parts;
   const renderer::Framebuffer reference = renderer::render(w, tracer, cam, lighting, o, once);
@@ -271,11 +278,7 @@ TEST(RenderSphere, APassTracedInPartsEqualsTheSameSampleInOne) {
   EXPECT_EQ(renderer::render_pass_part(w, tracer, cam, lighting, 100, acc, parts), 35);
   EXPECT_TRUE(acc.complete());
   EXPECT_EQ(renderer::render_pass_part(w, tracer, cam, lighting, 1, acc, parts), 0);
-  const renderer::Framebuffer fb = acc.resolve();
-  EXPECT_EQ(fb.rgb, reference.rgb);
-  EXPECT_EQ(fb.alpha, reference.alpha);
-  EXPECT_EQ(fb.normal, reference.normal);
-  EXPECT_EQ(fb.depth, reference.depth);
+  expect_same_channels(acc.resolve(), reference);
   EXPECT_EQ(parts.rays(), once.rays());
 }
 
@@ -292,11 +295,7 @@ TEST(RenderSphere, ARestartedAccumulationResolvedIntoAnOldFramebufferIsAFreshRen
   far_desc.fov = kFov;
   const renderer::Camera far(far_desc, kSize, kSize);
   const renderer::SceneDesc scene;
-  renderer::RenderOptions o;
-  o.width = o.height = kSize;
-  o.spp = 2;
-  o.threads = 2;
-  o.progress = false;
+  renderer::RenderOptions o = frame_options(kSize, kSize, 2);
   o.aov = renderer::Aov::Cells;
   renderer::RenderStats stats;
   renderer::Accumulation acc(o);
@@ -317,12 +316,7 @@ TEST(RenderSphere, ARestartedAccumulationResolvedIntoAnOldFramebufferIsAFreshRen
   const renderer::Framebuffer reference = renderer::render(w, tracer, far, far_light, o, stats);
   EXPECT_LT(std::count(reference.alpha.begin(), reference.alpha.end(), 0.f),
             std::ptrdiff_t(reference.pixels()));
-  EXPECT_EQ(fb.rgb, reference.rgb);
-  EXPECT_EQ(fb.alpha, reference.alpha);
-  EXPECT_EQ(fb.normal, reference.normal);
-  EXPECT_EQ(fb.depth, reference.depth);
-  EXPECT_EQ(fb.cell, reference.cell);
-  EXPECT_EQ(fb.kind, reference.kind);
+  expect_same_channels(fb, reference);
 }
 
 // The thread count does not change an accumulated image either.

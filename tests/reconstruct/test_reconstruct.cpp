@@ -103,6 +103,30 @@ TEST(Reconstruct, TorusSplitsUntilEveryLeafMeetsTheErrorOrTheDepthLimit) {
   EXPECT_LE(stats.depth_reached, options.max_depth);
 }
 
+// A general quadric is judged on the cell's own points, so a leaf takes one only when it holds
+// at least --min-points of them (try_general_quadric: a max error over a few points says nothing
+// of the quadric's sheets between them). A sparse torus has curved leaves on both sides of the
+// guard.
+TEST(Reconstruct, GeneralQuadricsOnlyInLeavesWithMinPointsOwnPoints) {
+  core::ReconstructOptions options;
+  options.error = 0.0005;
+  options.max_depth = 14;
+  options.min_points = 40;
+  const core::Model model =
+      reconstruction::reconstruct(test::sample_torus(0.35, 0.12, 6000, 3), options);
+  std::size_t general = 0, small = 0;
+  for (const core::LeafCell& leaf : model.cells()) {
+    const std::uint32_t points = model.nodes[leaf.node].point_count;
+    if (leaf.surface.kind == core::CellKind::General) {
+      ++general;
+      EXPECT_GE(points, options.min_points) << "leaf " << leaf.node;
+    }
+    small += points < options.min_points;
+  }
+  EXPECT_GT(general, 0u);
+  EXPECT_GT(small, 0u);
+}
+
 TEST(Reconstruct, NoisyTorusStaysWithinHalfAPercentOfCleanSamples) {
   io::PointCloud cloud = torus_cloud();
   const double diagonal = std::sqrt(2 * 0.94 * 0.94 + 0.24 * 0.24);

@@ -550,8 +550,8 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
   // weights' and values' ranges (region_sign_on_box).
   int sign = common_sign(!fitted);
   if (sign == 0) {
-    for (std::size_t i = 0; i < count; ++i)
-      if (((r.fillers >> i) & 1) == std::uint64_t(!fitted)) range_of(i);
+    for (std::uint64_t m = detail::counting_weighers(count, r.fillers); m != 0; m &= m - 1)
+      range_of(std::size_t(__builtin_ctzll(m)));
     sign =
         region_sign_on_box(*this, weighers.first(count), r.fillers,
                            std::span<const std::array<double, 2>>(ranges, count), box.lo, box.hi);
@@ -686,9 +686,8 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     if (q.has_sheets()) feature_mask |= std::uint64_t(1) << (count - 1);
   }
   if (count == 0) return false;
-  const std::uint64_t all = count == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
   // Fillers weigh only where no fitted cell does (blend_sums).
-  const std::uint64_t active = (all & ~filler_mask) != 0 ? all & ~filler_mask : all;
+  const std::uint64_t active = detail::counting_weighers(std::size_t(count), filler_mask);
   for (std::uint64_t m = active; m != 0; m &= m - 1) {
     Candidate& c = cand[__builtin_ctzll(m)];
     const ClippedQuadric& q = cells[c.cell].surface;

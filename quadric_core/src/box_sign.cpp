@@ -71,21 +71,13 @@ int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
       region.fillers, lo, hi);
 }
 
-namespace {
-// The cells that count among `count` weighers: the fitted ones, or the fillers where none is.
-std::uint64_t counting_weighers(std::size_t count, std::uint64_t fillers) {
-  const std::uint64_t all = count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
-  return (all & ~fillers) != 0 ? all & ~fillers : all;
-}
-}  // namespace
-
 int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
                        std::span<const std::uint32_t> weighers, std::uint64_t fillers,
                        const Vec3& lo, const Vec3& hi) {
   std::array<double, 2> ranges[64];
   const std::span<const std::uint32_t> counted =
       weighers.first(std::min<std::size_t>(weighers.size(), 64));
-  for (std::uint64_t m = counting_weighers(counted.size(), fillers); m != 0; m &= m - 1) {
+  for (std::uint64_t m = detail::counting_weighers(counted.size(), fillers); m != 0; m &= m - 1) {
     const int i = __builtin_ctzll(m);
     ranges[i] = value_range_on_box(cells[counted[std::size_t(i)]].surface, lo, hi);
   }
@@ -97,7 +89,7 @@ int region_sign_on_box(const Blend& blend, std::span<const std::uint32_t> weighe
                        std::uint64_t fillers, std::span<const std::array<double, 2>> value_ranges,
                        const Vec3& lo, const Vec3& hi) {
   double lower = 0, upper = 0, size = 0;
-  for (std::uint64_t m = counting_weighers(weighers.size(), fillers); m != 0; m &= m - 1) {
+  for (std::uint64_t m = detail::counting_weighers(weighers.size(), fillers); m != 0; m &= m - 1) {
     const int i = __builtin_ctzll(m);
     const std::uint32_t j = weighers[std::size_t(i)];
     const auto [gmin, gmax] = value_ranges[std::size_t(i)];

@@ -14,12 +14,22 @@ namespace quadrics::renderer {
 Framebuffer::Framebuffer(int w, int h)
     : width(w),
       height(h),
-      rgb(pixels() * 3, 0.f),
-      alpha(pixels(), 0.f),
-      normal(pixels() * 3, 0.f),
-      depth(pixels(), std::numeric_limits<float>::infinity()),
-      cell(pixels(), -1.f),
-      kind(pixels(), 0.f) {}
+      rgb(pixels() * 3),
+      alpha(pixels()),
+      normal(pixels() * 3),
+      depth(pixels()),
+      cell(pixels()),
+      kind(pixels()) {
+  for (std::size_t i = 0; i < pixels(); ++i) set_empty(i);
+}
+
+void Framebuffer::set_empty(std::size_t i) {
+  for (std::size_t c = 0; c < 3; ++c) rgb[3 * i + c] = 0, normal[3 * i + c] = 0;
+  alpha[i] = 0;
+  depth[i] = std::numeric_limits<float>::infinity();
+  cell[i] = -1;
+  kind[i] = 0;
+}
 
 float srgb_encode(float x) {
   x = std::clamp(x, 0.f, 1.f);

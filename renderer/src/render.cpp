@@ -105,7 +105,7 @@ struct Accumulation::Pixel {
 namespace {
 
 using V3f = Eigen::Vector3f;
-constexpr int kTile = 16;
+constexpr int kTile = kTileSize;
 constexpr int kBlock = 4;  // a packet covers 4x4 pixels
 static_assert(kBlock * kBlock == kLanes && kTile % kBlock == 0);
 
@@ -156,15 +156,10 @@ V3f cosine_direction(const V3f& n, float u1, float u2) {
 // what).
 void store(const PixelSum& s, int samples, std::size_t i, Framebuffer& fb) {
   const float inv = 1.f / float(samples);
+  if (s.hits == 0) fb.set_empty(i);  // fb may be a reused one
   for (int c = 0; c < 3; ++c) fb.rgb[3 * i + std::size_t(c)] = s.color[c] * inv;
   fb.alpha[i] = float(s.hits) * inv;
-  if (s.hits == 0) {  // a new Framebuffer's values: fb may be a reused one
-    for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = 0;
-    fb.depth[i] = std::numeric_limits<float>::infinity();
-    fb.cell[i] = -1;
-    fb.kind[i] = 0;
-    return;
-  }
+  if (s.hits == 0) return;
   const V3f n = s.normal.norm() > 0 ? V3f(s.normal.normalized()) : V3f::Zero();
   for (int c = 0; c < 3; ++c) fb.normal[3 * i + std::size_t(c)] = n[c];
   fb.depth[i] = s.depth / float(s.hits);

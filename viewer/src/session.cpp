@@ -487,7 +487,7 @@ bool Session::trace_first_pass_part() {
   const auto t0 = Clock::now();
   const renderer::RenderOptions& o = acc_->options();
   const renderer::Camera camera(acc_camera_, o.width, o.height);
-  constexpr double kTilePixels = 16 * 16;
+  constexpr double kTilePixels = renderer::kTileSize * renderer::kTileSize;
   const double per_tile = seconds_per_pixel_sample_ * kTilePixels;
   const int tiles =
       per_tile > 0 ? int(std::clamp(options_.frame_budget / per_tile, 1.0, double(acc_->tiles())))

@@ -192,6 +192,14 @@ class Blend {
 
 namespace detail {
 
+// The weighers that count among `count` (bit i: the i-th; `fillers` marks the fillers): the
+// fitted ones, or the fillers where none is fitted (fillers weigh only where no fitted cell
+// does). `count` is at most 64.
+inline std::uint64_t counting_weighers(std::size_t count, std::uint64_t fillers) {
+  const std::uint64_t all = count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
+  return (all & ~fillers) != 0 ? all & ~fillers : all;
+}
+
 // Narrows [t0, t1] to the ray's span in the slab lo <= x <= hi (closed), given inv = 1 / d where
 // d != 0 (any number where d == 0: a parallel ray is inside for all t or for none).
 template <class V>
@@ -310,8 +318,7 @@ template <class V>
   // are computed only when the strict signs leave a lane undecided.
   lanes::Mask<V> positive = live, negative = live;
   const std::uint32_t* id = blend.region_weighers(g);
-  const std::uint64_t all = g.count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << g.count) - 1;
-  const std::uint64_t weighing = (all & ~g.fillers) != 0 ? all & ~g.fillers : all;
+  const std::uint64_t weighing = detail::counting_weighers(g.count, g.fillers);
   // The ranges of the first weighers, kept for the bounds.
   constexpr int kKept = 16;
   V kept_lo[kKept], kept_hi[kKept];

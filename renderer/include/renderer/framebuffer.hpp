@@ -20,8 +20,11 @@ struct Framebuffer {
   std::vector<float> depth, cell, kind;
 
   Framebuffer() = default;
-  Framebuffer(int w, int h);
+  Framebuffer(int w, int h);  // every pixel empty (set_empty)
   std::size_t pixels() const { return std::size_t(width) * std::size_t(height); }
+  // Pixel i as nothing covers it: no colour or coverage, normal 0, depth infinite, cell -1,
+  // kind 0.
+  void set_empty(std::size_t i);
 };
 
 // Throws quadrics::Error unless the extension names a supported image format (.png, .jpg,

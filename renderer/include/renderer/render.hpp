@@ -58,6 +58,9 @@ Framebuffer render(const World& world, const Tracer& tracer, const Camera& camer
 // p, s) and its stratum is s's among options.spp, and each pixel's sums take the samples in index
 // order. So once samples [0, spp) are in, resolve() is bit for bit render()'s image with the same
 // options, however the samples were split between calls.
+// The side of the square tiles frames are traced in (TBB's unit of work), in pixels.
+inline constexpr int kTileSize = 16;
+
 class Accumulation {
  public:
   struct Pixel;  // one pixel's running sums (render.cpp)

@@ -130,8 +130,8 @@ void add_reconstruct_command(CLI::App& app) {
       ->capture_default_str()
       ->check(positive_count());
   sub->add_option("--alpha", args->options.alpha,
-                  "Support radius as a multiple of the cell diagonal")
-      ->capture_default_str()
+                  "Support radius as a multiple of the cell diagonal (default 0.55 on a clean "
+                  "cloud, 0.75 on a noisy one)")
       ->check(positive_number());
   sub->add_option("--sharp-angle", args->options.sharp_angle,
                   "Sharp features: a cell whose support's normals form tight groups more than "

@@ -170,8 +170,10 @@ void validate_header(const Model& m, const Validator& v) {
   const ReconstructOptions& o = m.options;
   v.finite(o.error, "option error");
   if (!(o.error >= 0)) v.fail("option error is negative");
-  v.finite(o.alpha, "option alpha");
-  if (!(o.alpha > 0)) v.fail("option alpha is not positive");
+  if (o.alpha) {
+    v.finite(*o.alpha, "option alpha");
+    if (!(*o.alpha > 0)) v.fail("option alpha is not positive");
+  }
   if (o.kernel && !is_known(*o.kernel))
     v.fail("unknown weight kernel " + std::to_string(std::uint32_t(*o.kernel)));
   if (!is_known(o.split)) v.fail("unknown split rule " + std::to_string(std::uint32_t(o.split)));
@@ -284,7 +286,7 @@ std::vector<std::byte> serialize(const Model& m) {
   w.f64(m.options.error);
   w.u32(m.options.max_depth);
   w.u32(m.options.min_points);
-  w.f64(m.options.alpha);
+  w.f64(m.options.alpha.value_or(0.75));
   w.u32(std::uint32_t(m.options.kernel.value_or(WeightKernel::BSpline)));
   w.u32(std::uint32_t(m.options.split));
   w.u32(std::uint32_t(featured));  // also keeps the records 8-byte aligned

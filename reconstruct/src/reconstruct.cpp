@@ -53,6 +53,14 @@ constexpr std::size_t kNoisyFitTarget = 1024;
 // B-spline: there either costs accuracy (bunny 6.46e-5 -> 6.72e-5 with slopes, 6.90e-5 with
 // Epanechnikov).
 constexpr double kNoisyFraction = 0.5;
+// The default support radii (of the cell's diagonal). On a clean cloud the smaller support
+// follows the points closer (bunny 1M, defaults: 7,296 -> 6,477 functions, Chamfer 6.5e-5 ->
+// 4.6e-5; at --error 0.001 Chamfer 2.2e-4 -> 1.0e-4 and a mean normal angle to the mesh of
+// 2.3-2.7 -> 1.5-1.9 degrees over six views); 0.5 left a cap off the tip of an ear at the
+// defaults (Hausdorff 1.8e-3). On a noisy cloud the larger averages more of the noise (bunny 1M,
+// 0.1 % noise, defaults: Chamfer 9.6e-5 at 0.75, 1.2e-4 at 0.5).
+constexpr double kCleanAlpha = 0.55;
+constexpr double kNoisyAlpha = 0.75;
 constexpr double kFlatKernelFraction = 1.0;
 // Nodes holding more points than this recurse into their children as parallel tasks.
 constexpr std::size_t kParallelGrain = 256;
@@ -66,7 +74,7 @@ constexpr double kCoverAllRadius = 2.0;
 constexpr int kZeroSetLines = 5;
 constexpr std::size_t kSpacingProbes = 8;
 constexpr double kSpacingAllowance = 3;
-constexpr int kSideProbes = 3;  // per axis, for wrong_side
+constexpr int kSideProbes = 3;  // per axis, for side_error
 // try_general_quadric: a general quadric replaces a height field that fits kGeneralGain times
 // farther from the cell's points; not tried where the height field is within 1e-3 of the error
 // already.
@@ -320,7 +328,7 @@ class TreeBuilder {
                                     bool allow_base, FitSample& sample,
                                     std::size_t& support) const {
     const Vec3 center = box.center();
-    double radius = options_.alpha * box.diagonal();
+    double radius = *options_.alpha * box.diagonal();
     // A support of the whole cloud is asked for: take it at once, not by growing to it.
     if (options_.min_points >= pyramid_.cloud(0).size()) radius = kCoverAllRadius;
     int level = 0;
@@ -440,7 +448,7 @@ class TreeBuilder {
   // How far the fit's surface near its cell strays from the points, beyond their spacing: the
   // largest distance from a sample of its zero set (sample_zero_set) to the nearest input
   // point, less kSpacingAllowance times the cell's mean nearest-neighbour spacing, or the
-  // largest wrong_side distance. A quadric
+  // largest side_error. A quadric
   // sheet with no points near it (a spurious branch of a general quadric, a height field
   // running past the data) makes it large; a surface through the points keeps it near 0.
   double surface_error(const reconstruction::QuadricFit& fit,
@@ -456,8 +464,11 @@ class TreeBuilder {
     if (extent < kMinCheckedSpacings * spacing) return 0;
     // The blend weighs the quadric up to a margin beyond its box (at most the default's, a
     // fraction of the cell's own extent): its surface there counts too. A sample outside the
-    // box may lie as far again from the points as from the box (a surface running past the
-    // data's edge, as an open scan's border, is not an error).
+    // box may lie as far again from the points as from the box along the surface (a surface
+    // running past the data's edge, as an open scan's border, is not an error), but not across
+    // it: its distance to the nearest point along its own normal counts in full. Without that,
+    // a height field bending off its neighbours' points in the band (bunny 1M, --error 3e-4
+    // --alpha 0.55: a sheet 0.025 out, Hausdorff 1.5e-2) passed as a border.
     const Box3 reach = blend_reach(fit.box);
     std::vector<Vec3> samples;
     sample_zero_set(fit, reach, kZeroSetLines, samples);
@@ -468,10 +479,14 @@ class TreeBuilder {
       double outside = 0;
       for (int a = 0; a < 3; ++a)
         outside = std::max({outside, fit.box.lo[a] - s[a], s[a] - fit.box.hi[a]});
-      worst = std::max(worst, std::sqrt(double(d2[0])) - outside);
+      const Vec3 grad = fit.gradient(s);
+      const double length = grad.norm();
+      const double across =
+          length > 0 ? std::abs(grad.dot(cloud_.point(ids[0]) - s)) / length : 0.0;
+      worst = std::max({worst, std::sqrt(double(d2[0])) - outside, across});
     }
     const double allowance = kSpacingAllowance * spacing;
-    return std::max({0.0, worst - allowance, wrong_side(fit, reach, allowance)});
+    return std::max({0.0, worst - allowance, side_error(fit, reach, allowance)});
   }
 
   // The box grown by the blend's largest margin, where the blend weighs the cell's function.
@@ -509,18 +524,27 @@ class TreeBuilder {
     return extent < kMinSplitSpacings * point_spacing(points);
   }
 
-  // The quadric must also tell inside from outside where the blend weighs it: on a grid of
-  // probes over `reach`, where the nearest points agree on the side (make_aux_point) and the
-  // probe lies farther than `allowance` from them, F must have that sign. Returns the largest
-  // such distance at a probe where it has not (0 when none): a height field curving away from
-  // the data, or a general quadric's other branch, claims space the points say is outside.
-  double wrong_side(const reconstruction::QuadricFit& fit, const Box3& reach,
+  // The quadric must also tell inside from outside where the blend weighs it, and roughly how
+  // far: on a grid of probes over `reach`, where the nearest points agree on the side
+  // (make_aux_point: their signed distance d),
+  // - where the probe lies farther than `allowance` from them, F must have their sign;
+  // - G (F in normalized units, as the blend weighs it) may stray from d by `allowance` plus
+  //   |d|, no more (a curved quadric grows faster than the distance away from its points).
+  // Returns the largest amount by which a probe fails (0 when none): a height field curving
+  // away from the data, or a general quadric's other branch, claims space the points say is
+  // outside; a steep one outweighs its neighbours in the band. Without the second test, a
+  // general quadric at the tip of the bunny's ear (G = -0.03 where the points said +0.0025, at
+  // weight 0.08) pulled the blended surface 2.5e-3 off the data (bunny 1M at --alpha 0.5:
+  // Hausdorff 1.6e-3 -> 3.7e-4 of the diagonal).
+  double side_error(const reconstruction::QuadricFit& fit, const Box3& reach,
                     double allowance) const {
     double worst = 0;
     visit_grid(reach, kSideProbes, false, [&](const Vec3& q) {
       const std::optional<AuxPoint> side = side_at(q, 0);
-      if (side && std::abs(side->distance) > allowance && (fit.eval(q) > 0) != (side->distance > 0))
-        worst = std::max(worst, std::abs(side->distance));
+      if (!side) return true;
+      const double d = side->distance, g = fit.eval(q) / fit.frame.inv_scale;
+      if (std::abs(d) > allowance && (g > 0) != (d > 0)) worst = std::max(worst, std::abs(d));
+      worst = std::max(worst, std::abs(g - d) - allowance - std::abs(d));
       return true;
     });
     return worst;
@@ -676,7 +700,8 @@ void validate(const core::ReconstructOptions& options) {
     fail("--error must be a finite fraction >= 0 of the bounding-box diagonal");
   if (options.max_depth > 64) fail("--max-depth must be at most 64");
   if (options.min_points < 1) fail("--min-points must be at least 1");
-  if (!(options.alpha > 0) || !std::isfinite(options.alpha)) fail("--alpha must be > 0");
+  if (options.alpha && !(*options.alpha > 0 && std::isfinite(*options.alpha)))
+    fail("--alpha must be > 0");
   if (options.kernel && !core::is_known(*options.kernel)) fail("unknown kernel");
   if (!core::is_known(options.split)) fail("unknown split rule");
   if (!(options.sharp_angle >= 0 && options.sharp_angle < 90))
@@ -722,6 +747,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
                            ? *options.noise * model.diagonal
                            : estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
   model.options.kernel = options.kernel.value_or(default_kernel(noise, eps));
+  model.options.alpha = options.alpha.value_or(is_noisy(noise, eps) ? kNoisyAlpha : kCleanAlpha);
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);

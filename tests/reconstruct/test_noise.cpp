@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "reconstruct/noise.hpp"
 #include "reconstruct/reconstruct.hpp"
@@ -99,6 +100,30 @@ TEST(Noise, NoisyCloudsTakeTheEpanechnikovKernelUnlessOneIsGiven) {
   options.kernel = core::WeightKernel::Gaussian;
   EXPECT_EQ(reconstruction::reconstruct(noisy, options).options.kernel,
             core::WeightKernel::Gaussian);
+}
+
+// The support radius: 0.55 of the cell's diagonal on a clean cloud, 0.75 in the noisy regime
+// (noise above half of --error), a given one kept; the model records the one used, and it sets
+// the fit (a given 0.55 on the noisy cloud is the clean default's model, not the noisy one's).
+TEST(Noise, NoisyCloudsTakeTheWiderSupportUnlessOneIsGiven) {
+  core::ReconstructOptions options;
+  options.error = 0.0015;
+  options.max_depth = 8;
+  const io::PointCloud noisy = noisy_torus(60000, 0.0013, 5);
+  const io::PointCloud clean = test::sample_torus(0.35, 0.12, 60000, 11);
+  const core::Model noisy_default = reconstruction::reconstruct(noisy, options);
+  EXPECT_EQ(noisy_default.options.alpha, 0.75);
+  EXPECT_EQ(reconstruction::reconstruct(clean, options).options.alpha, 0.55);
+  options.alpha = 0.55;
+  const core::Model noisy_given = reconstruction::reconstruct(noisy, options);
+  EXPECT_EQ(noisy_given.options.alpha, 0.55);
+  const auto coefficients = [](const core::Model& m) {
+    std::vector<double> c;
+    for (const core::LeafCell& leaf : m.cells())
+      c.insert(c.end(), leaf.surface.quadric.c.begin(), leaf.surface.quadric.c.end());
+    return c;
+  };
+  EXPECT_NE(coefficients(noisy_given), coefficients(noisy_default));
 }
 
 TEST(Noise, CleanCloudIsNotStoppedByTheFloor) {

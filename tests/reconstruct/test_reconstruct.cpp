@@ -112,6 +112,9 @@ TEST(Reconstruct, GeneralQuadricsOnlyInLeavesWithMinPointsOwnPoints) {
   options.error = 0.0005;
   options.max_depth = 14;
   options.min_points = 40;
+  // MPU's support (the noisy default): at the clean default of 0.55, no support of this sparse
+  // torus spans the normals of a general fit.
+  options.alpha = 0.75;
   const core::Model model =
       reconstruction::reconstruct(test::sample_torus(0.35, 0.12, 6000, 3), options);
   std::size_t general = 0, small = 0;

@@ -116,9 +116,9 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
     std::printf("view %s: mean normal angle to the mesh %.2f deg blended, %.2f deg unblended\n",
                 names[v], r.mean_normal_angle, r_flat.mean_normal_angle);
     // The continuous surface's normals are closer to the mesh's than the clipped pieces'
-    // (measured 2.35-2.76 deg against 3.85-4.54 at 384 px).
+    // (measured 1.48-1.93 deg against 2.57-2.91 at 384 px), and under issue 12's floor of 2.5.
     EXPECT_LT(r.mean_normal_angle, r_flat.mean_normal_angle - 0.8) << names[v];
-    EXPECT_LT(r.mean_normal_angle, 3.0) << names[v];
+    EXPECT_LT(r.mean_normal_angle, 2.5) << names[v];
     const double disagreement = r.hole_fraction + r.extra_fraction;
     std::printf(
         "view %s: covered %zu px, holes %zu (%.4f%%), extras %zu (%.4f%%), mean normal angle %.2f "
@@ -127,8 +127,9 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
         r.mean_normal_angle);
     RecordProperty(std::string("disagreement_") + names[v], std::to_string(disagreement));
     EXPECT_GT(r.covered_b, std::size_t(kSize * kSize / 10)) << names[v];
-    // Silhouette pixels where the fit lies inside or outside the mesh (measured 0.19-0.35%).
-    EXPECT_LT(disagreement, 0.005) << "view " << names[v];
+    // Silhouette pixels where the fit lies inside or outside the mesh (measured 0.11-0.21%,
+    // above issue 12's floor of 0.1%).
+    EXPECT_LT(disagreement, 0.003) << "view " << names[v];
   }
 }
 

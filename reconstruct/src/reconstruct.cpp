@@ -54,13 +54,17 @@ constexpr std::size_t kNoisyFitTarget = 1024;
 // Epanechnikov).
 constexpr double kNoisyFraction = 0.5;
 // The default support radii (of the cell's diagonal). On a clean cloud the smaller support
-// follows the points closer (bunny 1M, defaults: 7,296 -> 6,477 functions, Chamfer 6.5e-5 ->
+// follows the points closer (bunny 1M, defaults: 7,296 -> 6,342 functions, Chamfer 6.5e-5 ->
 // 4.6e-5; at --error 0.001 Chamfer 2.2e-4 -> 1.0e-4 and a mean normal angle to the mesh of
 // 2.3-2.7 -> 1.5-1.9 degrees over six views); 0.5 left a cap off the tip of an ear at the
 // defaults (Hausdorff 1.8e-3). On a noisy cloud the larger averages more of the noise (bunny 1M,
 // 0.1 % noise, defaults: Chamfer 9.6e-5 at 0.75, 1.2e-4 at 0.5).
 constexpr double kCleanAlpha = 0.55;
 constexpr double kNoisyAlpha = 0.75;
+// The clean support only where the noise is below this fraction of the error: the statue's
+// cloud (noise 0.48 of --error 0.001, just under the noisy regime) grew bumps and a stray
+// piece off a tusk at 0.55.
+constexpr double kCleanSupportNoise = 0.25;
 constexpr double kFlatKernelFraction = 1.0;
 // Nodes holding more points than this recurse into their children as parallel tasks.
 constexpr std::size_t kParallelGrain = 256;
@@ -75,6 +79,10 @@ constexpr int kZeroSetLines = 5;
 constexpr std::size_t kSpacingProbes = 8;
 constexpr double kSpacingAllowance = 3;
 constexpr int kSideProbes = 3;  // per axis, for side_error
+// side_error compares G with the points' signed distance within this many allowances of them,
+// where the blend's zero is decided: farther out a quadric grows faster than any distance, and
+// the sign test alone holds (unbounded, the statue's cloud split toward stray pieces).
+constexpr double kSteepReach = 2;
 // try_general_quadric: a general quadric replaces a height field that fits kGeneralGain times
 // farther from the cell's points; not tried where the height field is within 1e-3 of the error
 // already.
@@ -528,8 +536,8 @@ class TreeBuilder {
   // far: on a grid of probes over `reach`, where the nearest points agree on the side
   // (make_aux_point: their signed distance d),
   // - where the probe lies farther than `allowance` from them, F must have their sign;
-  // - G (F in normalized units, as the blend weighs it) may stray from d by `allowance` plus
-  //   |d|, no more (a curved quadric grows faster than the distance away from its points).
+  // - within kSteepReach allowances of the points, G (F in normalized units, as the blend
+  //   weighs it) may stray from d by `allowance` plus |d|, no more.
   // Returns the largest amount by which a probe fails (0 when none): a height field curving
   // away from the data, or a general quadric's other branch, claims space the points say is
   // outside; a steep one outweighs its neighbours in the band. Without the second test, a
@@ -544,7 +552,8 @@ class TreeBuilder {
       if (!side) return true;
       const double d = side->distance, g = fit.eval(q) / fit.frame.inv_scale;
       if (std::abs(d) > allowance && (g > 0) != (d > 0)) worst = std::max(worst, std::abs(d));
-      worst = std::max(worst, std::abs(g - d) - allowance - std::abs(d));
+      if (std::abs(d) <= kSteepReach * allowance)
+        worst = std::max(worst, std::abs(g - d) - allowance - std::abs(d));
       return true;
     });
     return worst;
@@ -747,7 +756,8 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
                            ? *options.noise * model.diagonal
                            : estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
   model.options.kernel = options.kernel.value_or(default_kernel(noise, eps));
-  model.options.alpha = options.alpha.value_or(is_noisy(noise, eps) ? kNoisyAlpha : kCleanAlpha);
+  model.options.alpha =
+      options.alpha.value_or(noise > kCleanSupportNoise * eps ? kNoisyAlpha : kCleanAlpha);
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);

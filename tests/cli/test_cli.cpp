@@ -932,34 +932,26 @@ TEST_F(Info, SphereModelHasOneGeneralFunction) {
   EXPECT_TRUE(contains(r.out, "functions   1 (1 general, 0 bivariate, 0 edge, 0 corner)")) << r;
 }
 
-// A cut with no zero inside any cell (the bunny's root: one general quadric, positive over the
-// root box) is reported by mesh and render; they printed "1 functions" and wrote an empty mesh
-// and a blank image without a word (info checks the model's own cut the same way).
+// A cut with no zero inside any cell (the bunny at --max-depth 0: one quadric, positive over the
+// root box) is reported by info, mesh and render; they printed "1 functions" and wrote an empty
+// mesh and a blank image without a word.
 TEST_F(Info, ModelWithoutSurfaceInItsBoxIsReported) {
   const std::string cloud = bunny_cloud();
-  must({"reconstruct", cloud, "-o", path("b.qsm"), "--no-progress"});
-  const std::string warning = path("b.qsm") + ": the model has no surface inside its box";
-  const Outcome mesh =
-      run({"mesh", path("b.qsm"), "-o", path("b.off"), "--resolution", "16", "--error", "0.9"});
-  EXPECT_TRUE(contains(mesh.err, "quadrics: warning: " + warning)) << mesh;
-  EXPECT_TRUE(contains(mesh.out, "0 triangles")) << mesh;
-  const Outcome render = run({"render", path("b.qsm"), "-o", path("b.png"), "--width", "16",
-                              "--height", "12", "-q", "--error", "0.9"});
-  EXPECT_TRUE(contains(render.err, warning)) << render;
-  // The model's own cut has a surface: no warning.
-  for (const Outcome& own :
-       {run({"info", path("b.qsm")}),
-        run({"mesh", path("b.qsm"), "-o", path("b.off"), "--resolution", "16"})}) {
-    EXPECT_TRUE(Succeeded(own)) << own;
-    EXPECT_FALSE(contains(own.err, "warning")) << own;
-  }
-  // A root that cannot split keeps the fit whose surface lies in its box: the bunny at
-  // --max-depth 0 gets a height field (its general quadric, which has no zero in the root box,
-  // strays from the points' signed distances: side_error), and so a surface.
   must({"reconstruct", cloud, "-o", path("d0.qsm"), "--max-depth", "0", "--no-progress"});
-  const Outcome d0 = run({"info", path("d0.qsm")});
-  EXPECT_TRUE(contains(d0.out, "functions   1 (0 general, 1 bivariate")) << d0;
-  EXPECT_FALSE(contains(d0.err, "warning")) << d0;
+  const std::string warning = path("d0.qsm") + ": the model has no surface inside its box";
+  const Outcome info = run({"info", path("d0.qsm")});
+  EXPECT_EQ(info.status, 0) << info;
+  EXPECT_TRUE(contains(info.err, "quadrics: warning: " + warning)) << info;
+  const Outcome mesh = run({"mesh", path("d0.qsm"), "-o", path("d0.off"), "--resolution", "16"});
+  EXPECT_TRUE(contains(mesh.err, warning)) << mesh;
+  EXPECT_TRUE(contains(mesh.out, "0 triangles")) << mesh;
+  const Outcome render = run(
+      {"render", path("d0.qsm"), "-o", path("d0.png"), "--width", "16", "--height", "12", "-q"});
+  EXPECT_TRUE(contains(render.err, warning)) << render;
+  // A model with a surface gets no warning.
+  const Outcome sphere = run({"info", sphere_model()});
+  EXPECT_TRUE(Succeeded(sphere)) << sphere;
+  EXPECT_FALSE(contains(sphere.err, "warning")) << sphere;
 }
 
 TEST_F(Info, GarbageFileFailsNamingTheFile) {

@@ -102,8 +102,8 @@ TEST(Noise, NoisyCloudsTakeTheEpanechnikovKernelUnlessOneIsGiven) {
             core::WeightKernel::Gaussian);
 }
 
-// The support radius: 0.55 of the cell's diagonal on a clean cloud, 0.75 in the noisy regime
-// (noise above half of --error), a given one kept; the model records the one used, and it sets
+// The support radius: 0.55 of the cell's diagonal on a clean cloud, 0.75 where the noise is
+// above a quarter of --error, a given one kept; the model records the one used, and it sets
 // the fit (a given 0.55 on the noisy cloud is the clean default's model, not the noisy one's).
 TEST(Noise, NoisyCloudsTakeTheWiderSupportUnlessOneIsGiven) {
   core::ReconstructOptions options;

@@ -116,7 +116,7 @@ TEST(BunnyViews, ReconstructionCoversTheSamePixelsAsTheMesh) {
     std::printf("view %s: mean normal angle to the mesh %.2f deg blended, %.2f deg unblended\n",
                 names[v], r.mean_normal_angle, r_flat.mean_normal_angle);
     // The continuous surface's normals are closer to the mesh's than the clipped pieces'
-    // (measured 1.48-1.93 deg against 2.57-2.91 at 384 px), and under issue 12's floor of 2.5.
+    // (measured 1.53-1.94 deg against 2.61-2.93 at 384 px), and under issue 12's floor of 2.5.
     EXPECT_LT(r.mean_normal_angle, r_flat.mean_normal_angle - 0.8) << names[v];
     EXPECT_LT(r.mean_normal_angle, 2.5) << names[v];
     const double disagreement = r.hole_fraction + r.extra_fraction;

@@ -32,8 +32,8 @@ struct ReconstructOptions {
   std::uint32_t max_depth = 30;  // 1/1024 of the root per axis: depth rarely limits --error
   std::uint32_t min_points = 15;
   // Support radius as a multiple of the cell's diagonal. Unset: 0.55 on a clean cloud, MPU's
-  // 0.75 in the noisy regime (reconstruct.cpp, kCleanAlpha and kNoisyAlpha); a reconstructed
-  // model holds the alpha it used (an unset one is stored as 0.75).
+  // 0.75 on a noisy one (reconstruct.cpp, kCleanAlpha, kNoisyAlpha, kCleanSupportNoise); a
+  // reconstructed model holds the alpha it used (an unset one is stored as 0.75).
   std::optional<double> alpha;
   // Degrees: normals of a support more than this apart, in tight groups, make an edge or corner
   // function (reconstruct/features.hpp); 0 turns sharp features off. Not stored in the .qsm.

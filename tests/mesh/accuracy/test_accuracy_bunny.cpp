@@ -63,7 +63,7 @@ TEST(AccuracyBunny, FineErrorKeepsOneShell) {
   EXPECT_LT(forward.mean / diagonal, 5e-5);
   // A second shell lies far beyond this. The largest distances are a few vertices of caps off
   // the tip of an ear (up to 3.1e-3 of the diagonal in the exported mesh, before and after the
-  // clean default --alpha 0.55), which these samples may or may not meet (measured 1.9e-3).
+  // clean default --alpha 0.55), which these samples may or may not meet (measured 1.5e-3).
   EXPECT_LT(forward.max / diagonal, 4e-3);
   EXPECT_LT(backward.mean / diagonal, 5e-5);
 }

@@ -115,7 +115,7 @@ void run_info(const InfoArgs& args) {
   std::printf(
       "options     --error %g --max-depth %u --min-points %u --alpha %g --kernel %s "
       "--split %s\n",
-      o.error, o.max_depth, o.min_points, o.alpha.value_or(0.75),
+      o.error, o.max_depth, o.min_points, o.alpha.value_or(core::kMpuAlpha),
       kernel_name(o.kernel.value_or(core::WeightKernel::BSpline)), split_name(o.split));
   std::printf("transform   input = normalized * %.17g + (%.17g, %.17g, %.17g)\n",
               m.transform.scale(), m.transform.offset()[0], m.transform.offset()[1],

@@ -286,7 +286,7 @@ std::vector<std::byte> serialize(const Model& m) {
   w.f64(m.options.error);
   w.u32(m.options.max_depth);
   w.u32(m.options.min_points);
-  w.f64(m.options.alpha.value_or(0.75));
+  w.f64(m.options.alpha.value_or(kMpuAlpha));
   w.u32(std::uint32_t(m.options.kernel.value_or(WeightKernel::BSpline)));
   w.u32(std::uint32_t(m.options.split));
   w.u32(std::uint32_t(featured));  // also keeps the records 8-byte aligned

@@ -60,7 +60,6 @@ constexpr double kNoisyFraction = 0.5;
 // defaults (Hausdorff 1.8e-3). On a noisy cloud the larger averages more of the noise (bunny 1M,
 // 0.1 % noise, defaults: Chamfer 9.6e-5 at 0.75, 1.2e-4 at 0.5).
 constexpr double kCleanAlpha = 0.55;
-constexpr double kNoisyAlpha = 0.75;
 // The clean support only where the noise is below this fraction of the error: the statue's
 // cloud (noise 0.48 of --error 0.001, just under the noisy regime) grew bumps and a stray
 // piece off a tusk at 0.55.
@@ -542,8 +541,8 @@ class TreeBuilder {
   // away from the data, or a general quadric's other branch, claims space the points say is
   // outside; a steep one outweighs its neighbours in the band. Without the second test, a
   // general quadric at the tip of the bunny's ear (G = -0.03 where the points said +0.0025, at
-  // weight 0.08) pulled the blended surface 2.5e-3 off the data (bunny 1M at --alpha 0.5:
-  // Hausdorff 1.6e-3 -> 3.7e-4 of the diagonal).
+  // weight 0.08) pulled the blended surface 2.5e-3 off the data (bunny 1M at --alpha 0.5, with
+  // the test over the whole reach: Hausdorff 1.6e-3 -> 3.7e-4 of the diagonal).
   double side_error(const reconstruction::QuadricFit& fit, const Box3& reach,
                     double allowance) const {
     double worst = 0;
@@ -757,7 +756,7 @@ core::Model reconstruct(io::PointCloud cloud, const core::ReconstructOptions& op
                            : estimate_noise(pyramid.cloud(noise_level), pyramid.index(noise_level));
   model.options.kernel = options.kernel.value_or(default_kernel(noise, eps));
   model.options.alpha =
-      options.alpha.value_or(noise > kCleanSupportNoise * eps ? kNoisyAlpha : kCleanAlpha);
+      options.alpha.value_or(noise > kCleanSupportNoise * eps ? core::kMpuAlpha : kCleanAlpha);
   std::vector<std::uint32_t> order(cloud.size());
   std::iota(order.begin(), order.end(), 0u);
   util::ProgressBar progress("reconstruct", cloud.size(), show_progress);

@@ -24,6 +24,10 @@ constexpr bool is_known(SplitRule r) {
   return std::uint32_t(r) <= std::uint32_t(SplitRule::PointMedian);
 }
 
+// MPU's support radius (of the cell's diagonal): the default on a noisy cloud, and what an unset
+// ReconstructOptions::alpha is stored as.
+inline constexpr double kMpuAlpha = 0.75;
+
 // The options a model was reconstructed with, stored in the file.
 struct ReconstructOptions {
   // Fraction of the cloud's bounding-box diagonal. 0.0003 (README, "Defaults"): bunny 1M
@@ -31,9 +35,9 @@ struct ReconstructOptions {
   double error = 0.0003;
   std::uint32_t max_depth = 30;  // 1/1024 of the root per axis: depth rarely limits --error
   std::uint32_t min_points = 15;
-  // Support radius as a multiple of the cell's diagonal. Unset: 0.55 on a clean cloud, MPU's
-  // 0.75 on a noisy one (reconstruct.cpp, kCleanAlpha, kNoisyAlpha, kCleanSupportNoise); a
-  // reconstructed model holds the alpha it used (an unset one is stored as 0.75).
+  // Support radius as a multiple of the cell's diagonal. Unset: 0.55 on a clean cloud,
+  // kMpuAlpha on a noisy one (reconstruct.cpp, kCleanAlpha, kCleanSupportNoise); a
+  // reconstructed model holds the alpha it used (an unset one is stored as kMpuAlpha).
   std::optional<double> alpha;
   // Degrees: normals of a support more than this apart, in tight groups, make an edge or corner
   // function (reconstruct/features.hpp); 0 turns sharp features off. Not stored in the .qsm.

@@ -39,9 +39,12 @@ TEST(AccuracyBunny, DefaultsStayCloseToTheTruthBothWays) {
   std::printf("mesh -> truth max %.3e, truth -> mesh max %.3e, chamfer %.3e\n",
               forward.max / diagonal, backward.max / diagonal,
               0.5 * (forward.mean + backward.mean) / diagonal);
+  // Measured 4.5e-4 both ways and Chamfer 4.7e-5. Without the two-sided error's comparison of
+  // G with the points' signed distance (side_error) the maximum was 1.4e-3; without a band
+  // sample's distance across the surface (surface_error) Chamfer was 5.2e-5.
   EXPECT_LT(forward.max / diagonal, 1.0e-3);
   EXPECT_LT(backward.max / diagonal, 1.0e-3);
-  EXPECT_LT(0.5 * (forward.mean + backward.mean) / diagonal, 1.0e-4);
+  EXPECT_LT(0.5 * (forward.mean + backward.mean) / diagonal, 5.0e-5);
 }
 
 // At --error 1e-4 leaves come down to the point spacing and some empty leaves lie across the

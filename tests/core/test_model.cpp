@@ -181,9 +181,9 @@ void expect_identical(const core::Model& a, const core::Model& b) {
   EXPECT_TRUE(same_bits(a.options.error, b.options.error));
   EXPECT_EQ(a.options.max_depth, b.options.max_depth);
   EXPECT_EQ(a.options.min_points, b.options.min_points);
-  // An unset alpha is stored as 0.75.
+  // An unset alpha is stored as MPU's.
   ASSERT_TRUE(b.options.alpha.has_value());
-  EXPECT_TRUE(same_bits(a.options.alpha.value_or(0.75), *b.options.alpha));
+  EXPECT_TRUE(same_bits(a.options.alpha.value_or(core::kMpuAlpha), *b.options.alpha));
   // A model not made by reconstruct may leave the kernel unset: it is stored as the B-spline.
   EXPECT_EQ(a.options.kernel.value_or(core::WeightKernel::BSpline), b.options.kernel);
   EXPECT_EQ(a.options.split, b.options.split);

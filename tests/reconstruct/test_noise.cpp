@@ -103,8 +103,8 @@ TEST(Noise, NoisyCloudsTakeTheEpanechnikovKernelUnlessOneIsGiven) {
 }
 
 // The support radius: 0.55 of the cell's diagonal on a clean cloud, 0.75 where the noise is
-// above a quarter of --error, a given one kept; the model records the one used, and it sets
-// the fit (a given 0.55 on the noisy cloud is the clean default's model, not the noisy one's).
+// above a quarter of --error, a given one kept; the model records the one used, and the fit
+// uses it (a given 0.55 on the noisy cloud gives other quadrics than its default 0.75).
 TEST(Noise, NoisyCloudsTakeTheWiderSupportUnlessOneIsGiven) {
   core::ReconstructOptions options;
   options.error = 0.0015;

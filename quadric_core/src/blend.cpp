@@ -23,6 +23,10 @@ constexpr int kSubdivisionDepth = 12;  // de Casteljau halvings before a bracket
 constexpr int kNewtonSteps = 40;
 constexpr int kBisectionSteps = 80;
 constexpr double kRootWidth = 1e-15;  // of a piece: where the Newton steps stop
+// Where they stop too: |g| within this fraction of the sum of its coefficients' magnitudes (a
+// few roundings of its value on [0, 1]). Closer in, g's sign is rounding: the steps used to
+// halve the bracket there down to kRootWidth, 14.7 values a root on the bunny render, now 3.3.
+constexpr double kValueNoise = 1e-15;
 
 // A polynomial in the piece parameter s in [0, 1], power basis, degree `n`.
 struct Poly {
@@ -49,15 +53,17 @@ double horner(const Poly& p, double s) {
   return v;
 }
 
-// p(s) and p'(s), by one Horner pass.
-std::pair<double, double> horner_with_derivative(const Poly& p, double s) {
-  double v = p.a[p.n], d = 0;
-  for (int k = p.n - 1; k >= 0; --k) {
-    d = d * s + v;
-    v = v * s + p.a[k];
-  }
-  return {v, d};
+// p(s) by Estrin's scheme over all kMaxDegree + 1 coefficients (those beyond the degree are
+// zeros): the Newton steps wait on each value, and Horner's chain of eleven dependent
+// multiply-adds is three times as long.
+double estrin(const double* a, double s) {
+  const double s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
+  const double q0 = (a[0] + a[1] * s) + (a[2] + a[3] * s) * s2;
+  const double q1 = (a[4] + a[5] * s) + (a[6] + a[7] * s) * s2;
+  const double q2 = (a[8] + a[9] * s) + (a[10] + a[11] * s) * s2;
+  return (q0 + q1 * s4) + q2 * s8;
 }
+static_assert(kMaxDegree == 11, "estrin is written out for twelve coefficients");
 
 // C(k, i) / C(n, i) for 0 <= i <= k <= n <= kMaxDegree: the power-to-Bernstein weights.
 struct BernsteinTable {
@@ -99,6 +105,26 @@ Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
   return q.local_gradient(q.frame.to_local(p));
 }
 
+// G and grad G at p from one local point: F = x.(A x + b) + (b.x + j) shares A x + b with the
+// gradient 2 (A x + b). A feature cell's: its combined value, its active sheet's gradient.
+void scaled_value_and_gradient(const ClippedQuadric& q, const Vec3& p, double& value,
+                               Vec3& gradient) {
+  const Vec3 x = q.frame.to_local(p);
+  if (q.has_sheets()) {
+    value = q.eval_local(x) / q.frame.inv_scale;
+    gradient = q.local_gradient(x);
+    return;
+  }
+  const auto& c = q.quadric.c;
+  const double hx = c[0] * x[0] + c[1] * x[1] + c[2] * x[2] + c[3];
+  const double hy = c[1] * x[0] + c[4] * x[1] + c[5] * x[2] + c[6];
+  const double hz = c[2] * x[0] + c[5] * x[1] + c[7] * x[2] + c[8];
+  gradient = {2 * hx, 2 * hy, 2 * hz};
+  const double f =
+      (x[0] * hx + x[1] * hy + x[2] * hz) + (c[3] * x[0] + c[6] * x[1] + c[8] * x[2] + c[9]);
+  value = f / q.frame.inv_scale;
+}
+
 // Whether the quadratic's Bernstein coefficients are all >= tau (sign +1), all <= -tau (-1),
 // or neither (0): then the quadratic cannot vanish on [0, 1] in the first two cases.
 // The quadratic's Bernstein coefficients on [0, 1].
@@ -111,6 +137,22 @@ int strict_sign(const Poly& q, double tau) {
   if (b0 >= tau && b1 >= tau && b2 >= tau) return 1;
   if (b0 <= -tau && b1 <= -tau && b2 <= -tau) return -1;
   return 0;
+}
+
+// Where the control polygon of Bernstein coefficients b[0..n] on [lo, hi] first crosses zero
+// (between the last non-zero coefficient of b[0]'s sign and the next one of the other): close
+// to the root of a polynomial with one sign change, the Newton steps' start.
+double polygon_crossing(const double* b, int n, double lo, double hi) {
+  int last = 0;
+  for (int k = 1; k <= n; ++k) {
+    if (b[k] == 0) continue;
+    if ((b[k] > 0) != (b[last] > 0)) {
+      const double at = last + (k - last) * (b[last] / (b[last] - b[k]));
+      return lo + (hi - lo) * (at / n);
+    }
+    last = k;
+  }
+  return 0.5 * (lo + hi);
 }
 
 // The first s in [0, 1] where p vanishes, from its Bernstein coefficients: sub-intervals whose
@@ -145,15 +187,19 @@ bool first_root(const Poly& p, double& root) {
     const bool bracket = b[n] != 0 && ((b[0] > 0) != (b[n] > 0));
     if (changes == 1 || node.depth == kSubdivisionDepth) {
       if (!bracket) continue;  // a touching pair of roots closer than 2^-depth, or noise
-      // Newton steps from the secant of the bracket's ends, kept inside the bracket (which
-      // every value narrows; a step leaving it is a halving): quadratic convergence, about
-      // four values of p and p' where Illinois steps took six or seven values.
+      // Newton steps from the control polygon's crossing (3.3 values a root on the bunny
+      // render, 3.7 from the secant of the bracket's ends), kept inside the bracket (which
+      // every value narrows; a step leaving it is a halving), until |p| is rounding.
       double a = node.lo, c = node.hi, fc = b[n];
-      double x = (a * fc - c * b[0]) / (fc - b[0]);
+      double x = polygon_crossing(b, n, a, c);
       if (!(x > a && x < c)) x = 0.5 * (a + c);
+      double slope[kMaxDegree + 1] = {};  // p' (zeros beyond its degree)
+      double size = std::abs(p.a[0]);
+      for (int k = 1; k <= n; ++k) slope[k - 1] = k * p.a[k], size += std::abs(p.a[k]);
+      const double noise = kValueNoise * size;
       for (int i = 0; i < kNewtonSteps; ++i) {
-        const auto [fx, dfx] = horner_with_derivative(p, x);
-        if (fx == 0) break;
+        const double fx = estrin(p.a, x), dfx = estrin(slope, x);
+        if (std::abs(fx) <= noise) break;
         if ((fx > 0) == (fc > 0))
           c = x, fc = fx;
         else
@@ -580,13 +626,17 @@ static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>&
     const double w = r[0].value * r[1].value * r[2].value;
     const ClippedQuadric& q = cells[j].surface;
     Sums& s = is_filler(q) ? fillers : fitted;
-    const double g = scaled_value(q, p);
+    double g;
+    Vec3 dg;
+    if constexpr (kDerivatives)
+      scaled_value_and_gradient(q, p, g, dg);
+    else
+      g = scaled_value(q, p);
     ++s.count;
     s.only = j;
     s.numerator += w * g;
     s.denominator += w;
     if constexpr (kDerivatives) {
-      const Vec3 dg = scaled_gradient(q, p);
       const Vec3 dw{r[0].slope * r[1].value * r[2].value, r[0].value * r[1].slope * r[2].value,
                     r[0].value * r[1].value * r[2].slope};
       for (int a = 0; a < 3; ++a) {

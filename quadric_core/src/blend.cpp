@@ -842,44 +842,27 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     }
     const Vec3 pa = point(ta);
     // Cell j's weight on axis a along the piece: false where it is 1, else smoothstep(u0 + du s).
-    // The region's center tells which part of j's ramp it lies in.
     auto ramp_on_piece = [&](std::uint32_t j, int a, double& u0, double& du) {
-      const double x = center[a];
-      if (!(x < inner_[j].lo[a] || x > inner_[j].hi[a])) return false;
-      const bool low = x < inner_[j].lo[a];
-      const double width =
-          low ? inner_[j].lo[a] - grown_[j].lo[a] : grown_[j].hi[a] - inner_[j].hi[a];
-      u0 = (low ? pa[a] - grown_[j].lo[a] : grown_[j].hi[a] - pa[a]) / width;
-      du = (low ? h * dir[a] : -h * dir[a]) / width;
+      double from, scale;
+      if (!detail::region_ramp(*this, j, a, center[a], from, scale)) return false;
+      u0 = (pa[a] - from) * scale;
+      du = h * dir[a] * scale;
       return true;
     };
-    // Bounds of g on the piece: each term w_j G_j lies between its weight's bounds (w_j >= 0,
-    // and each axis ramp is monotone between the piece's ends) times its quadratic's Bernstein
-    // bounds. When they keep g of one sign far beyond the rounding of its terms, the polynomial
-    // would show no root and leave the piece as kBlendBounded does; it is not built. A piece
-    // that is the whole span has passed the same bounds in region_may_hit.
+    // Bounds of g on the piece (detail::add_term_bounds, each term's quadratic bounded by its
+    // Bernstein coefficients). When they keep g of one sign far beyond the rounding of its
+    // terms, the polynomial would show no root and leave the piece as kBlendBounded does; it
+    // is not built. A piece that is the whole span has passed the same bounds in
+    // region_may_hit.
     if (break_count > 2) {
       double lower = 0, upper = 0, size = 0;
       for (int i = 0; i < n_active; ++i) {
         const std::uint32_t j = cand[idx[i]].cell;
         const double scale = 1 / cells[j].surface.frame.inv_scale;
         const auto [b0, b1, b2] = quadratic_bernstein(quadratic[i]);
-        const double qmin = scale * std::min({b0, b1, b2});
-        const double qmax = scale * std::max({b0, b1, b2});
-        double wmin = 1, wmax = 1;
-        for (int a = 0; a < 3; ++a) {
-          double u0, du;
-          if (!ramp_on_piece(j, a, u0, du)) continue;
-          auto smooth = [](double u) {
-            u = std::clamp(u, 0.0, 1.0);
-            return u * u * (3 - 2 * u);
-          };
-          const double r0 = smooth(u0), r1 = smooth(u0 + du);
-          wmin *= std::min(r0, r1), wmax *= std::max(r0, r1);
-        }
-        lower += qmin >= 0 ? wmin * qmin : wmax * qmin;
-        upper += qmax >= 0 ? wmax * qmax : wmin * qmax;
-        size += std::max(std::abs(qmin), std::abs(qmax));
+        detail::add_term_bounds<double>(*this, j, center.data(), org, dir, ta, tb,
+                                        scale * std::min({b0, b1, b2}),
+                                        scale * std::max({b0, b1, b2}), lower, upper, size);
       }
       const double margin = 1e-9 * size;
       if (lower > margin || upper < -margin) return kBlendBounded;

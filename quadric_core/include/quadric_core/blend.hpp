@@ -295,6 +295,43 @@ template <class V>
   return u * u * (3.0 - 2.0 * u);
 }
 
+// Where cell j's weight factor on axis a ramps on a region centred at c (false: it is 1 there):
+// smoothstep((x - from) * scale), 0 on j's grown face and 1 on its inner face (scale < 0 on
+// the hi side). The one description of the ramps along a ray: the first test's bounds, the
+// search's bounds and its polynomial.
+inline bool region_ramp(const Blend& blend, std::uint32_t j, int a, double c, double& from,
+                        double& scale) {
+  const Box3& grown = blend.grown_box(j);
+  const Box3& inner = blend.inner_box(j);
+  if (!(c < inner.lo[a] || c > inner.hi[a])) return false;
+  const bool low = c < inner.lo[a];
+  from = low ? grown.lo[a] : grown.hi[a];
+  scale = low ? 1 / (inner.lo[a] - grown.lo[a]) : -1 / (grown.hi[a] - inner.hi[a]);
+  return true;
+}
+
+// Adds the bounds of the term w_j G_j on each lane's span [t0, t1] of a region centred at
+// `center` to [lower, upper], and its size to `size`: G_j's range [lo, hi] (normalized units)
+// times w_j's (w_j >= 0, and each axis ramp is monotone on the region, so its range is that of
+// its values at the span's ends).
+template <class V>
+[[gnu::always_inline]] inline void add_term_bounds(const Blend& blend, std::uint32_t j,
+                                                   const double center[3], const V o[3],
+                                                   const V d[3], V t0, V t1, V lo, V hi, V& lower,
+                                                   V& upper, V& size) {
+  V wmin = lanes::broadcast<V>(1.0), wmax = wmin;
+  for (int a = 0; a < 3; ++a) {
+    double from, scale;
+    if (!region_ramp(blend, j, a, center[a], from, scale)) continue;  // factor 1
+    const V r0 = smoothstep<V>((o[a] + t0 * d[a] - from) * scale);
+    const V r1 = smoothstep<V>((o[a] + t1 * d[a] - from) * scale);
+    wmin = wmin * lanes::min(r0, r1), wmax = wmax * lanes::max(r0, r1);
+  }
+  lower = lower + lanes::select(lo >= 0.0, wmin * lo, wmax * lo);
+  upper = upper + lanes::select(hi >= 0.0, wmax * hi, wmin * hi);
+  size = size + lanes::max(lanes::abs(lo), lanes::abs(hi));
+}
+
 }  // namespace detail
 
 template <class V>
@@ -333,6 +370,9 @@ template <class V>
   const lanes::Mask<V> strict = g.root_faces != 0 ? positive : positive | negative;
   if (!lanes::any(live & lanes::negate(strict))) return live & lanes::negate(strict);
   const V o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
+  const double center[3] = {0.5 * g.box.lo[0] + 0.5 * g.box.hi[0],
+                            0.5 * g.box.lo[1] + 0.5 * g.box.hi[1],
+                            0.5 * g.box.lo[2] + 0.5 * g.box.hi[2]};
   const V zero = lanes::broadcast<V>(0.0);
   V lower = zero, upper = zero, size = zero;
   int visited = 0;
@@ -345,23 +385,8 @@ template <class V>
     else
       detail::span_range(q, r, t0, t1, lo, hi);
     const double scale = 1 / q.frame.inv_scale;
-    lo = lo * scale, hi = hi * scale;
-    V wmin = lanes::broadcast<V>(1.0), wmax = wmin;
-    const Box3& grown = blend.grown_box(j);
-    const Box3& inner = blend.inner_box(j);
-    for (int a = 0; a < 3; ++a) {
-      const double c = 0.5 * g.box.lo[a] + 0.5 * g.box.hi[a];
-      if (!(c < inner.lo[a] || c > inner.hi[a])) continue;  // factor 1 on the region
-      const bool low = c < inner.lo[a];
-      const double from = low ? grown.lo[a] : grown.hi[a];
-      const double slope = low ? 1 / (inner.lo[a] - grown.lo[a]) : -1 / (grown.hi[a] - inner.hi[a]);
-      const V r0 = detail::smoothstep<V>((o[a] + t0 * d[a] - from) * slope);
-      const V r1 = detail::smoothstep<V>((o[a] + t1 * d[a] - from) * slope);
-      wmin = wmin * lanes::min(r0, r1), wmax = wmax * lanes::max(r0, r1);
-    }
-    lower = lower + lanes::select(lo >= 0.0, wmin * lo, wmax * lo);
-    upper = upper + lanes::select(hi >= 0.0, wmax * hi, wmin * hi);
-    size = size + lanes::max(lanes::abs(lo), lanes::abs(hi));
+    detail::add_term_bounds(blend, j, center, o, d, t0, t1, lo * scale, hi * scale, lower, upper,
+                            size);
   }
   const V margin = 1e-9 * size;
   positive = positive | (live & (lower > margin));

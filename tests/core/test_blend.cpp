@@ -662,6 +662,61 @@ TEST(Blend, RayAlongAFaceOfManySmallCellsFindsTheBlendedZero) {
   EXPECT_LT(worst, 1e-9);
 }
 
+// The search's hit against f itself on curved cells (a jittered sphere: its bands blend up to
+// eight quadrics, polynomials of degree 11): along random segments inside one cell, the first
+// sign change of f (CellSet::value, marched in 2000 steps, then bisected) is the hit to 1e-9 of
+// the segment, and a segment with no sign change has no hit. Newton steps that stopped short of
+// the root (at |g| within 1e-6 of its coefficients' sum, say) are off by 1e-6.
+TEST(Blend, HitsAreTheFirstSignChangeOfFOnCurvedCells) {
+  const auto set = CellSet::cut(test::jittered_sphere_model(6, 0.01));
+  std::mt19937_64 rng(47);
+  int compared = 0, wrong = 0, skipped = 0;
+  double worst = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const std::uint32_t k = std::uint32_t(rng() % set->size());
+    const Box3& box = set->cells()[k].surface.box;
+    auto inside = [&] {
+      return Vec3{uniform(rng, box.lo[0], box.hi[0]), uniform(rng, box.lo[1], box.hi[1]),
+                  uniform(rng, box.lo[2], box.hi[2])};
+    };
+    const Vec3 a = inside(), b = inside();
+    auto f = [&](double t) { return set->value(k, a + t * (b - a)); };
+    constexpr int kSteps = 2000;
+    double t_ref = -1;
+    int changes = 0;
+    for (int step = 0; step < kSteps; ++step) {
+      double lo = double(step) / kSteps, hi = double(step + 1) / kSteps;
+      const double f_lo = f(lo);
+      if ((f_lo > 0) == (f(hi) > 0)) continue;
+      ++changes;
+      if (t_ref >= 0) continue;
+      for (int i = 0; i < 60; ++i)
+        ((f(0.5 * (lo + hi)) > 0) == (f_lo > 0) ? lo : hi) = 0.5 * (lo + hi);
+      t_ref = 0.5 * (lo + hi);
+    }
+    const auto hit = set->intersect(k, Ray{a, b - a}, 0, 1);
+    if (changes > 1) {
+      ++skipped;  // a grazing pair, or two crossings: the first may be missed by the march
+      continue;
+    }
+    if (t_ref < 0) {
+      wrong += hit.has_value();
+      continue;
+    }
+    ++compared;
+    if (!hit) {
+      ++wrong;
+      continue;
+    }
+    worst = std::max(worst, std::abs(hit->t - t_ref));
+  }
+  std::printf("curved cells: %d crossings compared (%d skipped), worst |t - t_ref| %.3g\n",
+              compared, skipped, worst);
+  EXPECT_GT(compared, 300);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_LT(worst, 1e-9);
+}
+
 TEST(Blend, MarginIsTheSmallestOfAllNeighboursOnAFace) {
   // The big cell against small cells of two sizes: one margin for the whole face.
   const Vec3 n{0, 0, 1};

@@ -51,6 +51,39 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
+// A segment between two random points of a random cell's box.
+struct CellSegment {
+  std::uint32_t cell;
+  Vec3 a, b;
+  Vec3 at(double s) const { return a + s * (b - a); }
+};
+CellSegment random_cell_segment(const CellSet& set, std::mt19937_64& rng) {
+  const std::uint32_t k = std::uint32_t(rng() % set.size());
+  const Box3& box = set.cells()[k].surface.box;
+  auto inside = [&] {
+    return Vec3{uniform(rng, box.lo[0], box.hi[0]), uniform(rng, box.lo[1], box.hi[1]),
+                uniform(rng, box.lo[2], box.hi[2])};
+  };
+  const Vec3 a = inside(), b = inside();
+  return {k, a, b};
+}
+
+// The sign changes of f (CellSet::value) along the segment, found in `steps` equal steps and
+// each bisected: their parameters in [0, 1], in order.
+std::vector<double> sign_changes(const CellSet& set, const CellSegment& s, int steps) {
+  auto f = [&](double t) { return set.value(s.cell, s.at(t)); };
+  std::vector<double> zeros;
+  for (int step = 0; step < steps; ++step) {
+    double lo = double(step) / steps, hi = double(step + 1) / steps;
+    const double f_lo = f(lo);
+    if ((f_lo > 0) == (f(hi) > 0)) continue;
+    for (int i = 0; i < 60; ++i)
+      ((f(0.5 * (lo + hi)) > 0) == (f_lo > 0) ? lo : hi) = 0.5 * (lo + hi);
+    zeros.push_back(0.5 * (lo + hi));
+  }
+  return zeros;
+}
+
 // The distinct face coordinates of the cells' boxes along each axis (the split planes).
 struct Planes {
   std::vector<double> at[3];
@@ -673,33 +706,14 @@ TEST(Blend, HitsAreTheFirstSignChangeOfFOnCurvedCells) {
   int compared = 0, wrong = 0, skipped = 0;
   double worst = 0;
   for (int n = 0; n < 3000; ++n) {
-    const std::uint32_t k = std::uint32_t(rng() % set->size());
-    const Box3& box = set->cells()[k].surface.box;
-    auto inside = [&] {
-      return Vec3{uniform(rng, box.lo[0], box.hi[0]), uniform(rng, box.lo[1], box.hi[1]),
-                  uniform(rng, box.lo[2], box.hi[2])};
-    };
-    const Vec3 a = inside(), b = inside();
-    auto f = [&](double t) { return set->value(k, a + t * (b - a)); };
-    constexpr int kSteps = 2000;
-    double t_ref = -1;
-    int changes = 0;
-    for (int step = 0; step < kSteps; ++step) {
-      double lo = double(step) / kSteps, hi = double(step + 1) / kSteps;
-      const double f_lo = f(lo);
-      if ((f_lo > 0) == (f(hi) > 0)) continue;
-      ++changes;
-      if (t_ref >= 0) continue;
-      for (int i = 0; i < 60; ++i)
-        ((f(0.5 * (lo + hi)) > 0) == (f_lo > 0) ? lo : hi) = 0.5 * (lo + hi);
-      t_ref = 0.5 * (lo + hi);
-    }
-    const auto hit = set->intersect(k, Ray{a, b - a}, 0, 1);
-    if (changes > 1) {
+    const CellSegment seg = random_cell_segment(*set, rng);
+    const std::vector<double> zeros = sign_changes(*set, seg, 2000);
+    const auto hit = set->intersect(seg.cell, Ray{seg.a, seg.b - seg.a}, 0, 1);
+    if (zeros.size() > 1) {
       ++skipped;  // a grazing pair, or two crossings: the first may be missed by the march
       continue;
     }
-    if (t_ref < 0) {
+    if (zeros.empty()) {
       wrong += hit.has_value();
       continue;
     }
@@ -708,7 +722,7 @@ TEST(Blend, HitsAreTheFirstSignChangeOfFOnCurvedCells) {
       ++wrong;
       continue;
     }
-    worst = std::max(worst, std::abs(hit->t - t_ref));
+    worst = std::max(worst, std::abs(hit->t - zeros[0]));
   }
   std::printf("curved cells: %d crossings compared (%d skipped), worst |t - t_ref| %.3g\n",
               compared, skipped, worst);
@@ -872,23 +886,10 @@ TEST(BlendRegions, PartitionTheCellsAndHoldEveryZero) {
   std::mt19937_64 rng(31);
   int zeros = 0, uncovered = 0;
   for (int n = 0; n < 8000; ++n) {
-    const std::uint32_t k = std::uint32_t(rng() % set->size());
-    const Box3& box = set->cells()[k].surface.box;
-    auto inside = [&] {
-      return Vec3{uniform(rng, box.lo[0], box.hi[0]), uniform(rng, box.lo[1], box.hi[1]),
-                  uniform(rng, box.lo[2], box.hi[2])};
-    };
-    const Vec3 a = inside(), b = inside();
-    constexpr int kSteps = 64;
-    for (int step = 0; step < kSteps; ++step) {
-      double lo = double(step) / kSteps, hi = double(step + 1) / kSteps;
-      const double f_lo = set->value(k, a + lo * (b - a));
-      if ((f_lo > 0) == (set->value(k, a + hi * (b - a)) > 0)) continue;
-      for (int i = 0; i < 60; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        ((set->value(k, a + mid * (b - a)) > 0) == (f_lo > 0) ? lo : hi) = mid;
-      }
-      const Vec3 zero = a + 0.5 * (lo + hi) * (b - a);
+    const CellSegment seg = random_cell_segment(*set, rng);
+    const std::uint32_t k = seg.cell;
+    for (const double s : sign_changes(*set, seg, 64)) {
+      const Vec3 zero = seg.at(s);
       ++zeros;
       bool covered = false;
       const auto [first, last] = blend.region_range(k);

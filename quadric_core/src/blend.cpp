@@ -270,6 +270,7 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
     : grown_(cells.size()),
       inner_(cells.size()),
       core_(cells.size()),
+      inverse_widths_(cells.size()),
       root_faces_(cells.size(), 0),
       margin_fraction_(margin_fraction),
       first_(cells.size() + 1, 0) {
@@ -308,6 +309,8 @@ Blend::Blend(std::span<const LeafCell> cells, double margin_fraction)
       grown_[i].hi[a] = box(i).hi[a] + margin[i][a][1];
       inner_[i].lo[a] = box(i).lo[a] + margin[i][a][0];
       inner_[i].hi[a] = box(i).hi[a] - margin[i][a][1];
+      inverse_widths_[i].lo[a] = 1 / (inner_[i].lo[a] - grown_[i].lo[a]);
+      inverse_widths_[i].hi[a] = 1 / (grown_[i].hi[a] - inner_[i].hi[a]);
     }
   }
   // Neighbours: j weighs on k's points when j's grown box meets k's box (open).
@@ -366,7 +369,8 @@ std::span<const std::uint32_t> Blend::neighbors(std::uint32_t k) const {
 }
 
 std::size_t Blend::memory_bytes() const {
-  return (grown_.capacity() + inner_.capacity() + core_.capacity()) * sizeof(Box3) +
+  return (grown_.capacity() + inner_.capacity() + core_.capacity() + inverse_widths_.capacity()) *
+             sizeof(Box3) +
          (first_.capacity() + ids_.capacity() + region_first_.capacity() +
           region_cells_.capacity()) *
              sizeof(std::uint32_t) +
@@ -614,13 +618,14 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
 // The sums at p over the cells `visit` hands out, ascending; with `derivatives`, their gradients.
 template <bool kDerivatives, class Visit>
 static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>& grown,
-                       const std::vector<Box3>& inner, const Vec3& p, Visit visit) {
+                       const std::vector<Box3>& inner, const std::vector<Box3>& inverse,
+                       const Vec3& p, Visit visit) {
   // Fitted cells and fillers summed apart: fillers count only where no fitted cell weighs.
   Sums fitted, fillers;
   visit([&](std::uint32_t j) {
     detail::Ramp r[3];
     for (int a = 0; a < 3; ++a) {
-      r[a] = axis_ramp(grown[j], inner[j], a, p[a]);
+      r[a] = axis_ramp(grown[j], inner[j], inverse[j], a, p[a]);
       if (r[a].value == 0) return;
     }
     const double w = r[0].value * r[1].value * r[2].value;
@@ -664,13 +669,13 @@ static Vec3 gradient_of(std::span<const LeafCell> cells, const Sums& s, const Ve
 }
 
 double Blend::value(std::span<const LeafCell> cells, std::uint32_t k, const Vec3& p) const {
-  const Sums s = blend_sums<false>(cells, grown_, inner_, p,
+  const Sums s = blend_sums<false>(cells, grown_, inner_, inverse_widths_, p,
                                    [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
   return numerator_of(cells, s, p);
 }
 
 Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec3& p) const {
-  const Sums s = blend_sums<true>(cells, grown_, inner_, p,
+  const Sums s = blend_sums<true>(cells, grown_, inner_, inverse_widths_, p,
                                   [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
   return gradient_of(cells, s, p);
 }
@@ -751,7 +756,8 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
   };
   auto canonical = [&](double t) {
     const Vec3 p = point(t);
-    return numerator_of(cells, blend_sums<false>(cells, grown_, inner_, p, visit), p);
+    return numerator_of(cells, blend_sums<false>(cells, grown_, inner_, inverse_widths_, p, visit),
+                        p);
   };
   // The sheet of a candidate's F active at t (0 on a single-sheet cell).
   auto active_sheet_on = [&](const Candidate& c, double t) {
@@ -919,7 +925,8 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
       const int c = __builtin_ctzll(m);
       const std::uint32_t j = cand[c].cell;
       double w = 1;
-      for (int a = 0; a < 3; ++a) w *= axis_ramp(grown_[j], inner_[j], a, p[a]).value;
+      for (int a = 0; a < 3; ++a)
+        w *= axis_ramp(grown_[j], inner_[j], inverse_widths_[j], a, p[a]).value;
       sum += w * scaled_value(cells[j].surface, p);
     }
     return sum > 0 ? 1 : sum < 0 ? -1 : 0;
@@ -1045,7 +1052,8 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     grad = Vec3::Zero();
     grad[a] = (dir[a] > 0) == (sign_before < 0) ? 1.0 : -1.0;
   } else {
-    grad = gradient_of(cells, blend_sums<true>(cells, grown_, inner_, p, visit), p);
+    grad =
+        gradient_of(cells, blend_sums<true>(cells, grown_, inner_, inverse_widths_, p, visit), p);
   }
   hit.t = t_hit;
   hit.gx = grad[0], hit.gy = grad[1], hit.gz = grad[2];

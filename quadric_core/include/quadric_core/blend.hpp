@@ -45,21 +45,21 @@ namespace quadrics::core {
 namespace detail {
 
 // A cell's weight factor along axis a at coordinate x, and its derivative: smoothstep from the
-// grown box's face (0) to the inner box's face (1), 1 between the inner box's faces.
+// grown box's face (0) to the inner box's face (1), 1 between the inner box's faces. `inverse`
+// holds 1 / the ramps' widths (lo: inner.lo - grown.lo, hi: grown.hi - inner.hi), so a ramp costs
+// no division.
 struct Ramp {
   double value, slope;
 };
-inline Ramp axis_ramp(const Box3& grown, const Box3& inner, int a, double x) {
+inline Ramp axis_ramp(const Box3& grown, const Box3& inner, const Box3& inverse, int a, double x) {
   if (!(x > grown.lo[a] && x < grown.hi[a])) return {0, 0};
   if (x < inner.lo[a]) {
-    const double width = inner.lo[a] - grown.lo[a];
-    const double u = (x - grown.lo[a]) / width;
-    return {u * u * (3 - 2 * u), 6 * u * (1 - u) / width};
+    const double u = (x - grown.lo[a]) * inverse.lo[a];
+    return {u * u * (3 - 2 * u), 6 * u * (1 - u) * inverse.lo[a]};
   }
   if (x > inner.hi[a]) {
-    const double width = grown.hi[a] - inner.hi[a];
-    const double u = (grown.hi[a] - x) / width;
-    return {u * u * (3 - 2 * u), -6 * u * (1 - u) / width};
+    const double u = (grown.hi[a] - x) * inverse.hi[a];
+    return {u * u * (3 - 2 * u), -6 * u * (1 - u) * inverse.hi[a]};
   }
   return {1, 0};
 }
@@ -141,9 +141,11 @@ class Blend {
   // Cell j's weight factor along axis a at coordinate x (its weight is the product over the
   // axes): smoothstep from 0 on its grown box's face to 1 on its inner box's.
   double ramp(std::uint32_t j, int a, double x) const {
-    return detail::axis_ramp(grown_[j], inner_[j], a, x).value;
+    return detail::axis_ramp(grown_[j], inner_[j], inverse_widths_[j], a, x).value;
   }
   const Box3& inner_box(std::uint32_t k) const { return inner_[k]; }
+  // 1 / the widths of cell k's ramps: lo[a] on its lo face along axis a, hi[a] on its hi face.
+  const Box3& inverse_widths(std::uint32_t k) const { return inverse_widths_[k]; }
   // Where f is cell k's own quadric: k's box minus every neighbour's grown box (a box inside
   // it; empty when the bands cover the cell).
   const Box3& core_box(std::uint32_t k) const { return core_[k]; }
@@ -180,7 +182,7 @@ class Blend {
     return {grown_[j].lo[a], inner_[j].lo[a], inner_[j].hi[a], grown_[j].hi[a]};
   }
 
-  std::vector<Box3> grown_, inner_, core_;
+  std::vector<Box3> grown_, inner_, core_, inverse_widths_;
   std::vector<std::uint8_t> root_faces_;
   double margin_fraction_ = kMarginFraction;
   std::vector<std::uint32_t> first_;  // CSR: neighbours of k are ids_[first_[k] .. first_[k+1])
@@ -301,12 +303,11 @@ template <class V>
 // search's bounds and its polynomial.
 inline bool region_ramp(const Blend& blend, std::uint32_t j, int a, double c, double& from,
                         double& scale) {
-  const Box3& grown = blend.grown_box(j);
   const Box3& inner = blend.inner_box(j);
   if (!(c < inner.lo[a] || c > inner.hi[a])) return false;
   const bool low = c < inner.lo[a];
-  from = low ? grown.lo[a] : grown.hi[a];
-  scale = low ? 1 / (inner.lo[a] - grown.lo[a]) : -1 / (grown.hi[a] - inner.hi[a]);
+  from = low ? blend.grown_box(j).lo[a] : blend.grown_box(j).hi[a];
+  scale = low ? blend.inverse_widths(j).lo[a] : -blend.inverse_widths(j).hi[a];
   return true;
 }
 

@@ -849,14 +849,14 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     const Vec3 pa = point(ta);
     // Cell j's weight on axis a along the piece: false where it is 1, else smoothstep(u0 + du s).
     auto ramp_on_piece = [&](std::uint32_t j, int a, double& u0, double& du) {
-      double from, scale;
-      if (!detail::region_ramp(*this, j, a, center[a], from, scale)) return false;
-      u0 = (pa[a] - from) * scale;
-      du = h * dir[a] * scale;
+      const detail::RegionRamp ramp = detail::region_ramp(*this, j, a, center[a]);
+      if (!ramp.ramps) return false;
+      u0 = (pa[a] - ramp.from) * ramp.scale;
+      du = h * dir[a] * ramp.scale;
       return true;
     };
-    // Bounds of g on the piece (detail::add_term_bounds, each term's quadratic bounded by its
-    // Bernstein coefficients). When they keep g of one sign far beyond the rounding of its
+    // Bounds of g on the piece: each term's weight range (detail::weight_range) times its
+    // quadratic's Bernstein bounds. When they keep g of one sign far beyond the rounding of its
     // terms, the polynomial would show no root and leave the piece as kBlendBounded does; it
     // is not built. A piece that is the whole span has passed the same bounds in
     // region_may_hit.
@@ -866,9 +866,11 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
         const std::uint32_t j = cand[idx[i]].cell;
         const double scale = 1 / cells[j].surface.frame.inv_scale;
         const auto [b0, b1, b2] = quadratic_bernstein(quadratic[i]);
-        detail::add_term_bounds<double>(*this, j, center.data(), org, dir, ta, tb,
-                                        scale * std::min({b0, b1, b2}),
-                                        scale * std::max({b0, b1, b2}), lower, upper, size);
+        const double lo = scale * std::min({b0, b1, b2}), hi = scale * std::max({b0, b1, b2});
+        const auto w = detail::weight_range<double>(*this, j, center.data(), org, dir, ta, tb);
+        lower += lo >= 0 ? w.min * lo : w.max * lo;
+        upper += hi >= 0 ? w.max * hi : w.min * hi;
+        size += std::max(std::abs(lo), std::abs(hi));
       }
       const double margin = 1e-9 * size;
       if (lower > margin || upper < -margin) return kBlendBounded;

@@ -297,40 +297,46 @@ template <class V>
   return u * u * (3.0 - 2.0 * u);
 }
 
-// Where cell j's weight factor on axis a ramps on a region centred at c (false: it is 1 there):
-// smoothstep((x - from) * scale), 0 on j's grown face and 1 on its inner face (scale < 0 on
-// the hi side). The one description of the ramps along a ray: the first test's bounds, the
-// search's bounds and its polynomial.
-inline bool region_ramp(const Blend& blend, std::uint32_t j, int a, double c, double& from,
-                        double& scale) {
+// Where cell j's weight factor on axis a ramps on a region centred at c: not at all (`ramps`
+// false: it is 1 there), or as smoothstep((x - from) * scale), 0 on j's grown face and 1 on its
+// inner face (scale < 0 on the hi side). The one description of the ramps along a ray: the
+// first test's bounds, the search's bounds and its polynomial. This and weight_range return by
+// value: with outputs by reference, the AddressSanitizer build of the AVX-512 packet kernel
+// kept an exception table, whose personality symbol check_packet_objects.sh refuses.
+struct RegionRamp {
+  bool ramps;
+  double from, scale;
+};
+[[gnu::always_inline]] inline RegionRamp region_ramp(const Blend& blend, std::uint32_t j, int a,
+                                                     double c) {
   const Box3& inner = blend.inner_box(j);
-  if (!(c < inner.lo[a] || c > inner.hi[a])) return false;
+  if (!(c < inner.lo[a] || c > inner.hi[a])) return {false, 0, 0};
   const bool low = c < inner.lo[a];
-  from = low ? blend.grown_box(j).lo[a] : blend.grown_box(j).hi[a];
-  scale = low ? blend.inverse_widths(j).lo[a] : -blend.inverse_widths(j).hi[a];
-  return true;
+  return {true, low ? blend.grown_box(j).lo[a] : blend.grown_box(j).hi[a],
+          low ? blend.inverse_widths(j).lo[a] : -blend.inverse_widths(j).hi[a]};
 }
 
-// Adds the bounds of the term w_j G_j on each lane's span [t0, t1] of a region centred at
-// `center` to [lower, upper], and its size to `size`: G_j's range [lo, hi] (normalized units)
-// times w_j's (w_j >= 0, and each axis ramp is monotone on the region, so its range is that of
-// its values at the span's ends).
+// The range of cell j's weight on each lane's span [t0, t1] of a region centred at `center`:
+// each axis ramp is monotone on the region, so its range is that of its values at the span's
+// ends. Times a weigher's value range, the bounds of its term w_j G_j (w_j >= 0): the first
+// test's and the search's bounds of g.
 template <class V>
-[[gnu::always_inline]] inline void add_term_bounds(const Blend& blend, std::uint32_t j,
-                                                   const double center[3], const V o[3],
-                                                   const V d[3], V t0, V t1, V lo, V hi, V& lower,
-                                                   V& upper, V& size) {
-  V wmin = lanes::broadcast<V>(1.0), wmax = wmin;
+struct WeightRange {
+  V min, max;
+};
+template <class V>
+[[gnu::always_inline]] inline WeightRange<V> weight_range(const Blend& blend, std::uint32_t j,
+                                                          const double center[3], const V o[3],
+                                                          const V d[3], V t0, V t1) {
+  WeightRange<V> w{lanes::broadcast<V>(1.0), lanes::broadcast<V>(1.0)};
   for (int a = 0; a < 3; ++a) {
-    double from, scale;
-    if (!region_ramp(blend, j, a, center[a], from, scale)) continue;  // factor 1
-    const V r0 = smoothstep<V>((o[a] + t0 * d[a] - from) * scale);
-    const V r1 = smoothstep<V>((o[a] + t1 * d[a] - from) * scale);
-    wmin = wmin * lanes::min(r0, r1), wmax = wmax * lanes::max(r0, r1);
+    const RegionRamp ramp = region_ramp(blend, j, a, center[a]);
+    if (!ramp.ramps) continue;  // factor 1
+    const V r0 = smoothstep<V>((o[a] + t0 * d[a] - ramp.from) * ramp.scale);
+    const V r1 = smoothstep<V>((o[a] + t1 * d[a] - ramp.from) * ramp.scale);
+    w.min = w.min * lanes::min(r0, r1), w.max = w.max * lanes::max(r0, r1);
   }
-  lower = lower + lanes::select(lo >= 0.0, wmin * lo, wmax * lo);
-  upper = upper + lanes::select(hi >= 0.0, wmax * hi, wmin * hi);
-  size = size + lanes::max(lanes::abs(lo), lanes::abs(hi));
+  return w;
 }
 
 }  // namespace detail
@@ -386,8 +392,11 @@ template <class V>
     else
       detail::span_range(q, r, t0, t1, lo, hi);
     const double scale = 1 / q.frame.inv_scale;
-    detail::add_term_bounds(blend, j, center, o, d, t0, t1, lo * scale, hi * scale, lower, upper,
-                            size);
+    lo = lo * scale, hi = hi * scale;
+    const detail::WeightRange<V> w = detail::weight_range(blend, j, center, o, d, t0, t1);
+    lower = lower + lanes::select(lo >= 0.0, w.min * lo, w.max * lo);
+    upper = upper + lanes::select(hi >= 0.0, w.max * hi, w.min * hi);
+    size = size + lanes::max(lanes::abs(lo), lanes::abs(hi));
   }
   const V margin = 1e-9 * size;
   positive = positive | (live & (lower > margin));

@@ -617,15 +617,14 @@ void Blend::add_region(std::span<const LeafCell> cells, std::uint32_t k, const B
 
 // The sums at p over the cells `visit` hands out, ascending; with `derivatives`, their gradients.
 template <bool kDerivatives, class Visit>
-static Sums blend_sums(std::span<const LeafCell> cells, const std::vector<Box3>& grown,
-                       const std::vector<Box3>& inner, const std::vector<Box3>& inverse,
-                       const Vec3& p, Visit visit) {
+static Sums blend_sums(const Blend& blend, std::span<const LeafCell> cells, const Vec3& p,
+                       Visit visit) {
   // Fitted cells and fillers summed apart: fillers count only where no fitted cell weighs.
   Sums fitted, fillers;
   visit([&](std::uint32_t j) {
     detail::Ramp r[3];
     for (int a = 0; a < 3; ++a) {
-      r[a] = axis_ramp(grown[j], inner[j], inverse[j], a, p[a]);
+      r[a] = axis_ramp(blend.grown_box(j), blend.inner_box(j), blend.inverse_widths(j), a, p[a]);
       if (r[a].value == 0) return;
     }
     const double w = r[0].value * r[1].value * r[2].value;
@@ -669,14 +668,14 @@ static Vec3 gradient_of(std::span<const LeafCell> cells, const Sums& s, const Ve
 }
 
 double Blend::value(std::span<const LeafCell> cells, std::uint32_t k, const Vec3& p) const {
-  const Sums s = blend_sums<false>(cells, grown_, inner_, inverse_widths_, p,
-                                   [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
+  const Sums s =
+      blend_sums<false>(*this, cells, p, [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
   return numerator_of(cells, s, p);
 }
 
 Vec3 Blend::gradient(std::span<const LeafCell> cells, std::uint32_t k, const Vec3& p) const {
-  const Sums s = blend_sums<true>(cells, grown_, inner_, inverse_widths_, p,
-                                  [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
+  const Sums s =
+      blend_sums<true>(*this, cells, p, [&](auto fn) { for_each_cell(neighbors(k), k, fn); });
   return gradient_of(cells, s, p);
 }
 
@@ -756,8 +755,7 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
   };
   auto canonical = [&](double t) {
     const Vec3 p = point(t);
-    return numerator_of(cells, blend_sums<false>(cells, grown_, inner_, inverse_widths_, p, visit),
-                        p);
+    return numerator_of(cells, blend_sums<false>(*this, cells, p, visit), p);
   };
   // The sheet of a candidate's F active at t (0 on a single-sheet cell).
   auto active_sheet_on = [&](const Candidate& c, double t) {
@@ -927,8 +925,7 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
       const int c = __builtin_ctzll(m);
       const std::uint32_t j = cand[c].cell;
       double w = 1;
-      for (int a = 0; a < 3; ++a)
-        w *= axis_ramp(grown_[j], inner_[j], inverse_widths_[j], a, p[a]).value;
+      for (int a = 0; a < 3; ++a) w *= ramp(j, a, p[a]);
       sum += w * scaled_value(cells[j].surface, p);
     }
     return sum > 0 ? 1 : sum < 0 ? -1 : 0;
@@ -1054,8 +1051,7 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     grad = Vec3::Zero();
     grad[a] = (dir[a] > 0) == (sign_before < 0) ? 1.0 : -1.0;
   } else {
-    grad =
-        gradient_of(cells, blend_sums<true>(cells, grown_, inner_, inverse_widths_, p, visit), p);
+    grad = gradient_of(cells, blend_sums<true>(*this, cells, p, visit), p);
   }
   hit.t = t_hit;
   hit.gx = grad[0], hit.gy = grad[1], hit.gz = grad[2];

@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "quadric_core/blend_statistics.hpp"
+#include "quadric_core/cell_set.hpp"
 #include "quadric_core/model.hpp"
 #include "util/error.hpp"
 
@@ -24,6 +26,8 @@ constexpr double kThesisLevels[] = {0.3, 0.2, 0.1, 0.05, 0.025, 0.013, 0.005, 0.
 struct InfoArgs {
   std::string model;
   std::vector<double> levels;
+  bool blend = false;
+  double blend_margin = core::Blend::kMarginFraction;
 };
 
 const char* kernel_name(core::WeightKernel k) {
@@ -96,6 +100,38 @@ unsigned file_version(const std::string& path) {
   return unsigned(b[4]) | unsigned(b[5]) << 8 | unsigned(b[6]) << 16 | unsigned(b[7]) << 24;
 }
 
+// The blend of the model's cut (--blend): its regions by counting cells and by the degree of
+// the search's polynomial, and how far the fitted neighbours disagree at their shared faces.
+void print_blend(const core::Model& m, double margin) {
+  const auto set = core::CellSet::cut(m, std::nullopt, true, margin);
+  const core::RegionStatistics r = core::region_statistics(*set->blend(), set->cells());
+  std::size_t fillers = 0;
+  for (const core::LeafCell& c : set->cells()) fillers += c.surface.kind == core::CellKind::Filler;
+  std::printf("\nblend       margin %g: %zu searched regions over %zu cells (%zu fillers)\n",
+              margin, r.regions, set->size(), fillers);
+  std::printf("  regions by counting cells:");
+  double weighted = 0;
+  for (std::size_t n = 0; n < r.by_weighers.size(); ++n) {
+    if (r.by_weighers[n] != 0) std::printf(" %zu: %zu", n, r.by_weighers[n]);
+    weighted += double(n) * double(r.by_weighers[n]);
+  }
+  std::printf(" (mean %.2f)\n", r.regions ? weighted / double(r.regions) : 0.0);
+  std::printf("  regions by degree of g along a ray:");
+  for (std::size_t i = 0; i < r.by_degree.size(); ++i)
+    std::printf(" %zu: %zu", 2 + 3 * i, r.by_degree[i]);
+  std::printf("\n");
+  const core::FaceDisagreement d = core::face_disagreement(set->cells());
+  constexpr double kQuantiles[] = {0.1, 0.25, 0.5, 0.75, 0.9, 0.99};
+  std::printf(
+      "faces       %zu fitted neighbour pairs where the surface crosses their face; "
+      "quantiles 10/25/50/75/90/99 %%:\n  largest angle between their gradients (deg):",
+      d.angles_deg.size());
+  for (const double q : kQuantiles) std::printf(" %.2f", core::quantile(d.angles_deg, q));
+  std::printf("\n  largest step between their values (of the narrower extent):");
+  for (const double q : kQuantiles) std::printf(" %.4f", core::quantile(d.steps, q));
+  std::printf("\n");
+}
+
 // The header, then one table row per level, each a cut of the stored tree (Model::counts), so
 // every level comes from this one file without refitting.
 void run_info(const InfoArgs& args) {
@@ -143,6 +179,7 @@ void run_info(const InfoArgs& args) {
         "\nLevels below the model's --error %g cannot refine it: they cut the full "
         "tree.\n",
         o.error);
+  if (args.blend) print_blend(m, args.blend_margin);
 }
 
 }  // namespace
@@ -161,6 +198,14 @@ void add_info_command(CLI::App& app) {
                   "own --error)")
       ->delimiter(',')
       ->check(non_negative_number());
+  sub->add_flag("--blend", args->blend,
+                "Also describe the blend of the model's cut: its searched regions by the number "
+                "of cells weighing and by the degree of the polynomial solved there, and the "
+                "angles and steps between fitted neighbours at their shared faces");
+  sub->add_option("--blend-margin", args->blend_margin,
+                  "The blend's margin fraction for --blend, in (0, 0.5)")
+      ->capture_default_str()
+      ->check(blend_margin_fraction());
   sub->callback([args] { run_info(*args); });
 }
 

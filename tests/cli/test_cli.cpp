@@ -21,6 +21,7 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -480,6 +481,7 @@ TEST_F(CommandLine, EveryFloatOptionRefusesNanAndInfinity) {
       {"reconstruct", cloud, "-o", "m.qsm", "--error", "@"},
       {"reconstruct", cloud, "-o", "m.qsm", "--alpha", "@"},
       {"info", model, "--levels", "0.1,@"},
+      {"info", model, "--blend-margin", "@"},
       {"mesh", model, "-o", "m.off", "--error", "@"},
       {"mesh", model, "-o", "m.off", "--blend-margin", "@"},
       {"mesh", model, "-o", "m.off", "--crease-angle", "@"},
@@ -556,7 +558,7 @@ INSTANTIATE_TEST_SUITE_P(
                  {"cloud", "-o,--output", "--error", "--max-depth", "--min-points", "--alpha",
                   "--kernel", "--split", "--threads", "--stats", "--estimate-normals",
                   "--remove-outliers", "--no-progress"}},
-        HelpCase{"info", {"model", "--levels"}},
+        HelpCase{"info", {"model", "--levels", "--blend", "--blend-margin"}},
         HelpCase{"mesh",
                  {"model", "-o,--output", "--resolution", "--error", "--stats", "--no-blend",
                   "--blend-margin", "--crease-angle"}},
@@ -952,6 +954,33 @@ TEST_F(Info, ModelWithoutSurfaceInItsBoxIsReported) {
   const Outcome sphere = run({"info", sphere_model()});
   EXPECT_TRUE(Succeeded(sphere)) << sphere;
   EXPECT_FALSE(contains(sphere.err, "warning")) << sphere;
+}
+
+// --blend: the model's blend regions, counted once in each table, and its neighbours'
+// disagreement at their faces; a margin outside (0, 0.5) is refused by name.
+TEST_F(Info, BlendDescribesRegionsAndFaceDisagreement) {
+  const std::string model = torus_model();
+  const Outcome r = run({"info", model, "--blend", "--blend-margin", "0.25"});
+  ASSERT_TRUE(Succeeded(r)) << r;
+  std::smatch head;
+  ASSERT_TRUE(std::regex_search(r.out, head, std::regex(R"(margin 0.25: (\d+) searched regions)")))
+      << r;
+  const long regions = std::stol(head[1]);
+  EXPECT_GT(regions, 0) << r;
+  auto total = [&](const std::string& title) {  // the sum of a line's "n: count" pairs
+    std::smatch line;
+    if (!std::regex_search(r.out, line, std::regex(title + ":([ 0-9:]+)"))) return -1L;
+    long sum = 0;
+    std::istringstream in(line[1].str());
+    for (std::string word; in >> word;)
+      if (word.back() != ':') sum += std::stol(word);
+    return sum;
+  };
+  EXPECT_EQ(total("regions by counting cells"), regions) << r;
+  EXPECT_EQ(total("regions by degree of g along a ray"), regions) << r;
+  EXPECT_TRUE(contains(r.out, "largest angle between their gradients (deg):")) << r;
+  EXPECT_TRUE(
+      FailedNaming(run({"info", model, "--blend", "--blend-margin", "0.5"}), "--blend-margin"));
 }
 
 TEST_F(Info, GarbageFileFailsNamingTheFile) {

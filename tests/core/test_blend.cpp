@@ -26,6 +26,7 @@ namespace quadrics {
 namespace {
 
 using core::CellSet;
+using test::plane_cell;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // sphere_model's surface.
@@ -272,20 +273,6 @@ bool span_in(const Box3& box, const Ray& ray, double& t0, double& t1) {
     t0 = std::max(t0, ta), t1 = std::min(t1, tb);
   }
   return t0 < t1;
-}
-
-// A cell holding the plane n.x = c: G = n.x - c (up to rounding).
-core::LeafCell plane_cell(const Box3& box, const Vec3& n, double c,
-                          core::CellKind kind = core::CellKind::General) {
-  core::LeafCell cell;
-  cell.surface.box = box;
-  cell.surface.kind = kind;
-  cell.surface.frame.center = box.center();
-  const double s = 1 / box.diagonal();
-  cell.surface.frame.inv_scale = s;
-  cell.surface.quadric.c = {0, 0,        0, n[0] / 2, 0,
-                            0, n[1] / 2, 0, n[2] / 2, s * (n.dot(box.center()) - c)};
-  return cell;
 }
 
 Box3 box(Vec3 lo, Vec3 hi) { return {lo, hi}; }

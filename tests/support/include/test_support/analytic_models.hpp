@@ -4,7 +4,7 @@
 // every cell holding the surface's exact quadric expressed in the cell's own local frame, as
 // the reconstruction stores it (build_model, sphere_model, jittered_sphere_model,
 // two_surface_model); the one-cell unit sphere (unit_sphere_model); and the pieces to build
-// other cells by hand (ellipsoid, in_frame, crosses). Needs quadric_core only.
+// other cells by hand (ellipsoid, in_frame, crosses, plane_cell). Needs quadric_core only.
 #include <array>
 #include <bit>
 #include <cmath>
@@ -224,6 +224,22 @@ inline quadrics::core::Model two_surface_model(int depth = 10,
   const AnalyticQuadric b = ellipsoid({0.55, 0.5, 0.5}, {0.4, 0.25, 0.3});
   return build_model(
       depth, [a, b](const quadrics::Box3& box) { return box.center(0) < 0.5 ? a : b; }, t);
+}
+
+// A cell holding the plane n.x = c (n a unit vector, normalized frame): G = n.x - c (up to
+// rounding) and grad G = n.
+inline quadrics::core::LeafCell plane_cell(
+    const quadrics::Box3& box, const quadrics::Vec3& n, double c,
+    quadrics::core::CellKind kind = quadrics::core::CellKind::General) {
+  quadrics::core::LeafCell cell;
+  cell.surface.box = box;
+  cell.surface.kind = kind;
+  cell.surface.frame.center = box.center();
+  const double s = 1 / box.diagonal();
+  cell.surface.frame.inv_scale = s;
+  cell.surface.quadric.c = {0, 0,        0, n[0] / 2, 0,
+                            0, n[1] / 2, 0, n[2] / 2, s * (n.dot(box.center()) - c)};
+  return cell;
 }
 
 }  // namespace quadrics::test

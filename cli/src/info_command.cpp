@@ -122,10 +122,13 @@ void print_blend(const core::Model& m, double margin) {
   std::printf("\n");
   const core::FaceDisagreement d = core::face_disagreement(set->cells());
   constexpr double kQuantiles[] = {0.1, 0.25, 0.5, 0.75, 0.9, 0.99};
-  std::printf(
-      "faces       %zu fitted neighbour pairs where the surface crosses their face; "
-      "quantiles 10/25/50/75/90/99 %%:\n  largest angle between their gradients (deg):",
-      d.angles_deg.size());
+  std::printf("faces       %zu fitted neighbour pairs where the surface crosses their face",
+              d.angles_deg.size());
+  if (d.angles_deg.empty()) {
+    std::printf("\n");
+    return;
+  }
+  std::printf("; quantiles 10/25/50/75/90/99 %%:\n  largest angle between their gradients (deg):");
   for (const double q : kQuantiles) std::printf(" %.2f", core::quantile(d.angles_deg, q));
   std::printf("\n  largest step between their values (of the narrower extent):");
   for (const double q : kQuantiles) std::printf(" %.4f", core::quantile(d.steps, q));

@@ -93,17 +93,10 @@ void to_bernstein(const Poly& p, double* b) {
 }
 
 using detail::axis_ramp;
+using detail::scaled_gradient;
+using detail::scaled_value;
 
 bool is_filler(const ClippedQuadric& q) { return q.kind == CellKind::Filler; }
-
-// G = F / inv_scale: the cell's function in normalized length units.
-double scaled_value(const ClippedQuadric& q, const Vec3& p) {
-  return q.eval(p) / q.frame.inv_scale;
-}
-// grad G in the normalized frame: the local gradient (the inv_scale factors cancel).
-Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
-  return q.local_gradient(q.frame.to_local(p));
-}
 
 // G and grad G at p from one local point: F = x.(A x + b) + (b.x + j) shares A x + b with the
 // gradient 2 (A x + b). A feature cell's: its combined value, its active sheet's gradient.

@@ -35,13 +35,8 @@ RegionStatistics region_statistics(const Blend& blend, std::span<const LeafCell>
 
 namespace {
 
-// G = F / inv_scale and grad G at p (normalized frame), as the blend weighs them.
-double scaled_value(const ClippedQuadric& q, const Vec3& p) {
-  return q.eval(p) / q.frame.inv_scale;
-}
-Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
-  return q.local_gradient(q.frame.to_local(p));
-}
+using detail::scaled_gradient;
+using detail::scaled_value;
 
 double angle_deg(const Vec3& a, const Vec3& b) {
   const double cosine = a.dot(b) / (a.norm() * b.norm());
@@ -78,7 +73,7 @@ FaceDisagreement face_disagreement(std::span<const LeafCell> cells) {
         angle = std::max(angle, angle_deg(scaled_gradient(p, x), scaled_gradient(q, x)));
         step = std::max(step, std::abs(gp - gq) / extent);
       }
-    if (angle < 0) return;  // the surface does not cross the face
+    if (angle < 0) return;  // no point of the grid lies near the surface
     d.angles_deg.push_back(angle);
     d.steps.push_back(step);
   });

@@ -21,7 +21,6 @@
 #include <fstream>
 #include <map>
 #include <numbers>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -962,17 +961,24 @@ TEST_F(Info, BlendDescribesRegionsAndFaceDisagreement) {
   const std::string model = torus_model();
   const Outcome r = run({"info", model, "--blend", "--blend-margin", "0.25"});
   ASSERT_TRUE(Succeeded(r)) << r;
-  std::smatch head;
-  ASSERT_TRUE(std::regex_search(r.out, head, std::regex(R"(margin 0.25: (\d+) searched regions)")))
-      << r;
-  const long regions = std::stol(head[1]);
+  // The text after `title` to the end of its line (empty when absent). No std::regex: GCC 12
+  // warns inside it under the sanitizer build's -Werror.
+  auto line_after = [&](const std::string& title) {
+    const std::size_t at = r.out.find(title);
+    if (at == std::string::npos) return std::string();
+    const std::size_t from = at + title.size();
+    return r.out.substr(from, r.out.find('\n', from) - from);
+  };
+  std::istringstream head(line_after("margin 0.25: "));
+  long regions = -1;
+  std::string words;
+  head >> regions >> words;
+  ASSERT_EQ(words, "searched") << r;
   EXPECT_GT(regions, 0) << r;
   auto total = [&](const std::string& title) {  // the sum of a line's "n: count" pairs
-    std::smatch line;
-    if (!std::regex_search(r.out, line, std::regex(title + ":([ 0-9:]+)"))) return -1L;
+    std::istringstream in(line_after(title + ":"));
     long sum = 0;
-    std::istringstream in(line[1].str());
-    for (std::string word; in >> word;)
+    for (std::string word; in >> word && word.front() != '(';)  // up to "(mean ...)"
       if (word.back() != ':') sum += std::stol(word);
     return sum;
   };

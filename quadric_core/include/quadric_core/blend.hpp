@@ -64,6 +64,15 @@ inline Ramp axis_ramp(const Box3& grown, const Box3& inner, const Box3& inverse,
   return {1, 0};
 }
 
+// G = F / inv_scale: a cell's function in normalized length units, what the blend weighs.
+inline double scaled_value(const ClippedQuadric& q, const Vec3& p) {
+  return q.eval(p) / q.frame.inv_scale;
+}
+// grad G in the normalized frame: the local gradient (the inv_scale factors cancel).
+inline Vec3 scaled_gradient(const ClippedQuadric& q, const Vec3& p) {
+  return q.local_gradient(q.frame.to_local(p));
+}
+
 }  // namespace detail
 
 class Blend {

@@ -852,19 +852,17 @@ bool Blend::search_region(std::span<const LeafCell> cells, const Region& region,
     // is not built. A piece that is the whole span has passed the same bounds in
     // region_may_hit.
     if (break_count > 2) {
-      double lower = 0, upper = 0, size = 0;
+      detail::TermBounds<double> bounds{0, 0, 0};
       for (int i = 0; i < n_active; ++i) {
         const std::uint32_t j = cand[idx[i]].cell;
         const double scale = 1 / cells[j].surface.frame.inv_scale;
         const auto [b0, b1, b2] = quadratic_bernstein(quadratic[i]);
         const double lo = scale * std::min({b0, b1, b2}), hi = scale * std::max({b0, b1, b2});
-        const auto w = detail::weight_range<double>(*this, j, center.data(), org, dir, ta, tb);
-        lower += lo >= 0 ? w.min * lo : w.max * lo;
-        upper += hi >= 0 ? w.max * hi : w.min * hi;
-        size += std::max(std::abs(lo), std::abs(hi));
+        bounds = detail::add_term(
+            bounds, detail::weight_range<double>(*this, j, center.data(), org, dir, ta, tb), lo,
+            hi);
       }
-      const double margin = 1e-9 * size;
-      if (lower > margin || upper < -margin) return kBlendBounded;
+      if (detail::keeps_positive(bounds) || detail::keeps_negative(bounds)) return kBlendBounded;
     }
     g.n = 0;
     std::fill(g.a, g.a + kMaxDegree + 1, 0.0);

@@ -88,23 +88,20 @@ int region_sign_on_box(const Blend& blend, std::span<const LeafCell> cells,
 int region_sign_on_box(const Blend& blend, std::span<const std::uint32_t> weighers,
                        std::uint64_t fillers, std::span<const std::array<double, 2>> value_ranges,
                        const Vec3& lo, const Vec3& hi) {
-  double lower = 0, upper = 0, size = 0;
+  detail::TermBounds<double> bounds{0, 0, 0};
   for (std::uint64_t m = detail::counting_weighers(weighers.size(), fillers); m != 0; m &= m - 1) {
     const int i = __builtin_ctzll(m);
     const std::uint32_t j = weighers[std::size_t(i)];
     const auto [gmin, gmax] = value_ranges[std::size_t(i)];
     // The weight's range: each axis ramp is monotone on a box inside one region.
-    double wmin = 1, wmax = 1;
+    detail::WeightRange<double> w{1, 1};
     for (int a = 0; a < 3; ++a) {
       const double r0 = blend.ramp(j, a, lo[a]), r1 = blend.ramp(j, a, hi[a]);
-      wmin *= std::min(r0, r1), wmax *= std::max(r0, r1);
+      w.min *= std::min(r0, r1), w.max *= std::max(r0, r1);
     }
-    lower += gmin >= 0 ? wmin * gmin : wmax * gmin;
-    upper += gmax >= 0 ? wmax * gmax : wmin * gmax;
-    size += std::max(std::abs(gmin), std::abs(gmax));
+    bounds = detail::add_term(bounds, w, gmin, gmax);
   }
-  const double margin = 1e-9 * size;
-  return lower > margin ? 1 : upper < -margin ? -1 : 0;
+  return detail::keeps_positive(bounds) ? 1 : detail::keeps_negative(bounds) ? -1 : 0;
 }
 
 bool weighs_on_box(const Blend& blend, std::uint32_t j, const Vec3& lo, const Vec3& hi) {

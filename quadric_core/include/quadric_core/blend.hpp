@@ -348,6 +348,31 @@ template <class V>
   return w;
 }
 
+// Bounds of g on a span, summed term by term (g = sum_j w_j G_j, w_j >= 0), and `size`, the sum
+// of the terms' value magnitudes: the scale of g's rounding. The first test's and the search's
+// bounds of g, one arithmetic. By value, as weight_range.
+template <class V>
+struct TermBounds {
+  V lower, upper, size;
+};
+// `b` plus the term whose weight ranges over `w` and whose G over [lo, hi] (normalized units).
+template <class V>
+[[gnu::always_inline]] inline TermBounds<V> add_term(TermBounds<V> b, WeightRange<V> w, V lo,
+                                                     V hi) {
+  return {b.lower + lanes::select(lo >= 0.0, w.min * lo, w.max * lo),
+          b.upper + lanes::select(hi >= 0.0, w.max * hi, w.min * hi),
+          b.size + lanes::max(lanes::abs(lo), lanes::abs(hi))};
+}
+// Where the bounds keep g > 0 (or < 0) far beyond the rounding of its terms.
+template <class V>
+[[gnu::always_inline]] inline auto keeps_positive(TermBounds<V> b) {
+  return b.lower > 1e-9 * b.size;
+}
+template <class V>
+[[gnu::always_inline]] inline auto keeps_negative(TermBounds<V> b) {
+  return b.upper < -(1e-9 * b.size);
+}
+
 }  // namespace detail
 
 template <class V>
@@ -390,7 +415,7 @@ template <class V>
                             0.5 * g.box.lo[1] + 0.5 * g.box.hi[1],
                             0.5 * g.box.lo[2] + 0.5 * g.box.hi[2]};
   const V zero = lanes::broadcast<V>(0.0);
-  V lower = zero, upper = zero, size = zero;
+  detail::TermBounds<V> bounds{zero, zero, zero};
   int visited = 0;
   for (std::uint64_t m = weighing; m != 0; m &= m - 1, ++visited) {
     const std::uint32_t j = id[__builtin_ctzll(m)];
@@ -402,14 +427,10 @@ template <class V>
       detail::span_range(q, r, t0, t1, lo, hi);
     const double scale = 1 / q.frame.inv_scale;
     lo = lo * scale, hi = hi * scale;
-    const detail::WeightRange<V> w = detail::weight_range(blend, j, center, o, d, t0, t1);
-    lower = lower + lanes::select(lo >= 0.0, w.min * lo, w.max * lo);
-    upper = upper + lanes::select(hi >= 0.0, w.max * hi, w.min * hi);
-    size = size + lanes::max(lanes::abs(lo), lanes::abs(hi));
+    bounds = detail::add_term(bounds, detail::weight_range(blend, j, center, o, d, t0, t1), lo, hi);
   }
-  const V margin = 1e-9 * size;
-  positive = positive | (live & (lower > margin));
-  negative = negative | (live & (upper < -margin));
+  positive = positive | (live & detail::keeps_positive(bounds));
+  negative = negative | (live & detail::keeps_negative(bounds));
   // A region on the root box's boundary caps f < 0 on its root faces: a negative span may hit.
   if (g.root_faces != 0) return live & lanes::negate(positive);
   return live & lanes::negate(positive | negative);
